@@ -1,0 +1,14 @@
+# saic_core: the environment, channel model, learners, quantizers, exact evaluation and the
+# experiment pipeline. No transport in it.
+add_library(saic_core STATIC
+  src/channel_model.cc
+  src/codebook.cc
+  src/environment.cc
+  src/evaluation.cc
+  src/experiment.cc
+  src/learner.cc
+  src/quantizer.cc)
+add_library(saic::core ALIAS saic_core)
+target_include_directories(saic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(saic_core PUBLIC Eigen3::Eigen)
+saic_set_warnings(saic_core)

@@ -1,0 +1,55 @@
+// The rate-limited channel between the agents (rendezvous-spec.md section 2).
+//
+// Agent i sends a B-bit code c_i in [0, 2^B). The channel carries at most C bits per step per
+// direction. A code wider than C keeps its C most significant bits (code >> (B - C)): SAIC's
+// codes are numbered by ascending value, so this degrades to a coarser code of the same kind.
+// Optional impairments (seeded): erasure with probability p_erase (the receiver then sees code
+// 0 and the erased flag), then independent bit flips with probability p_flip per carried bit.
+// Delivery is accounted in one public method whatever the impairment model (style lesson 3).
+#pragma once
+
+#include <cstdint>
+
+#include "saic/rng.h"
+
+namespace saic {
+
+struct ChannelParams {
+  int budget = 2;          // C, bits per step per direction
+  double erasure = 0.0;    // probability a message is lost
+  double flip = 0.0;       // probability each carried bit is inverted
+};
+
+struct ChannelStats {
+  std::uint64_t messages = 0;
+  std::uint64_t bits = 0;        // bits actually carried
+  std::uint64_t truncated = 0;   // messages wider than the budget
+  std::uint64_t erased = 0;
+  std::uint64_t flipped_bits = 0;
+};
+
+struct Delivery {
+  int code = 0;       // what the receiver reads, in [0, 2^min(B, C))
+  int bits = 0;       // its width
+  bool erased = false;
+};
+
+class ChannelModel {
+ public:
+  explicit ChannelModel(const ChannelParams& params = {});
+
+  const ChannelParams& params() const { return params_; }
+  void set_params(const ChannelParams& params);  // checked; takes effect on the next Carry
+  const ChannelStats& stats() const { return stats_; }
+
+  // Carries one code of width `bits`. rng is used only when an impairment is on.
+  Delivery Carry(int code, int bits, Rng& rng);
+
+ private:
+  ChannelParams params_;
+  ChannelStats stats_;
+};
+
+void Validate(const ChannelParams& p);
+
+}  // namespace saic

@@ -1,0 +1,120 @@
+// The rendezvous task of the SAIC paper (rendezvous-spec.md section 1).
+//
+// N x N grid, cells numbered row-wise from the bottom-left, x fastest. The public numbering in
+// files, logs and on the wire is the spec's 1..N*N; inside the core a cell is its 0-based index
+// (cell - 1). Two agents move at once (0 right, 1 left, 2 up, 3 down, 4 stay); a move off the
+// grid leaves the agent where it is. Both on the goal: reward R2 and the episode ends; exactly
+// one on the goal: R1 and the episode ends; otherwise 0. A safety cap truncates an episode.
+// Objective J = E[sum_t gamma^(t-1) r_t] (the paper's eq. 4).
+//
+// The environment is a value type with explicit state, stepped one step at a time, so an
+// in-process runner and the DDS environment process drive the very same code.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "saic/rng.h"
+
+namespace saic {
+
+inline constexpr int kNumAgents = 2;   // the paper's team; types and files carry agent ids
+inline constexpr int kNumActions = 5;  // per agent
+inline constexpr int kNumJointActions = kNumActions * kNumActions;
+
+enum Action : int { kRight = 0, kLeft = 1, kUp = 2, kDown = 3, kStay = 4 };
+
+// Joint action index of the centralized learner: agent 0's action is the major digit.
+constexpr int JointAction(int a0, int a1) { return a0 * kNumActions + a1; }
+constexpr int JointActionOf(int joint, int agent) {
+  return agent == 0 ? joint / kNumActions : joint % kNumActions;
+}
+
+struct EnvironmentParams {
+  int grid = 8;             // N
+  int goal = 22;            // the goal cell, 1-based as in the spec
+  double reward_one = 1.0;  // R1: exactly one agent arrives
+  double reward_both = 10.0;  // R2: both arrive together
+  double gamma = 0.9;
+  int step_cap = 100;  // truncation (reward 0); 0 = no cap
+};
+
+// Throws InputError if the parameters do not define a valid task.
+void Validate(const EnvironmentParams& p);
+
+struct JointState {
+  std::array<int, kNumAgents> cell{};  // 0-based cells
+  int step = 0;                        // steps taken in this episode
+};
+
+struct StepResult {
+  double reward = 0.0;
+  bool terminated = false;  // someone reached the goal
+  bool truncated = false;   // the step cap was reached
+  bool done() const { return terminated || truncated; }
+};
+
+class Rendezvous {
+ public:
+  explicit Rendezvous(const EnvironmentParams& params);
+
+  const EnvironmentParams& params() const { return params_; }
+  int grid() const { return params_.grid; }
+  int num_cells() const { return num_cells_; }
+  int num_joint_states() const { return num_cells_ * num_cells_; }
+  int goal() const { return goal_; }  // 0-based
+  double gamma() const { return params_.gamma; }
+
+  int x_of(int cell) const { return cell % params_.grid; }  // 0-based column
+  int y_of(int cell) const { return cell / params_.grid; }  // 0-based row
+  int Distance(int cell) const;                             // Manhattan distance to the goal
+  int NextCell(int cell, int action) const { return next_[cell * kNumActions + action]; }
+
+  // Joint states are indexed cell0 * num_cells + cell1 (agent 0 major).
+  int JointIndex(int c0, int c1) const { return c0 * num_cells_ + c1; }
+  bool IsTerminalCell(int cell) const { return cell == goal_; }
+
+  // Initial distribution: each agent independently uniform over the non-goal cells.
+  JointState Reset(Rng& rng) const;
+  int SampleStartCell(Rng& rng) const;
+  // Probability of a starting cell under the initial distribution.
+  double StartProbability(int cell) const {
+    return cell == goal_ ? 0.0 : 1.0 / (num_cells_ - 1);
+  }
+
+  // Applies one joint action to s in place and returns what happened.
+  StepResult Step(JointState& s, const std::array<int, kNumAgents>& actions) const {
+    for (int i = 0; i < kNumAgents; ++i) s.cell[i] = NextCell(s.cell[i], actions[i]);
+    ++s.step;
+    StepResult r;
+    int arrived = 0;
+    for (int i = 0; i < kNumAgents; ++i) arrived += s.cell[i] == goal_;
+    if (arrived == kNumAgents) {
+      r.reward = params_.reward_both;
+      r.terminated = true;
+    } else if (arrived > 0) {
+      r.reward = params_.reward_one;
+      r.terminated = true;
+    } else if (params_.step_cap > 0 && s.step >= params_.step_cap) {
+      r.truncated = true;
+    }
+    return r;
+  }
+
+  // The exact centralized optimum in closed form: the team arrives together after
+  // max(d0, d1) steps, or (when that is worth less) the nearer agent arrives alone.
+  double ClosedFormOptimum() const;
+
+  // "x,y" of a cell, 1-based, for maps and logs.
+  std::string CellName(int cell) const;
+
+ private:
+  EnvironmentParams params_;
+  int num_cells_;
+  int goal_;
+  std::vector<int> next_;  // next_[cell * 5 + action]
+};
+
+}  // namespace saic

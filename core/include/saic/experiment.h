@@ -1,0 +1,140 @@
+// The paper's experiment pipeline, per seed, with no transport in it (rendezvous-spec.md s. 3).
+//
+//   centralized: one Q-learner over joint states (phase 1 of SAIC and of ours);
+//   saic: V*(o) of eq. 14 from phase 1's Q, exact weighted k-median with k = 2^B (eq. 11),
+//         then independent learners over (own cell, partner's code);
+//   cic:  independent learners with full information, the visit distribution of the last
+//         15% of that phase, a weighted Lloyd-Max quantizer of the cell index, then as SAIC;
+//   nocomm: independent learners over the own cell only;
+//   pac ("partner-action classes", ours): cells are grouped by what the partner's decision
+//         depends on. For agent i, a group g of cells is worth
+//           F(g) = sum_{o_j} p(o_j) max_{a_j} sum_{o_i in g} p(o_i) max_{a_i} Q(o_i, o_j, a_i, a_j),
+//         the centralized value kept when the partner must take one action for the whole
+//         group while agent i still best-responds (joint actions within gap_fraction of one
+//         step's discount of the best count as optimal). Cells are merged agglomeratively, always
+//         the pair that loses least, until at most 2^B groups remain and no merge is free,
+//         then single cells move between groups while that gains. Codes are numbered by the
+//         groups' ascending mean V*(o), like SAIC's.
+// Every phase draws from its own streams (seed, phase name), so a result does not depend on
+// which other schemes or bit widths ran beside it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "saic/codebook.h"
+#include "saic/environment.h"
+#include "saic/evaluation.h"
+#include "saic/learner.h"
+#include "saic/runner.h"
+
+namespace saic {
+
+enum class Scheme { kCentralized, kSaic, kCic, kNoComm, kPac };
+inline constexpr std::array<Scheme, 5> kAllSchemes = {Scheme::kCentralized, Scheme::kSaic,
+                                                      Scheme::kCic, Scheme::kNoComm, Scheme::kPac};
+std::string SchemeName(Scheme s);
+std::optional<Scheme> ParseScheme(const std::string& name);
+// Schemes whose policy depends on the bit width B (the others run once per seed).
+bool UsesBits(Scheme s);
+
+enum class ValueDistribution { kUniform, kEmpirical };
+enum class QSource { kLearned, kExact };
+
+struct ExperimentParams {
+  EnvironmentParams environment;
+  std::int64_t episodes = 200000;  // K per phase
+  int lanes = 1;
+  LearnerParams centralized;       // phase 1 (centralized, SAIC, pac)
+  LearnerParams full_information;  // CIC's phase 1
+  LearnerParams decentralized;     // phase 2 of SAIC, CIC, pac; and nocomm
+  ValueDistribution value_distribution = ValueDistribution::kUniform;  // p in eq. 14
+  double empirical_tail_fraction = 0.1;  // the centralized episodes whose visits give p
+  double cic_tail_fraction = 0.15;       // CIC: visits over the last 15% of phase 1
+  QSource q_source = QSource::kLearned;  // codebooks from the learned Q or the exact Q*
+  double pac_tolerance = 1e-3;     // a merge losing <= this fraction of one cell's mean value is free
+  double pac_gap_fraction = 0.5;   // near-optimal: within this fraction of (1 - gamma) V(s)
+  int bits = 2;    // B (the lab sets B = C)
+  int budget = 2;  // C
+  std::vector<int> rates = {1, 2, 3};  // the rate set trained for runtime switching
+};
+
+void Validate(const ExperimentParams& p);  // throws InputError
+
+struct CentralizedRun {
+  std::vector<double> q;       // Q[joint_state * 25 + joint_action]
+  std::vector<double> visits;  // visit counts, same layout
+  PhaseRecord record;
+  JointPolicy policy;
+  double objective = 0.0;
+};
+
+struct DecentralizedRun {
+  std::array<Codebook, kNumAgents> codebooks;
+  std::array<std::vector<double>, kNumAgents> q;
+  std::array<std::vector<double>, kNumAgents> visits;
+  std::array<int, kNumAgents> received_codes{};
+  PhaseRecord record;
+  DecentralizedPolicy policy;
+  double objective = 0.0;
+};
+
+using Progress = std::function<void(std::int64_t finished)>;
+
+class Experiment {
+ public:
+  explicit Experiment(const ExperimentParams& params);
+
+  const ExperimentParams& params() const { return params_; }
+  const Rendezvous& env() const { return env_; }
+  double optimum() const { return exact_.optimum; }
+  const ValueIterationResult& exact() const { return exact_; }
+
+  CentralizedRun RunCentralized(std::uint64_t seed, const Progress& progress = {}) const;
+  DecentralizedRun RunFullInformation(std::uint64_t seed, const Progress& progress = {}) const;
+
+  // The codebook pair of a scheme at B bits. SAIC and pac need the centralized run (unless
+  // q_source is exact), CIC the full-information run.
+  std::array<Codebook, kNumAgents> Codebooks(Scheme scheme, int bits,
+                                             const CentralizedRun* centralized,
+                                             const DecentralizedRun* full_information) const;
+
+  // Phase 2 (or nocomm) with the given codebooks. `name` names the phase's streams.
+  DecentralizedRun RunDecentralized(const std::string& name,
+                                    const std::array<Codebook, kNumAgents>& codebooks,
+                                    std::uint64_t seed, const Progress& progress = {}) const;
+
+  // The per-cell values of eq. 14 for agent i from a joint Q, with partner distribution p.
+  std::vector<double> CellValues(const std::vector<double>& q, int agent,
+                                 const std::vector<double>& partner_p) const;
+  // The distribution p used for agent i's partner (uniform or empirical from phase 1 visits).
+  std::vector<double> PartnerDistribution(const CentralizedRun* centralized, int agent) const;
+  std::vector<double> UniformStart() const;
+
+ private:
+  PhaseOptions Options(const std::string& name, std::uint64_t seed, const Progress& p,
+                       double visit_tail) const;
+  const std::vector<double>& CodebookQ(const CentralizedRun* centralized) const;
+
+  ExperimentParams params_;
+  Rendezvous env_;
+  ValueIterationResult exact_;
+};
+
+// Codebook builders, exposed for tests and for the DDS coordinator.
+Codebook KMedianCodebook(const std::vector<double>& cell_values, const std::vector<double>& p,
+                         int bits);
+Codebook LloydCodebook(int num_cells, const std::vector<double>& p, int bits);
+Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int agent,
+                     const std::vector<double>& own_p, const std::vector<double>& partner_p,
+                     const std::vector<double>& cell_values, int bits, double tolerance,
+                     double gap_fraction);
+
+// Mean of returns[from, to).
+double MeanReturn(const std::vector<float>& returns, std::int64_t from, std::int64_t to);
+
+}  // namespace saic

@@ -1,0 +1,204 @@
+// Tabular Q-learning with the exploration and update rules the study compares.
+//
+// Update (Watkins): Q(x,a) += alpha * (r + gamma * max_a' Q(x',a') - Q(x,a)), the bootstrap
+// dropped on a terminal step (rendezvous-spec.md section 3). Rules, chosen per phase:
+//  - exploration UCB (Sutton & Barto 2018, section 2.7): argmax_a Q + c sqrt(ln t / N(x,a)),
+//    t = this learner's step count, an untried action wins; optionally the authors' variant
+//    with ln(t + 1) and visit counts starting at count_init;
+//  - exploration epsilon-greedy, epsilon decaying linearly from epsilon_start to epsilon_end
+//    over the first epsilon_decay_fraction of the phase's episodes;
+//  - a greedy tail: the last greedy_tail_fraction of the episodes act greedily (still learning);
+//  - update hysteretic (Matignon, Laurent & Le Fort-Piat 2007): rate alpha on positive TD
+//    errors, beta on negative ones;
+//  - update lenient (Panait, Sullivan & Luke 2006; Wei & Luke 2016): each (x,a) has a
+//    temperature T, decayed by lenient_decay on each visit; a negative TD error is applied only
+//    when a uniform draw exceeds the leniency 1 - exp(-lenient_k * T).
+// Ties (untried actions, UCB scores, the greedy argmax) are broken uniformly at random with the
+// caller's RNG, or by the lowest index when ties == kLowestIndex (kept for the study: it makes
+// symmetric agents miscoordinate, spec section 6).
+//
+// The per-step interface (Act / Update) is header-inline: the in-process runner and the DDS
+// agents call the same code, and the hot loop compiles to plain table arithmetic.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "saic/check.h"
+#include "saic/rng.h"
+
+namespace saic {
+
+enum class Exploration { kUcb, kEpsilonGreedy, kGreedy };
+enum class UpdateRule { kQLearning, kHysteretic, kLenient };
+enum class TieBreak { kRandom, kLowestIndex };
+
+struct LearnerParams {
+  double alpha = 0.07;
+  double gamma = 0.9;  // set from the environment
+  double q_init = 0.0;
+  Exploration exploration = Exploration::kUcb;
+  double ucb_c = 12.5;
+  double count_init = 0.0;      // authors: 0.001 (then no action is "untried")
+  bool ucb_log_t_plus_one = false;  // authors: ln(t + 1)
+  double epsilon_start = 1.0;
+  double epsilon_end = 0.01;
+  double epsilon_decay_fraction = 0.9;
+  double greedy_tail_fraction = 0.0;  // authors' centralized phase: 0.1
+  UpdateRule update = UpdateRule::kQLearning;
+  double hysteretic_beta = 0.005;
+  double lenient_k = 2.0;
+  double lenient_t_max = 1.0;
+  double lenient_decay = 0.995;
+  TieBreak ties = TieBreak::kRandom;
+  int stuck_steps = 0;  // authors: end an episode when nobody moved this many steps (0 = off)
+};
+
+// Throws InputError naming the parameter if it is out of range.
+void Validate(const LearnerParams& p);
+
+class TabularQ {
+ public:
+  TabularQ(int num_states, int num_actions, const LearnerParams& params,
+           std::int64_t phase_episodes);
+
+  int num_states() const { return num_states_; }
+  int num_actions() const { return num_actions_; }
+  const LearnerParams& params() const { return params_; }
+  std::int64_t steps() const { return t_; }
+
+  // Chooses an action in state x during episode `episode` (0-based) of the phase; counts a step.
+  inline int Act(int x, std::int64_t episode, Rng& rng);
+
+  // Learns from (x, a, r, x'); `terminal` drops the bootstrap.
+  inline void Update(int x, int a, double r, int x_next, bool terminal, Rng& rng);
+
+  // The greedy action (ties by rule with rng).
+  inline int Greedy(int x, Rng& rng) const;
+  inline double MaxQ(int x) const;
+
+  // The authors' stuck-episode rule: Q(x,a) becomes the median of row x.
+  void SetToRowMedian(int x, int a);
+
+  double q(int x, int a) const { return q_[Index(x, a)]; }
+  double visits(int x, int a) const { return n_[Index(x, a)]; }
+  const std::vector<double>& q_values() const { return q_; }
+  const std::vector<double>& visit_counts() const { return n_; }
+  void set_q_values(const std::vector<double>& q);
+
+  // Extracts the deterministic greedy policy once, ties broken by rng (row-major order).
+  std::vector<int> GreedyPolicy(Rng& rng) const;
+
+ private:
+  std::size_t Index(int x, int a) const {
+    return static_cast<std::size_t>(x) * num_actions_ + a;
+  }
+  // Exploration mode for an episode of the phase.
+  bool GreedyEpisode(std::int64_t episode) const { return episode >= greedy_from_; }
+  double Epsilon(std::int64_t episode) const;
+
+  int num_states_;
+  int num_actions_;
+  LearnerParams params_;
+  std::int64_t phase_episodes_;
+  std::int64_t greedy_from_;
+  std::int64_t t_ = 0;
+  std::vector<double> q_;
+  std::vector<double> n_;
+  std::vector<double> inv_sqrt_n_;  // 1/sqrt(N): the UCB bonus without a sqrt per action
+  std::vector<double> temperature_;  // lenient only
+};
+
+// ---------------------------------------------------------------------------------------------
+
+inline int TabularQ::Greedy(int x, Rng& rng) const {
+  const double* row = &q_[Index(x, 0)];
+  int best = 0;
+  double best_v = row[0];
+  int ties = 1;
+  for (int a = 1; a < num_actions_; ++a) {
+    const double v = row[a];
+    if (v > best_v) {
+      best_v = v;
+      best = a;
+      ties = 1;
+    } else if (v == best_v && params_.ties == TieBreak::kRandom) {
+      ++ties;
+      if (rng.Below(static_cast<std::uint32_t>(ties)) == 0) best = a;
+    }
+  }
+  return best;
+}
+
+inline double TabularQ::MaxQ(int x) const {
+  const double* row = &q_[Index(x, 0)];
+  double m = row[0];
+  for (int a = 1; a < num_actions_; ++a) m = row[a] > m ? row[a] : m;
+  return m;
+}
+
+inline int TabularQ::Act(int x, std::int64_t episode, Rng& rng) {
+  ++t_;
+  if (GreedyEpisode(episode)) return Greedy(x, rng);
+  switch (params_.exploration) {
+    case Exploration::kGreedy:
+      return Greedy(x, rng);
+    case Exploration::kEpsilonGreedy:
+      if (rng.Uniform() < Epsilon(episode))
+        return static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_actions_)));
+      return Greedy(x, rng);
+    case Exploration::kUcb:
+      break;
+  }
+  const double lt = std::log(static_cast<double>(params_.ucb_log_t_plus_one ? t_ + 1 : t_));
+  const double scale = params_.ucb_c * std::sqrt(lt);
+  const double* row = &q_[Index(x, 0)];
+  const double* n = &n_[Index(x, 0)];
+  const double* inv = &inv_sqrt_n_[Index(x, 0)];
+  int best = 0;
+  double best_v = -std::numeric_limits<double>::infinity();
+  int ties = 0;
+  for (int a = 0; a < num_actions_; ++a) {
+    const double v = n[a] == 0.0 ? std::numeric_limits<double>::infinity() : row[a] + scale * inv[a];
+    if (v > best_v) {
+      best_v = v;
+      best = a;
+      ties = 1;
+    } else if (v == best_v && params_.ties == TieBreak::kRandom) {
+      ++ties;
+      if (rng.Below(static_cast<std::uint32_t>(ties)) == 0) best = a;
+    }
+  }
+  return best;
+}
+
+inline void TabularQ::Update(int x, int a, double r, int x_next, bool terminal, Rng& rng) {
+  const std::size_t i = Index(x, a);
+  n_[i] += 1.0;
+  inv_sqrt_n_[i] = 1.0 / std::sqrt(n_[i]);
+  const double target = terminal ? r : r + params_.gamma * MaxQ(x_next);
+  const double delta = target - q_[i];
+  switch (params_.update) {
+    case UpdateRule::kQLearning:
+      q_[i] += params_.alpha * delta;
+      break;
+    case UpdateRule::kHysteretic:
+      q_[i] += (delta >= 0.0 ? params_.alpha : params_.hysteretic_beta) * delta;
+      break;
+    case UpdateRule::kLenient: {
+      const double temp = temperature_[i];
+      temperature_[i] = temp * params_.lenient_decay;
+      if (delta >= 0.0) {
+        q_[i] += params_.alpha * delta;
+      } else {
+        const double leniency = 1.0 - std::exp(-params_.lenient_k * temp);
+        if (rng.Uniform() >= leniency) q_[i] += params_.alpha * delta;
+      }
+      break;
+    }
+  }
+}
+
+}  // namespace saic

@@ -1,0 +1,268 @@
+// Runs one learning phase: K episodes of the rendezvous task with a team of learners, stepping
+// L environments ("lanes") in lockstep.
+//
+// The lockstep step, exactly (the DDS processes reproduce it):
+//   1. every active lane observes its joint state; in a decentralized team each agent encodes
+//      its cell and the channel model carries the code to the partner (a stream per lane and
+//      direction);
+//   2. each learner applies the pending update of the previous step, lane by lane in lane
+//      order (the bootstrap uses the state just observed);
+//   3. each learner acts for every active lane, in lane order;
+//   4. every active lane steps; a lane whose episode ended (goal, step cap or the stuck rule)
+//      starts the next unstarted episode, lanes taking episode numbers in lane order, or goes
+//      idle when all K have started. The run ends when every lane is idle (after a last round of
+//      pending updates).
+// A terminal step drops the bootstrap. A truncated one (step cap) is not terminal: the lane's
+// final state is observed (and its codes exchanged) right after the step, before the reset, and
+// the pending update bootstraps from it. Each lane has its own streams, derived from
+// (seed, purpose, role, lane). L = 1 is the plain sequential algorithm.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "saic/channel_model.h"
+#include "saic/codebook.h"
+#include "saic/environment.h"
+#include "saic/learner.h"
+#include "saic/rng.h"
+
+namespace saic {
+
+// Stream roles inside one phase.
+inline constexpr std::uint64_t kRoleEnvironment = 0;
+inline constexpr std::uint64_t kRoleLearner = 1;     // + agent index (0 = the centralized one)
+inline constexpr std::uint64_t kRoleChannel = 100;   // + direction (sender agent index)
+inline constexpr std::uint64_t kRoleExtract = 200;   // + agent: greedy policy extraction
+
+// Which observation an update bootstraps from: the next step's, or a truncated episode's last.
+enum Slot : int { kCurrent = 0, kFinal = 1 };
+
+struct PhaseOptions {
+  std::int64_t episodes = 200000;
+  int lanes = 1;
+  std::uint64_t seed = 1;
+  std::uint64_t purpose = 0;           // HashName of the phase
+  double visit_tail_fraction = 0.15;   // count cell visits over this last fraction of episodes
+  bool record_returns = true;
+  // Called every `progress_every` finished episodes with the number finished.
+  std::function<void(std::int64_t)> progress;
+  std::int64_t progress_every = 10000;
+};
+
+struct PhaseRecord {
+  std::vector<float> returns;  // discounted return of each episode, by episode number
+  std::array<std::vector<double>, kNumAgents> visits;  // per agent, cell visits in the tail
+  std::int64_t steps = 0;
+  std::int64_t stuck_episodes = 0;
+  std::int64_t truncated_episodes = 0;
+};
+
+// One learner over joint states and joint actions.
+class CentralizedTeam {
+ public:
+  CentralizedTeam(const Rendezvous& env, const LearnerParams& params, const PhaseOptions& opt)
+      : env_(env),
+        learner_(env.num_joint_states(), kNumJointActions, params, opt.episodes) {
+    for (int l = 0; l < opt.lanes; ++l)
+      rng_.push_back(Rng::Stream(opt.seed, opt.purpose, kRoleLearner, static_cast<std::uint64_t>(l)));
+    x_.assign(static_cast<std::size_t>(opt.lanes), 0);
+    a_.assign(static_cast<std::size_t>(opt.lanes), 0);
+    for (auto& v : x_next_) v.assign(static_cast<std::size_t>(opt.lanes), 0);
+  }
+
+  int stuck_steps() const { return learner_.params().stuck_steps; }
+  void Observe(int lane, const JointState& s, Slot slot) {
+    x_next_[slot][lane] = env_.JointIndex(s.cell[0], s.cell[1]);
+  }
+  void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
+    if (stuck) learner_.SetToRowMedian(x_[lane], a_[lane]);
+    else learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
+  }
+  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
+    x_[lane] = x_next_[kCurrent][lane];
+    a_[lane] = learner_.Act(x_[lane], episode, rng_[lane]);
+    actions[0] = JointActionOf(a_[lane], 0);
+    actions[1] = JointActionOf(a_[lane], 1);
+  }
+
+  TabularQ& learner() { return learner_; }
+  const TabularQ& learner() const { return learner_; }
+
+ private:
+  const Rendezvous& env_;
+  TabularQ learner_;
+  std::vector<Rng> rng_;
+  std::vector<int> x_, a_;
+  std::array<std::vector<int>, 2> x_next_;  // by Slot
+};
+
+// Independent learners, one per agent, over (own cell, received code). The codebooks decide
+// the scheme: SAIC, CIC, ours, full information or no communication.
+class DecentralizedTeam {
+ public:
+  DecentralizedTeam(const Rendezvous& env, const std::array<Codebook, kNumAgents>& codebooks,
+                    const LearnerParams& params, const PhaseOptions& opt,
+                    const ChannelParams& channel = {.budget = 30})
+      : env_(env), codebooks_(codebooks), channel_(channel) {
+    for (int i = 0; i < kNumAgents; ++i) {
+      Validate(codebooks_[i], env);
+      // What agent i receives is agent j's code after the channel: at most min(B_j, C) bits.
+      const int j = 1 - i;
+      received_codes_[i] = 1 << std::min(codebooks_[j].bits, channel.budget);
+      learners_.emplace_back(env.num_cells() * received_codes_[i], kNumActions, params,
+                             opt.episodes);
+    }
+    const auto lanes = static_cast<std::size_t>(opt.lanes);
+    for (std::size_t l = 0; l < lanes; ++l)
+      for (int i = 0; i < kNumAgents; ++i) {
+        rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose, kRoleLearner + i, l));
+        channel_rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose, kRoleChannel + i, l));
+      }
+    for (int i = 0; i < kNumAgents; ++i) {
+      x_[i].assign(lanes, 0);
+      a_[i].assign(lanes, 0);
+      for (auto& v : x_next_[i]) v.assign(lanes, 0);
+    }
+  }
+
+  int stuck_steps() const { return learners_[0].params().stuck_steps; }
+
+  void Observe(int lane, const JointState& s, Slot slot) {
+    for (int i = 0; i < kNumAgents; ++i) {
+      const int j = 1 - i;
+      const Delivery d =
+          channel_.Carry(codebooks_[j].Encode(s.cell[j]), codebooks_[j].bits, channel_rng_[j][lane]);
+      x_next_[i][slot][lane] = s.cell[i] * received_codes_[i] + d.code;
+    }
+  }
+  void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
+    for (int i = 0; i < kNumAgents; ++i) {
+      if (stuck) learners_[i].SetToRowMedian(x_[i][lane], a_[i][lane]);
+      else learners_[i].Update(x_[i][lane], a_[i][lane], reward, x_next_[i][slot][lane], terminal,
+                               rng_[i][lane]);
+    }
+  }
+  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
+    for (int i = 0; i < kNumAgents; ++i) {
+      x_[i][lane] = x_next_[i][kCurrent][lane];
+      a_[i][lane] = learners_[i].Act(x_[i][lane], episode, rng_[i][lane]);
+      actions[i] = a_[i][lane];
+    }
+  }
+
+  TabularQ& learner(int i) { return learners_[i]; }
+  const TabularQ& learner(int i) const { return learners_[i]; }
+  const Codebook& codebook(int i) const { return codebooks_[i]; }
+  int received_codes(int i) const { return received_codes_[i]; }
+  const ChannelModel& channel() const { return channel_; }
+
+ private:
+  const Rendezvous& env_;
+  std::array<Codebook, kNumAgents> codebooks_;
+  ChannelModel channel_;
+  std::array<int, kNumAgents> received_codes_{};
+  std::vector<TabularQ> learners_;
+  std::array<std::vector<Rng>, kNumAgents> rng_, channel_rng_;
+  std::array<std::vector<int>, kNumAgents> x_, a_;
+  std::array<std::array<std::vector<int>, 2>, kNumAgents> x_next_;  // [agent][slot][lane]
+};
+
+// The lockstep loop described at the top of this file.
+template <class Team>
+PhaseRecord RunPhase(const Rendezvous& env, Team& team, const PhaseOptions& opt) {
+  SAIC_CHECK_GE(opt.lanes, 1);
+  SAIC_CHECK_GE(opt.episodes, 1);
+  const int lanes = opt.lanes;
+  PhaseRecord rec;
+  if (opt.record_returns) rec.returns.assign(static_cast<std::size_t>(opt.episodes), 0.0f);
+  for (auto& v : rec.visits) v.assign(static_cast<std::size_t>(env.num_cells()), 0.0);
+  const auto tail_from = static_cast<std::int64_t>(
+      std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
+  const int stuck_limit = team.stuck_steps();
+  const double gamma = env.gamma();
+
+  struct Lane {
+    JointState s;
+    std::int64_t episode = -1;  // -1: idle
+    double ret = 0.0, discount = 1.0;
+    int still = 0;
+    bool pending = false, terminal = false, stuck = false, truncated = false;
+    double reward = 0.0;
+    std::array<int, kNumAgents> actions{};
+    Rng rng;
+  };
+  std::vector<Lane> lane(static_cast<std::size_t>(lanes));
+  std::int64_t started = 0, finished = 0;
+  int active = 0;
+  for (int l = 0; l < lanes; ++l) {
+    lane[l].rng = Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
+    if (started < opt.episodes) {
+      lane[l].s = env.Reset(lane[l].rng);
+      lane[l].episode = started++;
+      ++active;
+    }
+  }
+  while (true) {
+    // 1. observe (and exchange codes)
+    for (int l = 0; l < lanes; ++l)
+      if (lane[l].episode >= 0) team.Observe(l, lane[l].s, kCurrent);
+    // 2. pending updates, in lane order
+    for (int l = 0; l < lanes; ++l)
+      if (lane[l].pending) {
+        team.Learn(l, lane[l].reward, lane[l].terminal, lane[l].stuck,
+                   lane[l].truncated ? kFinal : kCurrent);
+        lane[l].pending = false;
+      }
+    if (active == 0) break;
+    // 3. act, in lane order
+    for (int l = 0; l < lanes; ++l)
+      if (lane[l].episode >= 0) team.Act(l, lane[l].episode, lane[l].actions);
+    // 4. step; finished lanes take the next episode in lane order
+    for (int l = 0; l < lanes; ++l) {
+      Lane& ln = lane[l];
+      if (ln.episode < 0) continue;
+      if (ln.episode >= tail_from)
+        for (int i = 0; i < kNumAgents; ++i) rec.visits[i][ln.s.cell[i]] += 1.0;
+      const JointState before = ln.s;
+      const StepResult r = env.Step(ln.s, ln.actions);
+      ++rec.steps;
+      ln.ret += ln.discount * r.reward;
+      ln.discount *= gamma;
+      bool stuck = false;
+      if (stuck_limit > 0 && !r.terminated) {
+        ln.still = (before.cell == ln.s.cell) ? ln.still + 1 : 0;
+        stuck = ln.still >= stuck_limit;
+      }
+      ln.pending = true;
+      ln.reward = r.reward;
+      ln.terminal = r.terminated || stuck;
+      ln.stuck = stuck;
+      ln.truncated = r.truncated && !stuck;
+      if (ln.truncated) team.Observe(l, ln.s, kFinal);
+      if (r.done() || stuck) {
+        rec.stuck_episodes += stuck;
+        rec.truncated_episodes += r.truncated && !stuck;
+        if (opt.record_returns) rec.returns[ln.episode] = static_cast<float>(ln.ret);
+        ++finished;
+        if (opt.progress && finished % opt.progress_every == 0) opt.progress(finished);
+        ln.ret = 0.0;
+        ln.discount = 1.0;
+        ln.still = 0;
+        if (started < opt.episodes) {
+          ln.s = env.Reset(ln.rng);
+          ln.episode = started++;
+        } else {
+          ln.episode = -1;
+          --active;
+        }
+      }
+    }
+  }
+  return rec;
+}
+
+}  // namespace saic

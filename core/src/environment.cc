@@ -1,0 +1,84 @@
+#include "saic/environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "saic/check.h"
+
+namespace saic {
+
+void Validate(const EnvironmentParams& p) {
+  std::ostringstream err;
+  if (p.grid < 2 || p.grid > 64) err << "grid " << p.grid << " is outside 2..64";
+  else if (p.goal < 1 || p.goal > p.grid * p.grid)
+    err << "goal " << p.goal << " is outside the " << p.grid << "x" << p.grid << " grid (cells 1.."
+        << p.grid * p.grid << ")";
+  else if (!(p.gamma >= 0.0 && p.gamma < 1.0)) err << "gamma " << p.gamma << " is outside [0,1)";
+  else if (p.step_cap < 0) err << "step_cap " << p.step_cap << " is negative";
+  else if (!std::isfinite(p.reward_one) || !std::isfinite(p.reward_both))
+    err << "rewards must be finite";
+  if (!err.str().empty()) throw InputError(err.str());
+}
+
+Rendezvous::Rendezvous(const EnvironmentParams& params)
+    : params_(params), num_cells_(params.grid * params.grid), goal_(params.goal - 1) {
+  Validate(params_);
+  const int n = params_.grid;
+  next_.resize(static_cast<size_t>(num_cells_) * kNumActions);
+  for (int c = 0; c < num_cells_; ++c) {
+    const int x = c % n, y = c / n;
+    next_[c * kNumActions + kRight] = x + 1 < n ? c + 1 : c;
+    next_[c * kNumActions + kLeft] = x > 0 ? c - 1 : c;
+    next_[c * kNumActions + kUp] = y + 1 < n ? c + n : c;
+    next_[c * kNumActions + kDown] = y > 0 ? c - n : c;
+    next_[c * kNumActions + kStay] = c;
+  }
+}
+
+int Rendezvous::Distance(int cell) const {
+  return std::abs(x_of(cell) - x_of(goal_)) + std::abs(y_of(cell) - y_of(goal_));
+}
+
+int Rendezvous::SampleStartCell(Rng& rng) const {
+  // Uniform over the num_cells - 1 non-goal cells: draw an index and skip the goal.
+  int c = static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_cells_ - 1)));
+  return c >= goal_ ? c + 1 : c;
+}
+
+JointState Rendezvous::Reset(Rng& rng) const {
+  JointState s;
+  for (int i = 0; i < kNumAgents; ++i) s.cell[i] = SampleStartCell(rng);
+  s.step = 0;
+  return s;
+}
+
+double Rendezvous::ClosedFormOptimum() const {
+  double sum = 0.0;
+  int count = 0;
+  for (int c0 = 0; c0 < num_cells_; ++c0) {
+    if (c0 == goal_) continue;
+    for (int c1 = 0; c1 < num_cells_; ++c1) {
+      if (c1 == goal_) continue;
+      const int d0 = Distance(c0), d1 = Distance(c1);
+      const int far = std::max(d0, d1), near = std::min(d0, d1);
+      const double together = params_.reward_both * std::pow(params_.gamma, far - 1);
+      // Arriving alone pays R1 at the nearer agent's distance, unless both are equally near,
+      // in which case arriving together is available at the same time and never worse than
+      // alone when R2 >= R1. The spec's R2 > R1 makes "together" the rule on small grids.
+      const double alone = params_.reward_one * std::pow(params_.gamma, near - 1);
+      sum += std::max({together, alone, 0.0});  // 0: never arriving
+      ++count;
+    }
+  }
+  return sum / count;
+}
+
+std::string Rendezvous::CellName(int cell) const {
+  std::ostringstream os;
+  os << x_of(cell) + 1 << "," << y_of(cell) + 1;
+  return os.str();
+}
+
+}  // namespace saic

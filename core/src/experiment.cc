@@ -1,0 +1,375 @@
+#include "saic/experiment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "saic/check.h"
+#include "saic/quantizer.h"
+
+namespace saic {
+
+std::string SchemeName(Scheme s) {
+  switch (s) {
+    case Scheme::kCentralized: return "centralized";
+    case Scheme::kSaic: return "saic";
+    case Scheme::kCic: return "cic";
+    case Scheme::kNoComm: return "nocomm";
+    case Scheme::kPac: return "pac";
+  }
+  return "?";
+}
+
+std::optional<Scheme> ParseScheme(const std::string& name) {
+  for (Scheme s : kAllSchemes)
+    if (SchemeName(s) == name) return s;
+  return std::nullopt;
+}
+
+bool UsesBits(Scheme s) { return s == Scheme::kSaic || s == Scheme::kCic || s == Scheme::kPac; }
+
+void Validate(const ExperimentParams& p) {
+  Validate(p.environment);
+  std::ostringstream err;
+  if (p.episodes < 1) err << "episodes " << p.episodes << " must be >= 1";
+  else if (p.lanes < 1 || p.lanes > 4096) err << "lanes " << p.lanes << " is outside 1..4096";
+  else if (p.bits < 1) err << "bits " << p.bits << " must be >= 1";
+  else if (p.bits > 16) err << "bits " << p.bits << " must be <= 16";
+  else if (p.bits > p.budget) err << "bits " << p.bits << " exceed the channel budget " << p.budget;
+  else if (!(p.empirical_tail_fraction > 0 && p.empirical_tail_fraction <= 1))
+    err << "empirical_tail_fraction " << p.empirical_tail_fraction << " is outside (0,1]";
+  else if (!(p.cic_tail_fraction > 0 && p.cic_tail_fraction <= 1))
+    err << "cic_tail_fraction " << p.cic_tail_fraction << " is outside (0,1]";
+  else if (!(p.pac_tolerance >= 0 && p.pac_tolerance < 1))
+    err << "pac_tolerance " << p.pac_tolerance << " is outside [0,1)";
+  else if (!(p.pac_gap_fraction >= 0 && p.pac_gap_fraction <= 1))
+    err << "pac_gap_fraction " << p.pac_gap_fraction << " is outside [0,1]";
+  if (!err.str().empty()) throw InputError(err.str());
+  for (const LearnerParams* l : {&p.centralized, &p.full_information, &p.decentralized})
+    Validate(*l);
+}
+
+namespace {
+
+LearnerParams WithGamma(LearnerParams l, double gamma) {
+  l.gamma = gamma;
+  return l;
+}
+
+std::vector<double> Normalized(const std::vector<double>& v) {
+  const double s = std::accumulate(v.begin(), v.end(), 0.0);
+  std::vector<double> out(v.size(), 0.0);
+  if (s > 0)
+    for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[i] / s;
+  return out;
+}
+
+}  // namespace
+
+Experiment::Experiment(const ExperimentParams& params)
+    : params_(params), env_((Validate(params), params.environment)), exact_(ValueIteration(env_)) {
+  params_.centralized = WithGamma(params_.centralized, env_.gamma());
+  params_.full_information = WithGamma(params_.full_information, env_.gamma());
+  params_.decentralized = WithGamma(params_.decentralized, env_.gamma());
+}
+
+PhaseOptions Experiment::Options(const std::string& name, std::uint64_t seed, const Progress& p,
+                                 double visit_tail) const {
+  PhaseOptions o;
+  o.episodes = params_.episodes;
+  o.lanes = params_.lanes;
+  o.seed = seed;
+  o.purpose = HashName(name);
+  o.visit_tail_fraction = visit_tail;
+  o.progress = p;
+  return o;
+}
+
+CentralizedRun Experiment::RunCentralized(std::uint64_t seed, const Progress& progress) const {
+  const PhaseOptions opt = Options("centralized", seed, progress, params_.empirical_tail_fraction);
+  CentralizedTeam team(env_, params_.centralized, opt);
+  CentralizedRun run;
+  run.record = RunPhase(env_, team, opt);
+  run.q = team.learner().q_values();
+  run.visits = team.learner().visit_counts();
+  Rng extract = Rng::Stream(seed, opt.purpose, kRoleExtract, 0);
+  run.policy.joint_action = team.learner().GreedyPolicy(extract);
+  run.objective = Evaluate(env_, run.policy);
+  return run;
+}
+
+DecentralizedRun Experiment::RunDecentralized(const std::string& name,
+                                              const std::array<Codebook, kNumAgents>& codebooks,
+                                              std::uint64_t seed, const Progress& progress) const {
+  const bool full = name == "full_information";
+  const PhaseOptions opt = Options(name, seed, progress, params_.cic_tail_fraction);
+  DecentralizedTeam team(env_, codebooks, full ? params_.full_information : params_.decentralized,
+                         opt);
+  DecentralizedRun run;
+  run.codebooks = codebooks;
+  run.record = RunPhase(env_, team, opt);
+  for (int i = 0; i < kNumAgents; ++i) {
+    run.q[i] = team.learner(i).q_values();
+    run.visits[i] = team.learner(i).visit_counts();
+    run.received_codes[i] = team.received_codes(i);
+    Rng extract = Rng::Stream(seed, opt.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
+    run.policy.codebook[i] = codebooks[i];
+    run.policy.action[i] = team.learner(i).GreedyPolicy(extract);
+  }
+  run.objective = Evaluate(env_, ToJointPolicy(env_, run.policy));
+  return run;
+}
+
+DecentralizedRun Experiment::RunFullInformation(std::uint64_t seed,
+                                                const Progress& progress) const {
+  const Codebook full = FullInformationCodebook(env_);
+  return RunDecentralized("full_information", {full, full}, seed, progress);
+}
+
+std::vector<double> Experiment::UniformStart() const {
+  std::vector<double> p(static_cast<std::size_t>(env_.num_cells()));
+  for (int c = 0; c < env_.num_cells(); ++c) p[c] = env_.StartProbability(c);
+  return p;
+}
+
+std::vector<double> Experiment::PartnerDistribution(const CentralizedRun* centralized,
+                                                    int agent) const {
+  if (params_.value_distribution == ValueDistribution::kUniform || centralized == nullptr)
+    return UniformStart();
+  return Normalized(centralized->record.visits[1 - agent]);
+}
+
+std::vector<double> Experiment::CellValues(const std::vector<double>& q, int agent,
+                                           const std::vector<double>& partner_p) const {
+  const int n = env_.num_cells();
+  SAIC_CHECK_EQ(static_cast<int>(q.size()), n * n * kNumJointActions);
+  std::vector<double> v(static_cast<std::size_t>(n), 0.0);
+  for (int o = 0; o < n; ++o)
+    for (int oj = 0; oj < n; ++oj) {
+      if (partner_p[oj] <= 0.0) continue;
+      const int s = agent == 0 ? env_.JointIndex(o, oj) : env_.JointIndex(oj, o);
+      const double* row = &q[static_cast<std::size_t>(s) * kNumJointActions];
+      v[o] += *std::max_element(row, row + kNumJointActions) * partner_p[oj];
+    }
+  return v;
+}
+
+const std::vector<double>& Experiment::CodebookQ(const CentralizedRun* centralized) const {
+  if (params_.q_source == QSource::kExact) return exact_.q;
+  SAIC_CHECK(centralized != nullptr);
+  return centralized->q;
+}
+
+std::array<Codebook, kNumAgents> Experiment::Codebooks(
+    Scheme scheme, int bits, const CentralizedRun* centralized,
+    const DecentralizedRun* full_information) const {
+  std::array<Codebook, kNumAgents> cb;
+  for (int i = 0; i < kNumAgents; ++i) {
+    switch (scheme) {
+      case Scheme::kSaic: {
+        const std::vector<double> partner_p = PartnerDistribution(centralized, i);
+        const std::vector<double> own_p =
+            params_.value_distribution == ValueDistribution::kUniform || !centralized
+                ? UniformStart()
+                : Normalized(centralized->record.visits[i]);
+        cb[i] = KMedianCodebook(CellValues(CodebookQ(centralized), i, partner_p), own_p, bits);
+        break;
+      }
+      case Scheme::kCic:
+        SAIC_CHECK(full_information != nullptr);
+        cb[i] = LloydCodebook(env_.num_cells(), Normalized(full_information->record.visits[i]),
+                              bits);
+        break;
+      case Scheme::kPac: {
+        const std::vector<double> partner_p = PartnerDistribution(centralized, i);
+        const std::vector<double> own_p = PartnerDistribution(centralized, 1 - i);
+        const std::vector<double>& q = CodebookQ(centralized);
+        cb[i] = PacCodebook(env_, q, i, own_p, partner_p, CellValues(q, i, partner_p), bits,
+                            params_.pac_tolerance, params_.pac_gap_fraction);
+        break;
+      }
+      case Scheme::kNoComm:
+        cb[i] = NoCommunicationCodebook(env_);
+        break;
+      case Scheme::kCentralized:
+        cb[i] = FullInformationCodebook(env_);
+        break;
+    }
+  }
+  return cb;
+}
+
+Codebook KMedianCodebook(const std::vector<double>& cell_values, const std::vector<double>& p,
+                         int bits) {
+  const Partition part = KMedian(cell_values, p, 1 << bits);
+  return Codebook{bits, part.group};
+}
+
+Codebook LloydCodebook(int num_cells, const std::vector<double>& p, int bits) {
+  std::vector<double> index(static_cast<std::size_t>(num_cells));
+  for (int c = 0; c < num_cells; ++c) index[c] = c + 1;  // the cell index 1..N*N
+  const Partition part = LloydMax(index, p, 1 << bits);
+  return Codebook{bits, part.group};
+}
+
+Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int agent,
+                     const std::vector<double>& own_p, const std::vector<double>& partner_p,
+                     const std::vector<double>& cell_values, int bits, double tolerance,
+                     double gap_fraction) {
+  const int n = env.num_cells();
+  const int k = 1 << bits;
+  std::vector<int> cells, partners;
+  for (int c = 0; c < n; ++c) {
+    if (own_p[c] > 0) cells.push_back(c);
+    if (partner_p[c] > 0) partners.push_back(c);
+  }
+  const int nc = static_cast<int>(cells.size()), np = static_cast<int>(partners.size());
+  const std::size_t width = static_cast<std::size_t>(np) * kNumActions;
+  // contribution[c] = p(o_i) max_{a_i} Q(o_i, o_j, a_i, a_j), over (o_j, a_j).
+  std::vector<std::vector<double>> contribution(static_cast<std::size_t>(nc),
+                                                std::vector<double>(width, 0.0));
+  for (int ci = 0; ci < nc; ++ci)
+    for (int pj = 0; pj < np; ++pj) {
+      const int oi = cells[ci], oj = partners[pj];
+      const int s = agent == 0 ? env.JointIndex(oi, oj) : env.JointIndex(oj, oi);
+      // Near-optimal joint actions count as optimal: within gap_fraction of one step's
+      // discount (1 - gamma) of the state's value. This keeps the noise of a learned Q among
+      // equally good actions from passing for something the partner must know.
+      double row[kNumJointActions];
+      const double* raw = &q[static_cast<std::size_t>(s) * kNumJointActions];
+      const double v = *std::max_element(raw, raw + kNumJointActions);
+      const double gap = gap_fraction * (1.0 - env.gamma()) * std::abs(v);
+      for (int a = 0; a < kNumJointActions; ++a) row[a] = raw[a] >= v - gap ? v : raw[a];
+      for (int aj = 0; aj < kNumActions; ++aj) {
+        double best = -std::numeric_limits<double>::infinity();
+        for (int ai = 0; ai < kNumActions; ++ai)
+          best = std::max(best, row[agent == 0 ? JointAction(ai, aj) : JointAction(aj, ai)]);
+        contribution[ci][pj * kNumActions + aj] = own_p[oi] * best;
+      }
+    }
+  auto value = [&](const std::vector<double>& sum) {
+    double f = 0.0;
+    for (int pj = 0; pj < np; ++pj) {
+      const double* a = &sum[static_cast<std::size_t>(pj) * kNumActions];
+      f += partner_p[partners[pj]] * *std::max_element(a, a + kNumActions);
+    }
+    return f;
+  };
+  // Groups: member lists, summed contributions and values.
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(nc));
+  std::vector<std::vector<double>> sum = contribution;
+  std::vector<double> f(static_cast<std::size_t>(nc));
+  double total = 0.0;
+  for (int g = 0; g < nc; ++g) {
+    members[g] = {g};
+    f[g] = value(sum[g]);
+    total += f[g];
+  }
+  // A merge is free when it loses at most `tolerance` of the mean value of one cell.
+  const double free_loss = tolerance * std::abs(total) / nc;
+  std::vector<bool> alive(static_cast<std::size_t>(nc), true);
+  std::vector<double> merged(width);
+  auto loss_of = [&](int g, int h) {
+    for (std::size_t t = 0; t < width; ++t) merged[t] = sum[g][t] + sum[h][t];
+    return f[g] + f[h] - value(merged);
+  };
+  std::vector<std::vector<double>> loss(static_cast<std::size_t>(nc),
+                                        std::vector<double>(static_cast<std::size_t>(nc), 0.0));
+  for (int g = 0; g < nc; ++g)
+    for (int h = g + 1; h < nc; ++h) loss[g][h] = loss_of(g, h);
+  int groups = nc;
+  while (groups > 1) {
+    int bg = -1, bh = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (int g = 0; g < nc; ++g) {
+      if (!alive[g]) continue;
+      for (int h = g + 1; h < nc; ++h)
+        if (alive[h] && loss[g][h] < best) best = loss[g][h], bg = g, bh = h;
+    }
+    if (groups <= k && best > free_loss) break;
+    for (std::size_t t = 0; t < width; ++t) sum[bg][t] += sum[bh][t];
+    f[bg] = value(sum[bg]);
+    members[bg].insert(members[bg].end(), members[bh].begin(), members[bh].end());
+    members[bh].clear();
+    alive[bh] = false;
+    --groups;
+    for (int h = 0; h < nc; ++h) {
+      if (!alive[h] || h == bg) continue;
+      const double l = loss_of(std::min(bg, h), std::max(bg, h));
+      loss[std::min(bg, h)][std::max(bg, h)] = l;
+    }
+  }
+  // Local search: move one cell to another group while the total value grows.
+  std::vector<int> group_of(static_cast<std::size_t>(nc));
+  for (int g = 0; g < nc; ++g)
+    for (int c : members[g]) group_of[c] = g;
+  const double eps = 1e-12 * std::max(1.0, std::abs(total));
+  std::vector<double> without(width), with(width);
+  for (int pass = 0; pass < 100; ++pass) {
+    bool moved = false;
+    for (int c = 0; c < nc; ++c) {
+      const int g = group_of[c];
+      if (members[g].size() <= 1) continue;
+      for (std::size_t t = 0; t < width; ++t) without[t] = sum[g][t] - contribution[c][t];
+      const double f_without = value(without);
+      int best_h = -1;
+      double best_gain = eps;
+      for (int h = 0; h < nc; ++h) {
+        if (!alive[h] || h == g) continue;
+        for (std::size_t t = 0; t < width; ++t) with[t] = sum[h][t] + contribution[c][t];
+        const double gain = f_without + value(with) - f[g] - f[h];
+        if (gain > best_gain) best_gain = gain, best_h = h;
+      }
+      if (best_h < 0) continue;
+      for (std::size_t t = 0; t < width; ++t) {
+        sum[g][t] -= contribution[c][t];
+        sum[best_h][t] += contribution[c][t];
+      }
+      f[g] = value(sum[g]);
+      f[best_h] = value(sum[best_h]);
+      members[g].erase(std::find(members[g].begin(), members[g].end(), c));
+      members[best_h].push_back(c);
+      group_of[c] = best_h;
+      moved = true;
+    }
+    if (!moved) break;
+  }
+  // Number the groups by ascending mean cell value.
+  std::vector<std::pair<double, int>> order;
+  for (int g = 0; g < nc; ++g) {
+    if (!alive[g] || members[g].empty()) continue;
+    double w = 0.0, s = 0.0;
+    for (int c : members[g]) {
+      w += own_p[cells[c]];
+      s += own_p[cells[c]] * cell_values[cells[c]];
+    }
+    order.push_back({s / w, g});
+  }
+  std::sort(order.begin(), order.end());
+  Codebook cb;
+  cb.bits = bits;
+  cb.code.assign(static_cast<std::size_t>(n), 0);
+  for (std::size_t r = 0; r < order.size(); ++r)
+    for (int c : members[order[r].second]) cb.code[cells[c]] = static_cast<int>(r);
+  // Cells never seen (the goal) take the code whose mean value is nearest to theirs.
+  for (int c = 0; c < n; ++c) {
+    if (own_p[c] > 0) continue;
+    std::size_t best = 0;
+    for (std::size_t r = 1; r < order.size(); ++r)
+      if (std::abs(order[r].first - cell_values[c]) < std::abs(order[best].first - cell_values[c]))
+        best = r;
+    cb.code[c] = static_cast<int>(best);
+  }
+  return cb;
+}
+
+double MeanReturn(const std::vector<float>& returns, std::int64_t from, std::int64_t to) {
+  SAIC_CHECK(from >= 0 && from < to && to <= static_cast<std::int64_t>(returns.size()));
+  double s = 0.0;
+  for (std::int64_t e = from; e < to; ++e) s += returns[static_cast<std::size_t>(e)];
+  return s / static_cast<double>(to - from);
+}
+
+}  // namespace saic

@@ -1,0 +1,78 @@
+#include "saic/learner.h"
+
+#include <algorithm>
+#include <sstream>
+
+namespace saic {
+
+void Validate(const LearnerParams& p) {
+  std::ostringstream err;
+  auto in01 = [](double v) { return v >= 0.0 && v <= 1.0; };
+  if (!(p.alpha > 0.0 && p.alpha <= 1.0)) err << "alpha " << p.alpha << " is outside (0,1]";
+  else if (!(p.gamma >= 0.0 && p.gamma < 1.0)) err << "gamma " << p.gamma << " is outside [0,1)";
+  else if (!(p.ucb_c >= 0.0)) err << "ucb_c " << p.ucb_c << " is negative";
+  else if (!(p.count_init >= 0.0)) err << "count_init " << p.count_init << " is negative";
+  else if (!in01(p.epsilon_start)) err << "epsilon_start " << p.epsilon_start << " is outside [0,1]";
+  else if (!in01(p.epsilon_end)) err << "epsilon_end " << p.epsilon_end << " is outside [0,1]";
+  else if (!in01(p.epsilon_decay_fraction))
+    err << "epsilon_decay_fraction " << p.epsilon_decay_fraction << " is outside [0,1]";
+  else if (!in01(p.greedy_tail_fraction))
+    err << "greedy_tail_fraction " << p.greedy_tail_fraction << " is outside [0,1]";
+  else if (!(p.hysteretic_beta >= 0.0 && p.hysteretic_beta <= 1.0))
+    err << "hysteretic_beta " << p.hysteretic_beta << " is outside [0,1]";
+  else if (!(p.lenient_k >= 0.0)) err << "lenient_k " << p.lenient_k << " is negative";
+  else if (!(p.lenient_t_max >= 0.0)) err << "lenient_t_max " << p.lenient_t_max << " is negative";
+  else if (!in01(p.lenient_decay)) err << "lenient_decay " << p.lenient_decay << " is outside [0,1]";
+  else if (p.stuck_steps < 0) err << "stuck_steps " << p.stuck_steps << " is negative";
+  if (!err.str().empty()) throw InputError(err.str());
+}
+
+TabularQ::TabularQ(int num_states, int num_actions, const LearnerParams& params,
+                   std::int64_t phase_episodes)
+    : num_states_(num_states),
+      num_actions_(num_actions),
+      params_(params),
+      phase_episodes_(phase_episodes) {
+  Validate(params_);
+  SAIC_CHECK_GT(num_states, 0);
+  SAIC_CHECK_GT(num_actions, 0);
+  SAIC_CHECK_GE(phase_episodes, 1);
+  const auto tail = static_cast<std::int64_t>(
+      std::llround(params_.greedy_tail_fraction * static_cast<double>(phase_episodes_)));
+  greedy_from_ = params_.greedy_tail_fraction > 0.0 ? phase_episodes_ - tail
+                                                    : std::numeric_limits<std::int64_t>::max();
+  if (params_.exploration == Exploration::kGreedy) greedy_from_ = 0;
+  const std::size_t size = static_cast<std::size_t>(num_states) * num_actions;
+  q_.assign(size, params_.q_init);
+  n_.assign(size, params_.count_init);
+  inv_sqrt_n_.assign(size, params_.count_init > 0.0 ? 1.0 / std::sqrt(params_.count_init) : 0.0);
+  if (params_.update == UpdateRule::kLenient) temperature_.assign(size, params_.lenient_t_max);
+}
+
+double TabularQ::Epsilon(std::int64_t episode) const {
+  const double horizon = params_.epsilon_decay_fraction * static_cast<double>(phase_episodes_);
+  if (horizon <= 0.0) return params_.epsilon_end;
+  const double f = std::min(1.0, static_cast<double>(episode) / horizon);
+  return params_.epsilon_start + (params_.epsilon_end - params_.epsilon_start) * f;
+}
+
+void TabularQ::SetToRowMedian(int x, int a) {
+  std::vector<double> row(q_.begin() + static_cast<std::ptrdiff_t>(Index(x, 0)),
+                          q_.begin() + static_cast<std::ptrdiff_t>(Index(x, 0) + num_actions_));
+  std::sort(row.begin(), row.end());
+  const std::size_t n = row.size();
+  q_[Index(x, a)] = n % 2 ? row[n / 2] : 0.5 * (row[n / 2 - 1] + row[n / 2]);
+}
+
+void TabularQ::set_q_values(const std::vector<double>& q) {
+  SAIC_CHECK_EQ(q.size(), q_.size());
+  q_ = q;
+}
+
+std::vector<int> TabularQ::GreedyPolicy(Rng& rng) const {
+  std::vector<int> policy(static_cast<std::size_t>(num_states_));
+  for (int x = 0; x < num_states_; ++x) policy[x] = Greedy(x, rng);
+  return policy;
+}
+
+}  // namespace saic
