@@ -1,0 +1,321 @@
+#include "saic/files.h"
+
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "saic/check.h"
+
+namespace saic {
+namespace {
+
+namespace gp = google::protobuf;
+
+class Collector : public gp::io::ErrorCollector {
+ public:
+  void AddError(int line, gp::io::ColumnNumber column, const std::string& message) override {
+    if (first.empty()) first = Where(line, column) + message;
+  }
+  void AddWarning(int, gp::io::ColumnNumber, const std::string&) override {}
+  static std::string Where(int line, gp::io::ColumnNumber column) {
+    return std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": ";
+  }
+  std::string first;
+};
+
+// Finds where a field was written, for error messages: "file:line:col: field.path: ".
+class Locator {
+ public:
+  Locator(std::string file, const gp::TextFormat::ParseInfoTree* tree)
+      : file_(std::move(file)), tree_(tree) {}
+
+  [[noreturn]] void Fail(const std::vector<std::string>& path, const std::string& what) const {
+    std::ostringstream os;
+    os << file_ << ":";
+    const auto loc = Find(path);
+    if (loc.line >= 0) os << loc.line + 1 << ":" << loc.column + 1 << ":";
+    else os << " (default value)";
+    os << " ";
+    for (std::size_t i = 0; i < path.size(); ++i) os << (i ? "." : "") << path[i];
+    os << ": " << what;
+    throw InputError(os.str());
+  }
+
+ private:
+  gp::TextFormat::ParseLocation Find(const std::vector<std::string>& path) const {
+    gp::TextFormat::ParseLocation none;
+    if (!tree_) return none;
+    const gp::Descriptor* d = pb::ExperimentConfig::descriptor();
+    const gp::TextFormat::ParseInfoTree* t = tree_;
+    gp::TextFormat::ParseLocation last;
+    for (std::size_t i = 0; i < path.size(); ++i) {
+      const gp::FieldDescriptor* f = d->FindFieldByName(path[i]);
+      if (!f) return last;
+      const int index = f->is_repeated() ? 0 : -1;
+      const auto here = t->GetLocation(f, index);
+      if (here.line < 0) return last;  // not written: report the enclosing message, if any
+      last = here;
+      if (i + 1 < path.size()) {
+        if (f->type() != gp::FieldDescriptor::TYPE_MESSAGE) return last;
+        t = t->GetTreeForNested(f, index);
+        d = f->message_type();
+        if (!t) return last;
+      }
+    }
+    return last;
+  }
+
+  std::string file_;
+  const gp::TextFormat::ParseInfoTree* tree_;
+};
+
+std::string Num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void CheckLearner(const Locator& at, const std::string& phase, const pb::LearnerConfig& c) {
+  auto fail = [&](const char* field, const std::string& what) { at.Fail({phase, field}, what); };
+  auto in01 = [](double v) { return v >= 0.0 && v <= 1.0; };
+  if (!(c.alpha() > 0.0 && c.alpha() <= 1.0)) fail("alpha", Num(c.alpha()) + " is outside (0,1]");
+  if (!std::isfinite(c.q_init())) fail("q_init", "must be finite");
+  if (!(c.ucb_c() >= 0.0 && std::isfinite(c.ucb_c()))) fail("ucb_c", Num(c.ucb_c()) + " must be >= 0");
+  if (!(c.count_init() >= 0.0)) fail("count_init", Num(c.count_init()) + " must be >= 0");
+  if (!in01(c.epsilon_start())) fail("epsilon_start", Num(c.epsilon_start()) + " is outside [0,1]");
+  if (!in01(c.epsilon_end())) fail("epsilon_end", Num(c.epsilon_end()) + " is outside [0,1]");
+  if (!in01(c.epsilon_decay_fraction()))
+    fail("epsilon_decay_fraction", Num(c.epsilon_decay_fraction()) + " is outside [0,1]");
+  if (!in01(c.greedy_tail_fraction()))
+    fail("greedy_tail_fraction", Num(c.greedy_tail_fraction()) + " is outside [0,1]");
+  if (!in01(c.hysteretic_beta())) fail("hysteretic_beta", Num(c.hysteretic_beta()) + " is outside [0,1]");
+  if (!(c.lenient_k() >= 0.0)) fail("lenient_k", Num(c.lenient_k()) + " must be >= 0");
+  if (!(c.lenient_t_max() >= 0.0)) fail("lenient_t_max", Num(c.lenient_t_max()) + " must be >= 0");
+  if (!in01(c.lenient_decay())) fail("lenient_decay", Num(c.lenient_decay()) + " is outside [0,1]");
+  if (c.stuck_steps() < 0) fail("stuck_steps", std::to_string(c.stuck_steps()) + " must be >= 0");
+}
+
+ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
+  if (c.format_version() != kFormatVersion)
+    at.Fail({"format_version"}, "version " + std::to_string(c.format_version()) +
+                                    " is not supported (this build reads version " +
+                                    std::to_string(kFormatVersion) + ")");
+  const auto& e = c.environment();
+  if (e.grid() < 2 || e.grid() > 64)
+    at.Fail({"environment", "grid"}, std::to_string(e.grid()) + " is outside 2..64");
+  if (e.goal() < 1 || e.goal() > e.grid() * e.grid())
+    at.Fail({"environment", "goal"}, std::to_string(e.goal()) + " is outside the " +
+                                         std::to_string(e.grid()) + "x" + std::to_string(e.grid()) +
+                                         " grid (cells 1.." + std::to_string(e.grid() * e.grid()) + ")");
+  if (!(e.gamma() >= 0.0 && e.gamma() < 1.0))
+    at.Fail({"environment", "gamma"}, Num(e.gamma()) + " is outside [0,1)");
+  if (!std::isfinite(e.reward_one())) at.Fail({"environment", "reward_one"}, "must be finite");
+  if (!std::isfinite(e.reward_both())) at.Fail({"environment", "reward_both"}, "must be finite");
+  if (e.step_cap() < 0) at.Fail({"environment", "step_cap"}, std::to_string(e.step_cap()) + " must be >= 0");
+  const auto& t = c.training();
+  if (t.episodes() < 1)
+    at.Fail({"training", "episodes"}, "K = " + std::to_string(t.episodes()) + " must be >= 1");
+  if (t.lanes() < 1 || t.lanes() > 4096)
+    at.Fail({"training", "lanes"}, std::to_string(t.lanes()) + " is outside 1..4096");
+  CheckLearner(at, "centralized", c.centralized());
+  CheckLearner(at, "full_information", c.full_information());
+  CheckLearner(at, "decentralized", c.decentralized());
+  const auto& m = c.communication();
+  if (m.bits() < 1) at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be >= 1");
+  if (m.bits() > 16) at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be <= 16");
+  if (m.budget() > 30) at.Fail({"communication", "budget"}, "C = " + std::to_string(m.budget()) + " must be <= 30");
+  if (m.bits() > m.budget())
+    at.Fail({"communication", m.has_bits() || !m.has_budget() ? "bits" : "budget"},
+            "B = " + std::to_string(m.bits()) + " exceeds the channel budget C = " +
+                std::to_string(m.budget()));
+  for (int r : m.rates())
+    if (r < 1 || r > 16) at.Fail({"communication", "rates"}, "rate " + std::to_string(r) + " is outside 1..16");
+  const auto& b = c.codebook();
+  if (!(b.empirical_tail_fraction() > 0.0 && b.empirical_tail_fraction() <= 1.0))
+    at.Fail({"codebook", "empirical_tail_fraction"}, Num(b.empirical_tail_fraction()) + " is outside (0,1]");
+  if (!(b.cic_tail_fraction() > 0.0 && b.cic_tail_fraction() <= 1.0))
+    at.Fail({"codebook", "cic_tail_fraction"}, Num(b.cic_tail_fraction()) + " is outside (0,1]");
+  if (!(b.pac_tolerance() >= 0.0 && b.pac_tolerance() < 1.0))
+    at.Fail({"codebook", "pac_tolerance"}, Num(b.pac_tolerance()) + " is outside [0,1)");
+  if (!(b.pac_gap_fraction() >= 0.0 && b.pac_gap_fraction() <= 1.0))
+    at.Fail({"codebook", "pac_gap_fraction"}, Num(b.pac_gap_fraction()) + " is outside [0,1]");
+
+  ExperimentParams p;
+  p.environment = {e.grid(), e.goal(), e.reward_one(), e.reward_both(), e.gamma(), e.step_cap()};
+  p.episodes = t.episodes();
+  p.lanes = t.lanes();
+  p.centralized = ToLearnerParams(c.centralized());
+  p.full_information = ToLearnerParams(c.full_information());
+  p.decentralized = ToLearnerParams(c.decentralized());
+  p.value_distribution = b.value_distribution() == pb::EMPIRICAL ? ValueDistribution::kEmpirical
+                                                                 : ValueDistribution::kUniform;
+  p.empirical_tail_fraction = b.empirical_tail_fraction();
+  p.cic_tail_fraction = b.cic_tail_fraction();
+  p.q_source = b.q_source() == pb::EXACT ? QSource::kExact : QSource::kLearned;
+  p.pac_tolerance = b.pac_tolerance();
+  p.pac_gap_fraction = b.pac_gap_fraction();
+  p.bits = m.bits();
+  p.budget = m.budget();
+  if (m.rates_size() > 0) p.rates.assign(m.rates().begin(), m.rates().end());
+  Validate(p);  // the core's own checks, as a backstop
+  return p;
+}
+
+}  // namespace
+
+LearnerParams ToLearnerParams(const pb::LearnerConfig& c) {
+  LearnerParams p;
+  p.alpha = c.alpha();
+  p.q_init = c.q_init();
+  p.exploration = c.exploration() == pb::EPSILON_GREEDY ? Exploration::kEpsilonGreedy
+                  : c.exploration() == pb::GREEDY       ? Exploration::kGreedy
+                                                        : Exploration::kUcb;
+  p.ucb_c = c.ucb_c();
+  p.count_init = c.count_init();
+  p.ucb_log_t_plus_one = c.ucb_log_t_plus_one();
+  p.epsilon_start = c.epsilon_start();
+  p.epsilon_end = c.epsilon_end();
+  p.epsilon_decay_fraction = c.epsilon_decay_fraction();
+  p.greedy_tail_fraction = c.greedy_tail_fraction();
+  p.update = c.update() == pb::HYSTERETIC ? UpdateRule::kHysteretic
+             : c.update() == pb::LENIENT  ? UpdateRule::kLenient
+                                          : UpdateRule::kQLearning;
+  p.hysteretic_beta = c.hysteretic_beta();
+  p.lenient_k = c.lenient_k();
+  p.lenient_t_max = c.lenient_t_max();
+  p.lenient_decay = c.lenient_decay();
+  p.ties = c.ties() == pb::LOWEST_INDEX ? TieBreak::kLowestIndex : TieBreak::kRandom;
+  p.stuck_steps = c.stuck_steps();
+  return p;
+}
+
+pb::ExperimentConfig DefaultConfig() { return pb::ExperimentConfig(); }
+
+ExperimentParams ParseConfig(const std::string& text, const std::string& name,
+                             pb::ExperimentConfig* raw) {
+  pb::ExperimentConfig cfg;
+  gp::TextFormat::Parser parser;
+  Collector collector;
+  gp::TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&collector);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &cfg))
+    throw InputError(name + ":" + (collector.first.empty() ? " cannot parse" : collector.first));
+  const Locator at(name, &tree);
+  ExperimentParams p;
+  try {
+    p = Convert(cfg, at);
+  } catch (const InputError&) {
+    throw;
+  }
+  if (raw) *raw = cfg;
+  return p;
+}
+
+ExperimentParams LoadConfig(const std::string& path, pb::ExperimentConfig* raw) {
+  return ParseConfig(ReadFile(path), path, raw);
+}
+
+pb::Codebook CodebookToProto(const Codebook& cb, const Rendezvous& env, const std::string& scheme,
+                             int agent_id, const std::vector<double>& values) {
+  pb::Codebook m;
+  m.set_format_version(kFormatVersion);
+  m.set_scheme(scheme);
+  m.set_agent(static_cast<unsigned>(agent_id));
+  m.set_bits(static_cast<unsigned>(cb.bits));
+  m.set_grid(static_cast<unsigned>(env.grid()));
+  m.set_goal(static_cast<unsigned>(env.goal() + 1));
+  for (int c : cb.code) m.add_code(static_cast<unsigned>(c));
+  for (double v : values) m.add_value(v);
+  return m;
+}
+
+Codebook CodebookFromProto(const pb::Codebook& m, const Rendezvous& env, const std::string& path) {
+  auto fail = [&](const std::string& what) { throw InputError(path + ": " + what); };
+  if (m.format_version() != kFormatVersion)
+    fail("codebook format version " + std::to_string(m.format_version()) + " is not supported");
+  if (static_cast<int>(m.grid()) != env.grid() || static_cast<int>(m.goal()) != env.goal() + 1)
+    fail("the codebook is for a " + std::to_string(m.grid()) + "x" + std::to_string(m.grid()) +
+         " grid with goal " + std::to_string(m.goal()) + ", the run has " +
+         std::to_string(env.grid()) + "x" + std::to_string(env.grid()) + " with goal " +
+         std::to_string(env.goal() + 1));
+  Codebook cb;
+  cb.bits = static_cast<int>(m.bits());
+  for (unsigned c : m.code()) cb.code.push_back(static_cast<int>(std::min(c, 1u << 20)));
+  try {
+    Validate(cb, env);
+  } catch (const InputError& e) {
+    fail(e.what());
+  }
+  return cb;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(path + ": read error");
+  return ss.str();
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  std::string name(".");  // built up in place: GCC 12 warns (-Wrestrict) on "." + string
+  name.append(target.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
+  const fs::path tmp = target.parent_path() / name;
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(tmp.string() + ": cannot create: " + std::strerror(errno));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError(tmp.string() + ": write failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(path + ": cannot rename into place: " + ec.message());
+  }
+}
+
+void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
+  std::string json;
+  gp::util::JsonPrintOptions opt;
+  opt.add_whitespace = true;
+  opt.always_print_primitive_fields = true;
+  opt.preserve_proto_field_names = true;
+  const auto status = gp::util::MessageToJsonString(msg, &json, opt);
+  SAIC_CHECK(status.ok());
+  WriteFileAtomically(path, json);
+}
+
+void WriteMessage(const std::string& base, const google::protobuf::Message& msg) {
+  std::string bytes;
+  SAIC_CHECK(msg.SerializeToString(&bytes));
+  WriteFileAtomically(base + ".pb", bytes);
+  WriteJson(base + ".json", msg);
+}
+
+void ReadMessage(const std::string& path, google::protobuf::Message* msg) {
+  const std::string bytes = ReadFile(path);
+  if (!msg->ParseFromString(bytes))
+    throw InputError(path + ": not a valid " + msg->GetDescriptor()->full_name() +
+                     " (truncated or of another type)");
+}
+
+}  // namespace saic

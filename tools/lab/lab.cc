@@ -1,0 +1,575 @@
+#include "lab.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "plot.h"
+#include "saic/check.h"
+#include "saic/files.h"
+
+namespace saic::lab {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string Fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+void MakeDir(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create the output folder: " + ec.message());
+}
+
+// Runs tasks on `threads` threads; each task writes only its own result slot, so the outcome
+// does not depend on the thread count. Shows progress on stderr.
+void ParallelFor(std::size_t n, int threads, const std::string& what, bool quiet,
+                 const std::function<void(std::size_t)>& task) {
+  std::atomic<std::size_t> next{0}, done{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    while (true) {
+      const std::size_t i = next++;
+      if (i >= n) return;
+      try {
+        task(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+      ++done;
+    }
+  };
+  const auto start = Clock::now();
+  std::vector<std::thread> pool;
+  const int t = std::max(1, std::min<int>(threads, static_cast<int>(n)));
+  for (int k = 0; k < t; ++k) pool.emplace_back(worker);
+  const bool tty = ::isatty(2);
+  auto last_log = start;
+  while (done < n && !error) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    if (quiet) continue;
+    const double s = std::chrono::duration<double>(Clock::now() - start).count();
+    const std::size_t d = done;
+    const double eta = d > 0 ? s * static_cast<double>(n - d) / static_cast<double>(d) : 0.0;
+    if (tty) {
+      std::fprintf(stderr, "\r%s: %zu/%zu done, %.1f s elapsed, ~%.0f s left   ", what.c_str(), d,
+                   n, s, eta);
+      std::fflush(stderr);
+    } else if (Clock::now() - last_log > std::chrono::seconds(10)) {
+      last_log = Clock::now();
+      spdlog::info("{}: {}/{} done, {:.1f} s elapsed", what, d, n, s);
+    }
+  }
+  for (auto& th : pool) th.join();
+  if (tty && !quiet) std::fprintf(stderr, "\r%s: %zu/%zu done%30s\n", what.c_str(), n, n, "");
+  if (error) std::rethrow_exception(error);
+}
+
+Progress EpisodeProgress(const std::string& what, std::int64_t total) {
+  auto start = std::make_shared<Clock::time_point>(Clock::now());
+  const bool tty = ::isatty(2);
+  return [what, total, start, tty](std::int64_t finished) {
+    if (finished % 20000 != 0 && finished != total) return;
+    const double s = std::chrono::duration<double>(Clock::now() - *start).count();
+    if (tty)
+      std::fprintf(stderr, "\r%s: episode %lld/%lld (%.1f s)%s", what.c_str(),
+                   static_cast<long long>(finished), static_cast<long long>(total), s,
+                   finished == total ? "\n" : "   ");
+    else if (finished % 100000 == 0 || finished == total)
+      spdlog::info("{}: episode {}/{} ({:.1f} s)", what, finished, total, s);
+  };
+}
+
+double TrainingMean(const PhaseRecord& rec) {
+  const auto k = static_cast<std::int64_t>(rec.returns.size());
+  const auto from = std::min<std::int64_t>(k - 1, static_cast<std::int64_t>(std::floor(0.85 * static_cast<double>(k))));
+  return MeanReturn(rec.returns, from, k);
+}
+
+std::string Name(Scheme s, int bits) {
+  return UsesBits(s) ? SchemeName(s) + "/b" + std::to_string(bits) : SchemeName(s);
+}
+
+pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, int states,
+                       int actions, const std::string& layout, int received,
+                       const std::vector<double>& q, const std::vector<double>& visits,
+                       const Rendezvous& env) {
+  pb::QTable t;
+  t.set_format_version(kFormatVersion);
+  t.set_scheme(scheme);
+  for (unsigned a : agents) t.add_agents(a);
+  t.set_num_states(static_cast<unsigned>(states));
+  t.set_num_actions(static_cast<unsigned>(actions));
+  t.set_state_layout(layout);
+  t.set_received_codes(static_cast<unsigned>(received));
+  for (double v : q) t.add_q(v);
+  for (double v : visits) t.add_visits(v);
+  t.set_grid(static_cast<unsigned>(env.grid()));
+  t.set_goal(static_cast<unsigned>(env.goal() + 1));
+  return t;
+}
+
+struct Row {
+  Scheme scheme = Scheme::kCentralized;
+  int bits = 0;
+  std::uint64_t seed = 0;
+  double objective = 0.0;
+  double training = 0.0;
+};
+
+struct Stats {
+  double mean = 0, sd = 0, min = 0, max = 0;
+  int n = 0;
+};
+Stats StatsOf(const std::vector<double>& v) {
+  Stats s;
+  s.n = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  s.min = *std::min_element(v.begin(), v.end());
+  s.max = *std::max_element(v.begin(), v.end());
+  for (double x : v) s.mean += x;
+  s.mean /= s.n;
+  for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
+  s.sd = s.n > 1 ? std::sqrt(s.sd / (s.n - 1)) : 0.0;
+  return s;
+}
+
+}  // namespace
+
+std::vector<int> ParseBits(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  std::string part;
+  auto number = [&](const std::string& s) {
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(s, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used != s.size() || s.empty())
+      throw InputError("--bits: '" + text + "' is not a bit width, a range like 1-6 or a list");
+    if (v < 1 || v > 16) throw InputError("--bits: " + std::to_string(v) + " is outside 1..16");
+    return v;
+  };
+  while (std::getline(ss, part, ',')) {
+    const auto dash = part.find('-');
+    if (dash == std::string::npos) {
+      out.push_back(number(part));
+    } else {
+      const int a = number(part.substr(0, dash)), b = number(part.substr(dash + 1));
+      if (a > b) throw InputError("--bits: range " + part + " is empty");
+      for (int v = a; v <= b; ++v) out.push_back(v);
+    }
+  }
+  if (out.empty()) throw InputError("--bits: no bit width given");
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::vector<Scheme> ParseSchemes(const std::string& text) {
+  std::vector<Scheme> out;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    const auto s = ParseScheme(part);
+    if (!s) {
+      std::string names;
+      for (Scheme k : kAllSchemes) names += (names.empty() ? "" : ", ") + SchemeName(k);
+      throw InputError("--schemes: unknown scheme '" + part + "' (known: " + names + ")");
+    }
+    if (std::find(out.begin(), out.end(), *s) == out.end()) out.push_back(*s);
+  }
+  if (out.empty()) throw InputError("--schemes: no scheme given");
+  // Fixed order, whatever the command line's order.
+  std::vector<Scheme> ordered;
+  for (Scheme k : kAllSchemes)
+    if (std::find(out.begin(), out.end(), k) != out.end()) ordered.push_back(k);
+  return ordered;
+}
+
+int Optimum(const ExperimentParams& params) {
+  const Rendezvous env(params.environment);
+  const auto start = Clock::now();
+  const ValueIterationResult vi = ValueIteration(env);
+  const double closed = env.ClosedFormOptimum();
+  spdlog::info("value iteration: {} sweeps in {:.3f} s", vi.iterations,
+               std::chrono::duration<double>(Clock::now() - start).count());
+  std::printf("value_iteration %.9f\n", vi.optimum);
+  std::printf("closed_form %.9f\n", closed);
+  std::printf("grid %d goal %d gamma %g R1 %g R2 %g\n", env.grid(), env.goal() + 1, env.gamma(),
+              params.environment.reward_one, params.environment.reward_both);
+  return std::abs(vi.optimum - closed) < 1e-9 ? 0 : 1;
+}
+
+int Train(const Common& common, const TrainOptions& opt) {
+  ExperimentParams params = common.params;
+  params.bits = opt.bits;
+  params.budget = opt.bits;  // in the lab B = C
+  const Experiment ex(params);
+  const Rendezvous& env = ex.env();
+  MakeDir(opt.out);
+  const auto start = Clock::now();
+  const std::string scheme = SchemeName(opt.scheme);
+  spdlog::info("train {} B={} seed {} K={} lanes {} on {}x{} goal {} ({})", scheme, opt.bits,
+               opt.seed, params.episodes, params.lanes, env.grid(), env.grid(), env.goal() + 1,
+               common.config_name);
+  pb::Result result;
+  result.set_format_version(kFormatVersion);
+  result.set_scheme(scheme);
+  result.set_bits(UsesBits(opt.scheme) ? static_cast<unsigned>(opt.bits) : 0u);
+  result.set_seed(opt.seed);
+  result.set_episodes(params.episodes);
+  result.set_lanes(params.lanes);
+  result.set_optimum(ex.optimum());
+  result.set_closed_form_optimum(env.ClosedFormOptimum());
+  result.set_config_name(common.config_name);
+  auto write = [&](const std::string& base, const google::protobuf::Message& m) {
+    WriteMessage((fs::path(opt.out) / base).string(), m);
+    result.add_files(base + ".pb");
+    result.add_files(base + ".json");
+  };
+  const int n = env.num_cells();
+  std::unique_ptr<CentralizedRun> central;
+  std::unique_ptr<DecentralizedRun> full, run;
+  const bool needs_central = opt.scheme == Scheme::kCentralized ||
+                             ((opt.scheme == Scheme::kSaic || opt.scheme == Scheme::kPac) &&
+                              params.q_source == QSource::kLearned);
+  if (needs_central) {
+    central = std::make_unique<CentralizedRun>(
+        ex.RunCentralized(opt.seed, EpisodeProgress("centralized", params.episodes)));
+    spdlog::info("centralized: J = {:.6f} ({:.4f} of J*)", central->objective,
+                 central->objective / ex.optimum());
+    write("qtable_centralized", QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint",
+                                            0, central->q, central->visits, env));
+  }
+  if (opt.scheme == Scheme::kCentralized) {
+    result.set_objective(central->objective);
+    result.set_training_return(TrainingMean(central->record));
+    result.set_steps(central->record.steps);
+  } else {
+    if (opt.scheme == Scheme::kCic) {
+      full = std::make_unique<DecentralizedRun>(
+          ex.RunFullInformation(opt.seed, EpisodeProgress("full information", params.episodes)));
+      spdlog::info("full information: J = {:.6f} ({:.4f} of J*)", full->objective,
+                   full->objective / ex.optimum());
+    }
+    const auto codebooks = ex.Codebooks(opt.scheme, opt.bits, central.get(), full.get());
+    for (int i = 0; i < kNumAgents; ++i) {
+      std::vector<double> values;
+      if (opt.scheme == Scheme::kSaic || opt.scheme == Scheme::kPac)
+        values = ex.CellValues(params.q_source == QSource::kExact ? ex.exact().q : central->q, i,
+                               ex.PartnerDistribution(central.get(), i));
+      write("codebook_agent" + std::to_string(i + 1),
+            CodebookToProto(codebooks[i], env, scheme, i + 1, values));
+      std::printf("agent %d codebook (%s, B=%d, %d codes used):\n%s", i + 1, scheme.c_str(),
+                  codebooks[i].bits, codebooks[i].NumUsed(), CodebookMap(env, codebooks[i]).c_str());
+    }
+    run = std::make_unique<DecentralizedRun>(ex.RunDecentralized(
+        Name(opt.scheme, opt.bits), codebooks, opt.seed, EpisodeProgress(scheme, params.episodes)));
+    for (int i = 0; i < kNumAgents; ++i)
+      write("qtable_agent" + std::to_string(i + 1),
+            QTableProto(scheme, {static_cast<unsigned>(i + 1)}, n * run->received_codes[i],
+                        kNumActions, "own_code", run->received_codes[i], run->q[i], run->visits[i],
+                        env));
+    result.set_objective(run->objective);
+    result.set_training_return(TrainingMean(run->record));
+    result.set_steps(run->record.steps + (central ? central->record.steps : 0) +
+                     (full ? full->record.steps : 0));
+  }
+  result.set_normalized(result.objective() / ex.optimum());
+  result.set_training_normalized(result.training_return() / ex.optimum());
+  result.set_seconds(std::chrono::duration<double>(Clock::now() - start).count());
+  WriteMessage((fs::path(opt.out) / "result").string(), result);
+  std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
+              scheme.c_str(), result.bits(), static_cast<unsigned long long>(opt.seed),
+              result.objective(), result.normalized(), ex.optimum());
+  spdlog::info("wrote {}/result.json in {:.1f} s", opt.out, result.seconds());
+  return 0;
+}
+
+int Sweep(const Common& common, const SweepOptions& opt) {
+  MakeDir(opt.out);
+  const auto start = Clock::now();
+  ExperimentParams base = common.params;
+  // B = C in the lab; the experiment needs a valid pair before any bit width is chosen.
+  base.bits = opt.bits.front();
+  base.budget = opt.bits.front();
+  const Experiment probe(base);
+  const double optimum = probe.optimum();
+  auto has = [&](Scheme s) {
+    return std::find(opt.schemes.begin(), opt.schemes.end(), s) != opt.schemes.end();
+  };
+  const int seeds = opt.seeds;
+  spdlog::info("sweep: schemes {}, bits {}..{}, {} seeds, K = {}, lanes {}, {} threads ({})",
+               opt.schemes.size(), opt.bits.front(), opt.bits.back(), seeds, base.episodes,
+               base.lanes, opt.threads, common.config_name);
+  // Phase 1, once per seed, shared by every bit width: centralized (also the normalizer of the
+  // training measure) and, for CIC, the full-information phase.
+  std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
+  std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
+  std::vector<std::pair<int, int>> phase1;  // (seed index, 0 centralized / 1 full information)
+  for (int s = 0; s < seeds; ++s) {
+    phase1.push_back({s, 0});
+    if (has(Scheme::kCic)) phase1.push_back({s, 1});
+  }
+  ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
+    const auto [s, kind] = phase1[i];
+    const auto seed = static_cast<std::uint64_t>(s + 1);
+    if (kind == 0) central[s] = std::make_unique<CentralizedRun>(probe.RunCentralized(seed));
+    else full[s] = std::make_unique<DecentralizedRun>(probe.RunFullInformation(seed));
+  });
+  // Phase 2: one task per learned policy.
+  std::vector<Row> rows;
+  for (int s = 0; s < seeds; ++s)
+    for (Scheme k : opt.schemes) {
+      if (UsesBits(k))
+        for (int b : opt.bits) rows.push_back({k, b, static_cast<std::uint64_t>(s + 1), 0, 0});
+      else
+        rows.push_back({k, 0, static_cast<std::uint64_t>(s + 1), 0, 0});
+    }
+  ParallelFor(rows.size(), opt.threads, "phase 2", opt.quiet, [&](std::size_t i) {
+    Row& r = rows[i];
+    const int s = static_cast<int>(r.seed) - 1;
+    if (r.scheme == Scheme::kCentralized) {
+      r.objective = central[s]->objective;
+      r.training = TrainingMean(central[s]->record);
+      return;
+    }
+    ExperimentParams p = base;
+    if (UsesBits(r.scheme)) p.bits = p.budget = r.bits;
+    const Experiment ex(p);
+    const auto codebooks = ex.Codebooks(r.scheme, std::max(r.bits, 1), central[s].get(),
+                                        full[s].get());
+    const DecentralizedRun run = ex.RunDecentralized(Name(r.scheme, r.bits), codebooks, r.seed);
+    r.objective = run.objective;
+    r.training = TrainingMean(run.record);
+  });
+  // Files, in a fixed order with fixed formats.
+  std::ostringstream sweep, training;
+  sweep << "scheme,bits,seed,episodes,objective,normalized\n";
+  training << "scheme,bits,seed,episodes,training_return,by_optimum,by_centralized\n";
+  for (const Row& r : rows) {
+    const int s = static_cast<int>(r.seed) - 1;
+    const double central_training = TrainingMean(central[s]->record);
+    sweep << SchemeName(r.scheme) << "," << r.bits << "," << r.seed << "," << base.episodes << ","
+          << Fmt("%.9f", r.objective) << "," << Fmt("%.6f", r.objective / optimum) << "\n";
+    training << SchemeName(r.scheme) << "," << r.bits << "," << r.seed << "," << base.episodes
+             << "," << Fmt("%.9f", r.training) << "," << Fmt("%.6f", r.training / optimum) << ","
+             << Fmt("%.6f", r.training / central_training) << "\n";
+  }
+  WriteFileAtomically((fs::path(opt.out) / "sweep.csv").string(), sweep.str());
+  WriteFileAtomically((fs::path(opt.out) / "training.csv").string(), training.str());
+
+  // Summary table and the figure's data.
+  std::map<std::pair<int, int>, std::vector<double>> by;  // (scheme, bits) -> normalized
+  std::map<std::pair<int, int>, std::vector<double>> by_training;
+  for (const Row& r : rows) {
+    by[{static_cast<int>(r.scheme), r.bits}].push_back(r.objective / optimum);
+    by_training[{static_cast<int>(r.scheme), r.bits}].push_back(
+        r.training / TrainingMean(central[static_cast<int>(r.seed) - 1]->record));
+  }
+  std::ostringstream table;
+  table << "J* = " << Fmt("%.9f", optimum) << " (" << probe.env().grid() << "x"
+        << probe.env().grid() << ", goal " << probe.env().goal() + 1 << "), K = " << base.episodes
+        << ", " << seeds << " seeds, config " << common.config_name << "\n";
+  table << "exact J / J* of the greedy policies       | paper's measure (training, by centralized)\n";
+  table << "scheme       bits  mean      sd        min       max      | mean      sd\n";
+  for (const auto& [key, v] : by) {
+    const Stats st = StatsOf(v), tr = StatsOf(by_training[key]);
+    char line[200];
+    std::snprintf(line, sizeof line, "%-12s %4s  %.6f  %.6f  %.6f  %.6f | %.6f  %.6f\n",
+                  SchemeName(static_cast<Scheme>(key.first)).c_str(),
+                  key.second ? std::to_string(key.second).c_str() : "-", st.mean, st.sd, st.min,
+                  st.max, tr.mean, tr.sd);
+    table << line;
+  }
+  WriteFileAtomically((fs::path(opt.out) / "summary.txt").string(), table.str());
+  std::fputs(table.str().c_str(), stdout);
+
+  std::ostringstream dat;
+  std::string plots;
+  int index = 0;
+  const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b"};
+  for (Scheme k : opt.schemes) {
+    if (!UsesBits(k)) continue;
+    dat << "# " << SchemeName(k) << "\n";
+    for (int b : opt.bits) {
+      const Stats st = StatsOf(by[{static_cast<int>(k), b}]);
+      dat << b << " " << Fmt("%.6f", st.mean) << " " << Fmt("%.6f", st.min) << " "
+          << Fmt("%.6f", st.max) << " " << Fmt("%.6f", st.sd) << "\n";
+    }
+    dat << "\n\n";
+    const std::string c = colors[index % 5];
+    plots += (plots.empty() ? "" : ", ") + std::string("dat index ") + std::to_string(index) +
+             " using 1:2:3:4 with yerrorlines lw 2 pt 7 lc rgb '" + c + "' title '" +
+             SchemeName(k) + " (mean, min-max)'";
+    ++index;
+  }
+  std::string hlines;
+  for (Scheme k : {Scheme::kCentralized, Scheme::kNoComm})
+    if (has(k)) {
+      const Stats st = StatsOf(by[{static_cast<int>(k), 0}]);
+      hlines += ", " + Fmt("%.6f", st.mean) + " with lines dt 2 lw 2 lc rgb '" +
+                (k == Scheme::kCentralized ? "#ff7f0e" : "#e6b800") + "' title '" +
+                SchemeName(k) + " (mean)'";
+    }
+  const std::string dat_path = (fs::path(opt.out) / "fig5.dat").string();
+  WriteFileAtomically(dat_path, dat.str());
+  std::ostringstream gp;
+  gp << "dat = " << GpQuote(dat_path) << "\n"
+     << "set title 'Normalized objective J/J* vs rate (" << probe.env().grid() << "x"
+     << probe.env().grid() << ", goal " << probe.env().goal() + 1 << ", K = " << base.episodes
+     << ", " << seeds << " seeds, exact evaluation)'\n"
+     << "set xlabel 'C = B (bits per step)'\nset ylabel 'J / J*'\n"
+     << "set xrange [" << opt.bits.front() - 0.3 << ":" << opt.bits.back() + 0.3 << "]\n"
+     << "set yrange [0:1.08]\nset xtics 1\nset grid\nset key bottom right\n"
+     << "plot 1 with lines lw 2 lc rgb 'black' title 'optimum J*'" << hlines
+     << (plots.empty() ? "" : ", " + plots) << "\n";
+  RunGnuplot((fs::path(opt.out) / "fig5.png").string(), gp.str());
+  spdlog::info("wrote {}/sweep.csv, training.csv, summary.txt, fig5.png in {:.1f} s", opt.out,
+               std::chrono::duration<double>(Clock::now() - start).count());
+  return 0;
+}
+
+int Curves(const Common& common, const CurvesOptions& opt) {
+  MakeDir(opt.out);
+  ExperimentParams p = common.params;
+  p.bits = p.budget = opt.bits;
+  const Experiment ex(p);
+  const std::int64_t k = p.episodes;
+  const std::int64_t window = std::min<std::int64_t>(opt.window, k);
+  // All schemes at C = bits, one seed.
+  std::unique_ptr<CentralizedRun> central;
+  std::unique_ptr<DecentralizedRun> full;
+  ParallelFor(2, opt.threads, "phase 1", false, [&](std::size_t i) {
+    if (i == 0) central = std::make_unique<CentralizedRun>(ex.RunCentralized(opt.seed));
+    else full = std::make_unique<DecentralizedRun>(ex.RunFullInformation(opt.seed));
+  });
+  const std::vector<Scheme> phase2 = {Scheme::kSaic, Scheme::kCic, Scheme::kPac, Scheme::kNoComm};
+  std::vector<std::unique_ptr<DecentralizedRun>> runs(phase2.size());
+  ParallelFor(phase2.size(), opt.threads, "phase 2", false, [&](std::size_t i) {
+    const auto cb = ex.Codebooks(phase2[i], opt.bits, central.get(), full.get());
+    runs[i] = std::make_unique<DecentralizedRun>(
+        ex.RunDecentralized(Name(phase2[i], opt.bits), cb, opt.seed));
+  });
+  std::vector<std::pair<std::string, const std::vector<float>*>> series = {
+      {"centralized", &central->record.returns}};
+  for (std::size_t i = 0; i < phase2.size(); ++i)
+    series.push_back({SchemeName(phase2[i]), &runs[i]->record.returns});
+  // Moving averages over `window` episodes, sampled every window/20 episodes.
+  std::ostringstream csv;
+  csv << "episode";
+  for (auto& s : series) csv << "," << s.first;
+  csv << "\n";
+  const std::int64_t step = std::max<std::int64_t>(1, window / 20);
+  std::vector<double> acc(series.size(), 0.0);
+  for (std::int64_t e = 0; e < k; ++e) {
+    for (std::size_t i = 0; i < series.size(); ++i) {
+      acc[i] += (*series[i].second)[static_cast<std::size_t>(e)];
+      if (e >= window) acc[i] -= (*series[i].second)[static_cast<std::size_t>(e - window)];
+    }
+    if (e + 1 >= window && (e + 1) % step == 0) {
+      csv << e + 1;
+      for (std::size_t i = 0; i < series.size(); ++i)
+        csv << "," << Fmt("%.6f", acc[i] / static_cast<double>(window));
+      csv << "\n";
+    }
+  }
+  const std::string csv_path = (fs::path(opt.out) / "curves.csv").string();
+  WriteFileAtomically(csv_path, csv.str());
+  std::ostringstream gp;
+  gp << "set datafile separator ','\nset key autotitle columnhead bottom right\n"
+     << "set title 'Training return, moving average over " << window << " episodes (C = "
+     << opt.bits << " bits, seed " << opt.seed << ")'\n"
+     << "set xlabel 'episode'\nset ylabel 'discounted return'\nset grid\n"
+     << "plot " << Fmt("%.6f", ex.optimum()) << " with lines lw 2 lc rgb 'black' title 'J*'";
+  for (std::size_t i = 0; i < series.size(); ++i)
+    gp << ", " << GpQuote(csv_path) << " using 1:" << i + 2 << " with lines lw 2";
+  gp << "\n";
+  RunGnuplot((fs::path(opt.out) / "fig3.png").string(), gp.str());
+  std::printf("exact J / J* of the final greedy policies (C = %d, seed %llu):\n", opt.bits,
+              static_cast<unsigned long long>(opt.seed));
+  std::printf("  %-12s %.6f\n", "centralized", central->objective / ex.optimum());
+  for (std::size_t i = 0; i < phase2.size(); ++i)
+    std::printf("  %-12s %.6f\n", SchemeName(phase2[i]).c_str(), runs[i]->objective / ex.optimum());
+  spdlog::info("wrote {} and fig3.png", csv_path);
+  return 0;
+}
+
+int Map(const Common& common, const MapOptions& opt) {
+  MakeDir(opt.out);
+  ExperimentParams p = common.params;
+  p.bits = p.budget = opt.bits;
+  const Experiment ex(p);
+  const Rendezvous& env = ex.env();
+  std::unique_ptr<CentralizedRun> central;
+  std::unique_ptr<DecentralizedRun> full;
+  if (opt.scheme == Scheme::kCic)
+    full = std::make_unique<DecentralizedRun>(
+        ex.RunFullInformation(opt.seed, EpisodeProgress("full information", p.episodes)));
+  else if (p.q_source == QSource::kLearned)
+    central = std::make_unique<CentralizedRun>(
+        ex.RunCentralized(opt.seed, EpisodeProgress("centralized", p.episodes)));
+  const auto cb = ex.Codebooks(opt.scheme, opt.bits, central.get(), full.get());
+  std::ostringstream dat;
+  for (int i = 0; i < kNumAgents; ++i) {
+    std::printf("agent %d codebook (%s, B = %d, %d codes used, G = goal):\n%s", i + 1,
+                SchemeName(opt.scheme).c_str(), opt.bits, cb[i].NumUsed(),
+                CodebookMap(env, cb[i]).c_str());
+    for (int y = 0; y < env.grid(); ++y) {
+      for (int x = 0; x < env.grid(); ++x) {
+        const int c = x + env.grid() * y;
+        dat << x + 1 << " " << y + 1 << " " << (c == env.goal() ? -1 : cb[i].code[c]) << "\n";
+      }
+      dat << "\n";
+    }
+    dat << "\n";
+  }
+  const std::string dat_path = (fs::path(opt.out) / "fig4.dat").string();
+  WriteFileAtomically(dat_path, dat.str());
+  const int n = env.grid();
+  std::ostringstream gp;
+  gp << "set multiplot layout 1,2 title '" << SchemeName(opt.scheme) << " codebooks, B = "
+     << opt.bits << " (" << n << "x" << n << ", goal " << env.goal() + 1 << ", seed " << opt.seed
+     << "; black = goal)'\n"
+     << "set size ratio -1\nset xrange [0.5:" << n + 0.5 << "]\nset yrange [0.5:" << n + 0.5
+     << "]\nset xtics 1\nset ytics 1\nset cbrange [-1:" << (1 << opt.bits) - 1 << "]\n"
+     << "set palette defined (-1 'black', 0 '#440154', " << std::max(1, (1 << opt.bits) - 1)
+     << " '#fde725')\nset cbtics 1\n";
+  for (int i = 0; i < kNumAgents; ++i)
+    gp << "set title 'agent " << i + 1 << "'\nplot " << GpQuote(dat_path) << " index " << i
+       << " using 1:2:3 with image notitle, '' index " << i
+       << " using 1:2:($3 >= 0 ? sprintf('%d', $3) : 'G') with labels tc rgb 'white' notitle\n";
+  gp << "unset multiplot\n";
+  RunGnuplot((fs::path(opt.out) / "fig4.png").string(), gp.str());
+  for (int i = 0; i < kNumAgents; ++i)
+    WriteMessage((fs::path(opt.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
+                 CodebookToProto(cb[i], env, SchemeName(opt.scheme), i + 1));
+  spdlog::info("wrote {}/fig4.png", opt.out);
+  return 0;
+}
+
+}  // namespace saic::lab

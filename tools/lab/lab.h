@@ -1,0 +1,60 @@
+// saic-lab's commands, over the core: the paper's experiments in one process.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "saic/experiment.h"
+
+namespace saic::lab {
+
+struct Common {
+  std::string config_path;  // empty: the built-in defaults
+  std::string config_name = "defaults";
+  ExperimentParams params;
+};
+
+struct SweepOptions {
+  std::vector<Scheme> schemes;
+  std::vector<int> bits;
+  int seeds = 10;
+  int threads = 1;
+  std::string out;
+  bool quiet = false;
+};
+
+struct TrainOptions {
+  Scheme scheme = Scheme::kSaic;
+  int bits = 2;
+  std::uint64_t seed = 1;
+  std::string out;
+};
+
+struct CurvesOptions {
+  int bits = 2;
+  std::uint64_t seed = 1;
+  std::int64_t window = 20000;
+  int threads = 1;
+  std::string out;
+};
+
+struct MapOptions {
+  Scheme scheme = Scheme::kSaic;
+  int bits = 2;
+  std::uint64_t seed = 1;
+  std::string out;
+};
+
+// Each returns the process exit code.
+int Optimum(const ExperimentParams& params);
+int Train(const Common& common, const TrainOptions& opt);
+int Sweep(const Common& common, const SweepOptions& opt);
+int Curves(const Common& common, const CurvesOptions& opt);
+int Map(const Common& common, const MapOptions& opt);
+
+// "1-6" or "2" or "1,3,5" -> the list; throws InputError.
+std::vector<int> ParseBits(const std::string& text);
+std::vector<Scheme> ParseSchemes(const std::string& text);
+
+}  // namespace saic::lab

@@ -1,0 +1,171 @@
+// saic-lab: the paper's experiments in one process, exactly evaluated.
+//
+//   saic-lab optimum --grid N --goal G
+//   saic-lab train   --config F --scheme S --bits B --seed S [--episodes K] [--lanes L] --out DIR
+//   saic-lab sweep   --config F [--schemes a,b] --bits 1-6 --seeds 10 [--threads T] --out DIR
+//   saic-lab curves  --config F [--bits 2] [--seed 1] --out DIR        -> fig3.png
+//   saic-lab map     --config F --bits B [--scheme saic] --out DIR      -> fig4.png + ASCII maps
+// Results go to stdout; logs and progress to stderr.
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <thread>
+
+#include "lab.h"
+#include "saic/check.h"
+#include "saic/files.h"
+
+namespace {
+
+struct Overrides {
+  std::string config;
+  std::int64_t episodes = 0;
+  int lanes = 0;
+  int grid = 0;
+  int goal = 0;
+};
+
+void AddCommon(CLI::App* cmd, Overrides& o, bool with_lanes = true) {
+  cmd->add_option("--config", o.config, "experiment config (protobuf text format)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--episodes", o.episodes, "episodes per phase K (default: the config's)")
+      ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
+  if (with_lanes)
+    cmd->add_option("--lanes", o.lanes, "environments stepped in lockstep (default: the config's)")
+        ->check(CLI::Range(1, 4096));
+  cmd->add_option("--grid", o.grid, "override the grid size N")->check(CLI::Range(2, 64));
+  cmd->add_option("--goal", o.goal, "override the goal cell (1..N*N)")->check(CLI::PositiveNumber);
+}
+
+saic::lab::Common Resolve(const Overrides& o) {
+  saic::lab::Common c;
+  if (!o.config.empty()) {
+    c.config_path = o.config;
+    c.config_name = o.config;
+    c.params = saic::LoadConfig(o.config);
+  } else {
+    c.params = saic::ParseConfig("", "(built-in defaults)");
+  }
+  if (o.episodes > 0) c.params.episodes = o.episodes;
+  if (o.lanes > 0) c.params.lanes = o.lanes;
+  if (o.grid > 0) c.params.environment.grid = o.grid;
+  if (o.goal > 0) c.params.environment.goal = o.goal;
+  saic::Validate(c.params.environment);
+  return c;
+}
+
+saic::Scheme SchemeArg(const std::string& name) {
+  const auto s = saic::ParseScheme(name);
+  if (!s) throw saic::InputError("--scheme: unknown scheme '" + name + "'");
+  return *s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto logger = spdlog::stderr_color_mt("saic-lab");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+
+  CLI::App app{"saic-lab: task-based information compression (SAIC) experiments, in-process"};
+  app.require_subcommand(1);
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "debug logging");
+
+  // optimum
+  auto* optimum = app.add_subcommand("optimum", "print J* by value iteration and in closed form");
+  int grid = 8, goal = 22;
+  double gamma = 0.9;
+  optimum->add_option("--grid", grid, "grid size N")->check(CLI::Range(2, 64));
+  optimum->add_option("--goal", goal, "goal cell (1..N*N)")->check(CLI::PositiveNumber);
+  optimum->add_option("--gamma", gamma, "discount factor")->check(CLI::Range(0.0, 0.999999));
+
+  // train
+  auto* train = app.add_subcommand("train", "train one scheme at one bit width and seed");
+  Overrides train_o;
+  AddCommon(train, train_o);
+  std::string train_scheme = "saic";
+  saic::lab::TrainOptions train_opt;
+  train->add_option("--scheme", train_scheme, "centralized|saic|cic|nocomm|pac")->required();
+  train->add_option("--bits", train_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
+  train->add_option("--seed", train_opt.seed, "the run's seed");
+  train->add_option("--out", train_opt.out, "output folder")->required();
+
+  // sweep
+  auto* sweep = app.add_subcommand("sweep", "every scheme x bit width x seed (the paper's Fig. 5)");
+  Overrides sweep_o;
+  AddCommon(sweep, sweep_o);
+  std::string schemes = "centralized,saic,cic,nocomm,pac", bits = "1-6";
+  saic::lab::SweepOptions sweep_opt;
+  sweep_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  sweep->add_option("--schemes", schemes, "comma-separated schemes (default: all)");
+  sweep->add_option("--bits", bits, "bit widths: 2, 1-6 or 1,3");
+  sweep->add_option("--seeds", sweep_opt.seeds, "number of seeds (1..N)")->check(CLI::Range(1, 100000));
+  sweep->add_option("--threads", sweep_opt.threads, "worker threads")->check(CLI::Range(1, 256));
+  sweep->add_option("--out", sweep_opt.out, "output folder")->required();
+  sweep->add_flag("--quiet", sweep_opt.quiet, "no progress display");
+
+  // curves
+  auto* curves = app.add_subcommand("curves", "learning curves of every scheme (Fig. 3)");
+  Overrides curves_o;
+  AddCommon(curves, curves_o);
+  saic::lab::CurvesOptions curves_opt;
+  curves_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  curves->add_option("--bits", curves_opt.bits, "C = B")->check(CLI::Range(1, 16));
+  curves->add_option("--seed", curves_opt.seed, "the run's seed");
+  curves->add_option("--window", curves_opt.window, "moving-average window (episodes)")
+      ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
+  curves->add_option("--threads", curves_opt.threads, "worker threads")->check(CLI::Range(1, 256));
+  curves->add_option("--out", curves_opt.out, "output folder")->required();
+
+  // map
+  auto* map = app.add_subcommand("map", "codebook maps on the grid (Fig. 4)");
+  Overrides map_o;
+  AddCommon(map, map_o);
+  std::string map_scheme = "saic";
+  saic::lab::MapOptions map_opt;
+  map->add_option("--bits", map_opt.bits, "B")->check(CLI::Range(1, 16));
+  map->add_option("--scheme", map_scheme, "saic|cic|pac");
+  map->add_option("--seed", map_opt.seed, "the run's seed");
+  map->add_option("--out", map_opt.out, "output folder")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (verbose) spdlog::set_level(spdlog::level::debug);
+  try {
+    if (*optimum) {
+      saic::ExperimentParams p;
+      p.environment.grid = grid;
+      p.environment.goal = goal;
+      p.environment.gamma = gamma;
+      saic::Validate(p.environment);
+      return saic::lab::Optimum(p);
+    }
+    if (*train) {
+      train_opt.scheme = SchemeArg(train_scheme);
+      return saic::lab::Train(Resolve(train_o), train_opt);
+    }
+    if (*sweep) {
+      sweep_opt.schemes = saic::lab::ParseSchemes(schemes);
+      sweep_opt.bits = saic::lab::ParseBits(bits);
+      return saic::lab::Sweep(Resolve(sweep_o), sweep_opt);
+    }
+    if (*curves) return saic::lab::Curves(Resolve(curves_o), curves_opt);
+    if (*map) {
+      map_opt.scheme = SchemeArg(map_scheme);
+      return saic::lab::Map(Resolve(map_o), map_opt);
+    }
+  } catch (const saic::InputError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::critical("internal error: {}", e.what());
+    return 70;
+  }
+  return 0;
+}
