@@ -1,6 +1,7 @@
 # saic_core: the environment, channel model, learners, quantizers, exact evaluation and the
 # experiment pipeline. No transport in it.
 add_library(saic_core STATIC
+  src/ceilings.cc
   src/channel_model.cc
   src/codebook.cc
   src/environment.cc

@@ -41,18 +41,21 @@ class Locator {
   [[noreturn]] void Fail(const std::vector<std::string>& path, const std::string& what) const {
     std::ostringstream os;
     os << file_ << ":";
-    const auto loc = Find(path);
+    bool exact = false;
+    const auto loc = Find(path, &exact);
     if (loc.line >= 0) os << loc.line + 1 << ":" << loc.column + 1 << ":";
-    else os << " (default value)";
     os << " ";
     for (std::size_t i = 0; i < path.size(); ++i) os << (i ? "." : "") << path[i];
+    if (!exact) os << " (not set: the default)";
     os << ": " << what;
     throw InputError(os.str());
   }
 
  private:
-  gp::TextFormat::ParseLocation Find(const std::vector<std::string>& path) const {
+  // The location of the field, or of the innermost enclosing message that was written.
+  gp::TextFormat::ParseLocation Find(const std::vector<std::string>& path, bool* exact) const {
     gp::TextFormat::ParseLocation none;
+    *exact = false;
     if (!tree_) return none;
     const gp::Descriptor* d = pb::ExperimentConfig::descriptor();
     const gp::TextFormat::ParseInfoTree* t = tree_;
@@ -64,6 +67,7 @@ class Locator {
       const auto here = t->GetLocation(f, index);
       if (here.line < 0) return last;  // not written: report the enclosing message, if any
       last = here;
+      if (i + 1 == path.size()) *exact = true;
       if (i + 1 < path.size()) {
         if (f->type() != gp::FieldDescriptor::TYPE_MESSAGE) return last;
         t = t->GetTreeForNested(f, index);

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "plot.h"
+#include "saic/ceilings.h"
 #include "saic/check.h"
 #include "saic/files.h"
 
@@ -569,6 +570,64 @@ int Map(const Common& common, const MapOptions& opt) {
     WriteMessage((fs::path(opt.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
                  CodebookToProto(cb[i], env, SchemeName(opt.scheme), i + 1));
   spdlog::info("wrote {}/fig4.png", opt.out);
+  return 0;
+}
+
+int Ceilings(const Common& common, const CeilingsOptions& opt) {
+  MakeDir(opt.out);
+  ExperimentParams base = common.params;
+  base.bits = base.budget = opt.bits.front();
+  const Experiment probe(base);
+  const double optimum = probe.optimum();
+  auto has = [&](Scheme s) {
+    return std::find(opt.schemes.begin(), opt.schemes.end(), s) != opt.schemes.end();
+  };
+  std::unique_ptr<CentralizedRun> central;
+  std::unique_ptr<DecentralizedRun> full;
+  ParallelFor(2, opt.threads, "phase 1", false, [&](std::size_t i) {
+    if (i == 0) central = std::make_unique<CentralizedRun>(probe.RunCentralized(opt.seed));
+    else if (has(Scheme::kCic))
+      full = std::make_unique<DecentralizedRun>(probe.RunFullInformation(opt.seed));
+  });
+  struct Item {
+    Scheme scheme;
+    int bits;
+    double learned = 0, planner = 0, bound = 0;
+  };
+  std::vector<Item> items;
+  for (Scheme k : opt.schemes)
+    if (UsesBits(k))
+      for (int b : opt.bits) items.push_back({k, b});
+  ParallelFor(items.size(), opt.threads, "learn + plan", false, [&](std::size_t i) {
+    Item& it = items[i];
+    ExperimentParams p = base;
+    p.bits = p.budget = it.bits;
+    const Experiment ex(p);
+    const auto cb = ex.Codebooks(it.scheme, it.bits, central.get(), full.get());
+    const DecentralizedRun run = ex.RunDecentralized(Name(it.scheme, it.bits), cb, opt.seed);
+    it.learned = run.objective;
+    it.bound = InformationBound(ex.env(), ex.exact(), cb).bound;
+    PlannerOptions po;
+    po.restarts = opt.restarts;
+    po.seed = opt.seed;
+    it.planner = PlanDecentralized(ex.env(), cb, {run.policy}, po).objective;
+  });
+  std::ostringstream csv, table;
+  csv << "scheme,bits,seed,learned,planner,bound\n";
+  table << "codebook ceilings, normalized by J* = " << Fmt("%.9f", optimum) << " (seed " << opt.seed
+        << ", K = " << base.episodes << ", " << common.config_name << ")\n"
+        << "scheme  bits  learned   planner   bound\n";
+  for (const Item& it : items) {
+    csv << SchemeName(it.scheme) << "," << it.bits << "," << opt.seed << ","
+        << Fmt("%.6f", it.learned / optimum) << "," << Fmt("%.6f", it.planner / optimum) << ","
+        << Fmt("%.6f", it.bound / optimum) << "\n";
+    char line[160];
+    std::snprintf(line, sizeof line, "%-6s  %4d  %.6f  %.6f  %.6f\n", SchemeName(it.scheme).c_str(),
+                  it.bits, it.learned / optimum, it.planner / optimum, it.bound / optimum);
+    table << line;
+  }
+  WriteFileAtomically((fs::path(opt.out) / "ceilings.csv").string(), csv.str());
+  std::fputs(table.str().c_str(), stdout);
   return 0;
 }
 

@@ -46,12 +46,22 @@ struct MapOptions {
   std::string out;
 };
 
+struct CeilingsOptions {
+  std::vector<Scheme> schemes = {Scheme::kSaic, Scheme::kCic, Scheme::kPac};
+  std::vector<int> bits = {1, 2};
+  std::uint64_t seed = 1;
+  int restarts = 2;
+  int threads = 1;
+  std::string out;
+};
+
 // Each returns the process exit code.
 int Optimum(const ExperimentParams& params);
 int Train(const Common& common, const TrainOptions& opt);
 int Sweep(const Common& common, const SweepOptions& opt);
 int Curves(const Common& common, const CurvesOptions& opt);
 int Map(const Common& common, const MapOptions& opt);
+int Ceilings(const Common& common, const CeilingsOptions& opt);
 
 // "1-6" or "2" or "1,3,5" -> the list; throws InputError.
 std::vector<int> ParseBits(const std::string& text);

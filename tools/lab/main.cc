@@ -5,6 +5,7 @@
 //   saic-lab sweep   --config F [--schemes a,b] --bits 1-6 --seeds 10 [--threads T] --out DIR
 //   saic-lab curves  --config F [--bits 2] [--seed 1] --out DIR        -> fig3.png
 //   saic-lab map     --config F --bits B [--scheme saic] --out DIR      -> fig4.png + ASCII maps
+//   saic-lab ceilings --config F --bits 1-2 [--schemes saic,cic,pac] --out DIR
 // Results go to stdout; logs and progress to stderr.
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -131,6 +132,21 @@ int main(int argc, char** argv) {
   map->add_option("--seed", map_opt.seed, "the run's seed");
   map->add_option("--out", map_opt.out, "output folder")->required();
 
+  // ceilings
+  auto* ceilings = app.add_subcommand("ceilings", "bound >= planner >= learned, per codebook");
+  Overrides ceil_o;
+  AddCommon(ceilings, ceil_o);
+  std::string ceil_schemes = "saic,cic,pac", ceil_bits = "1-2";
+  saic::lab::CeilingsOptions ceil_opt;
+  ceil_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  ceilings->add_option("--schemes", ceil_schemes, "codebook schemes (saic, cic, pac)");
+  ceilings->add_option("--bits", ceil_bits, "bit widths: 2, 1-3 or 1,3");
+  ceilings->add_option("--seed", ceil_opt.seed, "the run's seed");
+  ceilings->add_option("--restarts", ceil_opt.restarts, "planner random restarts")
+      ->check(CLI::Range(0, 1000));
+  ceilings->add_option("--threads", ceil_opt.threads, "worker threads")->check(CLI::Range(1, 256));
+  ceilings->add_option("--out", ceil_opt.out, "output folder")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -154,6 +170,15 @@ int main(int argc, char** argv) {
       sweep_opt.schemes = saic::lab::ParseSchemes(schemes);
       sweep_opt.bits = saic::lab::ParseBits(bits);
       return saic::lab::Sweep(Resolve(sweep_o), sweep_opt);
+    }
+    if (*ceilings) {
+      ceil_opt.schemes.clear();
+      for (saic::Scheme k : saic::lab::ParseSchemes(ceil_schemes))
+        if (saic::UsesBits(k)) ceil_opt.schemes.push_back(k);
+      if (ceil_opt.schemes.empty())
+        throw saic::InputError("--schemes: ceilings need codebook schemes (saic, cic, pac)");
+      ceil_opt.bits = saic::lab::ParseBits(ceil_bits);
+      return saic::lab::Ceilings(Resolve(ceil_o), ceil_opt);
     }
     if (*curves) return saic::lab::Curves(Resolve(curves_o), curves_opt);
     if (*map) {

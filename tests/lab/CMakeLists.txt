@@ -1,0 +1,14 @@
+# saic-lab and the files layer: unit tests and end-to-end runs of the real binary.
+add_executable(saic_lab_tests config_test.cc files_test.cc ceilings_test.cc)
+target_link_libraries(saic_lab_tests PRIVATE saic::files GTest::gtest_main)
+target_compile_definitions(saic_lab_tests PRIVATE
+  SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
+saic_set_warnings(saic_lab_tests)
+gtest_discover_tests(saic_lab_tests)
+
+foreach(case optimum determinism train bad-input)
+  add_test(NAME lab_cli_${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:saic-lab>
+                   ${PROJECT_SOURCE_DIR}/launch/configs ${case})
+  set_tests_properties(lab_cli_${case} PROPERTIES TIMEOUT 300)
+endforeach()

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# saic-lab end to end: real processes, real files. Usage: cli_test.sh SAIC_LAB CONFIG_DIR CASE
+set -euo pipefail
+lab=$1
+configs=$2
+case_name=$3
+work=$(mktemp -d -t saic_cli.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+case "$case_name" in
+optimum)
+  out=$("$lab" optimum --grid 8 --goal 22 2>/dev/null)
+  nums=$(grep -oE '[0-9]+\.[0-9]{6,}' <<<"$out" | head -2)
+  [[ $(wc -l <<<"$nums") -eq 2 ]] || fail "expected two decimals: $out"
+  for v in $nums; do
+    awk -v v="$v" 'BEGIN { exit !(v > 6.1620853 && v < 6.1620854) }' || fail "J* $v"
+  done
+  "$lab" optimum --grid 5 --goal 13 >/dev/null 2>&1 || fail "5x5 exit code"
+  ;;
+determinism)
+  args=(sweep --config "$configs/best.pbtxt" --bits 1-2 --episodes 3000 --quiet)
+  "$lab" "${args[@]}" --seeds 2 --threads 1 --out "$work/t1" >/dev/null 2>&1
+  "$lab" "${args[@]}" --seeds 2 --threads 2 --out "$work/t2" >/dev/null 2>&1
+  "$lab" "${args[@]}" --seeds 2 --threads 2 --out "$work/t2b" >/dev/null 2>&1
+  for f in sweep.csv training.csv; do
+    cmp "$work/t1/$f" "$work/t2/$f" || fail "$f differs between --threads 1 and 2"
+    cmp "$work/t2/$f" "$work/t2b/$f" || fail "$f differs between two runs"
+  done
+  [[ $(head -1 "$work/t1/sweep.csv") == "scheme,bits,seed,episodes,objective,normalized" ]] ||
+    fail "sweep.csv header"
+  # 2 seeds x (centralized + nocomm + 3 schemes x 2 widths) rows
+  [[ $(($(wc -l <"$work/t1/sweep.csv") - 1)) -eq 16 ]] || fail "row count"
+  [[ -s "$work/t1/fig5.png" ]] || fail "fig5.png missing"
+  # Seeds are independent streams: a 3-seed sweep repeats the 2-seed rows exactly, and its
+  # third seed differs from the first.
+  "$lab" "${args[@]}" --seeds 3 --threads 2 --out "$work/t3" >/dev/null 2>&1
+  head -17 "$work/t3/sweep.csv" | cmp - "$work/t1/sweep.csv" || fail "seed 1-2 rows changed"
+  s1=$(awk -F, '$3 == 1 { print $1, $2, $5 }' "$work/t3/sweep.csv")
+  s3=$(awk -F, '$3 == 3 { print $1, $2, $5 }' "$work/t3/sweep.csv")
+  [[ "$s1" != "$s3" ]] || fail "seed 3 repeats seed 1"
+  # A sweep restricted to one scheme gives that scheme's rows unchanged.
+  "$lab" "${args[@]}" --seeds 2 --schemes cic --threads 2 --out "$work/t4" >/dev/null 2>&1
+  diff <(grep '^cic,' "$work/t1/sweep.csv") <(grep '^cic,' "$work/t4/sweep.csv") ||
+    fail "cic rows depend on which other schemes ran"
+  ;;
+train)
+  "$lab" train --config "$configs/best.pbtxt" --scheme pac --bits 1 --seed 3 --episodes 20000 \
+    --out "$work/run" >"$work/stdout" 2>"$work/stderr" || fail "train exit: $(cat "$work/stderr")"
+  for f in result.pb result.json codebook_agent1.pb codebook_agent2.json qtable_agent1.pb \
+    qtable_agent2.json qtable_centralized.pb; do
+    [[ -s "$work/run/$f" ]] || fail "missing $f"
+  done
+  grep -q '"normalized"' "$work/run/result.json" || fail "result.json"
+  grep -q 'objective' "$work/stdout" || fail "stdout: $(cat "$work/stdout")"
+  ;;
+bad-input)
+  printf 'environment {\n  grid: 8\n  goal: 99\n}\n' >"$work/bad.pbtxt"
+  set +e
+  "$lab" train --config "$work/bad.pbtxt" --scheme saic --bits 2 --out "$work/x" 2>"$work/err"
+  rc=$?
+  set -e
+  [[ $rc -eq 2 ]] || fail "exit code $rc for a bad config"
+  grep -q "bad.pbtxt:3:3: environment.goal" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -e "$work/x" ]] || fail "output folder created for a bad config"
+  set +e
+  "$lab" sweep --bits 7-2 --out "$work/y" 2>"$work/err2"
+  rc=$?
+  set -e
+  [[ $rc -eq 2 ]] || fail "exit code $rc for --bits 7-2"
+  ;;
+*)
+  fail "unknown case $case_name"
+  ;;
+esac
+echo "ok: $case_name"

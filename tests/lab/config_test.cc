@@ -1,0 +1,121 @@
+// Config loading: every error names the file, the line and the field; every preset in
+// launch/configs is a valid lab config; defaults are the spec's values.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "saic/check.h"
+#include "saic/files.h"
+
+namespace saic {
+namespace {
+
+// Parses `text` and returns the InputError message ("" if it parsed).
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseConfig(text, "cfg.pbtxt");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, DefaultsAreTheSpec) {
+  const ExperimentParams p = ParseConfig("", "empty.pbtxt");
+  EXPECT_EQ(p.environment.grid, 8);
+  EXPECT_EQ(p.environment.goal, 22);
+  EXPECT_DOUBLE_EQ(p.environment.reward_one, 1.0);
+  EXPECT_DOUBLE_EQ(p.environment.reward_both, 10.0);
+  EXPECT_DOUBLE_EQ(p.environment.gamma, 0.9);
+  EXPECT_EQ(p.episodes, 200000);
+  EXPECT_DOUBLE_EQ(p.centralized.alpha, 0.07);
+  EXPECT_DOUBLE_EQ(p.centralized.ucb_c, 12.5);
+  EXPECT_DOUBLE_EQ(p.decentralized.alpha, 0.07);
+  EXPECT_EQ(p.bits, 2);
+  EXPECT_EQ(p.budget, 2);
+  EXPECT_EQ(p.rates, (std::vector<int>{1, 2, 3}));
+}
+
+TEST(Config, ReadsValues) {
+  const ExperimentParams p = ParseConfig(
+      "environment { grid: 5 goal: 7 }\ntraining { episodes: 1234 lanes: 3 }\n"
+      "decentralized { update: HYSTERETIC alpha: 0.2 exploration: EPSILON_GREEDY }\n"
+      "communication { bits: 1 budget: 3 rates: [1, 2] }\ncodebook { q_source: EXACT }\n",
+      "x");
+  EXPECT_EQ(p.environment.grid, 5);
+  EXPECT_EQ(p.environment.goal, 7);
+  EXPECT_EQ(p.episodes, 1234);
+  EXPECT_EQ(p.lanes, 3);
+  EXPECT_EQ(p.decentralized.update, UpdateRule::kHysteretic);
+  EXPECT_EQ(p.decentralized.exploration, Exploration::kEpsilonGreedy);
+  EXPECT_DOUBLE_EQ(p.decentralized.alpha, 0.2);
+  EXPECT_EQ(p.bits, 1);
+  EXPECT_EQ(p.budget, 3);
+  EXPECT_EQ(p.rates, (std::vector<int>{1, 2}));
+  EXPECT_EQ(p.q_source, QSource::kExact);
+}
+
+struct Case {
+  const char* text;
+  const char* where;  // "file:line:col: field"
+  const char* what;   // part of the message
+};
+
+class ConfigError : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ConfigError, NamesFileLineAndField) {
+  const Case& c = GetParam();
+  const std::string err = ErrorOf(c.text);
+  ASSERT_FALSE(err.empty()) << "accepted: " << c.text;
+  EXPECT_NE(err.find(c.where), std::string::npos) << err;
+  EXPECT_NE(err.find(c.what), std::string::npos) << err;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, ConfigError,
+    ::testing::Values(
+        Case{"environment { grid: 8\n", "cfg.pbtxt:2:", "Expected"},           // syntax
+        Case{"environment { grid: 8 }\nbogus: 3\n", "cfg.pbtxt:2:", "bogus"},    // unknown field
+        Case{"environment {\n  grid: 8\n  colour: 2\n}\n", "cfg.pbtxt:3:", "colour"},
+        Case{"environment {\n  grid: 8\n  goal: 70\n}\n", "cfg.pbtxt:3:3: environment.goal",
+             "outside the 8x8 grid"},
+        Case{"environment { grid: 4 }\n", "cfg.pbtxt:1:1: environment.goal (not set: the default)",
+             "22 is outside the 4x4 grid"},
+        Case{"environment { goal: 0 }\n", "cfg.pbtxt:1:15: environment.goal", "outside"},
+        Case{"communication {\n  bits: 0\n}\n", "cfg.pbtxt:2:3: communication.bits", ">= 1"},
+        Case{"communication { bits: 3 budget: 2 }\n", "cfg.pbtxt:1:17: communication.bits",
+             "exceeds the channel budget"},
+        Case{"communication { budget: 1 }\n", "cfg.pbtxt:1:17: communication.budget",
+             "exceeds the channel budget"},
+        Case{"centralized { alpha: 0 }\n", "cfg.pbtxt:1:15: centralized.alpha", "(0,1]"},
+        Case{"\n\ndecentralized { alpha: 1.5 }\n", "cfg.pbtxt:3:17: decentralized.alpha",
+             "(0,1]"},
+        Case{"full_information { alpha: -0.1 }\n", "full_information.alpha", "(0,1]"},
+        Case{"environment { gamma: 1.0 }\n", "cfg.pbtxt:1:15: environment.gamma", "[0,1)"},
+        Case{"environment { gamma: -0.5 }\n", "environment.gamma", "[0,1)"},
+        Case{"training { episodes: 0 }\n", "cfg.pbtxt:1:12: training.episodes", ">= 1"},
+        Case{"training { lanes: 0 }\n", "training.lanes", "1..4096"},
+        Case{"format_version: 7\n", "cfg.pbtxt:1:1: format_version", "not supported"},
+        Case{"decentralized { epsilon_end: 2 }\n", "decentralized.epsilon_end", "[0,1]"},
+        Case{"environment { grid: \"big\" }\n", "cfg.pbtxt:1:21:", "Expected integer"},
+        Case{"decentralized { update: SOMETIMES }\n", "cfg.pbtxt:1:", "SOMETIMES"}));
+
+TEST(Config, MissingFileIsAnInputError) {
+  EXPECT_THROW(LoadConfig("/nonexistent/x.pbtxt"), InputError);
+}
+
+TEST(Config, EveryPresetIsValid) {
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(SAIC_CONFIG_DIR)) {
+    if (entry.path().extension() != ".pbtxt") continue;
+    SCOPED_TRACE(entry.path().string());
+    pb::ExperimentConfig raw;
+    EXPECT_NO_THROW(LoadConfig(entry.path().string(), &raw));
+    ++n;
+  }
+  EXPECT_GE(n, 3);  // paper, authors, best at least
+}
+
+}  // namespace
+}  // namespace saic
