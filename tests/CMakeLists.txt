@@ -1,1 +1,20 @@
+# GoogleTest suite of the core library: one executable per area, each test discovered by ctest.
+include(GoogleTest)
 
+function(saic_core_test name)
+  add_executable(${name} core/${name}.cc)
+  target_link_libraries(${name} PRIVATE saic::core GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  saic_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+saic_core_test(environment_test)
+saic_core_test(optimum_test)
+saic_core_test(evaluation_test)
+saic_core_test(quantizer_test)
+saic_core_test(channel_model_test)
+saic_core_test(learner_test)
+saic_core_test(learning_test)
+saic_core_test(codebook_test)
+add_subdirectory(lab)

@@ -18,6 +18,7 @@ std::string SchemeName(Scheme s) {
     case Scheme::kCic: return "cic";
     case Scheme::kNoComm: return "nocomm";
     case Scheme::kPac: return "pac";
+    case Scheme::kFullInformation: return "fullinfo";
   }
   return "?";
 }
@@ -105,8 +106,9 @@ DecentralizedRun Experiment::RunDecentralized(const std::string& name,
                                               std::uint64_t seed, const Progress& progress) const {
   const bool full = name == "full_information";
   const PhaseOptions opt = Options(name, seed, progress, params_.cic_tail_fraction);
+  // The lab's channel carries B = C bits; the full-information phase has a perfect channel.
   DecentralizedTeam team(env_, codebooks, full ? params_.full_information : params_.decentralized,
-                         opt);
+                         opt, ChannelParams{.budget = full ? 30 : params_.budget});
   DecentralizedRun run;
   run.codebooks = codebooks;
   run.record = RunPhase(env_, team, opt);
@@ -194,6 +196,7 @@ std::array<Codebook, kNumAgents> Experiment::Codebooks(
         cb[i] = NoCommunicationCodebook(env_);
         break;
       case Scheme::kCentralized:
+      case Scheme::kFullInformation:
         cb[i] = FullInformationCodebook(env_);
         break;
     }

@@ -47,11 +47,21 @@ void CheckInputs(const std::vector<double>& values, const std::vector<double>& w
   }
 }
 
-// Zero-weight points join the group with the nearest center (lower group on a tie).
+// Zero-weight points join the group of a weighted point of equal value if there is one (equal
+// values always share a group), else the group with the nearest center (lower on a tie).
 void AssignUnweighted(const std::vector<double>& values, const std::vector<double>& weights,
-                      Partition& p) {
+                      double tolerance, Partition& p) {
   for (std::size_t i = 0; i < values.size(); ++i) {
     if (weights[i] > 0.0) continue;
+    int equal = -1;
+    for (std::size_t j = 0; j < values.size() && equal < 0; ++j)
+      if (weights[j] > 0.0 &&
+          std::abs(values[i] - values[j]) <= tolerance * std::max(1.0, std::abs(values[i])))
+        equal = p.group[j];
+    if (equal >= 0) {
+      p.group[i] = equal;
+      continue;
+    }
     int best = 0;
     for (int g = 1; g < p.groups; ++g)
       if (std::abs(values[i] - p.centers[g]) < std::abs(values[i] - p.centers[best])) best = g;
@@ -119,7 +129,7 @@ Partition KMedian(const std::vector<double>& values, const std::vector<double>& 
       for (int pt : atoms[a].points) p.group[pt] = g;
     j = i - 1;
   }
-  AssignUnweighted(values, weights, p);
+  AssignUnweighted(values, weights, tolerance, p);
   return p;
 }
 
@@ -163,16 +173,27 @@ Partition LloydMax(const std::vector<double>& values, const std::vector<double>&
   }
   double total = 0.0;
   for (const Atom& a : atoms) total += a.weight;
-  // Start at the weighted quantiles (g + 1/2) / k.
-  std::vector<double> level(k);
+  // Start at the weighted quantiles (g + 1/2) / k, on distinct atoms: a quantile that falls on
+  // an atom already taken takes the nearest free one, so no two levels start together (and
+  // k >= n distinct values starts, and ends, lossless).
+  const int levels = std::min(k, n);
+  std::vector<double> level(static_cast<std::size_t>(levels));
   {
+    std::vector<bool> taken(static_cast<std::size_t>(n), false);
     double acc = 0.0;
     int a = 0;
-    for (int g = 0; g < k; ++g) {
-      const double target = (g + 0.5) / k * total;
+    for (int g = 0; g < levels; ++g) {
+      const double target = (g + 0.5) / levels * total;
       while (a < n - 1 && acc + atoms[a].weight < target) acc += atoms[a++].weight;
-      level[g] = atoms[a].value;
+      int pick = a;
+      for (int d = 1; taken[pick]; ++d) {
+        if (a + d < n && !taken[a + d]) pick = a + d;
+        else if (a - d >= 0 && !taken[a - d]) pick = a - d;
+      }
+      taken[pick] = true;
+      level[g] = atoms[pick].value;
     }
+    std::sort(level.begin(), level.end());
   }
   std::vector<int> assign(n, -1);
   double distortion = 0.0;
@@ -181,19 +202,23 @@ Partition LloydMax(const std::vector<double>& values, const std::vector<double>&
     bool changed = false;
     for (int a = 0; a < n; ++a) {
       int best = 0;
-      for (int g = 1; g < k; ++g)
+      for (int g = 1; g < levels; ++g)
         if (std::abs(atoms[a].value - level[g]) < std::abs(atoms[a].value - level[best])) best = g;
       if (best != assign[a]) changed = true;
       assign[a] = best;
     }
     // Weighted centroids; an empty cell keeps its level.
-    std::vector<double> sw(k, 0.0), sv(k, 0.0);
+    std::vector<double> sw(levels, 0.0), sv(levels, 0.0);
+    std::vector<int> count(levels, 0), only(levels, 0);
     for (int a = 0; a < n; ++a) {
       sw[assign[a]] += atoms[a].weight;
       sv[assign[a]] += atoms[a].weight * atoms[a].value;
+      ++count[assign[a]];
+      only[assign[a]] = a;
     }
-    for (int g = 0; g < k; ++g)
-      if (sw[g] > 0.0) level[g] = sv[g] / sw[g];
+    for (int g = 0; g < levels; ++g)  // a single atom is its own centroid, exactly
+      if (count[g] == 1) level[g] = atoms[only[g]].value;
+      else if (sw[g] > 0.0) level[g] = sv[g] / sw[g];
     distortion = 0.0;
     for (int a = 0; a < n; ++a) {
       const double d = atoms[a].value - level[assign[a]];
@@ -215,7 +240,7 @@ Partition LloydMax(const std::vector<double>& values, const std::vector<double>&
     for (int pt : atoms[a].points) p.group[pt] = g;
   }
   p.cost = distortion;
-  AssignUnweighted(values, weights, p);
+  AssignUnweighted(values, weights, 0.0, p);
   return p;
 }
 

@@ -29,13 +29,13 @@ determinism)
   done
   [[ $(head -1 "$work/t1/sweep.csv") == "scheme,bits,seed,episodes,objective,normalized" ]] ||
     fail "sweep.csv header"
-  # 2 seeds x (centralized + nocomm + 3 schemes x 2 widths) rows
-  [[ $(($(wc -l <"$work/t1/sweep.csv") - 1)) -eq 16 ]] || fail "row count"
+  # 2 seeds x (centralized + nocomm + fullinfo + 3 schemes x 2 widths) rows
+  [[ $(($(wc -l <"$work/t1/sweep.csv") - 1)) -eq 18 ]] || fail "row count"
   [[ -s "$work/t1/fig5.png" ]] || fail "fig5.png missing"
   # Seeds are independent streams: a 3-seed sweep repeats the 2-seed rows exactly, and its
   # third seed differs from the first.
   "$lab" "${args[@]}" --seeds 3 --threads 2 --out "$work/t3" >/dev/null 2>&1
-  head -17 "$work/t3/sweep.csv" | cmp - "$work/t1/sweep.csv" || fail "seed 1-2 rows changed"
+  head -19 "$work/t3/sweep.csv" | cmp - "$work/t1/sweep.csv" || fail "seed 1-2 rows changed"
   s1=$(awk -F, '$3 == 1 { print $1, $2, $5 }' "$work/t3/sweep.csv")
   s3=$(awk -F, '$3 == 3 { print $1, $2, $5 }' "$work/t3/sweep.csv")
   [[ "$s1" != "$s3" ]] || fail "seed 3 repeats seed 1"

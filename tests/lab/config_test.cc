@@ -107,14 +107,14 @@ TEST(Config, MissingFileIsAnInputError) {
 
 TEST(Config, EveryPresetIsValid) {
   int n = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(SAIC_CONFIG_DIR)) {
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(SAIC_CONFIG_DIR)) {
     if (entry.path().extension() != ".pbtxt") continue;
     SCOPED_TRACE(entry.path().string());
     pb::ExperimentConfig raw;
     EXPECT_NO_THROW(LoadConfig(entry.path().string(), &raw));
     ++n;
   }
-  EXPECT_GE(n, 3);  // paper, authors, best at least
+  EXPECT_GE(n, 3);  // paper, authors, best at least, and the study variants
 }
 
 }  // namespace

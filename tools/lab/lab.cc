@@ -271,12 +271,23 @@ int Train(const Common& common, const TrainOptions& opt) {
     result.set_training_return(TrainingMean(central->record));
     result.set_steps(central->record.steps);
   } else {
-    if (opt.scheme == Scheme::kCic) {
+    if (opt.scheme == Scheme::kCic || opt.scheme == Scheme::kFullInformation) {
       full = std::make_unique<DecentralizedRun>(
           ex.RunFullInformation(opt.seed, EpisodeProgress("full information", params.episodes)));
       spdlog::info("full information: J = {:.6f} ({:.4f} of J*)", full->objective,
                    full->objective / ex.optimum());
     }
+  }
+  if (opt.scheme == Scheme::kFullInformation) {
+    for (int i = 0; i < kNumAgents; ++i)
+      write("qtable_agent" + std::to_string(i + 1),
+            QTableProto("fullinfo", {static_cast<unsigned>(i + 1)}, n * full->received_codes[i],
+                        kNumActions, "own_code", full->received_codes[i], full->q[i],
+                        full->visits[i], env));
+    result.set_objective(full->objective);
+    result.set_training_return(TrainingMean(full->record));
+    result.set_steps(full->record.steps);
+  } else if (opt.scheme != Scheme::kCentralized) {
     const auto codebooks = ex.Codebooks(opt.scheme, opt.bits, central.get(), full.get());
     for (int i = 0; i < kNumAgents; ++i) {
       std::vector<double> values;
@@ -334,7 +345,7 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   std::vector<std::pair<int, int>> phase1;  // (seed index, 0 centralized / 1 full information)
   for (int s = 0; s < seeds; ++s) {
     phase1.push_back({s, 0});
-    if (has(Scheme::kCic)) phase1.push_back({s, 1});
+    if (has(Scheme::kCic) || has(Scheme::kFullInformation)) phase1.push_back({s, 1});
   }
   ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
     const auto [s, kind] = phase1[i];
@@ -357,6 +368,11 @@ int Sweep(const Common& common, const SweepOptions& opt) {
     if (r.scheme == Scheme::kCentralized) {
       r.objective = central[s]->objective;
       r.training = TrainingMean(central[s]->record);
+      return;
+    }
+    if (r.scheme == Scheme::kFullInformation) {
+      r.objective = full[s]->objective;
+      r.training = TrainingMean(full[s]->record);
       return;
     }
     ExperimentParams p = base;
@@ -430,12 +446,14 @@ int Sweep(const Common& common, const SweepOptions& opt) {
     ++index;
   }
   std::string hlines;
-  for (Scheme k : {Scheme::kCentralized, Scheme::kNoComm})
+  const std::map<Scheme, std::string> line_color = {{Scheme::kCentralized, "#ff7f0e"},
+                                                     {Scheme::kNoComm, "#e6b800"},
+                                                     {Scheme::kFullInformation, "#7f7f7f"}};
+  for (const auto& [k, color] : line_color)
     if (has(k)) {
       const Stats st = StatsOf(by[{static_cast<int>(k), 0}]);
-      hlines += ", " + Fmt("%.6f", st.mean) + " with lines dt 2 lw 2 lc rgb '" +
-                (k == Scheme::kCentralized ? "#ff7f0e" : "#e6b800") + "' title '" +
-                SchemeName(k) + " (mean)'";
+      hlines += ", " + Fmt("%.6f", st.mean) + " with lines dt 2 lw 2 lc rgb '" + color +
+                "' title '" + SchemeName(k) + " (mean)'";
     }
   const std::string dat_path = (fs::path(opt.out) / "fig5.dat").string();
   WriteFileAtomically(dat_path, dat.str());
@@ -502,7 +520,7 @@ int Curves(const Common& common, const CurvesOptions& opt) {
   const std::string csv_path = (fs::path(opt.out) / "curves.csv").string();
   WriteFileAtomically(csv_path, csv.str());
   std::ostringstream gp;
-  gp << "set datafile separator ','\nset key autotitle columnhead bottom right\n"
+  gp << "set datafile separator ','\nset key autotitle columnhead top left\n"
      << "set title 'Training return, moving average over " << window << " episodes (C = "
      << opt.bits << " bits, seed " << opt.seed << ")'\n"
      << "set xlabel 'episode'\nset ylabel 'discounted return'\nset grid\n"

@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   AddCommon(train, train_o);
   std::string train_scheme = "saic";
   saic::lab::TrainOptions train_opt;
-  train->add_option("--scheme", train_scheme, "centralized|saic|cic|nocomm|pac")->required();
+  train->add_option("--scheme", train_scheme, "centralized|saic|cic|nocomm|pac|fullinfo")->required();
   train->add_option("--bits", train_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
   train->add_option("--seed", train_opt.seed, "the run's seed");
   train->add_option("--out", train_opt.out, "output folder")->required();
@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
   auto* sweep = app.add_subcommand("sweep", "every scheme x bit width x seed (the paper's Fig. 5)");
   Overrides sweep_o;
   AddCommon(sweep, sweep_o);
-  std::string schemes = "centralized,saic,cic,nocomm,pac", bits = "1-6";
+  std::string schemes = "centralized,saic,cic,nocomm,pac,fullinfo", bits = "1-6";
   saic::lab::SweepOptions sweep_opt;
   sweep_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   sweep->add_option("--schemes", schemes, "comma-separated schemes (default: all)");

@@ -34,9 +34,12 @@
 
 namespace saic {
 
-enum class Scheme { kCentralized, kSaic, kCic, kNoComm, kPac };
-inline constexpr std::array<Scheme, 5> kAllSchemes = {Scheme::kCentralized, Scheme::kSaic,
-                                                      Scheme::kCic, Scheme::kNoComm, Scheme::kPac};
+// fullinfo: independent learners that see the partner's cell (CIC's first phase, reported as a
+// scheme of its own: the decentralized learners' ceiling with a perfect channel).
+enum class Scheme { kCentralized, kSaic, kCic, kNoComm, kPac, kFullInformation };
+inline constexpr std::array<Scheme, 6> kAllSchemes = {
+    Scheme::kCentralized, Scheme::kSaic, Scheme::kCic,
+    Scheme::kNoComm,      Scheme::kPac,  Scheme::kFullInformation};
 std::string SchemeName(Scheme s);
 std::optional<Scheme> ParseScheme(const std::string& name);
 // Schemes whose policy depends on the bit width B (the others run once per seed).

@@ -1,0 +1,258 @@
+// Tests of exact policy evaluation (rendezvous-spec.md section 4): the sparse linear solve, the
+// trajectory walk and an independent Bellman iteration agree on random deterministic joint
+// policies; the greedy policy of Q* reaches J*; a decentralized policy with full-information
+// codebooks maps onto the joint policy it was built from.
+#include "saic/evaluation.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "saic/codebook.h"
+#include "saic/environment.h"
+#include "saic/rng.h"
+
+namespace saic {
+namespace {
+
+EnvironmentParams Params(int grid, int goal) {
+  EnvironmentParams p;
+  p.grid = grid;
+  p.goal = goal;
+  return p;
+}
+
+// Grid dynamics written out here, independently of Rendezvous::NextCell (0-based cells).
+int Move(int n, int cell, int action) {
+  int x = cell % n, y = cell / n;
+  switch (action) {
+    case 0: x = std::min(x + 1, n - 1); break;
+    case 1: x = std::max(x - 1, 0); break;
+    case 2: y = std::min(y + 1, n - 1); break;
+    case 3: y = std::max(y - 1, 0); break;
+    default: break;
+  }
+  return x + n * y;
+}
+
+// V^pi by iterating V <- r + gamma V(next) over the non-terminal joint states.
+std::vector<double> BellmanIteration(const EnvironmentParams& p, const std::vector<int>& joint,
+                                     int iterations) {
+  const int n = p.grid, cells = n * n, goal = p.goal - 1;
+  std::vector<double> v(static_cast<std::size_t>(cells) * cells, 0.0), next_v = v;
+  for (int it = 0; it < iterations; ++it) {
+    for (int a = 0; a < cells; ++a)
+      for (int b = 0; b < cells; ++b) {
+        const int s = a * cells + b;
+        if (a == goal || b == goal) continue;
+        const int na = Move(n, a, joint[s] / 5), nb = Move(n, b, joint[s] % 5);
+        const int arrived = (na == goal) + (nb == goal);
+        double value = 0.0;
+        if (arrived == 2) value = p.reward_both;
+        else if (arrived == 1) value = p.reward_one;
+        else value = p.gamma * v[static_cast<std::size_t>(na) * cells + nb];
+        next_v[s] = value;
+      }
+    v.swap(next_v);
+  }
+  return v;
+}
+
+double StartAverage(const EnvironmentParams& p, const std::vector<double>& v) {
+  const int cells = p.grid * p.grid, goal = p.goal - 1;
+  double sum = 0.0;
+  for (int a = 0; a < cells; ++a)
+    for (int b = 0; b < cells; ++b)
+      if (a != goal && b != goal) sum += v[static_cast<std::size_t>(a) * cells + b];
+  return sum / ((cells - 1.0) * (cells - 1.0));
+}
+
+JointPolicy RandomPolicy(const Rendezvous& env, Rng& rng, int num_actions) {
+  JointPolicy jp;
+  jp.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
+  for (int& a : jp.joint_action) {
+    const int a0 = static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_actions)));
+    const int a1 = static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_actions)));
+    a = JointAction(a0, a1);
+  }
+  return jp;
+}
+
+struct GridCase {
+  int grid;
+  int goal;
+};
+
+// Readable test parameters in ctest's listing.
+void PrintTo(const GridCase& c, std::ostream* os) {
+  *os << "grid=" << c.grid << " goal=" << c.goal;
+}
+
+// "N8Goal22": the test name of a grid case.
+std::string CaseName(const ::testing::TestParamInfo<GridCase>& param_info) {
+  std::string name = "N";
+  name += std::to_string(param_info.param.grid);
+  name += "Goal";
+  name += std::to_string(param_info.param.goal);
+  return name;
+}
+
+class EvaluationAgreementTest : public ::testing::TestWithParam<GridCase> {};
+
+TEST_P(EvaluationAgreementTest, LinearTrajectoryAndBellmanAgree) {
+  const GridCase c = GetParam();
+  const Rendezvous env(Params(c.grid, c.goal));
+  Rng rng(1000 + static_cast<std::uint64_t>(c.grid * 100 + c.goal));
+  for (int trial = 0; trial < 6; ++trial) {
+    // Uniform random policies over all 25 joint actions, and horizontal-only ones (right and
+    // left): agents outside the goal's row never arrive, so many states end in cycles.
+    const JointPolicy jp = RandomPolicy(env, rng, trial % 2 == 0 ? kNumActions : 2);
+    std::vector<double> v_linear, v_traj;
+    const double j_linear = EvaluateLinear(env, jp, &v_linear);
+    const double j_traj = EvaluateTrajectory(env, jp, &v_traj);
+    const std::vector<double> v_bellman = BellmanIteration(env.params(), jp.joint_action, 5000);
+    ASSERT_EQ(v_linear.size(), v_bellman.size());
+    ASSERT_EQ(v_traj.size(), v_bellman.size());
+    EXPECT_NEAR(j_linear, j_traj, 1e-9) << "trial " << trial;
+    EXPECT_NEAR(j_linear, StartAverage(env.params(), v_bellman), 1e-9) << "trial " << trial;
+    EXPECT_NEAR(Evaluate(env, jp), j_linear, 1e-12);
+    EXPECT_NEAR(AverageOverStart(env, v_bellman), j_linear, 1e-9);
+    for (std::size_t s = 0; s < v_bellman.size(); ++s) {
+      ASSERT_NEAR(v_linear[s], v_bellman[s], 1e-9) << "trial " << trial << " state " << s;
+      ASSERT_NEAR(v_traj[s], v_bellman[s], 1e-9) << "trial " << trial << " state " << s;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Grids, EvaluationAgreementTest,
+                         ::testing::Values(GridCase{2, 1}, GridCase{3, 5}, GridCase{4, 6},
+                                           GridCase{5, 25}, GridCase{8, 22}),
+                         CaseName);
+
+TEST(EvaluationTest, AgreementWithOtherRewardsAndDiscount) {
+  EnvironmentParams p = Params(5, 12);
+  p.reward_one = 2.5;
+  p.reward_both = 7.0;
+  p.gamma = 0.75;
+  const Rendezvous env(p);
+  Rng rng(4242);
+  for (int trial = 0; trial < 4; ++trial) {
+    const JointPolicy jp = RandomPolicy(env, rng, kNumActions);
+    std::vector<double> v_linear, v_traj;
+    const double j_linear = EvaluateLinear(env, jp, &v_linear);
+    const double j_traj = EvaluateTrajectory(env, jp, &v_traj);
+    const std::vector<double> v_bellman = BellmanIteration(p, jp.joint_action, 5000);
+    EXPECT_NEAR(j_linear, StartAverage(p, v_bellman), 1e-9);
+    EXPECT_NEAR(j_traj, StartAverage(p, v_bellman), 1e-9);
+    for (std::size_t s = 0; s < v_bellman.size(); ++s) {
+      ASSERT_NEAR(v_linear[s], v_bellman[s], 1e-9) << "trial " << trial << " state " << s;
+      ASSERT_NEAR(v_traj[s], v_bellman[s], 1e-9) << "trial " << trial << " state " << s;
+    }
+  }
+}
+
+TEST(EvaluationTest, HandBuiltPolicyValues) {
+  // N = 8, goal 22 = (6,3). Policy: agent 0 always right, agent 1 always stays.
+  const Rendezvous env{EnvironmentParams{}};
+  JointPolicy jp;
+  jp.joint_action.assign(static_cast<std::size_t>(env.num_joint_states()),
+                         JointAction(kRight, kStay));
+  std::vector<double> v;
+  EvaluateLinear(env, jp, &v);
+  // Agent 0 at (1,3) reaches the goal alone after 5 steps: gamma^4 * R1.
+  EXPECT_NEAR(v[env.JointIndex(16, 0)], std::pow(0.9, 4), 1e-12);
+  // Agent 0 in row 1 never arrives and agent 1 never moves: a cycle pays nothing.
+  EXPECT_EQ(v[env.JointIndex(0, 5)], 0.0);
+  // Agent 0 at (5,3) arrives at once.
+  EXPECT_NEAR(v[env.JointIndex(20, 0)], 1.0, 1e-12);
+  // Both stay forever: nothing.
+  jp.joint_action.assign(jp.joint_action.size(), JointAction(kStay, kStay));
+  EXPECT_EQ(EvaluateLinear(env, jp), 0.0);
+  EXPECT_EQ(EvaluateTrajectory(env, jp), 0.0);
+}
+
+TEST(EvaluationTest, GreedyPolicyOfQStarIsOptimal) {
+  for (const GridCase c : {GridCase{3, 5}, GridCase{4, 6}, GridCase{8, 22}, GridCase{6, 36}}) {
+    const Rendezvous env(Params(c.grid, c.goal));
+    const ValueIterationResult vi = ValueIteration(env);
+    JointPolicy jp;
+    jp.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
+    for (int s = 0; s < env.num_joint_states(); ++s) {
+      const double* q = &vi.q[static_cast<std::size_t>(s) * kNumJointActions];
+      jp.joint_action[s] = static_cast<int>(std::max_element(q, q + kNumJointActions) - q);
+    }
+    std::vector<double> v;
+    EXPECT_NEAR(EvaluateLinear(env, jp, &v), vi.optimum, 1e-9) << c.grid << "/" << c.goal;
+    EXPECT_NEAR(EvaluateTrajectory(env, jp), vi.optimum, 1e-9) << c.grid << "/" << c.goal;
+    for (std::size_t s = 0; s < v.size(); ++s) ASSERT_NEAR(v[s], vi.v[s], 1e-9) << s;
+  }
+}
+
+TEST(EvaluationTest, SuboptimalPolicyIsBelowTheOptimum) {
+  const Rendezvous env(Params(4, 6));
+  const double optimum = ValueIteration(env).optimum;
+  Rng rng(99);
+  for (int trial = 0; trial < 20; ++trial)
+    EXPECT_LT(EvaluateLinear(env, RandomPolicy(env, rng, kNumActions)), optimum - 1e-6);
+}
+
+TEST(EvaluationTest, FullInformationDecentralizedPolicyReproducesTheOptimum) {
+  for (const GridCase c : {GridCase{3, 5}, GridCase{8, 22}, GridCase{5, 1}}) {
+    const Rendezvous env(Params(c.grid, c.goal));
+    const ValueIterationResult vi = ValueIteration(env);
+    const int n = env.num_cells();
+    JointPolicy optimal;
+    optimal.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
+    for (int s = 0; s < env.num_joint_states(); ++s) {
+      const double* q = &vi.q[static_cast<std::size_t>(s) * kNumJointActions];
+      optimal.joint_action[s] = static_cast<int>(std::max_element(q, q + kNumJointActions) - q);
+    }
+    DecentralizedPolicy dp;
+    dp.codebook = {FullInformationCodebook(env), FullInformationCodebook(env)};
+    const int m = dp.codebook[0].num_codes();
+    ASSERT_GE(m, n);
+    // Codes not used by any cell get a different action so that a wrong lookup shows.
+    for (auto& table : dp.action) table.assign(static_cast<std::size_t>(n) * m, kStay);
+    for (int c0 = 0; c0 < n; ++c0)
+      for (int c1 = 0; c1 < n; ++c1) {
+        const int a = optimal.joint_action[env.JointIndex(c0, c1)];
+        dp.action[0][static_cast<std::size_t>(c0) * m + c1] = JointActionOf(a, 0);
+        dp.action[1][static_cast<std::size_t>(c1) * m + c0] = JointActionOf(a, 1);
+      }
+    const JointPolicy jp = ToJointPolicy(env, dp);
+    ASSERT_EQ(jp.joint_action.size(), optimal.joint_action.size());
+    for (int s = 0; s < env.num_joint_states(); ++s)
+      ASSERT_EQ(jp.joint_action[s], optimal.joint_action[s]) << "state " << s;
+    EXPECT_NEAR(EvaluateLinear(env, jp), vi.optimum, 1e-9) << c.grid << "/" << c.goal;
+  }
+}
+
+TEST(EvaluationTest, ToJointPolicyUsesThePartnersCode) {
+  // One-bit codebooks: agent 1 sends 1 in the right half; agent 0 moves right on code 1 and
+  // left on code 0; agent 1 sends nothing useful and always goes up.
+  const Rendezvous env(Params(4, 6));
+  const int n = env.num_cells();
+  DecentralizedPolicy dp;
+  Codebook half;
+  half.bits = 1;
+  half.code.resize(static_cast<std::size_t>(n));
+  for (int c = 0; c < n; ++c) half.code[c] = env.x_of(c) >= 2 ? 1 : 0;
+  dp.codebook = {NoCommunicationCodebook(env), half};
+  dp.action[0].assign(static_cast<std::size_t>(n) * 2, kLeft);
+  for (int c = 0; c < n; ++c) dp.action[0][static_cast<std::size_t>(c) * 2 + 1] = kRight;
+  dp.action[1].assign(static_cast<std::size_t>(n), kUp);
+  const JointPolicy jp = ToJointPolicy(env, dp);
+  for (int c0 = 0; c0 < n; ++c0)
+    for (int c1 = 0; c1 < n; ++c1) {
+      const int a = jp.joint_action[env.JointIndex(c0, c1)];
+      EXPECT_EQ(JointActionOf(a, 0), env.x_of(c1) >= 2 ? kRight : kLeft) << c0 << "," << c1;
+      EXPECT_EQ(JointActionOf(a, 1), kUp);
+    }
+}
+
+}  // namespace
+}  // namespace saic

@@ -1,0 +1,381 @@
+// Tests of the tabular Q-learner (rendezvous-spec.md section 3): UCB exploration and its
+// variants, tie-breaking, the Q-learning, hysteretic and lenient updates, the epsilon schedule,
+// the greedy tail, and parameter validation.
+#include "saic/learner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include "saic/check.h"
+#include "saic/rng.h"
+
+namespace saic {
+namespace {
+
+LearnerParams Ucb(double c, TieBreak ties = TieBreak::kRandom) {
+  LearnerParams p;
+  p.exploration = Exploration::kUcb;
+  p.ucb_c = c;
+  p.ties = ties;
+  return p;
+}
+
+LearnerParams Epsilon(double start, double end, double fraction) {
+  LearnerParams p;
+  p.exploration = Exploration::kEpsilonGreedy;
+  p.epsilon_start = start;
+  p.epsilon_end = end;
+  p.epsilon_decay_fraction = fraction;
+  return p;
+}
+
+TEST(LearnerTest, StartsFromQInit) {
+  LearnerParams p;
+  p.q_init = 2.5;
+  const TabularQ q(3, 4, p, 10);
+  EXPECT_EQ(q.num_states(), 3);
+  EXPECT_EQ(q.num_actions(), 4);
+  ASSERT_EQ(q.q_values().size(), 12u);
+  for (double v : q.q_values()) EXPECT_EQ(v, 2.5);
+  for (double n : q.visit_counts()) EXPECT_EQ(n, 0.0);
+  EXPECT_EQ(q.steps(), 0);
+}
+
+TEST(LearnerTest, UcbTriesEveryActionFirst) {
+  for (TieBreak ties : {TieBreak::kRandom, TieBreak::kLowestIndex}) {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      TabularQ q(1, 5, Ucb(12.5, ties), 100);
+      // The untried actions look worse than anything tried, and still win.
+      q.set_q_values({-5, -5, -5, -5, -5});
+      Rng rng(seed);
+      std::vector<int> order;
+      for (int t = 0; t < 5; ++t) {
+        const int a = q.Act(0, 0, rng);
+        order.push_back(a);
+        q.Update(0, a, 10.0, 0, true, rng);
+      }
+      EXPECT_EQ(std::set<int>(order.begin(), order.end()).size(), 5u) << "seed " << seed;
+      if (ties == TieBreak::kLowestIndex) {
+        EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 4}));
+      }
+      EXPECT_EQ(q.steps(), 5);
+      for (int a = 0; a < 5; ++a) EXPECT_EQ(q.visits(0, a), 1.0);
+    }
+  }
+}
+
+TEST(LearnerTest, UcbTiesAreRandom) {
+  // Two untried actions: over many seeds both are picked first, about equally often.
+  int first[2] = {0, 0};
+  for (std::uint64_t seed = 1; seed <= 400; ++seed) {
+    TabularQ q(1, 2, Ucb(1.0), 10);
+    Rng rng(seed);
+    ++first[q.Act(0, 0, rng)];
+  }
+  EXPECT_GT(first[0], 140);
+  EXPECT_GT(first[1], 140);
+}
+
+TEST(LearnerTest, UcbLowestIndexTies) {
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    TabularQ q(1, 3, Ucb(1.0, TieBreak::kLowestIndex), 10);
+    Rng rng(seed);
+    EXPECT_EQ(q.Act(0, 0, rng), 0);
+  }
+}
+
+// One state, two actions: action 0 tried once with Q = 0, action 1 tried 100 times with Q = 1.
+// With c = 1 the scores are sqrt(ln t) and 1 + sqrt(ln t) / 10, so action 0 wins from t = 4.
+TabularQ BonusLearner(const LearnerParams& p) {
+  LearnerParams params = p;
+  params.alpha = 1.0;
+  TabularQ q(1, 2, params, 10);
+  Rng rng(1);
+  q.Update(0, 0, 0.0, 0, true, rng);
+  for (int i = 0; i < 100; ++i) q.Update(0, 1, 1.0, 0, true, rng);
+  return q;
+}
+
+TEST(LearnerTest, UcbBonusGrowsWithLogT) {
+  TabularQ q = BonusLearner(Ucb(1.0));
+  Rng rng(1);
+  EXPECT_EQ(q.Act(0, 0, rng), 1);  // t = 1: no bonus
+  EXPECT_EQ(q.Act(0, 0, rng), 1);  // t = 2
+  EXPECT_EQ(q.Act(0, 0, rng), 1);  // t = 3: 1.048 < 1.105
+  EXPECT_EQ(q.Act(0, 0, rng), 0);  // t = 4: 1.177 > 1.118
+}
+
+TEST(LearnerTest, UcbLogTPlusOne) {
+  LearnerParams p = Ucb(1.0);
+  p.ucb_log_t_plus_one = true;
+  TabularQ q = BonusLearner(p);
+  Rng rng(1);
+  EXPECT_EQ(q.Act(0, 0, rng), 1);  // ln 2
+  EXPECT_EQ(q.Act(0, 0, rng), 1);  // ln 3
+  EXPECT_EQ(q.Act(0, 0, rng), 0);  // ln 4
+}
+
+TEST(LearnerTest, UcbWithoutBonusIsGreedy) {
+  TabularQ q = BonusLearner(Ucb(0.0));
+  Rng rng(1);
+  for (int t = 0; t < 100; ++t) EXPECT_EQ(q.Act(0, 0, rng), 1);
+}
+
+TEST(LearnerTest, CountInitMeansNoActionIsUntried) {
+  LearnerParams p = Ucb(1.0, TieBreak::kLowestIndex);
+  p.count_init = 1.0;
+  TabularQ q(1, 5, p, 10);
+  q.set_q_values({0, 2, 0, 0, 0});
+  Rng rng(1);
+  EXPECT_EQ(q.Act(0, 0, rng), 1);  // ln 1 = 0: Q decides, not "untried first"
+  EXPECT_EQ(q.visits(0, 3), 1.0);
+  // Without count_init the untried action 0 would win.
+  TabularQ plain(1, 5, Ucb(1.0, TieBreak::kLowestIndex), 10);
+  plain.set_q_values({0, 2, 0, 0, 0});
+  EXPECT_EQ(plain.Act(0, 0, rng), 0);
+}
+
+TEST(LearnerTest, GreedyTiesAreUniformAmongTheBest) {
+  LearnerParams p;
+  p.exploration = Exploration::kGreedy;
+  TabularQ q(1, 5, p, 10);
+  q.set_q_values({1, 0, 1, 0.5, 1});
+  Rng rng(3);
+  std::vector<int> count(5, 0);
+  const int n = 30000;
+  for (int t = 0; t < n; ++t) ++count[q.Act(0, 0, rng)];
+  EXPECT_EQ(count[1], 0);
+  EXPECT_EQ(count[3], 0);
+  const double se = std::sqrt(n * (1.0 / 3) * (2.0 / 3));
+  for (int a : {0, 2, 4}) EXPECT_NEAR(count[a], n / 3.0, 5 * se) << a;
+  // The same through Greedy and GreedyPolicy.
+  std::set<int> seen;
+  for (int t = 0; t < 200; ++t) seen.insert(q.Greedy(0, rng));
+  EXPECT_EQ(seen, (std::set<int>{0, 2, 4}));
+}
+
+TEST(LearnerTest, GreedyLowestIndexTies) {
+  LearnerParams p;
+  p.exploration = Exploration::kGreedy;
+  p.ties = TieBreak::kLowestIndex;
+  TabularQ q(2, 5, p, 10);
+  q.set_q_values({0, 1, 0, 1, 1, /*state 1*/ 3, 3, 3, 3, 3});
+  Rng rng(3);
+  for (int t = 0; t < 100; ++t) {
+    EXPECT_EQ(q.Act(0, 0, rng), 1);
+    EXPECT_EQ(q.Act(1, 0, rng), 0);
+  }
+  EXPECT_EQ(q.GreedyPolicy(rng), (std::vector<int>{1, 0}));
+  EXPECT_EQ(q.MaxQ(0), 1.0);
+  EXPECT_EQ(q.MaxQ(1), 3.0);
+}
+
+TEST(LearnerTest, QLearningUpdate) {
+  LearnerParams p;
+  p.alpha = 0.1;
+  p.gamma = 0.9;
+  TabularQ q(2, 3, p, 10);
+  q.set_q_values({0, 0, 0, /*state 1*/ 4, 7, -2});
+  Rng rng(1);
+  // Non-terminal: Q(0,1) += 0.1 (2 + 0.9 * 7 - 0).
+  q.Update(0, 1, 2.0, 1, false, rng);
+  EXPECT_NEAR(q.q(0, 1), 0.1 * (2.0 + 0.9 * 7.0), 1e-12);
+  // Again from the new value.
+  const double before = q.q(0, 1);
+  q.Update(0, 1, 2.0, 1, false, rng);
+  EXPECT_NEAR(q.q(0, 1), before + 0.1 * (2.0 + 6.3 - before), 1e-12);
+  EXPECT_EQ(q.visits(0, 1), 2.0);
+  EXPECT_EQ(q.visits(0, 0), 0.0);
+}
+
+TEST(LearnerTest, TerminalUpdateDropsTheBootstrap) {
+  LearnerParams p;
+  p.alpha = 0.07;
+  TabularQ q(2, 5, p, 10);
+  std::vector<double> init(10, 0.0);
+  for (int a = 0; a < 5; ++a) init[5 + a] = 100.0;  // the "next" state looks very valuable
+  q.set_q_values(init);
+  Rng rng(1);
+  q.Update(0, 2, 10.0, 1, true, rng);
+  EXPECT_NEAR(q.q(0, 2), 0.07 * 10.0, 1e-12);
+  // The same step without the terminal flag bootstraps.
+  q.Update(0, 3, 10.0, 1, false, rng);
+  EXPECT_NEAR(q.q(0, 3), 0.07 * (10.0 + 0.9 * 100.0), 1e-12);
+}
+
+TEST(LearnerTest, HystereticUsesBetaOnNegativeErrors) {
+  LearnerParams p;
+  p.update = UpdateRule::kHysteretic;
+  p.alpha = 0.2;
+  p.hysteretic_beta = 0.005;
+  TabularQ q(1, 2, p, 10);
+  q.set_q_values({1.0, 1.0});
+  Rng rng(1);
+  q.Update(0, 0, 0.0, 0, true, rng);  // TD error -1
+  EXPECT_NEAR(q.q(0, 0), 1.0 - 0.005, 1e-12);
+  q.Update(0, 1, 3.0, 0, true, rng);  // TD error +2
+  EXPECT_NEAR(q.q(0, 1), 1.0 + 0.2 * 2.0, 1e-12);
+  // Plain Q-learning takes the full alpha on the negative error.
+  LearnerParams plain = p;
+  plain.update = UpdateRule::kQLearning;
+  TabularQ r(1, 2, plain, 10);
+  r.set_q_values({1.0, 1.0});
+  r.Update(0, 0, 0.0, 0, true, rng);
+  EXPECT_NEAR(r.q(0, 0), 1.0 - 0.2, 1e-12);
+}
+
+TEST(LearnerTest, LenientIgnoresMostNegativeErrorsWhileHot) {
+  // Temperature 1 and k = 2: a negative error is applied with probability exp(-2).
+  LearnerParams p;
+  p.update = UpdateRule::kLenient;
+  p.alpha = 0.5;
+  p.lenient_k = 2.0;
+  p.lenient_t_max = 1.0;
+  Rng rng(5);
+  const int n = 20000;
+  int applied = 0;
+  for (int i = 0; i < n; ++i) {
+    TabularQ q(1, 1, p, 10);
+    q.set_q_values({1.0});
+    q.Update(0, 0, 0.0, 0, true, rng);
+    if (q.q(0, 0) != 1.0) {
+      EXPECT_NEAR(q.q(0, 0), 0.5, 1e-12);
+      ++applied;
+    }
+  }
+  const double pa = std::exp(-2.0);
+  EXPECT_NEAR(applied, n * pa, 5 * std::sqrt(n * pa * (1 - pa)));
+  // Positive errors always apply.
+  TabularQ q(1, 1, p, 10);
+  q.Update(0, 0, 2.0, 0, true, rng);
+  EXPECT_NEAR(q.q(0, 0), 1.0, 1e-12);
+}
+
+TEST(LearnerTest, LenientCoolsDownToPlainQLearning) {
+  // With a fast decay the temperature reaches ~0 and every negative error applies.
+  LearnerParams p;
+  p.update = UpdateRule::kLenient;
+  p.alpha = 0.5;
+  p.lenient_decay = 0.01;
+  TabularQ q(1, 1, p, 10);
+  Rng rng(5);
+  for (int i = 0; i < 20; ++i) q.Update(0, 0, 1.0, 0, true, rng);  // positive: cools it down
+  const double before = q.q(0, 0);
+  ASSERT_GT(before, 0.99);
+  q.Update(0, 0, 0.0, 0, true, rng);
+  EXPECT_NEAR(q.q(0, 0), 0.5 * before, 1e-12);
+}
+
+// Fraction of non-greedy actions at one episode, greedy action 0 of 5.
+double NonGreedyRate(TabularQ& q, std::int64_t episode, Rng& rng, int n) {
+  int other = 0;
+  for (int t = 0; t < n; ++t) other += q.Act(0, episode, rng) != 0;
+  return static_cast<double>(other) / n;
+}
+
+TEST(LearnerTest, EpsilonScheduleDecaysLinearly) {
+  TabularQ q(1, 5, Epsilon(1.0, 0.0, 0.5), 1000);  // epsilon 1 -> 0 over episodes 0..500
+  q.set_q_values({1, 0, 0, 0, 0});
+  Rng rng(9);
+  const int n = 20000;
+  // A random action is non-greedy 4 times out of 5.
+  struct Point {
+    std::int64_t episode;
+    double epsilon;
+  };
+  for (const Point pt : {Point{0, 1.0}, Point{125, 0.75}, Point{250, 0.5}, Point{400, 0.2}}) {
+    const double expected = 0.8 * pt.epsilon;
+    const double se = std::sqrt(expected * (1 - expected) / n);
+    EXPECT_NEAR(NonGreedyRate(q, pt.episode, rng, n), expected, 5 * se + 1e-9)
+        << "episode " << pt.episode;
+  }
+  EXPECT_EQ(NonGreedyRate(q, 500, rng, n), 0.0);
+  EXPECT_EQ(NonGreedyRate(q, 999, rng, n), 0.0);
+}
+
+TEST(LearnerTest, EpsilonStaysAtItsEndValue) {
+  TabularQ q(1, 5, Epsilon(1.0, 0.25, 0.1), 1000);
+  q.set_q_values({1, 0, 0, 0, 0});
+  Rng rng(10);
+  const int n = 20000;
+  const double expected = 0.8 * 0.25;
+  const double se = std::sqrt(expected * (1 - expected) / n);
+  EXPECT_NEAR(NonGreedyRate(q, 100, rng, n), expected, 5 * se);
+  EXPECT_NEAR(NonGreedyRate(q, 900, rng, n), expected, 5 * se);
+  // No decay horizon: the end value from the start.
+  TabularQ flat(1, 5, Epsilon(1.0, 0.25, 0.0), 1000);
+  flat.set_q_values({1, 0, 0, 0, 0});
+  EXPECT_NEAR(NonGreedyRate(flat, 0, rng, n), expected, 5 * se);
+}
+
+TEST(LearnerTest, GreedyTailActsGreedily) {
+  LearnerParams p = Epsilon(1.0, 1.0, 1.0);  // always random before the tail
+  p.greedy_tail_fraction = 0.1;
+  TabularQ q(1, 5, p, 100);  // the last 10 episodes, 90..99, are greedy
+  q.set_q_values({1, 0, 0, 0, 0});
+  Rng rng(2);
+  EXPECT_GT(NonGreedyRate(q, 89, rng, 2000), 0.7);
+  EXPECT_EQ(NonGreedyRate(q, 90, rng, 2000), 0.0);
+  EXPECT_EQ(NonGreedyRate(q, 99, rng, 2000), 0.0);
+  // UCB in the tail ignores untried actions too.
+  LearnerParams u = Ucb(12.5, TieBreak::kLowestIndex);
+  u.greedy_tail_fraction = 0.1;
+  TabularQ ucb(1, 5, u, 100);
+  ucb.set_q_values({0, 5, 0, 0, 0});
+  EXPECT_EQ(ucb.Act(0, 0, rng), 0);   // exploring: untried, lowest index
+  EXPECT_EQ(ucb.Act(0, 95, rng), 1);  // greedy tail
+  // No tail by default.
+  TabularQ none(1, 5, Epsilon(1.0, 1.0, 1.0), 100);
+  none.set_q_values({1, 0, 0, 0, 0});
+  EXPECT_GT(NonGreedyRate(none, 99, rng, 2000), 0.7);
+}
+
+TEST(LearnerTest, SetToRowMedian) {
+  TabularQ q(2, 5, LearnerParams{}, 10);
+  q.set_q_values({1, 5, 3, 2, 4, /*state 1*/ 0, 0, 0, 0, 0});
+  q.SetToRowMedian(0, 1);
+  EXPECT_EQ(q.q(0, 1), 3.0);
+  TabularQ even(1, 4, LearnerParams{}, 10);
+  even.set_q_values({1, 2, 3, 10});
+  even.SetToRowMedian(0, 3);
+  EXPECT_EQ(even.q(0, 3), 2.5);
+}
+
+TEST(LearnerTest, SetQValuesChecksTheSize) {
+  TabularQ q(2, 5, LearnerParams{}, 10);
+  EXPECT_THROW(q.set_q_values({1, 2, 3}), CheckError);
+}
+
+TEST(LearnerTest, ValidateRejectsBadParameters) {
+  auto with = [](auto edit) {
+    LearnerParams p;
+    edit(p);
+    return p;
+  };
+  const std::vector<LearnerParams> bad = {
+      with([](LearnerParams& p) { p.alpha = 0.0; }),
+      with([](LearnerParams& p) { p.alpha = 1.5; }),
+      with([](LearnerParams& p) { p.gamma = 1.0; }),
+      with([](LearnerParams& p) { p.ucb_c = -1.0; }),
+      with([](LearnerParams& p) { p.count_init = -0.1; }),
+      with([](LearnerParams& p) { p.epsilon_start = 1.1; }),
+      with([](LearnerParams& p) { p.epsilon_end = -0.1; }),
+      with([](LearnerParams& p) { p.epsilon_decay_fraction = 2.0; }),
+      with([](LearnerParams& p) { p.greedy_tail_fraction = -0.5; }),
+      with([](LearnerParams& p) { p.hysteretic_beta = 1.5; }),
+      with([](LearnerParams& p) { p.lenient_k = -1.0; }),
+      with([](LearnerParams& p) { p.lenient_decay = 1.5; }),
+      with([](LearnerParams& p) { p.stuck_steps = -1; }),
+  };
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    EXPECT_THROW(Validate(bad[i]), InputError) << i;
+    EXPECT_THROW(TabularQ(1, 5, bad[i], 10), InputError) << i;
+  }
+  EXPECT_NO_THROW(Validate(LearnerParams{}));
+}
+
+}  // namespace
+}  // namespace saic
