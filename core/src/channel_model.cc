@@ -16,14 +16,18 @@ void Validate(const ChannelParams& p) {
   if (!err.str().empty()) throw InputError(err.str());
 }
 
-ChannelModel::ChannelModel(const ChannelParams& params) : params_(params) { Validate(params_); }
+ChannelModel::ChannelModel(const ChannelParams& params) : params_(params) {
+  Validate(params_);
+  ideal_ = params_.erasure == 0.0 && params_.flip == 0.0;
+}
 
 void ChannelModel::set_params(const ChannelParams& params) {
   Validate(params);
   params_ = params;
+  ideal_ = params_.erasure == 0.0 && params_.flip == 0.0;
 }
 
-Delivery ChannelModel::Carry(int code, int bits, Rng& rng) {
+Delivery ChannelModel::CarryGeneral(int code, int bits, Rng& rng) {
   SAIC_CHECK_GE(bits, 0);
   SAIC_CHECK(code >= 0 && code < (1 << bits));
   Delivery d;

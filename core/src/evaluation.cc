@@ -149,7 +149,8 @@ double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
 }
 
 double Evaluate(const Rendezvous& env, const JointPolicy& policy) {
-  return EvaluateLinear(env, policy);
+  // Both methods are exact (and cross-checked in the tests); the walk is ~100x faster.
+  return EvaluateTrajectory(env, policy);
 }
 
 ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance) {

@@ -45,7 +45,10 @@ TabularQ::TabularQ(int num_states, int num_actions, const LearnerParams& params,
   const std::size_t size = static_cast<std::size_t>(num_states) * num_actions;
   q_.assign(size, params_.q_init);
   n_.assign(size, params_.count_init);
-  inv_sqrt_n_.assign(size, params_.count_init > 0.0 ? 1.0 / std::sqrt(params_.count_init) : 0.0);
+  ucb_ = params_.exploration == Exploration::kUcb;
+  if (ucb_)
+    inv_sqrt_n_.assign(size, params_.count_init > 0.0 ? 1.0 / std::sqrt(params_.count_init)
+                                                      : std::numeric_limits<double>::infinity());
   if (params_.update == UpdateRule::kLenient) temperature_.assign(size, params_.lenient_t_max);
 }
 
@@ -54,6 +57,16 @@ double TabularQ::Epsilon(std::int64_t episode) const {
   if (horizon <= 0.0) return params_.epsilon_end;
   const double f = std::min(1.0, static_cast<double>(episode) / horizon);
   return params_.epsilon_start + (params_.epsilon_end - params_.epsilon_start) * f;
+}
+
+void TabularQ::RefillUcbScale() {
+  scale_from_ = t_;
+  scale_to_ = t_ + kScaleBlock;
+  for (int k = 0; k < kScaleBlock; ++k) {
+    const std::int64_t t = params_.ucb_log_t_plus_one ? t_ + k + 1 : t_ + k;
+    scale_block_[static_cast<std::size_t>(k)] =
+        params_.ucb_c * std::sqrt(std::log(static_cast<double>(t)));
+  }
 }
 
 void TabularQ::SetToRowMedian(int x, int a) {

@@ -43,9 +43,20 @@ class ChannelModel {
   const ChannelStats& stats() const { return stats_; }
 
   // Carries one code of width `bits`. rng is used only when an impairment is on.
-  Delivery Carry(int code, int bits, Rng& rng);
+  // Inline fast path for the ideal channel (no impairment, the code fits the budget); all else,
+  // including the checks that fail, goes through CarryGeneral.
+  Delivery Carry(int code, int bits, Rng& rng) {
+    if (ideal_ && bits <= params_.budget && bits >= 0 && code >= 0 && code < (1 << bits)) {
+      ++stats_.messages;
+      stats_.bits += static_cast<std::uint64_t>(bits);
+      return Delivery{code, bits, false};
+    }
+    return CarryGeneral(code, bits, rng);
+  }
 
  private:
+  Delivery CarryGeneral(int code, int bits, Rng& rng);
+  bool ideal_ = true;  // erasure == 0 and flip == 0
   ChannelParams params_;
   ChannelStats stats_;
 };

@@ -36,7 +36,7 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
 // J^pi by following each state's single trajectory.
 double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
                           std::vector<double>* values = nullptr);
-double Evaluate(const Rendezvous& env, const JointPolicy& policy);  // the linear solve
+double Evaluate(const Rendezvous& env, const JointPolicy& policy);  // the trajectory walk
 
 // J of an arbitrary per-state value vector under the initial distribution.
 double AverageOverStart(const Rendezvous& env, const std::vector<double>& values);

@@ -21,6 +21,8 @@
 // agents call the same code, and the hot loop compiles to plain table arithmetic.
 #pragma once
 
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -98,6 +100,27 @@ class TabularQ {
   // Exploration mode for an episode of the phase.
   bool GreedyEpisode(std::int64_t episode) const { return episode >= greedy_from_; }
   double Epsilon(std::int64_t episode) const;
+  // Epsilon of the episode, computed once per episode instead of once per step.
+  double EpsilonCached(std::int64_t episode) {
+    if (episode != eps_episode_) {
+      eps_episode_ = episode;
+      eps_ = Epsilon(episode);
+    }
+    return eps_;
+  }
+  // ucb_c * sqrt(ln t) (or ln(t + 1)) for t = t_, taken from a block computed ahead, so the
+  // log and the sqrt leave the critical path of Act (the same values bit for bit).
+  double UcbScale() {
+    if (t_ >= scale_to_ || t_ < scale_from_) RefillUcbScale();
+    return scale_block_[static_cast<std::size_t>(t_ - scale_from_)];
+  }
+  void RefillUcbScale();
+  // The argmax over row[0..N) if TabularQ's running reservoir would draw nothing (no row[a]
+  // equals the maximum of row[0..a)), or with lowest-index ties; else -1. Branch-free.
+  template <int N>
+  int FastArgmax(const double* row) const;
+  int TryFastArgmax(const double* row) const;
+  inline int ReservoirArgmax(const double* v, Rng& rng) const;
 
   int num_states_;
   int num_actions_;
@@ -107,29 +130,59 @@ class TabularQ {
   std::int64_t t_ = 0;
   std::vector<double> q_;
   std::vector<double> n_;
-  std::vector<double> inv_sqrt_n_;  // 1/sqrt(N): the UCB bonus without a sqrt per action
+  std::vector<double> inv_sqrt_n_;  // 1/sqrt(N), UCB only: +inf while N = 0 (count_init 0)
   std::vector<double> temperature_;  // lenient only
+  bool ucb_ = false;
+  std::int64_t eps_episode_ = -1;
+  double eps_ = 0.0;
+  static constexpr int kScaleBlock = 256;
+  std::int64_t scale_from_ = 0, scale_to_ = 0;
+  std::array<double, kScaleBlock> scale_block_{};
 };
 
 // ---------------------------------------------------------------------------------------------
 
-inline int TabularQ::Greedy(int x, Rng& rng) const {
-  const double* row = &q_[Index(x, 0)];
+template <int N>
+int TabularQ::FastArgmax(const double* row) const {
+  double m = row[0];
+  unsigned tie = 0;
+  for (int a = 1; a < N; ++a) {
+    tie |= static_cast<unsigned>(row[a] == m);
+    m = row[a] > m ? row[a] : m;
+  }
+  std::uint32_t at = 0;
+  for (int a = 0; a < N; ++a) at |= static_cast<std::uint32_t>(row[a] == m) << a;
+  return tie == 0 || params_.ties == TieBreak::kLowestIndex ? std::countr_zero(at) : -1;
+}
+
+inline int TabularQ::TryFastArgmax(const double* row) const {
+  if (num_actions_ == 5) return FastArgmax<5>(row);
+  if (num_actions_ == 25) return FastArgmax<25>(row);
+  return -1;
+}
+
+// The running reservoir over v[0..num_actions): ties uniform with rng (or the lowest index).
+inline int TabularQ::ReservoirArgmax(const double* v, Rng& rng) const {
   int best = 0;
-  double best_v = row[0];
+  double best_v = v[0];
   int ties = 1;
   for (int a = 1; a < num_actions_; ++a) {
-    const double v = row[a];
-    if (v > best_v) {
-      best_v = v;
+    if (v[a] > best_v) {
+      best_v = v[a];
       best = a;
       ties = 1;
-    } else if (v == best_v && params_.ties == TieBreak::kRandom) {
+    } else if (v[a] == best_v && params_.ties == TieBreak::kRandom) {
       ++ties;
       if (rng.Below(static_cast<std::uint32_t>(ties)) == 0) best = a;
     }
   }
   return best;
+}
+
+inline int TabularQ::Greedy(int x, Rng& rng) const {
+  const double* row = &q_[Index(x, 0)];
+  const int fast = TryFastArgmax(row);
+  return fast >= 0 ? fast : ReservoirArgmax(row, rng);
 }
 
 inline double TabularQ::MaxQ(int x) const {
@@ -146,17 +199,25 @@ inline int TabularQ::Act(int x, std::int64_t episode, Rng& rng) {
     case Exploration::kGreedy:
       return Greedy(x, rng);
     case Exploration::kEpsilonGreedy:
-      if (rng.Uniform() < Epsilon(episode))
+      if (rng.Uniform() < EpsilonCached(episode))
         return static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_actions_)));
       return Greedy(x, rng);
     case Exploration::kUcb:
       break;
   }
-  const double lt = std::log(static_cast<double>(params_.ucb_log_t_plus_one ? t_ + 1 : t_));
-  const double scale = params_.ucb_c * std::sqrt(lt);
+  const double scale = UcbScale();
   const double* row = &q_[Index(x, 0)];
-  const double* n = &n_[Index(x, 0)];
   const double* inv = &inv_sqrt_n_[Index(x, 0)];
+  // An untried action has 1/sqrt(N) = +inf, so its score is +inf when scale > 0. scale is 0
+  // only at t = 1 with ln t or when c = 0: then the scores are computed from N as before.
+  constexpr int kMaxFast = 32;
+  if (scale > 0.0 && num_actions_ <= kMaxFast) {
+    double v[kMaxFast];
+    for (int a = 0; a < num_actions_; ++a) v[a] = row[a] + scale * inv[a];
+    const int fast = TryFastArgmax(v);
+    return fast >= 0 ? fast : ReservoirArgmax(v, rng);
+  }
+  const double* n = &n_[Index(x, 0)];
   int best = 0;
   double best_v = -std::numeric_limits<double>::infinity();
   int ties = 0;
@@ -177,16 +238,20 @@ inline int TabularQ::Act(int x, std::int64_t episode, Rng& rng) {
 inline void TabularQ::Update(int x, int a, double r, int x_next, bool terminal, Rng& rng) {
   const std::size_t i = Index(x, a);
   n_[i] += 1.0;
-  inv_sqrt_n_[i] = 1.0 / std::sqrt(n_[i]);
+  if (ucb_) inv_sqrt_n_[i] = 1.0 / std::sqrt(n_[i]);
   const double target = terminal ? r : r + params_.gamma * MaxQ(x_next);
   const double delta = target - q_[i];
   switch (params_.update) {
     case UpdateRule::kQLearning:
       q_[i] += params_.alpha * delta;
       break;
-    case UpdateRule::kHysteretic:
-      q_[i] += (delta >= 0.0 ? params_.alpha : params_.hysteretic_beta) * delta;
+    case UpdateRule::kHysteretic: {
+      // Both rates in registers first: the select then compiles to a blend, not a branch on
+      // the sign of delta (unpredictable under hysteretic learning).
+      const double up = params_.alpha, down = params_.hysteretic_beta;
+      q_[i] += (delta >= 0.0 ? up : down) * delta;
       break;
+    }
     case UpdateRule::kLenient: {
       const double temp = temperature_[i];
       temperature_[i] = temp * params_.lenient_decay;
