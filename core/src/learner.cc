@@ -49,7 +49,24 @@ TabularQ::TabularQ(int num_states, int num_actions, const LearnerParams& params,
   if (ucb_)
     inv_sqrt_n_.assign(size, params_.count_init > 0.0 ? 1.0 / std::sqrt(params_.count_init)
                                                       : std::numeric_limits<double>::infinity());
-  if (params_.update == UpdateRule::kLenient) temperature_.assign(size, params_.lenient_t_max);
+  if (params_.update == UpdateRule::kLenient) {
+    constexpr std::size_t kMaxTable = 1 << 20;
+    double temp = params_.lenient_t_max;
+    std::vector<double> table;
+    while (table.size() < kMaxTable) {
+      const double leniency = 1.0 - std::exp(-params_.lenient_k * temp);
+      if (leniency == 0.0) break;
+      table.push_back(leniency);
+      temp *= params_.lenient_decay;
+    }
+    if (table.size() < kMaxTable) {
+      leniency_table_ = std::move(table);
+      lenient_updates_.assign(size, 0);
+      use_leniency_table_ = true;
+    } else {
+      temperature_.assign(size, params_.lenient_t_max);
+    }
+  }
 }
 
 double TabularQ::Epsilon(std::int64_t episode) const {

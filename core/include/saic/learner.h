@@ -131,7 +131,10 @@ class TabularQ {
   std::vector<double> q_;
   std::vector<double> n_;
   std::vector<double> inv_sqrt_n_;  // 1/sqrt(N), UCB only: +inf while N = 0 (count_init 0)
-  std::vector<double> temperature_;  // lenient only
+  std::vector<double> temperature_;  // lenient, when the table would be too long
+  std::vector<double> leniency_table_;  // lenient: leniency by the number of updates so far
+  std::vector<std::uint32_t> lenient_updates_;
+  bool use_leniency_table_ = false;
   bool ucb_ = false;
   std::int64_t eps_episode_ = -1;
   double eps_ = 0.0;
@@ -253,14 +256,21 @@ inline void TabularQ::Update(int x, int a, double r, int x_next, bool terminal, 
       break;
     }
     case UpdateRule::kLenient: {
-      const double temp = temperature_[i];
-      temperature_[i] = temp * params_.lenient_decay;
-      if (delta >= 0.0) {
-        q_[i] += params_.alpha * delta;
+      // The leniency of the m-th update of (x,a) is 1 - exp(-k T_m), T_m = T_max decay^m by
+      // repeated multiplication; a table of it (built by the same multiplications, so the same
+      // doubles) replaces the exp. It ends at the first exact 0, after which all are 0.
+      double leniency;
+      if (use_leniency_table_) {
+        std::uint32_t& m = lenient_updates_[i];
+        const bool in_table = m < leniency_table_.size();
+        leniency = in_table ? leniency_table_[m] : 0.0;
+        m += in_table;
       } else {
-        const double leniency = 1.0 - std::exp(-params_.lenient_k * temp);
-        if (rng.Uniform() >= leniency) q_[i] += params_.alpha * delta;
+        const double temp = temperature_[i];
+        temperature_[i] = temp * params_.lenient_decay;
+        leniency = 1.0 - std::exp(-params_.lenient_k * temp);
       }
+      if (delta >= 0.0 || rng.Uniform() >= leniency) q_[i] += params_.alpha * delta;
       break;
     }
   }
