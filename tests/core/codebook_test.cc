@@ -3,6 +3,7 @@
 // and the pac codebook from the exact Q* (rendezvous-spec.md sections 3.2 and 6), and CIC's
 // Lloyd-Max codebook of the cell index.
 #include "saic/codebook.h"
+#include "core/grid_cases.h"
 
 #include <gtest/gtest.h>
 
@@ -21,12 +22,10 @@
 namespace saic {
 namespace {
 
-EnvironmentParams Params(int grid, int goal) {
-  EnvironmentParams p;
-  p.grid = grid;
-  p.goal = goal;
-  return p;
-}
+using test_util::CaseName;
+using test_util::Params;
+using PacCase = test_util::GridCase;
+
 
 ExperimentParams ExactParams(int grid, int goal, int bits) {
   ExperimentParams p;
@@ -292,24 +291,6 @@ TEST(SaicCodebookTest, LearnedQNeedsTheCentralizedRun) {
   EXPECT_THROW(ex.Codebooks(Scheme::kSaic, 1, nullptr, nullptr), CheckError);
   EXPECT_THROW(ex.Codebooks(Scheme::kPac, 1, nullptr, nullptr), CheckError);
   EXPECT_THROW(ex.Codebooks(Scheme::kCic, 1, nullptr, nullptr), CheckError);
-}
-
-struct PacCase {
-  int grid, goal, bits;
-};
-
-// Readable test parameters in ctest's listing.
-void PrintTo(const PacCase& c, std::ostream* os) {
-  *os << "grid=" << c.grid << " goal=" << c.goal << " bits=" << c.bits;
-}
-
-// "N8Goal22": the test name of a grid case.
-std::string CaseName(const ::testing::TestParamInfo<PacCase>& param_info) {
-  std::string name = "N";
-  name += std::to_string(param_info.param.grid);
-  name += "Goal";
-  name += std::to_string(param_info.param.goal);
-  return name;
 }
 
 class PacCodebookTest : public ::testing::TestWithParam<PacCase> {};

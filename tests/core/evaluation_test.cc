@@ -3,6 +3,7 @@
 // policies; the greedy policy of Q* reaches J*; a decentralized policy with full-information
 // codebooks maps onto the joint policy it was built from.
 #include "saic/evaluation.h"
+#include "core/grid_cases.h"
 
 #include <gtest/gtest.h>
 
@@ -19,12 +20,10 @@
 namespace saic {
 namespace {
 
-EnvironmentParams Params(int grid, int goal) {
-  EnvironmentParams p;
-  p.grid = grid;
-  p.goal = goal;
-  return p;
-}
+using test_util::CaseName;
+using test_util::GridCase;
+using test_util::Params;
+
 
 // Grid dynamics written out here, independently of Rendezvous::NextCell (0-based cells).
 int Move(int n, int cell, int action) {
@@ -82,24 +81,7 @@ JointPolicy RandomPolicy(const Rendezvous& env, Rng& rng, int num_actions) {
   return jp;
 }
 
-struct GridCase {
-  int grid;
-  int goal;
-};
 
-// Readable test parameters in ctest's listing.
-void PrintTo(const GridCase& c, std::ostream* os) {
-  *os << "grid=" << c.grid << " goal=" << c.goal;
-}
-
-// "N8Goal22": the test name of a grid case.
-std::string CaseName(const ::testing::TestParamInfo<GridCase>& param_info) {
-  std::string name = "N";
-  name += std::to_string(param_info.param.grid);
-  name += "Goal";
-  name += std::to_string(param_info.param.goal);
-  return name;
-}
 
 class EvaluationAgreementTest : public ::testing::TestWithParam<GridCase> {};
 

@@ -13,21 +13,16 @@
 
 #include "saic/environment.h"
 #include "saic/evaluation.h"
+#include "core/grid_cases.h"
 
 namespace saic {
 namespace {
 
-struct GridCase {
-  int grid;
-  int goal;  // 1-based
-};
+using test_util::CaseName;
+using test_util::GridCase;
+using test_util::Params;
 
-EnvironmentParams Params(int grid, int goal) {
-  EnvironmentParams p;
-  p.grid = grid;
-  p.goal = goal;
-  return p;
-}
+
 
 // The closed form written out here, from the spec, with the distances computed from the
 // 1-based coordinates; `alone` allows the nearer agent to arrive alone.
@@ -49,19 +44,6 @@ double ClosedForm(const EnvironmentParams& p, bool alone) {
   return sum / count;
 }
 
-// Readable test parameters in ctest's listing.
-void PrintTo(const GridCase& c, std::ostream* os) {
-  *os << "grid=" << c.grid << " goal=" << c.goal;
-}
-
-// "N8Goal22": the test name of a grid case.
-std::string CaseName(const ::testing::TestParamInfo<GridCase>& param_info) {
-  std::string name = "N";
-  name += std::to_string(param_info.param.grid);
-  name += "Goal";
-  name += std::to_string(param_info.param.goal);
-  return name;
-}
 
 class OptimumTest : public ::testing::TestWithParam<GridCase> {};
 
