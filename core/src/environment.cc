@@ -19,6 +19,24 @@ void Validate(const EnvironmentParams& p) {
   else if (p.step_cap < 0) err << "step_cap " << p.step_cap << " is negative";
   else if (!std::isfinite(p.reward_one) || !std::isfinite(p.reward_both))
     err << "rewards must be finite";
+  else if (!p.start_weights.empty()) {
+    double sum = 0.0;
+    if (static_cast<int>(p.start_weights.size()) != p.grid * p.grid)
+      err << "start_weights has " << p.start_weights.size() << " entries, the grid "
+          << p.grid * p.grid << " cells";
+    else if (p.start_weights[static_cast<std::size_t>(p.goal - 1)] != 0.0)
+      err << "start_weights gives the goal cell " << p.goal << " a nonzero weight";
+    else
+      for (std::size_t c = 0; c < p.start_weights.size(); ++c) {
+        const double w = p.start_weights[c];
+        if (!(w >= 0.0 && std::isfinite(w))) {
+          err << "start_weights of cell " << c + 1 << " is " << w << ", not a finite weight >= 0";
+          break;
+        }
+        sum += w;
+      }
+    if (err.str().empty() && !(sum > 0.0)) err << "start_weights are all zero";
+  }
   if (!err.str().empty()) throw InputError(err.str());
 }
 
@@ -35,6 +53,19 @@ Rendezvous::Rendezvous(const EnvironmentParams& params)
     next_[c * kNumActions + kDown] = y > 0 ? c - n : c;
     next_[c * kNumActions + kStay] = c;
   }
+  start_p_.assign(static_cast<std::size_t>(num_cells_), 0.0);
+  if (params_.start_weights.empty()) {
+    for (int c = 0; c < num_cells_; ++c) start_p_[c] = c == goal_ ? 0.0 : 1.0 / (num_cells_ - 1);
+  } else {
+    double sum = 0.0;
+    for (double w : params_.start_weights) sum += w;
+    double acc = 0.0;
+    for (int c = 0; c < num_cells_; ++c) {
+      start_p_[c] = params_.start_weights[c] / sum;
+      acc += params_.start_weights[c];
+      start_cdf_.push_back(acc / sum);
+    }
+  }
 }
 
 int Rendezvous::Distance(int cell) const {
@@ -42,6 +73,14 @@ int Rendezvous::Distance(int cell) const {
 }
 
 int Rendezvous::SampleStartCell(Rng& rng) const {
+  if (!start_cdf_.empty()) {  // weighted: the first cell whose cumulative weight exceeds u
+    const double u = rng.Uniform();
+    const auto it = std::upper_bound(start_cdf_.begin(), start_cdf_.end(), u);
+    int c = static_cast<int>(it - start_cdf_.begin());
+    if (c >= num_cells_) c = num_cells_ - 1;
+    while (start_p_[c] <= 0.0) --c;  // rounding at the top end never lands on a zero weight
+    return c;
+  }
   // Uniform over the num_cells - 1 non-goal cells: draw an index and skip the goal.
   int c = static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_cells_ - 1)));
   return c >= goal_ ? c + 1 : c;
@@ -56,11 +95,10 @@ JointState Rendezvous::Reset(Rng& rng) const {
 
 double Rendezvous::ClosedFormOptimum() const {
   double sum = 0.0;
-  int count = 0;
   for (int c0 = 0; c0 < num_cells_; ++c0) {
-    if (c0 == goal_) continue;
+    if (start_p_[c0] <= 0.0) continue;
     for (int c1 = 0; c1 < num_cells_; ++c1) {
-      if (c1 == goal_) continue;
+      if (start_p_[c1] <= 0.0) continue;
       const int d0 = Distance(c0), d1 = Distance(c1);
       const int far = std::max(d0, d1), near = std::min(d0, d1);
       const double together = params_.reward_both * std::pow(params_.gamma, far - 1);
@@ -68,11 +106,10 @@ double Rendezvous::ClosedFormOptimum() const {
       // in which case arriving together is available at the same time and never worse than
       // alone when R2 >= R1. The spec's R2 > R1 makes "together" the rule on small grids.
       const double alone = params_.reward_one * std::pow(params_.gamma, near - 1);
-      sum += std::max({together, alone, 0.0});  // 0: never arriving
-      ++count;
+      sum += start_p_[c0] * start_p_[c1] * std::max({together, alone, 0.0});  // 0: never arriving
     }
   }
-  return sum / count;
+  return sum;
 }
 
 std::string Rendezvous::CellName(int cell) const {

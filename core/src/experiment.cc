@@ -130,7 +130,7 @@ DecentralizedRun Experiment::RunFullInformation(std::uint64_t seed,
   return RunDecentralized("full_information", {full, full}, seed, progress);
 }
 
-std::vector<double> Experiment::UniformStart() const {
+std::vector<double> Experiment::StartDistribution() const {
   std::vector<double> p(static_cast<std::size_t>(env_.num_cells()));
   for (int c = 0; c < env_.num_cells(); ++c) p[c] = env_.StartProbability(c);
   return p;
@@ -139,7 +139,7 @@ std::vector<double> Experiment::UniformStart() const {
 std::vector<double> Experiment::PartnerDistribution(const CentralizedRun* centralized,
                                                     int agent) const {
   if (params_.value_distribution == ValueDistribution::kUniform || centralized == nullptr)
-    return UniformStart();
+    return StartDistribution();
   return Normalized(centralized->record.visits[1 - agent]);
 }
 
@@ -174,7 +174,7 @@ std::array<Codebook, kNumAgents> Experiment::Codebooks(
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);
         const std::vector<double> own_p =
             params_.value_distribution == ValueDistribution::kUniform || !centralized
-                ? UniformStart()
+                ? StartDistribution()
                 : Normalized(centralized->record.visits[i]);
         cb[i] = KMedianCodebook(CellValues(CodebookQ(centralized), i, partner_p), own_p, bits);
         break;

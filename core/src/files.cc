@@ -125,6 +125,17 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   if (!std::isfinite(e.reward_one())) at.Fail({"environment", "reward_one"}, "must be finite");
   if (!std::isfinite(e.reward_both())) at.Fail({"environment", "reward_both"}, "must be finite");
   if (e.step_cap() < 0) at.Fail({"environment", "step_cap"}, std::to_string(e.step_cap()) + " must be >= 0");
+  if (e.start_weights_size() > 0) {
+    EnvironmentParams probe;
+    probe.grid = e.grid();
+    probe.goal = e.goal();
+    probe.start_weights.assign(e.start_weights().begin(), e.start_weights().end());
+    try {
+      Validate(probe);
+    } catch (const InputError& err) {
+      at.Fail({"environment", "start_weights"}, err.what());
+    }
+  }
   const auto& t = c.training();
   if (t.episodes() < 1)
     at.Fail({"training", "episodes"}, "K = " + std::to_string(t.episodes()) + " must be >= 1");
@@ -154,7 +165,8 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
     at.Fail({"codebook", "pac_gap_fraction"}, Num(b.pac_gap_fraction()) + " is outside [0,1]");
 
   ExperimentParams p;
-  p.environment = {e.grid(), e.goal(), e.reward_one(), e.reward_both(), e.gamma(), e.step_cap()};
+  p.environment = {e.grid(), e.goal(), e.reward_one(), e.reward_both(), e.gamma(), e.step_cap(),
+                   {e.start_weights().begin(), e.start_weights().end()}};
   p.episodes = t.episodes();
   p.lanes = t.lanes();
   p.centralized = ToLearnerParams(c.centralized());

@@ -115,7 +115,7 @@ double ExactCellValue(const Rendezvous& env, int cell) {
 
 TEST(CodebookTest, CellValuesFromExactQ) {
   const Experiment ex(ExactParams(8, 22, 1));
-  const std::vector<double> p = ex.UniformStart();
+  const std::vector<double> p = ex.StartDistribution();
   EXPECT_EQ(p, ex.PartnerDistribution(nullptr, 0));
   for (int agent = 0; agent < kNumAgents; ++agent) {
     const std::vector<double> v = ex.CellValues(ex.exact().q, agent, p);

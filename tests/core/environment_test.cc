@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "saic/check.h"
+#include "saic/evaluation.h"
 #include "saic/rng.h"
 
 namespace saic {
@@ -335,6 +336,59 @@ TEST(EnvironmentTest, ValidateAcceptsEdgeParameters) {
   EXPECT_NO_THROW(Validate(ok(2, 4, 0.999)));
   EXPECT_NO_THROW(Validate(ok(8, 64, 0.9)));
   EXPECT_NO_THROW(Validate(ok(3, 9, 0.5)));
+}
+
+}  // namespace
+}  // namespace saic
+
+namespace saic {
+namespace {
+
+// A weighted initial distribution: sampling follows the weights, the goal is never drawn, and
+// value iteration still agrees with the closed form averaged over those weights.
+TEST(StartWeights, SamplingAndOptimumFollowTheWeights) {
+  EnvironmentParams p;
+  p.grid = 4;
+  p.goal = 6;
+  p.start_weights.assign(16, 0.0);
+  p.start_weights[0] = 3.0;   // cell 1
+  p.start_weights[15] = 1.0;  // cell 16
+  const Rendezvous env(p);
+  EXPECT_DOUBLE_EQ(env.StartProbability(0), 0.75);
+  EXPECT_DOUBLE_EQ(env.StartProbability(15), 0.25);
+  EXPECT_DOUBLE_EQ(env.StartProbability(5), 0.0);
+  Rng rng(5);
+  int first = 0, last = 0;
+  const int n = 100000;
+  for (int k = 0; k < n; ++k) {
+    const int c = env.SampleStartCell(rng);
+    ASSERT_TRUE(c == 0 || c == 15) << c;
+    (c == 0 ? first : last) += 1;
+  }
+  EXPECT_NEAR(static_cast<double>(first) / n, 0.75, 0.01);
+  // Cell 1 is 2 from the goal (x=2, y=2), cell 16 is 4: J* = sum p p' 10 gamma^(max - 1).
+  const double g = 0.9;
+  const double expected = 0.75 * 0.75 * 10 * g + 2 * 0.75 * 0.25 * 10 * g * g * g +
+                          0.25 * 0.25 * 10 * g * g * g;
+  EXPECT_NEAR(env.ClosedFormOptimum(), expected, 1e-12);
+  EXPECT_NEAR(ValueIteration(env).optimum, expected, 1e-9);
+}
+
+TEST(StartWeights, BadWeightsAreRefused) {
+  EnvironmentParams p;
+  p.grid = 3;
+  p.goal = 5;
+  p.start_weights.assign(8, 1.0);  // wrong size
+  EXPECT_THROW(Validate(p), InputError);
+  p.start_weights.assign(9, 1.0);  // goal weighted
+  EXPECT_THROW(Validate(p), InputError);
+  p.start_weights[4] = 0.0;
+  p.start_weights[2] = -1.0;  // negative
+  EXPECT_THROW(Validate(p), InputError);
+  p.start_weights.assign(9, 0.0);  // all zero
+  EXPECT_THROW(Validate(p), InputError);
+  p.start_weights[0] = 2.0;
+  EXPECT_NO_THROW(Validate(p));
 }
 
 }  // namespace

@@ -99,7 +99,13 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"format_version: 7\n", "cfg.pbtxt:1:1: format_version", "not supported"},
         Case{"decentralized { epsilon_end: 2 }\n", "decentralized.epsilon_end", "[0,1]"},
         Case{"environment { grid: \"big\" }\n", "cfg.pbtxt:1:21:", "Expected integer"},
-        Case{"decentralized { update: SOMETIMES }\n", "cfg.pbtxt:1:", "SOMETIMES"}));
+        Case{"decentralized { update: SOMETIMES }\n", "cfg.pbtxt:1:", "SOMETIMES"},
+        Case{"environment {\n  grid: 2 goal: 1\n  start_weights: [1, 1, 1]\n}\n",
+             "cfg.pbtxt:3:3: environment.start_weights", "3 entries"},
+        Case{"environment { grid: 2 goal: 1 start_weights: [0, 0, 0, 0] }\n",
+             "environment.start_weights", "all zero"},
+        Case{"environment { grid: 2 goal: 1 start_weights: [1, 1, 1, 1] }\n",
+             "environment.start_weights", "goal cell 1"}));
 
 TEST(Config, MissingFileIsAnInputError) {
   EXPECT_THROW(LoadConfig("/nonexistent/x.pbtxt"), InputError);

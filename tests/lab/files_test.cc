@@ -53,7 +53,10 @@ TEST_F(Files, BadCodebooksAreRefusedWithTheFileName) {
   Codebook cb{1, std::vector<int>(static_cast<std::size_t>(env.num_cells()), 1)};
   const pb::Codebook good = CodebookToProto(cb, env, "saic", 1);
   {  // another grid
-    const Rendezvous small(EnvironmentParams{.grid = 4, .goal = 6});
+    EnvironmentParams four;
+    four.grid = 4;
+    four.goal = 6;
+    const Rendezvous small(four);
     const std::string e = ErrorOf([&] { CodebookFromProto(good, small, "a.pb"); });
     EXPECT_NE(e.find("a.pb"), std::string::npos) << e;
     EXPECT_NE(e.find("8x8"), std::string::npos) << e;

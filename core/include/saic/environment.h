@@ -39,6 +39,10 @@ struct EnvironmentParams {
   double reward_both = 10.0;  // R2: both arrive together
   double gamma = 0.9;
   int step_cap = 100;  // truncation (reward 0); 0 = no cap
+  // Initial distribution of each agent's cell (independent, the same for both agents): weights
+  // per cell (0-based), normalized here; the goal's must be 0. Empty: uniform over the
+  // non-goal cells (the spec's).
+  std::vector<double> start_weights;
 };
 
 // Throws InputError if the parameters do not define a valid task.
@@ -80,9 +84,7 @@ class Rendezvous {
   JointState Reset(Rng& rng) const;
   int SampleStartCell(Rng& rng) const;
   // Probability of a starting cell under the initial distribution.
-  double StartProbability(int cell) const {
-    return cell == goal_ ? 0.0 : 1.0 / (num_cells_ - 1);
-  }
+  double StartProbability(int cell) const { return start_p_[cell]; }
 
   // Applies one joint action to s in place and returns what happened.
   StepResult Step(JointState& s, const std::array<int, kNumAgents>& actions) const {
@@ -115,6 +117,8 @@ class Rendezvous {
   int num_cells_;
   int goal_;
   std::vector<int> next_;  // next_[cell * 5 + action]
+  std::vector<double> start_p_;    // the initial distribution per cell
+  std::vector<double> start_cdf_;  // its cumulative sums; empty when uniform
 };
 
 }  // namespace saic

@@ -116,7 +116,8 @@ class Experiment {
                                  const std::vector<double>& partner_p) const;
   // The distribution p used for agent i's partner (uniform or empirical from phase 1 visits).
   std::vector<double> PartnerDistribution(const CentralizedRun* centralized, int agent) const;
-  std::vector<double> UniformStart() const;
+  // The initial cell distribution (uniform over the non-goal cells by default).
+  std::vector<double> StartDistribution() const;
 
  private:
   PhaseOptions Options(const std::string& name, std::uint64_t seed, const Progress& p,
