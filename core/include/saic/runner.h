@@ -18,6 +18,7 @@
 // (seed, purpose, role, lane). L = 1 is the plain sequential algorithm.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -100,6 +101,84 @@ class CentralizedTeam {
   std::array<std::vector<int>, 2> x_next_;  // by Slot
 };
 
+// One agent of a decentralized team: its codebook (what it sends) and its learner over
+// (own cell, received code), with a stream per lane. The in-process team below holds two; the
+// DDS agent process holds one and runs the very same calls in the very same order.
+class AgentLearner {
+ public:
+  AgentLearner(int agent, const Codebook& own, int received_codes, int num_cells,
+               const LearnerParams& params, const PhaseOptions& opt)
+      : agent_(agent),
+        codebook_(own),
+        received_codes_(received_codes),
+        learner_(num_cells * received_codes, kNumActions, params, opt.episodes) {
+    const auto lanes = static_cast<std::size_t>(opt.lanes);
+    for (std::size_t l = 0; l < lanes; ++l)
+      rng_.push_back(Rng::Stream(opt.seed, opt.purpose, kRoleLearner + agent, l));
+    x_.assign(lanes, 0);
+    a_.assign(lanes, 0);
+    for (auto& v : x_next_) v.assign(lanes, 0);
+  }
+
+  int agent() const { return agent_; }
+  int Encode(int cell) const { return codebook_.Encode(cell); }
+  const Codebook& codebook() const { return codebook_; }
+  int received_codes() const { return received_codes_; }
+  int stuck_steps() const { return learner_.params().stuck_steps; }
+
+  // The observation of one lane: own cell and the partner's code as delivered.
+  void Observe(int lane, int own_cell, int received_code, Slot slot) {
+    x_next_[slot][lane] = own_cell * received_codes_ + received_code;
+  }
+  // The pending update of one lane (bootstrapping from the slot's observation).
+  void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
+    if (stuck) learner_.SetToRowMedian(x_[lane], a_[lane]);
+    else learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
+  }
+  int Act(int lane, std::int64_t episode) {
+    x_[lane] = x_next_[kCurrent][lane];
+    a_[lane] = learner_.Act(x_[lane], episode, rng_[lane]);
+    return a_[lane];
+  }
+
+  TabularQ& learner() { return learner_; }
+  const TabularQ& learner() const { return learner_; }
+
+ private:
+  int agent_;
+  Codebook codebook_;
+  int received_codes_;
+  TabularQ learner_;
+  std::vector<Rng> rng_;
+  std::vector<int> x_, a_;
+  std::array<std::vector<int>, 2> x_next_;  // by Slot
+};
+
+// The channel of a phase: the channel model with a stream per lane and direction (sender).
+class LaneChannel {
+ public:
+  LaneChannel(const ChannelParams& params, const PhaseOptions& opt) : model_(params) {
+    for (int i = 0; i < kNumAgents; ++i)
+      for (int l = 0; l < opt.lanes; ++l)
+        rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose, kRoleChannel + static_cast<std::uint64_t>(i),
+                                      static_cast<std::uint64_t>(l)));
+  }
+  Delivery Carry(int sender, int lane, int code, int bits) {
+    return model_.Carry(code, bits, rng_[sender][lane]);
+  }
+  ChannelModel& model() { return model_; }
+  const ChannelModel& model() const { return model_; }
+
+ private:
+  ChannelModel model_;
+  std::array<std::vector<Rng>, kNumAgents> rng_;
+};
+
+// What agent i receives from agent j: j's code after the channel, at most min(B_j, C) bits.
+inline int ReceivedCodes(const Codebook& partner, int budget) {
+  return 1 << std::min(partner.bits, budget);
+}
+
 // Independent learners, one per agent, over (own cell, received code). The codebooks decide
 // the scheme: SAIC, CIC, ours, full information or no communication.
 class DecentralizedTeam {
@@ -107,68 +186,41 @@ class DecentralizedTeam {
   DecentralizedTeam(const Rendezvous& env, const std::array<Codebook, kNumAgents>& codebooks,
                     const LearnerParams& params, const PhaseOptions& opt,
                     const ChannelParams& channel = {.budget = 30})
-      : env_(env), codebooks_(codebooks), channel_(channel) {
+      : channel_(channel, opt) {
     for (int i = 0; i < kNumAgents; ++i) {
-      Validate(codebooks_[i], env);
-      // What agent i receives is agent j's code after the channel: at most min(B_j, C) bits.
-      const int j = 1 - i;
-      received_codes_[i] = 1 << std::min(codebooks_[j].bits, channel.budget);
-      learners_.emplace_back(env.num_cells() * received_codes_[i], kNumActions, params,
-                             opt.episodes);
-    }
-    const auto lanes = static_cast<std::size_t>(opt.lanes);
-    for (std::size_t l = 0; l < lanes; ++l)
-      for (int i = 0; i < kNumAgents; ++i) {
-        rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose, kRoleLearner + i, l));
-        channel_rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose, kRoleChannel + i, l));
-      }
-    for (int i = 0; i < kNumAgents; ++i) {
-      x_[i].assign(lanes, 0);
-      a_[i].assign(lanes, 0);
-      for (auto& v : x_next_[i]) v.assign(lanes, 0);
+      Validate(codebooks[i], env);
+      agents_.emplace_back(i, codebooks[i], ReceivedCodes(codebooks[1 - i], channel.budget),
+                           env.num_cells(), params, opt);
     }
   }
 
-  int stuck_steps() const { return learners_[0].params().stuck_steps; }
+  int stuck_steps() const { return agents_[0].stuck_steps(); }
 
   void Observe(int lane, const JointState& s, Slot slot) {
     for (int i = 0; i < kNumAgents; ++i) {
       const int j = 1 - i;
+      const AgentLearner& sender = agents_[j];
       const Delivery d =
-          channel_.Carry(codebooks_[j].Encode(s.cell[j]), codebooks_[j].bits, channel_rng_[j][lane]);
-      x_next_[i][slot][lane] = s.cell[i] * received_codes_[i] + d.code;
+          channel_.Carry(j, lane, sender.Encode(s.cell[j]), sender.codebook().bits);
+      agents_[i].Observe(lane, s.cell[i], d.code, slot);
     }
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
-    for (int i = 0; i < kNumAgents; ++i) {
-      if (stuck) learners_[i].SetToRowMedian(x_[i][lane], a_[i][lane]);
-      else learners_[i].Update(x_[i][lane], a_[i][lane], reward, x_next_[i][slot][lane], terminal,
-                               rng_[i][lane]);
-    }
+    for (auto& a : agents_) a.Learn(lane, reward, terminal, stuck, slot);
   }
   void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
-    for (int i = 0; i < kNumAgents; ++i) {
-      x_[i][lane] = x_next_[i][kCurrent][lane];
-      a_[i][lane] = learners_[i].Act(x_[i][lane], episode, rng_[i][lane]);
-      actions[i] = a_[i][lane];
-    }
+    for (int i = 0; i < kNumAgents; ++i) actions[i] = agents_[i].Act(lane, episode);
   }
 
-  TabularQ& learner(int i) { return learners_[i]; }
-  const TabularQ& learner(int i) const { return learners_[i]; }
-  const Codebook& codebook(int i) const { return codebooks_[i]; }
-  int received_codes(int i) const { return received_codes_[i]; }
-  const ChannelModel& channel() const { return channel_; }
+  TabularQ& learner(int i) { return agents_[i].learner(); }
+  const TabularQ& learner(int i) const { return agents_[i].learner(); }
+  const Codebook& codebook(int i) const { return agents_[i].codebook(); }
+  int received_codes(int i) const { return agents_[i].received_codes(); }
+  const ChannelModel& channel() const { return channel_.model(); }
 
  private:
-  const Rendezvous& env_;
-  std::array<Codebook, kNumAgents> codebooks_;
-  ChannelModel channel_;
-  std::array<int, kNumAgents> received_codes_{};
-  std::vector<TabularQ> learners_;
-  std::array<std::vector<Rng>, kNumAgents> rng_, channel_rng_;
-  std::array<std::vector<int>, kNumAgents> x_, a_;
-  std::array<std::array<std::vector<int>, 2>, kNumAgents> x_next_;  // [agent][slot][lane]
+  LaneChannel channel_;
+  std::vector<AgentLearner> agents_;
 };
 
 // The lockstep loop described at the top of this file.
