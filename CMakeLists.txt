@@ -15,6 +15,7 @@ option(SAIC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SAIC_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SAIC_WERROR "Treat warnings as errors" OFF)
 option(SAIC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SAIC_BUILD_DDS "Build the DDS layer and processes (Cyclone DDS)" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SaicWarnings)
@@ -32,6 +33,10 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(core)
+if(SAIC_BUILD_DDS)
+  find_package(CycloneDDS REQUIRED)
+  add_subdirectory(dds)
+endif()
 add_subdirectory(tools)
 
 if(SAIC_BUILD_TESTS)

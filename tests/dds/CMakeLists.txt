@@ -1,0 +1,30 @@
+# Tests of the DDS layer: gtest unit tests of saic::dds, and multi-process tests on loopback
+# (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
+# so that ctest -j never lets two of them hear each other:
+#   111 exchange, 112 late joiner, 113 multicast off, 121..130 the unit tests.
+include(GoogleTest)
+
+add_executable(saic_dds_layer_test dds_layer_test.cc)
+target_link_libraries(saic_dds_layer_test PRIVATE saic::dds GTest::gtest_main)
+saic_set_warnings(saic_dds_layer_test)
+gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 60 LABELS dds
+                                ENVIRONMENT "CYCLONEDDS_URI=")
+
+add_executable(saic_dds_peer dds_peer.cc)
+target_link_libraries(saic_dds_peer PRIVATE saic::dds CLI11::CLI11)
+saic_set_warnings(saic_dds_peer)
+
+set(peer $<TARGET_FILE:saic_dds_peer>)
+add_test(NAME dds_exchange
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exchange_test.sh ${peer} 111 500)
+add_test(NAME dds_late_joiner
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/late_joiner_test.sh ${peer} 112)
+add_test(NAME dds_multicast_off
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multicast_off_test.sh ${peer} 113)
+find_program(SAIC_IDLC idlc REQUIRED)
+add_test(NAME dds_idl_explicit_extensibility
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/idl_test.sh ${SAIC_IDLC}
+                 ${PROJECT_SOURCE_DIR}/idl/saic_topics.idl)
+set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_explicit_extensibility
+                     PROPERTIES TIMEOUT 60 LABELS dds)
