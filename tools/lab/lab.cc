@@ -111,24 +111,6 @@ std::string Name(Scheme s, int bits) {
   return UsesBits(s) ? SchemeName(s) + "/b" + std::to_string(bits) : SchemeName(s);
 }
 
-pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, int states,
-                       int actions, const std::string& layout, int received,
-                       const std::vector<double>& q, const std::vector<double>& visits,
-                       const Rendezvous& env) {
-  pb::QTable t;
-  t.set_format_version(kFormatVersion);
-  t.set_scheme(scheme);
-  for (unsigned a : agents) t.add_agents(a);
-  t.set_num_states(static_cast<unsigned>(states));
-  t.set_num_actions(static_cast<unsigned>(actions));
-  t.set_state_layout(layout);
-  t.set_received_codes(static_cast<unsigned>(received));
-  for (double v : q) t.add_q(v);
-  for (double v : visits) t.add_visits(v);
-  t.set_grid(static_cast<unsigned>(env.grid()));
-  t.set_goal(static_cast<unsigned>(env.goal() + 1));
-  return t;
-}
 
 struct Row {
   Scheme scheme = Scheme::kCentralized;

@@ -35,6 +35,12 @@ pb::Codebook CodebookToProto(const Codebook& cb, const Rendezvous& env, const st
 Codebook CodebookFromProto(const pb::Codebook& msg, const Rendezvous& env,
                            const std::string& path);
 
+// A Q-table file: layout "joint" (the centralized learner) or "own_code" (a decentralized one).
+pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, int states,
+                       int actions, const std::string& layout, int received,
+                       const std::vector<double>& q, const std::vector<double>& visits,
+                       const Rendezvous& env);
+
 // Atomic writes: `path` appears complete or not at all.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
 // Writes base + ".pb" (binary) and base + ".json" (proto3 JSON mapping).

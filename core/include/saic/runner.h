@@ -76,7 +76,7 @@ class CentralizedTeam {
   }
 
   int stuck_steps() const { return learner_.params().stuck_steps; }
-  void Observe(int lane, const JointState& s, Slot slot) {
+  void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
     x_next_[slot][lane] = env_.JointIndex(s.cell[0], s.cell[1]);
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
@@ -196,7 +196,7 @@ class DecentralizedTeam {
 
   int stuck_steps() const { return agents_[0].stuck_steps(); }
 
-  void Observe(int lane, const JointState& s, Slot slot) {
+  void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
     for (int i = 0; i < kNumAgents; ++i) {
       const int j = 1 - i;
       const AgentLearner& sender = agents_[j];
@@ -223,7 +223,10 @@ class DecentralizedTeam {
   std::vector<AgentLearner> agents_;
 };
 
-// The lockstep loop described at the top of this file.
+// The lockstep loop described at the top of this file. A Team provides stuck_steps(),
+// Observe(lane, joint state, episode, slot), Learn(lane, reward, terminal, stuck, slot) and
+// Act(lane, episode, actions); the DDS environment drives the same loop with a team whose
+// calls become samples on the wire.
 template <class Team>
 PhaseRecord RunPhase(const Rendezvous& env, Team& team, const PhaseOptions& opt) {
   SAIC_CHECK_GE(opt.lanes, 1);
@@ -261,7 +264,7 @@ PhaseRecord RunPhase(const Rendezvous& env, Team& team, const PhaseOptions& opt)
   while (true) {
     // 1. observe (and exchange codes)
     for (int l = 0; l < lanes; ++l)
-      if (lane[l].episode >= 0) team.Observe(l, lane[l].s, kCurrent);
+      if (lane[l].episode >= 0) team.Observe(l, lane[l].s, lane[l].episode, kCurrent);
     // 2. pending updates, in lane order
     for (int l = 0; l < lanes; ++l)
       if (lane[l].pending) {
@@ -294,7 +297,7 @@ PhaseRecord RunPhase(const Rendezvous& env, Team& team, const PhaseOptions& opt)
       ln.terminal = r.terminated || stuck;
       ln.stuck = stuck;
       ln.truncated = r.truncated && !stuck;
-      if (ln.truncated) team.Observe(l, ln.s, kFinal);
+      if (ln.truncated) team.Observe(l, ln.s, ln.episode, kFinal);
       if (r.done() || stuck) {
         rec.stuck_episodes += stuck;
         rec.truncated_episodes += r.truncated && !stuck;
