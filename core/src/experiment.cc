@@ -29,6 +29,10 @@ std::optional<Scheme> ParseScheme(const std::string& name) {
   return std::nullopt;
 }
 
+std::string PhaseName(Scheme s, int bits) {
+  return UsesBits(s) ? SchemeName(s) + "/b" + std::to_string(bits) : SchemeName(s);
+}
+
 bool UsesBits(Scheme s) { return s == Scheme::kSaic || s == Scheme::kCic || s == Scheme::kPac; }
 
 void Validate(const ExperimentParams& p) {

@@ -28,3 +28,13 @@ add_test(NAME dds_idl_explicit_extensibility
                  ${PROJECT_SOURCE_DIR}/idl/saic_topics.idl)
 set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_explicit_extensibility
                      PROPERTIES TIMEOUT 60 LABELS dds)
+
+# The five processes end to end (launch/run-local.sh): domains 131, 132.
+add_test(NAME dds_system_equivalence
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 131 equivalence)
+add_test(NAME dds_system_killed_agent
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 132 killed)
+set_tests_properties(dds_system_equivalence dds_system_killed_agent
+                     PROPERTIES TIMEOUT 240 LABELS dds)

@@ -107,9 +107,6 @@ double TrainingMean(const PhaseRecord& rec) {
   return MeanReturn(rec.returns, from, k);
 }
 
-std::string Name(Scheme s, int bits) {
-  return UsesBits(s) ? SchemeName(s) + "/b" + std::to_string(bits) : SchemeName(s);
-}
 
 
 struct Row {
@@ -282,7 +279,7 @@ int Train(const Common& common, const TrainOptions& opt) {
                   codebooks[i].bits, codebooks[i].NumUsed(), CodebookMap(env, codebooks[i]).c_str());
     }
     run = std::make_unique<DecentralizedRun>(ex.RunDecentralized(
-        Name(opt.scheme, opt.bits), codebooks, opt.seed, EpisodeProgress(scheme, params.episodes)));
+        PhaseName(opt.scheme, opt.bits), codebooks, opt.seed, EpisodeProgress(scheme, params.episodes)));
     for (int i = 0; i < kNumAgents; ++i)
       write("qtable_agent" + std::to_string(i + 1),
             QTableProto(scheme, {static_cast<unsigned>(i + 1)}, n * run->received_codes[i],
@@ -362,7 +359,7 @@ int Sweep(const Common& common, const SweepOptions& opt) {
     const Experiment ex(p);
     const auto codebooks = ex.Codebooks(r.scheme, std::max(r.bits, 1), central[s].get(),
                                         full[s].get());
-    const DecentralizedRun run = ex.RunDecentralized(Name(r.scheme, r.bits), codebooks, r.seed);
+    const DecentralizedRun run = ex.RunDecentralized(PhaseName(r.scheme, r.bits), codebooks, r.seed);
     r.objective = run.objective;
     r.training = TrainingMean(run.record);
   });
@@ -474,7 +471,7 @@ int Curves(const Common& common, const CurvesOptions& opt) {
   ParallelFor(phase2.size(), opt.threads, "phase 2", false, [&](std::size_t i) {
     const auto cb = ex.Codebooks(phase2[i], opt.bits, central.get(), full.get());
     runs[i] = std::make_unique<DecentralizedRun>(
-        ex.RunDecentralized(Name(phase2[i], opt.bits), cb, opt.seed));
+        ex.RunDecentralized(PhaseName(phase2[i], opt.bits), cb, opt.seed));
   });
   std::vector<std::pair<std::string, const std::vector<float>*>> series = {
       {"centralized", &central->record.returns}};
@@ -604,7 +601,7 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
     p.bits = p.budget = it.bits;
     const Experiment ex(p);
     const auto cb = ex.Codebooks(it.scheme, it.bits, central.get(), full.get());
-    const DecentralizedRun run = ex.RunDecentralized(Name(it.scheme, it.bits), cb, opt.seed);
+    const DecentralizedRun run = ex.RunDecentralized(PhaseName(it.scheme, it.bits), cb, opt.seed);
     it.learned = run.objective;
     it.bound = InformationBound(ex.env(), ex.exact(), cb).bound;
     PlannerOptions po;

@@ -44,6 +44,8 @@ std::string SchemeName(Scheme s);
 std::optional<Scheme> ParseScheme(const std::string& name);
 // Schemes whose policy depends on the bit width B (the others run once per seed).
 bool UsesBits(Scheme s);
+// The name of a scheme's phase 2 at B bits ("saic/b2", "nocomm"): it names the phase's streams.
+std::string PhaseName(Scheme s, int bits);
 
 enum class ValueDistribution { kUniform, kEmpirical };
 enum class QSource { kLearned, kExact };

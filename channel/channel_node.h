@@ -1,0 +1,56 @@
+// saic-channel: the rate-limited channel as a DDS process. Each step it takes agent i's
+// CodeBatch, carries every code through the core's channel model (budget C keeps the most
+// significant bits; seeded erasure and flips, a stream per lane and direction) and publishes
+// the DeliveredBatch to the partner.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "saic/dds/node.h"
+#include "saic/runner.h"
+
+namespace saic::dds {
+
+struct ChannelOptions {
+  int domain = 0;
+  std::string config;
+};
+
+class ChannelNode {
+ public:
+  explicit ChannelNode(const ChannelOptions& options);
+  int Run();
+
+ private:
+  void Carry(const msg::CodeBatch& batch);
+  void CarryLanes(std::uint64_t run_id, std::uint16_t agent_id, std::uint32_t phase_index,
+                  std::uint64_t tick, std::span<const msg::CodeLane> lanes);
+  struct Stashed {
+    std::uint64_t run_id;
+    std::uint16_t agent_id;
+    std::uint32_t phase_index;
+    std::uint64_t tick;
+    std::vector<msg::CodeLane> lanes;
+  };
+
+  ChannelOptions options_;
+  ExperimentParams params_;
+  Participant participant_;
+  Topic<msg::PhaseControl> phase_topic_;
+  Topic<msg::CodeBatch> code_topic_;
+  Topic<msg::DeliveredBatch> delivered_topic_;
+  std::unique_ptr<Subscriber> code_subscriber_;
+  std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
+  std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
+  std::vector<std::unique_ptr<Publisher>> publishers_;
+  std::vector<std::unique_ptr<Writer<msg::DeliveredBatch>>> delivered_;
+  bool have_phase_ = false;
+  Phase phase_;
+  std::unique_ptr<LaneChannel> channel_;
+  std::vector<Stashed> stash_;  // codes of a phase whose control has not arrived yet
+};
+
+}  // namespace saic::dds

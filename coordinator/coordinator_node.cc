@@ -1,0 +1,284 @@
+#include "coordinator_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+
+#include "saic/dds/sequence.h"
+#include "saic/files.h"
+
+namespace saic::dds {
+namespace {
+
+namespace fs = std::filesystem;
+
+ExperimentParams Resolve(const CoordinatorOptions& o) {
+  ExperimentParams p = LoadConfig(o.config);
+  if (o.episodes > 0) p.episodes = o.episodes;
+  if (o.lanes > 0) p.lanes = o.lanes;
+  p.bits = p.budget = std::max(o.bits, 1);  // B = C, as in the lab
+  if (p.value_distribution != ValueDistribution::kUniform)
+    throw InputError(o.config + ": codebook.value_distribution EMPIRICAL is not supported over "
+                                "DDS yet (the visit counts stay in the environment)");
+  return p;
+}
+
+}  // namespace
+
+CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
+    : options_(options),
+      params_(Resolve(options)),
+      experiment_(std::make_unique<Experiment>(params_)),
+      participant_(static_cast<dds_domainid_t>(options.domain)),
+      phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
+      obs_topic_(MakeTopic<msg::ObservationBatch>(participant_)),
+      action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
+      codebook_topic_(MakeTopic<msg::Codebook>(participant_)),
+      result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
+      phases_(participant_, phase_topic_) {
+  std::vector<std::string> all;
+  for (int i = 1; i <= kNumAgents; ++i) {
+    all.push_back(AgentPartition(i));
+    publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
+    actions_.push_back(std::make_unique<Writer<msg::ActionBatch>>(*publishers_.back(), action_topic_));
+    codebooks_.push_back(std::make_unique<Writer<msg::Codebook>>(*publishers_.back(), codebook_topic_));
+  }
+  subscriber_ = std::make_unique<Subscriber>(participant_, all);
+  observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, *subscriber_, obs_topic_);
+  results_ = std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
+}
+
+Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
+                                const std::string& name) {
+  Phase p;
+  p.run_id = options_.run_id;
+  p.index = next_index_++;
+  p.kind = kind;
+  p.scheme = scheme;
+  p.bits = bits;
+  p.episodes = params_.episodes;
+  p.lanes = params_.lanes;
+  p.seed = options_.seed;
+  p.purpose = HashName(name);
+  return p;
+}
+
+void CoordinatorNode::StartPhase(const Phase& phase) {
+  phases_.Write(ToWire(phase, options_.config));
+  spdlog::info("coordinator: phase {} started ({} episodes, {} lanes)", phase.index,
+               phase.episodes, phase.lanes);
+}
+
+void CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
+  bool done = false;
+  const auto start = std::chrono::steady_clock::now();
+  while (!done) {
+    observations_->Drain([](const msg::ObservationBatch&) {});  // not ours in this phase
+    try {
+      results_->Pump(
+          [&](const msg::StepResultBatch& r) {
+            if (r.run_id == phase.run_id && r.phase_index == phase.index &&
+                r.episodes_finished == static_cast<std::uint64_t>(phase.episodes))
+              done = true;
+          },
+          [&] { return done; }, std::chrono::milliseconds(200), "the end of the phase");
+    } catch (const Timeout&) {
+      // The agents' progress is not watched here yet: a silent environment is caught by the
+      // agents' own timeouts. Keep waiting, within the run's overall limit.
+      if (std::chrono::steady_clock::now() - start > std::chrono::hours(24)) throw;
+    }
+  }
+  spdlog::info("coordinator: phase {} done", phase.index);
+}
+
+CentralizedRun CoordinatorNode::RunCentralized() {
+  const Phase phase = NewPhase(saic_msg_PHASE_CENTRALIZED, Scheme::kCentralized, 0, "centralized");
+  const PhaseOptions opt = Options(phase, experiment_->params().empirical_tail_fraction);
+  CentralizedTeam team(experiment_->env(), experiment_->params().centralized, opt);
+  for (const auto& w : actions_) AwaitReaders(*w, 1, options_.timeout, "environment reading actions");
+  StartPhase(phase);
+  std::map<std::uint64_t, std::array<std::vector<msg::ObservationLane>, kNumAgents>> obs;
+  std::map<std::uint64_t, std::array<bool, kNumAgents>> have;
+  std::uint64_t tick = 0;
+  std::array<std::vector<msg::ActionLane>, kNumAgents> out;
+  while (true) {
+    observations_->Pump(
+        [&](const msg::ObservationBatch& b) {
+          if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
+              b.agent_id < 1 || b.agent_id > kNumAgents)
+            return;
+          auto v = View(b.lanes);
+          obs[b.tick][b.agent_id - 1].assign(v.begin(), v.end());
+          have[b.tick][b.agent_id - 1] = true;
+        },
+        [&] { return have.count(tick) && have[tick][0] && have[tick][1]; }, options_.timeout,
+        "observations of tick " + std::to_string(tick));
+    const auto lanes = std::move(obs[tick]);
+    obs.erase(tick);
+    have.erase(tick);
+    if (lanes[0].size() != lanes[1].size())
+      throw InputError("the agents' observations of tick " + std::to_string(tick) + " differ");
+    const std::size_t n = lanes[0].size();
+    for (std::size_t k = 0; k < n; ++k) {  // observe
+      const auto& a = lanes[0][k];
+      const auto& b = lanes[1][k];
+      if (a.idle) continue;
+      JointState s;
+      s.cell = {a.cell - 1, b.cell - 1};
+      s.step = static_cast<int>(a.step);
+      team.Observe(a.lane, s, a.episode, a.final_observation ? kFinal : kCurrent);
+    }
+    for (std::size_t k = 0; k < n; ++k) {  // the pending updates, in lane order
+      const auto& a = lanes[0][k];
+      if (a.pending)
+        team.Learn(a.lane, a.reward, a.terminated || a.stuck, a.stuck,
+                   a.truncated ? kFinal : kCurrent);
+    }
+    for (auto& v : out) v.clear();
+    for (std::size_t k = 0; k < n; ++k) {  // act
+      const auto& a = lanes[0][k];
+      if (a.idle || a.final_observation) continue;
+      std::array<int, kNumAgents> act{};
+      team.Act(a.lane, a.episode, act);
+      for (int i = 0; i < kNumAgents; ++i)
+        out[i].push_back({a.episode, a.step, a.lane, static_cast<std::uint8_t>(act[i])});
+    }
+    for (int i = 0; i < kNumAgents; ++i) {
+      msg::ActionBatch ab{};
+      ab.run_id = phase.run_id;
+      ab.agent_id = static_cast<std::uint16_t>(i + 1);
+      ab.phase_index = phase.index;
+      ab.tick = tick;
+      Borrow(ab.lanes, out[i]);
+      actions_[i]->Write(ab);
+    }
+    ++tick;
+    if (out[0].empty()) break;
+  }
+  AwaitPhaseEnd(phase);
+  CentralizedRun run;
+  run.q = team.learner().q_values();
+  run.visits = team.learner().visit_counts();
+  Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract, 0);
+  run.policy.joint_action = team.learner().GreedyPolicy(extract);
+  run.objective = Evaluate(experiment_->env(), run.policy);
+  return run;
+}
+
+DecentralizedRun CoordinatorNode::RunDecentralized(
+    const std::array<Codebook, kNumAgents>& codebooks) {
+  const Rendezvous& env = experiment_->env();
+  const Scheme scheme = options_.scheme;
+  const int bits = UsesBits(scheme) ? options_.bits : 0;
+  const Phase phase = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, options_.bits));
+  for (int i = 0; i < kNumAgents; ++i) {  // 1. the codebooks (late joiners get the latest)
+    msg::Codebook m{};
+    m.run_id = phase.run_id;
+    m.agent_id = static_cast<std::uint16_t>(i + 1);
+    m.scheme = ToWire(scheme);
+    m.bits = static_cast<std::uint8_t>(bits);
+    m.version = 1;
+    m.grid = static_cast<std::uint16_t>(env.grid());
+    m.goal = static_cast<std::uint16_t>(env.goal() + 1);
+    std::vector<std::uint16_t> codes(codebooks[i].code.begin(), codebooks[i].code.end());
+    Borrow(m.codes, codes);
+    codebooks_[i]->Write(m);
+  }
+  StartPhase(phase);  // 2. phase 2
+  AwaitPhaseEnd(phase);
+  DecentralizedRun run;  // 3. the agents' tables, the greedy policies, exact evaluation
+  run.codebooks = codebooks;
+  for (int i = 0; i < kNumAgents; ++i) {
+    const std::string path = (fs::path(options_.out) / ("qtable_agent" + std::to_string(i + 1) + ".pb")).string();
+    pb::QTable t;
+    ReadMessage(path, &t);
+    const int received = ReceivedCodes(codebooks[1 - i], bits);
+    if (static_cast<int>(t.num_states()) != env.num_cells() * received ||
+        t.num_actions() != static_cast<unsigned>(kNumActions) ||
+        t.q_size() != static_cast<int>(t.num_states()) * kNumActions)
+      throw InputError(path + ": the Q-table does not fit the phase (" +
+                       std::to_string(t.num_states()) + " states)");
+    TabularQ q(static_cast<int>(t.num_states()), kNumActions, experiment_->params().decentralized,
+               phase.episodes);
+    q.set_q_values({t.q().begin(), t.q().end()});
+    run.q[i] = q.q_values();
+    run.visits[i] = {t.visits().begin(), t.visits().end()};
+    run.received_codes[i] = received;
+    Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
+    run.policy.codebook[i] = codebooks[i];
+    run.policy.action[i] = q.GreedyPolicy(extract);
+  }
+  run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
+  return run;
+}
+
+int CoordinatorNode::Run() {
+  const auto start = std::chrono::steady_clock::now();
+  const Rendezvous& env = experiment_->env();
+  const Scheme scheme = options_.scheme;
+  if (scheme == Scheme::kCic || scheme == Scheme::kFullInformation)
+    throw InputError("scheme " + SchemeName(scheme) + " is not run over DDS yet");
+  fs::create_directories(options_.out);
+  // Everyone is there: the environment, the channel and both agents read the phase control.
+  AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
+  const int n = env.num_cells();
+  std::unique_ptr<CentralizedRun> central;
+  const bool needs_central = scheme == Scheme::kCentralized ||
+                             ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
+                              params_.q_source == QSource::kLearned);
+  if (needs_central) {
+    central = std::make_unique<CentralizedRun>(RunCentralized());
+    spdlog::info("coordinator: centralized J = {:.6f} ({:.4f} of J*)", central->objective,
+                 central->objective / experiment_->optimum());
+    WriteMessage((fs::path(options_.out) / "qtable_centralized").string(),
+                 QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint", 0, central->q,
+                             central->visits, env));
+  }
+  pb::Result result;
+  result.set_format_version(kFormatVersion);
+  result.set_scheme(SchemeName(scheme));
+  result.set_bits(UsesBits(scheme) ? static_cast<unsigned>(options_.bits) : 0u);
+  result.set_seed(options_.seed);
+  result.set_episodes(params_.episodes);
+  result.set_lanes(params_.lanes);
+  result.set_optimum(experiment_->optimum());
+  result.set_closed_form_optimum(env.ClosedFormOptimum());
+  result.set_config_name(options_.config);
+  if (scheme == Scheme::kCentralized) {
+    result.set_objective(central->objective);
+  } else {
+    const auto codebooks = experiment_->Codebooks(scheme, std::max(options_.bits, 1), central.get(), nullptr);
+    for (int i = 0; i < kNumAgents; ++i) {
+      std::vector<double> values;  // the per-cell values the codebook was made from (eq. 14)
+      if (scheme == Scheme::kSaic || scheme == Scheme::kPac)
+        values = experiment_->CellValues(
+            params_.q_source == QSource::kExact ? experiment_->exact().q : central->q, i,
+            experiment_->PartnerDistribution(central.get(), i));
+      WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
+                   CodebookToProto(codebooks[i], env, SchemeName(scheme), i + 1, values));
+    }
+    const DecentralizedRun run = RunDecentralized(codebooks);
+    result.set_objective(run.objective);
+  }
+  result.set_normalized(result.objective() / experiment_->optimum());
+  result.set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  WriteMessage((fs::path(options_.out) / "result").string(), result);
+  std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
+              SchemeName(scheme).c_str(), result.bits(),
+              static_cast<unsigned long long>(options_.seed), result.objective(),
+              result.normalized(), experiment_->optimum());
+  // Tell everyone to stop, and make sure they heard it.
+  Phase done;
+  done.run_id = options_.run_id;
+  done.index = next_index_++;
+  done.kind = saic_msg_PHASE_DONE;
+  done.scheme = scheme;
+  phases_.Write(ToWire(done, options_.config));
+  phases_.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
+  spdlog::info("coordinator: done in {:.1f} s", result.seconds());
+  return 0;
+}
+
+}  // namespace saic::dds

@@ -1,0 +1,68 @@
+// saic-coordinator: runs one experiment (one scheme, one B, one seed) over DDS from the same
+// protobuf config as saic-lab, and writes the same result files as `saic-lab train`.
+//
+// How phase 1 travels: the environment publishes every agent's observations as usual; the
+// coordinator reads both agents' batches (it subscribes in both agent partitions), is the
+// centralized learner (the core's CentralizedTeam), and answers with one ActionBatch per agent
+// id, which the environment reads exactly as it reads the agents' own. The agents sit the phase
+// out. Then the coordinator computes the codebooks (SAIC's k-median or ours), publishes them
+// (reliable, transient-local: a late or restarted agent gets them) and starts phase 2, in which
+// the agents learn and act on their own. At the end each agent writes its Q-table file into the
+// shared output folder; the coordinator extracts the greedy policies exactly as saic-lab does,
+// evaluates them exactly and writes result.{pb,json}.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "saic/dds/node.h"
+#include "saic/runner.h"
+
+namespace saic::dds {
+
+struct CoordinatorOptions {
+  int domain = 0;
+  std::string config;
+  std::string out;
+  Scheme scheme = Scheme::kPac;
+  int bits = 1;
+  std::uint64_t seed = 1;
+  std::int64_t episodes = 0;  // 0: the config's
+  int lanes = 0;              // 0: the config's
+  std::uint64_t run_id = 1;
+  std::chrono::milliseconds timeout{30000};
+};
+
+class CoordinatorNode {
+ public:
+  explicit CoordinatorNode(const CoordinatorOptions& options);
+  int Run();
+
+ private:
+  CentralizedRun RunCentralized();
+  void StartPhase(const Phase& phase);
+  void AwaitPhaseEnd(const Phase& phase);
+  DecentralizedRun RunDecentralized(const std::array<Codebook, kNumAgents>& codebooks);
+  Phase NewPhase(msg::PhaseKind kind, Scheme scheme, int bits, const std::string& name);
+
+  CoordinatorOptions options_;
+  ExperimentParams params_;
+  std::unique_ptr<Experiment> experiment_;
+  Participant participant_;
+  Topic<msg::PhaseControl> phase_topic_;
+  Topic<msg::ObservationBatch> obs_topic_;
+  Topic<msg::ActionBatch> action_topic_;
+  Topic<msg::Codebook> codebook_topic_;
+  Topic<msg::StepResultBatch> result_topic_;
+  Writer<msg::PhaseControl> phases_;
+  std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition
+  std::vector<std::unique_ptr<Writer<msg::ActionBatch>>> actions_;
+  std::vector<std::unique_ptr<Writer<msg::Codebook>>> codebooks_;
+  std::unique_ptr<Subscriber> subscriber_;  // both agent partitions
+  std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;
+  std::unique_ptr<Inbox<msg::StepResultBatch>> results_;
+  std::uint32_t next_index_ = 0;
+};
+
+}  // namespace saic::dds

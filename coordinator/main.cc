@@ -1,0 +1,53 @@
+// saic-coordinator: one experiment over DDS (phase 1 centralized, codebooks, phase 2).
+//   saic-coordinator --config F --scheme S --bits B --seed S --out DIR [--episodes K]
+//                    [--lanes L] [--domain D] [--run R] [--timeout-s 30]
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "coordinator_node.h"
+#include "saic/check.h"
+
+int main(int argc, char** argv) {
+  saic::dds::ShutdownSignal::Install();
+  CLI::App app{"saic-coordinator: runs an experiment over DDS"};
+  saic::dds::CoordinatorOptions o;
+  std::string scheme = "pac";
+  int timeout_s = 30;
+  app.add_option("--config", o.config, "experiment config (protobuf text format)")->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--scheme", scheme, "centralized|saic|nocomm|pac");
+  app.add_option("--bits", o.bits, "B = C")->check(CLI::Range(1, 16));
+  app.add_option("--seed", o.seed, "the run's seed");
+  app.add_option("--episodes", o.episodes, "episodes per phase (default: the config's)")
+      ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
+  app.add_option("--lanes", o.lanes, "lanes (default: the config's)")->check(CLI::Range(1, 4096));
+  app.add_option("--out", o.out, "output folder (shared with the agents)")->required();
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
+  app.add_option("--run", o.run_id, "run id")->check(CLI::PositiveNumber);
+  app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
+      ->check(CLI::Range(1, 86400));
+  CLI11_PARSE(app, argc, argv);
+  spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
+  o.timeout = std::chrono::seconds(timeout_s);
+  const auto s = saic::ParseScheme(scheme);
+  if (!s) {
+    spdlog::error("--scheme: unknown scheme '{}'", scheme);
+    return 2;
+  }
+  o.scheme = *s;
+  spdlog::info("saic-coordinator: {} B={} seed {} config {} domain {}", scheme, o.bits, o.seed,
+               o.config, o.domain);
+  try {
+    saic::dds::CoordinatorNode node(o);
+    return node.Run();
+  } catch (const saic::InputError& e) {
+    spdlog::error("saic-coordinator: {}", e.what());
+    return 2;
+  } catch (const saic::dds::Interrupted& e) {
+    spdlog::warn("saic-coordinator: {}", e.what());
+    return 130;
+  } catch (const std::exception& e) {
+    spdlog::error("saic-coordinator: {}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,105 @@
+// What every saic process shares: the participant and topics of a run, inboxes that take
+// samples until a condition holds (with a deadline and clean shutdown), conversions between the
+// core's enums and the wire's, and the experiment config every process reads.
+//
+// Error policy: a peer that does not answer within the deadline is an error naming what was
+// awaited (Timeout); a sample from another run or an earlier phase is dropped.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "saic/dds/dds.h"
+#include "saic/experiment.h"
+
+namespace saic::dds {
+
+class Timeout : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+msg::Scheme ToWire(Scheme s);
+Scheme FromWire(msg::Scheme s);
+
+// A reader with its own wait set. Pump() takes every sample as it arrives and hands the valid
+// ones to `consume`, until `done()` holds; it throws Timeout after `timeout` without progress
+// and Interrupted on SIGINT/SIGTERM.
+template <DdsType T>
+class Inbox {
+ public:
+  Inbox(const Participant& participant, const Entity& parent, const Topic<T>& topic)
+      : reader_(parent, topic), waitset_(participant), samples_(64) {
+    waitset_.Attach(reader_.condition(), 1);
+  }
+
+  void Drain(const std::function<void(const T&)>& consume) {
+    while (reader_.Take(samples_) > 0)
+      for (std::size_t i = 0; i < samples_.size(); ++i)
+        if (samples_.valid(i)) consume(samples_[i]);
+  }
+
+  void Pump(const std::function<void(const T&)>& consume, const std::function<bool()>& done,
+            std::chrono::milliseconds timeout, const std::string& what) {
+    auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (true) {
+      Drain(consume);
+      if (done()) return;
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::steady_clock::duration::zero())
+        throw Timeout("no " + what + " within " + std::to_string(timeout.count()) + " ms");
+      const auto& fired = waitset_.Wait(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
+      for (dds_attach_t t : fired)
+        if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for " + what);
+    }
+  }
+
+  Reader<T>& reader() { return reader_; }
+
+ private:
+  Reader<T> reader_;
+  WaitSet waitset_;
+  Samples<T> samples_;
+};
+
+// Waits until `writer` has at least n matched readers; throws Timeout naming `what`.
+template <DdsType T>
+void AwaitReaders(const Writer<T>& writer, std::uint32_t n, std::chrono::milliseconds timeout,
+                  const std::string& what) {
+  if (!writer.WaitForReaders(n, std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
+    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) +
+                  " ms (" + std::to_string(writer.matched_readers()) + " of " +
+                  std::to_string(n) + ")");
+}
+
+// The phase a PhaseControl sample asks for, in the core's terms.
+struct Phase {
+  std::uint64_t run_id = 0;
+  std::uint32_t index = 0;
+  msg::PhaseKind kind = saic_msg_PHASE_NONE;
+  Scheme scheme = Scheme::kCentralized;
+  int bits = 0;
+  std::int64_t episodes = 0;
+  int lanes = 1;
+  std::uint64_t seed = 0;
+  std::uint64_t purpose = 0;
+};
+Phase FromWire(const msg::PhaseControl& c);
+msg::PhaseControl ToWire(const Phase& p, const std::string& config_name);
+
+// PhaseOptions of a phase (records kept; no progress callback).
+PhaseOptions Options(const Phase& p, double visit_tail_fraction);
+
+// The learner rules of a phase kind.
+const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind kind);
+
+}  // namespace saic::dds

@@ -1,0 +1,77 @@
+#include "saic/dds/node.h"
+
+#include <cstring>
+
+#include "saic/check.h"
+
+namespace saic::dds {
+
+msg::Scheme ToWire(Scheme s) {
+  static_assert(static_cast<int>(Scheme::kCentralized) == saic_msg_SCHEME_CENTRALIZED &&
+                static_cast<int>(Scheme::kSaic) == saic_msg_SCHEME_SAIC &&
+                static_cast<int>(Scheme::kCic) == saic_msg_SCHEME_CIC &&
+                static_cast<int>(Scheme::kNoComm) == saic_msg_SCHEME_NOCOMM &&
+                static_cast<int>(Scheme::kPac) == saic_msg_SCHEME_PAC &&
+                static_cast<int>(Scheme::kFullInformation) == saic_msg_SCHEME_FULL_INFORMATION);
+  return static_cast<msg::Scheme>(static_cast<int>(s));
+}
+
+Scheme FromWire(msg::Scheme s) {
+  const int v = static_cast<int>(s);
+  if (v < 0 || v > static_cast<int>(Scheme::kFullInformation))
+    throw InputError("scheme " + std::to_string(v) + " on the wire is unknown");
+  return static_cast<Scheme>(v);
+}
+
+Phase FromWire(const msg::PhaseControl& c) {
+  Phase p;
+  p.run_id = c.run_id;
+  p.index = c.phase_index;
+  p.kind = c.kind;
+  p.scheme = FromWire(c.scheme);
+  p.bits = c.bits;
+  p.episodes = static_cast<std::int64_t>(c.episodes);
+  p.lanes = c.lanes;
+  p.seed = c.seed;
+  p.purpose = c.purpose;
+  if (p.kind != saic_msg_PHASE_DONE && (p.episodes < 1 || p.lanes < 1 || p.lanes > msg::kMaxLanes))
+    throw InputError("phase control " + std::to_string(p.index) + ": episodes " +
+                     std::to_string(p.episodes) + ", lanes " + std::to_string(p.lanes) +
+                     " out of range");
+  return p;
+}
+
+msg::PhaseControl ToWire(const Phase& p, const std::string& config_name) {
+  msg::PhaseControl c{};
+  c.run_id = p.run_id;
+  c.phase_index = p.index;
+  c.kind = p.kind;
+  c.scheme = ToWire(p.scheme);
+  c.bits = static_cast<std::uint8_t>(p.bits);
+  c.episodes = static_cast<std::uint64_t>(p.episodes);
+  c.lanes = static_cast<std::uint16_t>(p.lanes);
+  c.seed = p.seed;
+  c.purpose = p.purpose;
+  std::strncpy(c.config, config_name.c_str(), sizeof c.config - 1);
+  return c;
+}
+
+PhaseOptions Options(const Phase& p, double visit_tail_fraction) {
+  PhaseOptions o;
+  o.episodes = p.episodes;
+  o.lanes = p.lanes;
+  o.seed = p.seed;
+  o.purpose = p.purpose;
+  o.visit_tail_fraction = visit_tail_fraction;
+  return o;
+}
+
+const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind kind) {
+  switch (kind) {
+    case saic_msg_PHASE_CENTRALIZED: return params.centralized;
+    case saic_msg_PHASE_FULL_INFORMATION: return params.full_information;
+    default: return params.decentralized;
+  }
+}
+
+}  // namespace saic::dds

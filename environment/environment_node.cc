@@ -1,0 +1,205 @@
+#include "environment_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include "saic/dds/sequence.h"
+#include "saic/files.h"
+#include "saic/runner.h"
+
+namespace saic::dds {
+
+// The team RunPhase drives: Observe / Learn calls are collected per lane; the first Act of a
+// step publishes them and waits for the agents' actions; the rest of the step's Acts read them.
+class EnvironmentNode::WireTeam {
+ public:
+  WireTeam(EnvironmentNode& node, const Phase& phase, int stuck_steps)
+      : node_(node), phase_(phase), stuck_steps_(stuck_steps),
+        lanes_(static_cast<std::size_t>(phase.lanes)) {}
+
+  int stuck_steps() const { return stuck_steps_; }
+
+  void Observe(int lane, const JointState& s, std::int64_t episode, Slot slot) {
+    exchanged_ = false;
+    lanes_[lane].entries.push_back({s, episode, slot});
+  }
+  void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
+    LaneState& ln = lanes_[lane];
+    ln.pending = true;
+    ln.reward = reward;
+    ln.terminal = terminal;
+    ln.stuck = stuck;
+    ln.truncated = slot == kFinal;
+  }
+  void Act(int lane, std::int64_t /*episode*/, std::array<int, kNumAgents>& actions) {
+    if (!exchanged_) Exchange();
+    actions = lanes_[lane].actions;
+  }
+  // After RunPhase: the last pending updates travel in a batch with no observation to act on.
+  void Flush() {
+    bool any = false;
+    for (const auto& ln : lanes_) any = any || ln.pending;
+    if (any) Exchange();
+  }
+  std::uint64_t ticks() const { return tick_; }
+
+ private:
+  struct Entry {
+    JointState s;
+    std::int64_t episode;
+    Slot slot;
+  };
+  struct LaneState {
+    std::vector<Entry> entries;
+    bool pending = false, terminal = false, stuck = false, truncated = false;
+    double reward = 0.0;
+    std::array<int, kNumAgents> actions{};
+    bool acted = false;
+  };
+
+  void Exchange() {
+    const int lanes = static_cast<int>(lanes_.size());
+    std::vector<msg::ObservationLane> out;
+    for (int i = 0; i < kNumAgents; ++i) {
+      out.clear();
+      for (int l = 0; l < lanes; ++l) {
+        LaneState& ln = lanes_[l];
+        bool carried_pending = false;
+        for (const Entry& e : ln.entries) {
+          msg::ObservationLane o{};
+          o.lane = static_cast<std::uint16_t>(l);
+          o.episode = static_cast<std::uint32_t>(e.episode);
+          o.step = static_cast<std::uint32_t>(e.s.step);
+          o.cell = static_cast<std::uint16_t>(e.s.cell[i] + 1);
+          o.final_observation = e.slot == kFinal;
+          if (e.slot == kCurrent && ln.pending) {  // the outcome rides on the lane's observation
+            o.pending = true;
+            carried_pending = true;
+          }
+          out.push_back(o);
+        }
+        if (ln.pending && !carried_pending) {  // no observation to act on: an idle entry
+          msg::ObservationLane o{};
+          o.lane = static_cast<std::uint16_t>(l);
+          o.idle = true;
+          o.pending = true;
+          out.push_back(o);
+        }
+        for (auto& o : out)
+          if (o.lane == l && o.pending) {
+            o.reward = ln.reward;
+            o.terminated = ln.terminal && !ln.stuck;
+            o.stuck = ln.stuck;
+            o.truncated = ln.truncated;
+          }
+      }
+      msg::ObservationBatch b{};
+      b.run_id = phase_.run_id;
+      b.agent_id = static_cast<std::uint16_t>(i + 1);
+      b.phase_index = phase_.index;
+      b.tick = tick_;
+      Borrow(b.lanes, out);
+      node_.obs_writers_[i]->Write(b);
+    }
+    // Wait for every agent's actions of this tick.
+    std::array<bool, kNumAgents> got{};
+    for (auto& ln : lanes_) ln.acted = false;
+    node_.actions_->Pump(
+        [&](const msg::ActionBatch& a) {
+          if (a.run_id != phase_.run_id || a.phase_index != phase_.index || a.tick != tick_) return;
+          if (a.agent_id < 1 || a.agent_id > kNumAgents) return;
+          const int i = a.agent_id - 1;
+          got[i] = true;
+          for (const auto& al : View(a.lanes)) {
+            if (al.lane >= lanes || al.action >= kNumActions) continue;
+            lanes_[al.lane].actions[i] = al.action;
+          }
+        },
+        [&] { return got[0] && got[1]; }, node_.options_.timeout,
+        "actions of tick " + std::to_string(tick_));
+    for (auto& ln : lanes_) {
+      ln.entries.clear();
+      ln.pending = false;
+    }
+    ++tick_;
+    exchanged_ = true;
+  }
+
+  EnvironmentNode& node_;
+  Phase phase_;
+  int stuck_steps_;
+  std::vector<LaneState> lanes_;
+  std::uint64_t tick_ = 0;
+  bool exchanged_ = false;
+};
+
+EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
+    : options_(options),
+      params_(LoadConfig(options.config)),
+      experiment_(std::make_unique<Experiment>(params_)),
+      participant_(static_cast<dds_domainid_t>(options.domain)),
+      phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
+      obs_topic_(MakeTopic<msg::ObservationBatch>(participant_)),
+      action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
+      result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
+      results_(participant_, result_topic_) {
+  std::vector<std::string> all;
+  for (int i = 1; i <= kNumAgents; ++i) {
+    publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
+    obs_writers_.push_back(
+        std::make_unique<Writer<msg::ObservationBatch>>(*publishers_.back(), obs_topic_));
+    all.push_back(AgentPartition(i));
+  }
+  action_subscriber_ = std::make_unique<Subscriber>(participant_, all);
+  actions_ = std::make_unique<Inbox<msg::ActionBatch>>(participant_, *action_subscriber_,
+                                                       action_topic_);
+  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
+}
+
+int EnvironmentNode::Run() {
+  while (true) {
+    Phase next;
+    bool got = false;
+    phases_->Pump(
+        [&](const msg::PhaseControl& c) {
+          if (have_phase_ && c.phase_index <= last_phase_) return;
+          next = FromWire(c);
+          got = true;
+        },
+        [&] { return got; }, std::chrono::hours(24), "phase control");
+    have_phase_ = true;
+    last_phase_ = next.index;
+    if (next.kind == saic_msg_PHASE_DONE) {
+      spdlog::info("environment: the coordinator says done");
+      return 0;
+    }
+    RunOnePhase(next);
+  }
+}
+
+void EnvironmentNode::RunOnePhase(const Phase& phase) {
+  const ExperimentParams& p = experiment_->params();
+  // Every agent partition: its agent and, in the centralized phase, the coordinator.
+  const std::uint32_t readers = phase.kind == saic_msg_PHASE_CENTRALIZED ? 2 : 1;
+  for (int i = 0; i < kNumAgents; ++i)
+    AwaitReaders(*obs_writers_[i], readers, options_.timeout,
+                 "reader of agent " + std::to_string(i + 1) + "'s observations");
+  spdlog::info("environment: phase {} ({} episodes, {} lanes)", phase.index, phase.episodes,
+               phase.lanes);
+  const double tail = phase.kind == saic_msg_PHASE_CENTRALIZED ? p.empirical_tail_fraction
+                                                           : p.cic_tail_fraction;
+  const PhaseOptions opt = Options(phase, tail);
+  WireTeam team(*this, phase, PhaseLearner(p, phase.kind).stuck_steps);
+  const PhaseRecord rec = RunPhase(experiment_->env(), team, opt);
+  team.Flush();
+  // The phase is over: an empty batch with the final count says so.
+  msg::StepResultBatch done{};
+  done.run_id = phase.run_id;
+  done.phase_index = phase.index;
+  done.tick = team.ticks();
+  done.episodes_finished = static_cast<std::uint64_t>(phase.episodes);
+  results_.Write(done);
+  spdlog::info("environment: phase {} done, {} steps in {} ticks", phase.index, rec.steps,
+               team.ticks());
+}
+
+}  // namespace saic::dds

@@ -1,0 +1,50 @@
+// saic-environment: runs the rendezvous task for L lanes over DDS. It drives the core's own
+// lockstep loop (runner.h RunPhase) with a team whose calls become samples: each step it
+// publishes every agent's ObservationBatch (with the previous transition's outcome) and waits
+// for every agent's ActionBatch; in the centralized phase the coordinator answers for both.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "saic/dds/node.h"
+
+namespace saic::dds {
+
+struct EnvironmentOptions {
+  int domain = 0;
+  std::string config;
+  std::chrono::milliseconds timeout{30000};
+};
+
+class EnvironmentNode {
+ public:
+  explicit EnvironmentNode(const EnvironmentOptions& options);
+  // Runs phases until the coordinator says done; returns the exit code.
+  int Run();
+
+ private:
+  class WireTeam;
+  void RunOnePhase(const Phase& phase);
+
+  EnvironmentOptions options_;
+  ExperimentParams params_;
+  std::unique_ptr<Experiment> experiment_;
+  Participant participant_;
+  Topic<msg::PhaseControl> phase_topic_;
+  Topic<msg::ObservationBatch> obs_topic_;
+  Topic<msg::ActionBatch> action_topic_;
+  Topic<msg::StepResultBatch> result_topic_;
+  std::vector<std::unique_ptr<Publisher>> publishers_;   // one per agent partition
+  std::vector<std::unique_ptr<Writer<msg::ObservationBatch>>> obs_writers_;
+  std::unique_ptr<Subscriber> action_subscriber_;        // all agent partitions
+  std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
+  std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
+  Writer<msg::StepResultBatch> results_;
+  std::uint32_t last_phase_ = 0;
+  bool have_phase_ = false;
+};
+
+}  // namespace saic::dds

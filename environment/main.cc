@@ -1,0 +1,33 @@
+// saic-environment: the rendezvous task as a DDS process.
+//   saic-environment --config F [--domain D] [--timeout-s 30]
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "environment_node.h"
+#include "saic/check.h"
+
+int main(int argc, char** argv) {
+  saic::dds::ShutdownSignal::Install();
+  CLI::App app{"saic-environment: the rendezvous task over DDS"};
+  saic::dds::EnvironmentOptions o;
+  int timeout_s = 30;
+  app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
+  app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
+      ->check(CLI::Range(1, 86400));
+  CLI11_PARSE(app, argc, argv);
+  spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
+  o.timeout = std::chrono::seconds(timeout_s);
+  spdlog::info("saic-environment: config {}, domain {}", o.config, o.domain);
+  try {
+    saic::dds::EnvironmentNode node(o);
+    return node.Run();
+  } catch (const saic::dds::Interrupted& e) {
+    spdlog::warn("saic-environment: {}", e.what());
+    return 130;
+  } catch (const std::exception& e) {
+    spdlog::error("saic-environment: {}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Starts the five saic processes on this machine over DDS (loopback only: every process uses the
+# project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment.
+#   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
+#                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
+# One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
+# process failed. Results: DIR/result.json and the Q-table and codebook files, as saic-lab's.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
+out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60
+while (($#)); do
+  case $1 in
+    --config) config=$2; shift 2 ;;
+    --scheme) scheme=$2; shift 2 ;;
+    --bits) bits=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --episodes) episodes=$2; shift 2 ;;
+    --lanes) lanes=$2; shift 2 ;;
+    --domain) domain=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --build) build=$2; shift 2 ;;
+    --timeout-s) timeout_s=$2; shift 2 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out"
+export CYCLONEDDS_URI="file://$root/launch/dds/loopback.xml"
+common=(--config "$config" --domain "$domain")
+pids=() names=()
+start() {  # start NAME CMD...: one process, its log in $out/NAME.log
+  local name=$1; shift
+  "$@" >"$out/$name.log" 2>&1 &
+  pids+=($!) names+=("$name")
+}
+stop_all() {
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  sleep 0.5
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+}
+trap 'echo "run-local.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
+
+start environment "$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s"
+start channel "$build/channel/saic-channel" "${common[@]}"
+start agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
+start agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
+coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" --bits "$bits"
+       --seed "$seed" --out "$out" --timeout-s "$timeout_s")
+[[ -n $episodes ]] && coord+=(--episodes "$episodes")
+[[ -n $lanes ]] && coord+=(--lanes "$lanes")
+start coordinator "${coord[@]}"
+echo "run-local.sh: domain $domain, logs in $out (${names[*]})"
+
+# Wait for all; the first failure stops the rest.
+status=0
+while ((${#pids[@]})); do
+  for k in "${!pids[@]}"; do
+    pid=${pids[$k]}
+    if ! kill -0 "$pid" 2>/dev/null; then
+      rc=0; wait "$pid" || rc=$?
+      if ((rc != 0)); then
+        echo "run-local.sh: ${names[$k]} failed (exit $rc); see $out/${names[$k]}.log" >&2
+        status=1
+        unset "pids[$k]" "names[$k]"
+        stop_all
+        pids=() names=()
+        break
+      fi
+      unset "pids[$k]" "names[$k]"
+    fi
+  done
+  sleep 0.2
+done
+((status == 0)) && grep -h 'objective' "$out/coordinator.log" | tail -1
+exit $status

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The distributed system end to end: the five real processes over DDS on loopback, started by
+# launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
+#   equivalence: a small run completes, and its Q-tables, codebooks and objective are identical
+#                to `saic-lab train` with the same config, seed and lanes;
+#   killed:      kill -9 of an agent mid-run is reported and the run ends non-zero, promptly.
+root=$1 build=$2 domain=$3 case_name=$4
+source "$(dirname "$0")/lib.sh"
+
+cat >"$workdir/small.pbtxt" <<'CFG'
+format_version: 1
+name: "small"
+environment { grid: 4 goal: 6 }
+training { episodes: 1500 lanes: 4 }
+centralized { alpha: 1.0 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+CFG
+
+case "$case_name" in
+equivalence)
+  for scheme in pac saic; do
+    start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+      --scheme $scheme --bits 1 --seed 3 --domain "$domain" --out "$workdir/dds_$scheme" --timeout-s 20
+    finish run || fail "the distributed $scheme run failed: $(tail -n 3 "$workdir"/dds_$scheme/*.log)"
+    "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --scheme $scheme --bits 1 \
+      --seed 3 --out "$workdir/lab_$scheme" >"$workdir/lab_$scheme.out" 2>&1 || fail "saic-lab train"
+    for f in qtable_centralized.pb qtable_agent1.pb qtable_agent2.pb codebook_agent1.pb \
+      codebook_agent2.pb; do
+      cmp "$workdir/lab_$scheme/$f" "$workdir/dds_$scheme/$f" || fail "$scheme: $f differs"
+    done
+    lab=$(grep -o 'objective [0-9.]*' "$workdir/lab_$scheme.out")
+    dds=$(grep -o 'objective [0-9.]*' "$workdir/dds_$scheme/coordinator.log" | tail -1)
+    [[ -n $lab && $lab == "$dds" ]] || fail "$scheme: objective '$dds' over DDS vs '$lab' in-process"
+    echo "$scheme: identical Q-tables and codebooks, $dds"
+  done
+  ;;
+killed)
+  start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+    --scheme pac --bits 1 --seed 3 --episodes 500000 --domain "$domain" --out "$workdir/dds" \
+    --timeout-s 5
+  # Wait until the run is under way (the centralized phase has started), then kill agent 2.
+  for _ in $(seq 1 100); do
+    grep -q 'phase 0 is centralized' "$workdir/dds/agent2.log" 2>/dev/null && break
+    sleep 0.1
+  done
+  grep -q 'phase 0 is centralized' "$workdir/dds/agent2.log" || fail "the run did not start: $(cat "$workdir"/dds/*.log)"
+  sleep 1
+  victim=$(pgrep -f "saic-agent --id 2 .*--out $workdir/dds" | head -1)
+  [[ -n $victim ]] || fail "agent 2 is not running"
+  t0=$(date +%s)
+  kill -KILL "$victim"
+  rc=0
+  finish run || rc=$?
+  t1=$(date +%s)
+  ((rc != 0)) || fail "the run ended with status 0 after agent 2 was killed"
+  grep -q "agent2 failed" "$workdir/run.log" || fail "the launch script did not name agent2"
+  (( t1 - t0 <= 10 )) || fail "it took $((t1 - t0)) s to notice"
+  sleep 1
+  ! pgrep -f "$workdir/dds" >/dev/null || fail "processes left behind: $(pgrep -af "$workdir/dds")"
+  echo "agent 2 killed: reported after $((t1 - t0)) s, exit $rc, nothing left running"
+  ;;
+*)
+  fail "unknown case $case_name"
+  ;;
+esac
