@@ -24,7 +24,8 @@ AgentNode::AgentNode(const AgentOptions& options)
       publisher_(participant_, std::vector{AgentPartition(options.id)}),
       subscriber_(participant_, std::vector{AgentPartition(options.id)}),
       codes_(publisher_, code_topic_),
-      actions_(publisher_, action_topic_) {
+      actions_(publisher_, action_topic_),
+      status_(participant_, "agent" + std::to_string(options.id), saic_msg_ROLE_AGENT, options.id) {
   observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
   delivered_ = std::make_unique<Inbox<msg::DeliveredBatch>>(participant_, subscriber_, delivered_topic_);
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
@@ -42,6 +43,14 @@ bool AgentNode::NewerPhase(Phase* next) {
 }
 
 int AgentNode::Run() {
+  const auto& t = options_.timeout;
+  AwaitWriters(phases_->reader(), 1, t, "coordinator's phase control");
+  AwaitWriters(codebooks_->reader(), 1, t, "coordinator's codebooks");
+  AwaitWriters(observations_->reader(), 1, t, "environment's observations");
+  AwaitWriters(delivered_->reader(), 1, t, "channel's deliveries");
+  AwaitReaders(codes_, 1, t, "channel reading codes");
+  AwaitReaders(actions_, 1, t, "environment reading actions");
+  status_.Report(saic_msg_STATE_READY);
   while (true) {
     Phase next;
     if (!queued_.empty()) {
@@ -49,12 +58,23 @@ int AgentNode::Run() {
       queued_.erase(queued_.begin());
     } else {
       bool got = false;
-      phases_->Pump([&](const msg::PhaseControl& c) {
-                      if (got || (have_phase_ && c.phase_index <= last_phase_)) return;
-                      next = FromWire(c);
-                      got = true;
-                    },
-                    [&] { return got; }, std::chrono::hours(24), "phase control");
+      // Keep the environment unblocked while waiting: observations of a later phase are kept.
+      while (!got) {
+        observations_->Drain([&](const msg::ObservationBatch& b) {
+          if (have_phase_ && b.phase_index <= last_phase_) return;
+          auto v = View(b.lanes);
+          early_[{b.phase_index, b.tick}].assign(v.begin(), v.end());
+        });
+        try {
+          phases_->Pump([&](const msg::PhaseControl& c) {
+                          if (got || (have_phase_ && c.phase_index <= last_phase_)) return;
+                          next = FromWire(c);
+                          got = true;
+                        },
+                        [&] { return got; }, std::chrono::milliseconds(50), "phase control");
+        } catch (const Timeout&) {
+        }
+      }
     }
     have_phase_ = true;
     last_phase_ = next.index;

@@ -48,6 +48,7 @@ class AgentNode {
   Subscriber subscriber_;
   Writer<msg::CodeBatch> codes_;
   Writer<msg::ActionBatch> actions_;
+  StatusReporter status_;
   std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;
   std::unique_ptr<Inbox<msg::DeliveredBatch>> delivered_;
   std::unique_ptr<Inbox<msg::Codebook>> codebooks_;

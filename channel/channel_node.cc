@@ -13,7 +13,8 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
       code_topic_(MakeTopic<msg::CodeBatch>(participant_)),
-      delivered_topic_(MakeTopic<msg::DeliveredBatch>(participant_)) {
+      delivered_topic_(MakeTopic<msg::DeliveredBatch>(participant_)),
+      status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
@@ -75,6 +76,12 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
 }
 
 int ChannelNode::Run() {
+  const auto timeout = std::chrono::seconds(30);
+  AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");
+  AwaitWriters(codes_->reader(), kNumAgents, timeout, "agents' code writers");
+  for (int i = 0; i < kNumAgents; ++i)
+    AwaitReaders(*delivered_[i], 1, timeout, "agent " + std::to_string(i + 1) + " reading codes");
+  status_.Report(saic_msg_STATE_READY);
   bool done = false;
   while (!done) {
     codes_->Drain([&](const msg::CodeBatch& b) { Carry(b); });

@@ -42,6 +42,7 @@ class ChannelNode {
   Topic<msg::PhaseControl> phase_topic_;
   Topic<msg::CodeBatch> code_topic_;
   Topic<msg::DeliveredBatch> delivered_topic_;
+  StatusReporter status_;
   std::unique_ptr<Subscriber> code_subscriber_;
   std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;

@@ -37,7 +37,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
       codebook_topic_(MakeTopic<msg::Codebook>(participant_)),
       result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
-      phases_(participant_, phase_topic_) {
+      phases_(participant_, phase_topic_),
+      waitset_(participant_) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
@@ -48,6 +49,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
   subscriber_ = std::make_unique<Subscriber>(participant_, all);
   observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, *subscriber_, obs_topic_);
   results_ = std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
+  waitset_.Attach(observations_->reader().condition(), 1);
+  waitset_.Attach(results_->reader().condition(), 2);
 }
 
 Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
@@ -72,23 +75,20 @@ void CoordinatorNode::StartPhase(const Phase& phase) {
 }
 
 void CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
+  // Wake on either reader: the observations are not ours in this phase, but a full reader
+  // history would stall the environment (reliable keep-all), so they are taken as they come.
   bool done = false;
-  const auto start = std::chrono::steady_clock::now();
   while (!done) {
-    observations_->Drain([](const msg::ObservationBatch&) {});  // not ours in this phase
-    try {
-      results_->Pump(
-          [&](const msg::StepResultBatch& r) {
-            if (r.run_id == phase.run_id && r.phase_index == phase.index &&
-                r.episodes_finished == static_cast<std::uint64_t>(phase.episodes))
-              done = true;
-          },
-          [&] { return done; }, std::chrono::milliseconds(200), "the end of the phase");
-    } catch (const Timeout&) {
-      // The agents' progress is not watched here yet: a silent environment is caught by the
-      // agents' own timeouts. Keep waiting, within the run's overall limit.
-      if (std::chrono::steady_clock::now() - start > std::chrono::hours(24)) throw;
-    }
+    observations_->Drain([](const msg::ObservationBatch&) {});
+    results_->Drain([&](const msg::StepResultBatch& r) {
+      if (r.run_id == phase.run_id && r.phase_index == phase.index &&
+          r.episodes_finished == static_cast<std::uint64_t>(phase.episodes))
+        done = true;
+    });
+    if (done) break;
+    for (dds_attach_t t : waitset_.Wait(DDS_SECS(1)))
+      if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for phase " +
+                                                     std::to_string(phase.index) + " to end");
   }
   spdlog::info("coordinator: phase {} done", phase.index);
 }
@@ -221,8 +221,11 @@ int CoordinatorNode::Run() {
   if (scheme == Scheme::kCic || scheme == Scheme::kFullInformation)
     throw InputError("scheme " + SchemeName(scheme) + " is not run over DDS yet");
   fs::create_directories(options_.out);
-  // Everyone is there: the environment, the channel and both agents read the phase control.
+  // Everyone is there and matched with everyone: the environment, the channel and both agents
+  // say READY once their own endpoints matched their peers'.
   AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
+  AwaitReady(participant_, {"environment", "channel", "agent1", "agent2"}, options_.timeout);
+  AwaitWriters(observations_->reader(), kNumAgents, options_.timeout, "environment's observations");
   const int n = env.num_cells();
   std::unique_ptr<CentralizedRun> central;
   const bool needs_central = scheme == Scheme::kCentralized ||

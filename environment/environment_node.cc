@@ -141,7 +141,8 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       obs_topic_(MakeTopic<msg::ObservationBatch>(participant_)),
       action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
       result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
-      results_(participant_, result_topic_) {
+      results_(participant_, result_topic_),
+      status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
@@ -156,6 +157,14 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
 }
 
 int EnvironmentNode::Run() {
+  // Matched with everyone before saying READY: the coordinator, both agents (and the
+  // coordinator's action writers for the centralized phase).
+  AwaitWriters(phases_->reader(), 1, options_.timeout, "coordinator's phase control");
+  AwaitWriters(actions_->reader(), 2 * kNumAgents, options_.timeout, "action writers");
+  for (int i = 0; i < kNumAgents; ++i)
+    AwaitReaders(*obs_writers_[i], 2, options_.timeout,
+                 "readers of agent " + std::to_string(i + 1) + "'s observations");
+  status_.Report(saic_msg_STATE_READY);
   while (true) {
     Phase next;
     bool got = false;

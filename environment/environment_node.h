@@ -43,6 +43,7 @@ class EnvironmentNode {
   std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   Writer<msg::StepResultBatch> results_;
+  StatusReporter status_;
   std::uint32_t last_phase_ = 0;
   bool have_phase_ = false;
 };

@@ -1,6 +1,9 @@
 #include "saic/dds/node.h"
 
+#include <unistd.h>
+
 #include <cstring>
+#include <set>
 
 #include "saic/check.h"
 
@@ -71,6 +74,50 @@ const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind
     case saic_msg_PHASE_CENTRALIZED: return params.centralized;
     case saic_msg_PHASE_FULL_INFORMATION: return params.full_information;
     default: return params.decentralized;
+  }
+}
+
+StatusReporter::StatusReporter(const Participant& participant, std::string name, msg::Role role,
+                               int agent_id)
+    : topic_(MakeTopic<msg::ProcessStatus>(participant)),
+      writer_(participant, topic_),
+      name_(std::move(name)),
+      role_(role),
+      agent_id_(agent_id) {}
+
+void StatusReporter::Report(msg::ProcessState state, const std::string& detail) {
+  msg::ProcessStatus st{};
+  std::strncpy(st.name, name_.c_str(), sizeof st.name - 1);
+  st.role = role_;
+  st.agent_id = static_cast<std::uint16_t>(agent_id_);
+  st.pid = static_cast<std::uint32_t>(::getpid());
+  st.state = state;
+  std::strncpy(st.detail, detail.c_str(), sizeof st.detail - 1);
+  writer_.Write(st);
+}
+
+void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
+                std::chrono::milliseconds timeout) {
+  Topic<msg::ProcessStatus> topic = MakeTopic<msg::ProcessStatus>(participant);
+  Inbox<msg::ProcessStatus> inbox(participant, participant, topic);
+  std::set<std::string> ready;
+  try {
+    inbox.Pump(
+        [&](const msg::ProcessStatus& st) {
+          if (st.state == saic_msg_STATE_READY || st.state == saic_msg_STATE_RUNNING)
+            ready.insert(st.name);
+        },
+        [&] {
+          for (const auto& n : names)
+            if (!ready.count(n)) return false;
+          return true;
+        },
+        timeout, "READY status");
+  } catch (const Timeout&) {
+    std::string missing;
+    for (const auto& n : names)
+      if (!ready.count(n)) missing += (missing.empty() ? "" : ", ") + n;
+    throw Timeout("not ready within " + std::to_string(timeout.count()) + " ms: " + missing);
   }
 }
 

@@ -81,6 +81,36 @@ void AwaitReaders(const Writer<T>& writer, std::uint32_t n, std::chrono::millise
                   std::to_string(n) + ")");
 }
 
+// Waits until `reader` has at least n matched writers; throws Timeout naming `what`.
+template <DdsType T>
+void AwaitWriters(const Reader<T>& reader, std::uint32_t n, std::chrono::milliseconds timeout,
+                  const std::string& what) {
+  if (!reader.WaitForWriters(n, std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
+    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) +
+                  " ms (" + std::to_string(reader.matched_writers()) + " of " +
+                  std::to_string(n) + ")");
+}
+
+// A process's status on saic_process_status (reliable, transient-local, keep-last 1): the
+// coordinator starts a run only when every process says READY, i.e. has matched its peers.
+class StatusReporter {
+ public:
+  StatusReporter(const Participant& participant, std::string name, msg::Role role, int agent_id);
+  void Report(msg::ProcessState state, const std::string& detail = "");
+
+ private:
+  Topic<msg::ProcessStatus> topic_;
+  Writer<msg::ProcessStatus> writer_;
+  std::string name_;
+  msg::Role role_;
+  int agent_id_;
+};
+
+// Waits until every named process reported READY (or later states); throws Timeout naming the
+// ones missing.
+void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
+                std::chrono::milliseconds timeout);
+
 // The phase a PhaseControl sample asks for, in the core's terms.
 struct Phase {
   std::uint64_t run_id = 0;
