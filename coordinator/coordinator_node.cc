@@ -38,7 +38,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       codebook_topic_(MakeTopic<msg::Codebook>(participant_)),
       result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
       phases_(participant_, phase_topic_),
-      waitset_(participant_) {
+      waitset_(participant_),
+      watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
@@ -86,7 +87,8 @@ void CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
         done = true;
     });
     if (done) break;
-    for (dds_attach_t t : waitset_.Wait(DDS_SECS(1)))
+    watchdog_.Check();
+    for (dds_attach_t t : waitset_.Wait(DDS_MSECS(200)))
       if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for phase " +
                                                      std::to_string(phase.index) + " to end");
   }
@@ -114,10 +116,11 @@ CentralizedRun CoordinatorNode::RunCentralized() {
           have[b.tick][b.agent_id - 1] = true;
         },
         [&] { return have.count(tick) && have[tick][0] && have[tick][1]; }, options_.timeout,
-        "observations of tick " + std::to_string(tick));
+        "observations of tick " + std::to_string(tick), [&] { watchdog_.Check(); });
     const auto lanes = std::move(obs[tick]);
     obs.erase(tick);
     have.erase(tick);
+    if (tick % 256 == 0) watchdog_.Check();  // also while the samples never keep us waiting
     if (lanes[0].size() != lanes[1].size())
       throw InputError("the agents' observations of tick " + std::to_string(tick) + " differ");
     const std::size_t n = lanes[0].size();

@@ -43,6 +43,9 @@ int main(int argc, char** argv) {
   } catch (const saic::InputError& e) {
     spdlog::error("saic-coordinator: {}", e.what());
     return 2;
+  } catch (const saic::dds::PeerLost& e) {
+    spdlog::error("saic-coordinator: {}; the run is abandoned", e.what());
+    return 3;
   } catch (const saic::dds::Interrupted& e) {
     spdlog::warn("saic-coordinator: {}", e.what());
     return 130;

@@ -50,6 +50,7 @@ coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" -
 [[ -n $episodes ]] && coord+=(--episodes "$episodes")
 [[ -n $lanes ]] && coord+=(--lanes "$lanes")
 start coordinator "${coord[@]}"
+coordinator_pid=${pids[-1]}
 echo "run-local.sh: domain $domain, logs in $out (${names[*]})"
 
 # Wait for all; the first failure stops the rest.
@@ -63,6 +64,11 @@ while ((${#pids[@]})); do
         echo "run-local.sh: ${names[$k]} failed (exit $rc); see $out/${names[$k]}.log" >&2
         status=1
         unset "pids[$k]" "names[$k]"
+        # Give the coordinator up to 10 s to notice and say who is missing, then stop the rest.
+        if [[ ${names[$k]:-} != coordinator ]] && kill -0 "$coordinator_pid" 2>/dev/null; then
+          for _ in $(seq 1 50); do kill -0 "$coordinator_pid" 2>/dev/null || break; sleep 0.2; done
+          grep -h 'error' "$out/coordinator.log" | tail -1 >&2 || true
+        fi
         stop_all
         pids=() names=()
         break

@@ -96,6 +96,25 @@ void StatusReporter::Report(msg::ProcessState state, const std::string& detail) 
   writer_.Write(st);
 }
 
+Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names)
+    : topic_(MakeTopic<msg::ProcessStatus>(participant)),
+      reader_(participant, topic_),
+      samples_(32),
+      names_(std::move(names)) {}
+
+void Watchdog::Check() {
+  while (reader_.Take(samples_) > 0)
+    for (std::size_t i = 0; i < samples_.size(); ++i) {
+      const auto state = samples_.info(i).instance_state;
+      if (state == DDS_IST_ALIVE) continue;
+      const std::string name = samples_[i].name;  // key fields are set in invalid samples too
+      for (const auto& n : names_)
+        if (n == name)
+          throw PeerLost(name + " is gone (its status lost liveliness" +
+                         (state == DDS_IST_NOT_ALIVE_DISPOSED ? ", disposed" : "") + ")");
+    }
+}
+
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
                 std::chrono::milliseconds timeout) {
   Topic<msg::ProcessStatus> topic = MakeTopic<msg::ProcessStatus>(participant);

@@ -3,7 +3,8 @@
 # launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
 #   equivalence: a small run completes, and its Q-tables, codebooks and objective are identical
 #                to `saic-lab train` with the same config, seed and lanes;
-#   killed:      kill -9 of an agent mid-run is reported and the run ends non-zero, promptly.
+#   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
+#                status) and the run ends non-zero within seconds, nothing left running.
 root=$1 build=$2 domain=$3 case_name=$4
 source "$(dirname "$0")/lib.sh"
 
@@ -54,7 +55,9 @@ killed)
   t1=$(date +%s)
   ((rc != 0)) || fail "the run ended with status 0 after agent 2 was killed"
   grep -q "agent2 failed" "$workdir/run.log" || fail "the launch script did not name agent2"
-  (( t1 - t0 <= 10 )) || fail "it took $((t1 - t0)) s to notice"
+  grep -q "agent2 is gone" "$workdir/dds/coordinator.log" ||
+    fail "the coordinator did not name agent2: $(tail -n 3 "$workdir/dds/coordinator.log")"
+  (( t1 - t0 <= 12 )) || fail "it took $((t1 - t0)) s to end the run"
   sleep 1
   ! pgrep -f "$workdir/dds" >/dev/null || fail "processes left behind: $(pgrep -af "$workdir/dds")"
   echo "agent 2 killed: reported after $((t1 - t0)) s, exit $rc, nothing left running"

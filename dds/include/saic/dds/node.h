@@ -6,6 +6,7 @@
 // awaited (Timeout); a sample from another run or an earlier phase is dropped.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -47,15 +48,19 @@ class Inbox {
         if (samples_.valid(i)) consume(samples_[i]);
   }
 
+  // `idle` (optional) runs at least every 200 ms while waiting (a watchdog's check).
   void Pump(const std::function<void(const T&)>& consume, const std::function<bool()>& done,
-            std::chrono::milliseconds timeout, const std::string& what) {
+            std::chrono::milliseconds timeout, const std::string& what,
+            const std::function<void()>& idle = {}) {
     auto deadline = std::chrono::steady_clock::now() + timeout;
     while (true) {
       Drain(consume);
       if (done()) return;
-      const auto left = deadline - std::chrono::steady_clock::now();
+      if (idle) idle();
+      auto left = deadline - std::chrono::steady_clock::now();
       if (left <= std::chrono::steady_clock::duration::zero())
         throw Timeout("no " + what + " within " + std::to_string(timeout.count()) + " ms");
+      if (idle) left = std::min<std::chrono::steady_clock::duration>(left, std::chrono::milliseconds(200));
       const auto& fired = waitset_.Wait(
           std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
       for (dds_attach_t t : fired)
@@ -104,6 +109,26 @@ class StatusReporter {
   std::string name_;
   msg::Role role_;
   int agent_id_;
+};
+
+// A process the run needs is gone: its status writer lost liveliness (killed, crashed, hung).
+class PeerLost : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Watches the processes' status instances: Check() throws PeerLost naming the first watched
+// process whose status writer is no longer alive (its 2 s liveliness lease expired).
+class Watchdog {
+ public:
+  Watchdog(const Participant& participant, std::vector<std::string> names);
+  void Check();
+
+ private:
+  Topic<msg::ProcessStatus> topic_;
+  Reader<msg::ProcessStatus> reader_;
+  Samples<msg::ProcessStatus> samples_;
+  std::vector<std::string> names_;
 };
 
 // Waits until every named process reported READY (or later states); throws Timeout naming the
