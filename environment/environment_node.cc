@@ -198,8 +198,11 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
                                                            : p.cic_tail_fraction;
   const PhaseOptions opt = Options(phase, tail);
   WireTeam team(*this, phase, PhaseLearner(p, phase.kind).stuck_steps);
+  const auto start = std::chrono::steady_clock::now();
   const PhaseRecord rec = RunPhase(experiment_->env(), team, opt);
   team.Flush();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The phase is over: an empty batch with the final count says so.
   msg::StepResultBatch done{};
   done.run_id = phase.run_id;
@@ -207,8 +210,11 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   done.tick = team.ticks();
   done.episodes_finished = static_cast<std::uint64_t>(phase.episodes);
   results_.Write(done);
-  spdlog::info("environment: phase {} done, {} steps in {} ticks", phase.index, rec.steps,
-               team.ticks());
+  spdlog::info("environment: phase {} done, {} steps in {} ticks, {:.3f} s: {:.0f} ticks/s, "
+               "{:.0f} lane-steps/s",
+               phase.index, rec.steps, team.ticks(), seconds,
+               static_cast<double>(team.ticks()) / seconds,
+               static_cast<double>(rec.steps) / seconds);
 }
 
 }  // namespace saic::dds
