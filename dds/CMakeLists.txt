@@ -22,6 +22,7 @@ configure_file(src/loopback_config.cc.in ${CMAKE_CURRENT_BINARY_DIR}/loopback_co
 
 add_library(saic_dds STATIC
   src/config.cc
+  src/discovery.cc
   src/entity.cc
   src/error.cc
   src/qos.cc

@@ -1,1 +1,4 @@
 add_subdirectory(lab)
+if(SAIC_BUILD_DDS)
+  add_subdirectory(ctl)
+endif()

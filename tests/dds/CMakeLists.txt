@@ -29,12 +29,15 @@ add_test(NAME dds_idl_explicit_extensibility
 set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_explicit_extensibility
                      PROPERTIES TIMEOUT 60 LABELS dds)
 
-# The five processes end to end (launch/run-local.sh): domains 131, 132.
+# The five processes end to end (launch/run-local.sh): domains 131, 132, 133 (and 134 empty).
 add_test(NAME dds_system_equivalence
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR} 131 equivalence)
 add_test(NAME dds_system_killed_agent
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR} 132 killed)
-set_tests_properties(dds_system_equivalence dds_system_killed_agent
+add_test(NAME dds_system_ctl
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 133 ctl)
+set_tests_properties(dds_system_equivalence dds_system_killed_agent dds_system_ctl
                      PROPERTIES TIMEOUT 240 LABELS dds)

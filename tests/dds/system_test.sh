@@ -62,6 +62,33 @@ killed)
   ! pgrep -f "$workdir/dds" >/dev/null || fail "processes left behind: $(pgrep -af "$workdir/dds")"
   echo "agent 2 killed: reported after $((t1 - t0)) s, exit $rc, nothing left running"
   ;;
+ctl)
+  ctl="$build/tools/ctl/saic-ctl"
+  start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+    --scheme pac --bits 1 --seed 3 --episodes 500000 --domain "$domain" --out "$workdir/dds" \
+    --timeout-s 10
+  for _ in $(seq 1 100); do
+    grep -q 'phase 0 is centralized' "$workdir/dds/agent2.log" 2>/dev/null && break
+    sleep 0.1
+  done
+  "$ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status: $(cat "$workdir/status.txt")"
+  for p in environment channel agent1 agent2; do
+    grep -qE "^$p +.* ready" "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
+  done
+  "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
+  for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook; do
+    grep -q "^$t " "$workdir/topics.txt" || fail "topics lacks $t: $(cat "$workdir/topics.txt")"
+  done
+  grep -qE '^saic_observation .*agent1,agent2' "$workdir/topics.txt" || fail "partitions"
+  "$ctl" --domain "$domain" echo saic_phase_control --count 1 >"$workdir/phase.txt" || fail "echo"
+  grep -q 'kind centralized' "$workdir/phase.txt" || fail "echo phase: $(cat "$workdir/phase.txt")"
+  "$ctl" --domain "$domain" echo saic_observation --agent 1 --count 3 >"$workdir/obs.txt" ||
+    fail "echo observations"
+  [[ $(grep -c '^observation run 1 agent 1 phase 0' "$workdir/obs.txt") -eq 3 ]] ||
+    fail "echo observations: $(head -c 300 "$workdir/obs.txt")"
+  "$ctl" --domain "$((domain + 1))" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
+  echo "saic-ctl: status, topics, echo ok"
+  ;;
 *)
   fail "unknown case $case_name"
   ;;

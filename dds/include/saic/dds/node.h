@@ -41,6 +41,11 @@ class Inbox {
       : reader_(parent, topic), waitset_(participant), samples_(64) {
     waitset_.Attach(reader_.condition(), 1);
   }
+  Inbox(const Participant& participant, const Entity& parent, const Topic<T>& topic,
+        const Qos& qos)
+      : reader_(parent, topic, qos), waitset_(participant), samples_(64) {
+    waitset_.Attach(reader_.condition(), 1);
+  }
 
   void Drain(const std::function<void(const T&)>& consume) {
     while (reader_.Take(samples_) > 0)

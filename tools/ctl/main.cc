@@ -1,0 +1,240 @@
+// saic-ctl: look at a running saic system (and, later, steer it).
+//   saic-ctl [--domain D] status                 every process: role, pid, state
+//   saic-ctl [--domain D] topics                 the topics on the domain (discovery)
+//   saic-ctl [--domain D] echo TOPIC [--agent I] [--count N] [--seconds S]   samples as text
+//   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
+// Reads only; it uses the project's loopback configuration like every saic process.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <array>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "saic/codebook.h"
+#include "saic/dds/discovery.h"
+#include "saic/dds/node.h"
+#include "saic/dds/sequence.h"
+
+namespace {
+
+using namespace saic::dds;
+namespace msg = saic::msg;
+using Ms = std::chrono::milliseconds;
+
+const char* KindName(int k) {
+  static const char* names[] = {"none", "centralized", "full_information", "decentralized",
+                                "evaluation", "done"};
+  return k >= 0 && k < 6 ? names[k] : "?";
+}
+const char* StateName(int s) {
+  static const char* names[] = {"starting", "ready", "running", "stopping", "done", "failed"};
+  return s >= 0 && s < 6 ? names[s] : "?";
+}
+const char* RoleName(int r) {
+  static const char* names[] = {"environment", "agent", "channel", "coordinator", "ctl"};
+  return r >= 0 && r < 5 ? names[r] : "?";
+}
+
+// Takes samples of T for `seconds` (or until `count`), printing each with `print`.
+template <class T>
+int Echo(const Participant& p, const std::vector<std::string>& partitions, int count,
+         double seconds, void (*print)(const T&), bool monitor = false) {
+  Topic<T> topic = MakeTopic<T>(p);
+  Subscriber sub(p, partitions);
+  // Per-step topics are watched best-effort (Monitor) so that a watcher never slows the run;
+  // the durable ones keep their recipe, so their latest sample arrives at once.
+  Inbox<T> inbox = monitor ? Inbox<T>(p, sub, topic, Qos::Monitor()) : Inbox<T>(p, sub, topic);
+  int seen = 0;
+  try {
+    inbox.Pump(
+        [&](const T& s) {
+          if (count == 0 || seen < count) print(s);
+          ++seen;
+        },
+        [&] { return count > 0 && seen >= count; },
+        Ms(static_cast<long>(seconds * 1000)), "samples");
+  } catch (const Timeout&) {
+  }
+  std::fflush(stdout);
+  return seen > 0 ? 0 : 1;
+}
+
+void PrintPhase(const msg::PhaseControl& c) {
+  std::printf("phase_control run %llu phase %u kind %s scheme %d bits %u episodes %llu lanes %u "
+              "seed %llu config %s\n",
+              static_cast<unsigned long long>(c.run_id), c.phase_index, KindName(c.kind), c.scheme,
+              c.bits, static_cast<unsigned long long>(c.episodes), c.lanes,
+              static_cast<unsigned long long>(c.seed), c.config);
+}
+void PrintStatus(const msg::ProcessStatus& s) {
+  std::printf("process_status %s role %s agent %u pid %u run %llu phase %u state %s %s\n", s.name,
+              RoleName(s.role), s.agent_id, s.pid, static_cast<unsigned long long>(s.run_id),
+              s.phase_index, StateName(s.state), s.detail);
+}
+void PrintResult(const msg::StepResultBatch& b) {
+  std::printf("step_result run %llu phase %u tick %llu episodes_finished %llu lanes %u\n",
+              static_cast<unsigned long long>(b.run_id), b.phase_index,
+              static_cast<unsigned long long>(b.tick),
+              static_cast<unsigned long long>(b.episodes_finished), b.lanes._length);
+}
+void PrintObservation(const msg::ObservationBatch& b) {
+  std::printf("observation run %llu agent %u phase %u tick %llu:",
+              static_cast<unsigned long long>(b.run_id), b.agent_id, b.phase_index,
+              static_cast<unsigned long long>(b.tick));
+  for (const auto& o : View(b.lanes))
+    std::printf(" [lane %u ep %u step %u cell %u%s%s]", o.lane, o.episode, o.step, o.cell,
+                o.pending ? " pending" : "", o.idle ? " idle" : "");
+  std::printf("\n");
+}
+void PrintCode(const msg::CodeBatch& b) {
+  std::printf("code run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
+              b.agent_id, b.phase_index, static_cast<unsigned long long>(b.tick));
+  for (const auto& c : View(b.lanes)) std::printf(" [lane %u code %u/%u bits]", c.lane, c.code, c.bits);
+  std::printf("\n");
+}
+void PrintDelivered(const msg::DeliveredBatch& b) {
+  std::printf("delivered run %llu to agent %u from %u phase %u tick %llu budget %u:",
+              static_cast<unsigned long long>(b.run_id), b.agent_id, b.sender_id, b.phase_index,
+              static_cast<unsigned long long>(b.tick), b.budget);
+  for (const auto& d : View(b.lanes))
+    std::printf(" [lane %u code %u/%u bits%s%s]", d.lane, d.code, d.bits, d.truncated ? " truncated" : "",
+                d.erased ? " erased" : "");
+  std::printf("\n");
+}
+void PrintAction(const msg::ActionBatch& b) {
+  std::printf("action run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
+              b.agent_id, b.phase_index, static_cast<unsigned long long>(b.tick));
+  for (const auto& a : View(b.lanes)) std::printf(" [lane %u action %u]", a.lane, a.action);
+  std::printf("\n");
+}
+void PrintCodebook(const msg::Codebook& m) {
+  std::printf("codebook run %llu agent %u scheme %d bits %u version %u grid %u goal %u\n",
+              static_cast<unsigned long long>(m.run_id), m.agent_id, m.scheme, m.bits, m.version,
+              m.grid, m.goal);
+  if (m.grid < 2 || m.grid > 64 || m.goal < 1 || m.goal > m.grid * m.grid ||
+      m.codes._length != static_cast<std::uint32_t>(m.grid * m.grid))
+    return;
+  saic::EnvironmentParams ep;
+  ep.grid = m.grid;
+  ep.goal = m.goal;
+  const saic::Rendezvous env(ep);
+  saic::Codebook cb;
+  cb.bits = m.bits;
+  for (auto c : View(m.codes)) cb.code.push_back(c);
+  try {
+    saic::Validate(cb, env);
+    std::printf("%s", saic::CodebookMap(env, cb).c_str());
+  } catch (const std::exception& e) {
+    std::printf("(invalid codebook: %s)\n", e.what());
+  }
+}
+
+std::vector<std::string> AllAgentPartitions() {
+  std::vector<std::string> v;
+  for (int i = 1; i <= saic::kNumAgents; ++i) v.push_back(AgentPartition(i));
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ShutdownSignal::Install();
+  CLI::App app{"saic-ctl: inspect a running saic system over DDS"};
+  app.require_subcommand(1);
+  int domain = 0;
+  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 230));
+
+  auto* status = app.add_subcommand("status", "every process: role, pid, state");
+  double status_s = 2.0;
+  status->add_option("--seconds", status_s, "how long to listen");
+
+  auto* topics = app.add_subcommand("topics", "the topics on the domain, from discovery");
+  double topics_s = 2.0;
+  topics->add_option("--seconds", topics_s, "how long to listen");
+
+  auto* echo = app.add_subcommand("echo", "print a topic's samples as text");
+  std::string topic;
+  int agent = 0, count = 10;
+  double echo_s = 5.0;
+  echo->add_option("topic", topic, "saic_phase_control, saic_process_status, saic_step_result, "
+                                   "saic_observation, saic_code, saic_delivered, saic_action, "
+                                   "saic_codebook")->required();
+  echo->add_option("--agent", agent, "only this agent's partition (per-agent topics)")
+      ->check(CLI::Range(1, saic::kNumAgents));
+  echo->add_option("--count", count, "stop after N samples (0: until --seconds)")->check(CLI::Range(0, 1000000));
+  echo->add_option("--seconds", echo_s, "stop after S seconds");
+
+  auto* codebook = app.add_subcommand("codebook", "codebooks");
+  auto* show = codebook->add_subcommand("show", "the agent's latest codebooks as grid maps");
+  int cb_agent = 1;
+  double cb_s = 2.0;
+  show->add_option("--agent", cb_agent, "agent id")->check(CLI::Range(1, saic::kNumAgents));
+  show->add_option("--seconds", cb_s, "how long to listen");
+  codebook->require_subcommand(1);
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    Participant p(static_cast<dds_domainid_t>(domain));
+    if (*status) {
+      std::map<std::string, msg::ProcessStatus> latest;
+      Topic<msg::ProcessStatus> t = MakeTopic<msg::ProcessStatus>(p);
+      Inbox<msg::ProcessStatus> inbox(p, p, t);
+      try {
+        inbox.Pump([&](const msg::ProcessStatus& s) { latest[s.name] = s; }, [] { return false; },
+                   Ms(static_cast<long>(status_s * 1000)), "status");
+      } catch (const Timeout&) {
+      }
+      std::printf("%-12s %-12s %5s %8s %8s  %s\n", "process", "role", "agent", "pid", "state", "detail");
+      for (const auto& [name, s] : latest)
+        std::printf("%-12s %-12s %5u %8u %8s  %s\n", name.c_str(), RoleName(s.role), s.agent_id,
+                    s.pid, StateName(s.state), s.detail);
+      if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
+      return latest.empty() ? 1 : 0;
+    }
+    if (*topics) {
+      const auto eps = DiscoverEndpoints(p, Ms(static_cast<long>(topics_s * 1000)));
+      std::map<std::string, std::array<int, 2>> counts;
+      std::map<std::string, std::string> types;
+      std::map<std::string, std::set<std::string>> parts;
+      for (const auto& e : eps) {
+        if (e.topic.rfind("DCPS", 0) == 0) continue;
+        ++counts[e.topic][e.writer ? 0 : 1];
+        types[e.topic] = e.type;
+        for (const auto& pt : e.partitions) parts[e.topic].insert(pt);
+      }
+      std::printf("%-24s %-32s %7s %7s  %s\n", "topic", "type", "writers", "readers", "partitions");
+      for (const auto& [name, c] : counts) {
+        std::string ps;
+        for (const auto& pt : parts[name]) ps += (ps.empty() ? "" : ",") + pt;
+        std::printf("%-24s %-32s %7d %7d  %s\n", name.c_str(), types[name].c_str(), c[0], c[1],
+                    ps.empty() ? "(default)" : ps.c_str());
+      }
+      return counts.empty() ? 1 : 0;
+    }
+    if (*echo) {
+      const std::vector<std::string> parts =
+          agent > 0 ? std::vector<std::string>{AgentPartition(agent)} : AllAgentPartitions();
+      if (topic == "saic_phase_control") return Echo<msg::PhaseControl>(p, {}, count, echo_s, PrintPhase);
+      if (topic == "saic_process_status") return Echo<msg::ProcessStatus>(p, {}, count, echo_s, PrintStatus);
+      if (topic == "saic_step_result") return Echo<msg::StepResultBatch>(p, {}, count, echo_s, PrintResult, true);
+      if (topic == "saic_observation") return Echo<msg::ObservationBatch>(p, parts, count, echo_s, PrintObservation, true);
+      if (topic == "saic_code") return Echo<msg::CodeBatch>(p, parts, count, echo_s, PrintCode, true);
+      if (topic == "saic_delivered") return Echo<msg::DeliveredBatch>(p, parts, count, echo_s, PrintDelivered, true);
+      if (topic == "saic_action") return Echo<msg::ActionBatch>(p, parts, count, echo_s, PrintAction, true);
+      if (topic == "saic_codebook") return Echo<msg::Codebook>(p, parts, count, echo_s, PrintCodebook);
+      spdlog::error("echo: unknown topic '{}'", topic);
+      return 2;
+    }
+    if (*show) return Echo<msg::Codebook>(p, {AgentPartition(cb_agent)}, 0, cb_s, PrintCodebook);
+  } catch (const Interrupted&) {
+    return 130;
+  } catch (const std::exception& e) {
+    spdlog::error("saic-ctl: {}", e.what());
+    return 1;
+  }
+  return 0;
+}
