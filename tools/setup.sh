@@ -9,8 +9,8 @@ packages=(
   # libraries (README, "Dependencies")
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
   cyclonedds-dev cyclonedds-tools
-  # tests, benchmarks, figures
-  libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+  # tests, benchmarks, figures, traffic captures (tshark decodes RTPS)
+  libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox tshark
 )
 
 missing=()

@@ -89,6 +89,24 @@ ctl)
   "$ctl" --domain "$((domain + 1))" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
   echo "saic-ctl: status, topics, echo ok"
   ;;
+pcap)
+  command -v tshark >/dev/null || fail "tshark is not installed (tools/setup.sh installs it)"
+  start run 120 bash "$root/launch/capture.sh" --pcap "$workdir/run.pcap" --build "$build" \
+    --config "$workdir/small.pbtxt" --scheme pac --bits 1 --seed 3 --episodes 300 \
+    --domain "$domain" --out "$workdir/dds" --timeout-s 20
+  finish run || fail "the captured run failed"
+  topics=$(tshark -r "$workdir/run.pcap" -Y rtps -T fields -e rtps.param.topicName 2>/dev/null |
+    tr ',' '\n' | sort -u)
+  for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook; do
+    grep -qx "$t" <<<"$topics" || fail "the capture does not show topic $t (saw: $topics)"
+  done
+  data=$(tshark -r "$workdir/run.pcap" -Y 'rtps.sm.id == 0x15' 2>/dev/null | wc -l)
+  ((data > 100)) || fail "only $data RTPS DATA packets decoded"
+  # Nothing but loopback in it.
+  others=$(tshark -r "$workdir/run.pcap" -T fields -e ip.dst 2>/dev/null | sort -u | grep -v '^127\.' || true)
+  [[ -z $others ]] || fail "traffic to $others"
+  echo "pcap: RTPS with our topic names, $data DATA packets, loopback only"
+  ;;
 *)
   fail "unknown case $case_name"
   ;;
