@@ -14,7 +14,11 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
       code_topic_(MakeTopic<msg::CodeBatch>(participant_)),
       delivered_topic_(MakeTopic<msg::DeliveredBatch>(participant_)),
+      settings_topic_(MakeTopic<msg::ChannelSettings>(participant_)),
+      stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
       status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0) {
+  settings_inbox_ = std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
+  stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
@@ -47,6 +51,10 @@ void ChannelNode::Carry(const msg::CodeBatch& batch) {
 void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
                              std::uint32_t phase_index, std::uint64_t tick,
                              std::span<const msg::CodeLane> lanes) {
+  // New settings take effect at a step boundary: before the first code of a later step.
+  if (!carried_any_ || tick > last_tick_) ApplyPendingSettings(tick);
+  carried_any_ = true;
+  last_tick_ = tick;
   const int sender = agent_id - 1;
   const int receiver = 1 - sender;
   std::vector<msg::DeliveredLane> out;
@@ -71,8 +79,76 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
   b.phase_index = phase_index;
   b.tick = tick;
   b.budget = static_cast<std::uint16_t>(channel_->model().params().budget);
+  b.settings_version = applied_version_;
   Borrow(b.lanes, out);
   delivered_[receiver]->Write(b);
+  PublishStats(false);
+}
+
+ChannelParams ChannelNode::PhaseParams() const {
+  // The lab's channel: B = C for coded phases, a perfect channel with full information;
+  // saic-ctl's settings override the budget and the impairments of coded phases.
+  ChannelParams cp;
+  cp.budget = phase_.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : std::max(phase_.bits, 0);
+  if (have_settings_ && phase_.kind != saic_msg_PHASE_FULL_INFORMATION) {
+    cp.budget = settings_.budget;
+    cp.erasure = settings_.erasure;
+    cp.flip = settings_.flip;
+  }
+  return cp;
+}
+
+void ChannelNode::ApplyPendingSettings(std::uint64_t tick) {
+  if (!settings_pending_ || !channel_) return;
+  settings_pending_ = false;
+  have_settings_ = true;
+  applied_version_ = settings_.version;
+  settings_tick_ = tick;
+  channel_->model().set_params(PhaseParams());
+  spdlog::info("channel: settings version {} from step {}: budget {} bits, erasure {}, flip {}",
+               applied_version_, tick, settings_.budget, settings_.erasure, settings_.flip);
+  PublishStats(true);
+}
+
+void ChannelNode::PublishStats(bool force) {
+  if (!have_phase_) return;  // statistics belong to a run
+  const auto now = std::chrono::steady_clock::now();
+  if (!force && now - last_publish_ < std::chrono::seconds(1)) return;
+  const double dt = std::chrono::duration<double>(now - last_publish_).count();
+  ChannelStats t = totals_;
+  if (channel_) {
+    const ChannelStats& m = channel_->model().stats();
+    t.messages += m.messages;
+    t.bits += m.bits;
+    t.truncated += m.truncated;
+    t.erased += m.erased;
+    t.flipped_bits += m.flipped_bits;
+  }
+  msg::ChannelStats st{};
+  st.run_id = phase_.run_id;
+  st.phase_index = phase_.index;
+  st.tick = last_tick_;
+  st.settings_version = applied_version_;
+  st.settings_tick = settings_tick_;
+  const ChannelParams cp = channel_ ? channel_->model().params() : ChannelParams{};
+  st.budget = static_cast<std::uint16_t>(cp.budget);
+  st.erasure = cp.erasure;
+  st.flip = cp.flip;
+  st.messages = t.messages;
+  st.bits = t.bits;
+  st.truncated = t.truncated;
+  st.erased = t.erased;
+  st.flipped_bits = t.flipped_bits;
+  if (last_publish_.time_since_epoch().count() > 0 && dt > 0) {
+    st.messages_per_s = static_cast<double>(t.messages - last_stats_.messages) / dt;
+    st.bits_per_s = static_cast<double>(t.bits - last_stats_.bits) / dt;
+    st.truncated_per_s = static_cast<double>(t.truncated - last_stats_.truncated) / dt;
+    st.erased_per_s = static_cast<double>(t.erased - last_stats_.erased) / dt;
+    st.flipped_bits_per_s = static_cast<double>(t.flipped_bits - last_stats_.flipped_bits) / dt;
+  }
+  stats_->Write(st);
+  last_stats_ = t;
+  last_publish_ = now;
 }
 
 int ChannelNode::Run() {
@@ -84,6 +160,22 @@ int ChannelNode::Run() {
   status_.Report(saic_msg_STATE_READY);
   bool done = false;
   while (!done) {
+    settings_inbox_->Drain([&](const msg::ChannelSettings& c) {
+      if (c.version <= std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) return;
+      if (c.run_id != 0 && have_phase_ && c.run_id != phase_.run_id) return;
+      ChannelParams probe;
+      probe.budget = c.budget;
+      probe.erasure = c.erasure;
+      probe.flip = c.flip;
+      try {
+        Validate(probe);
+      } catch (const InputError& e) {
+        spdlog::warn("channel: dropped settings version {}: {}", c.version, e.what());
+        return;
+      }
+      settings_ = c;
+      settings_pending_ = true;
+    });
     codes_->Drain([&](const msg::CodeBatch& b) { Carry(b); });
     phases_->Drain([&](const msg::PhaseControl& c) {
       if (have_phase_ && c.phase_index <= phase_.index) return;
@@ -93,11 +185,18 @@ int ChannelNode::Run() {
         done = true;
         return;
       }
-      // The lab's channel: B = C for coded phases, a perfect channel with full information.
-      ChannelParams cp;
-      cp.budget = phase_.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : std::max(phase_.bits, 0);
-      if (phase_.kind == saic_msg_PHASE_DECENTRALIZED && phase_.bits == 0) cp.budget = 0;
+      if (channel_) {  // the run's totals go on across phases
+        const ChannelStats& m = channel_->model().stats();
+        totals_.messages += m.messages;
+        totals_.bits += m.bits;
+        totals_.truncated += m.truncated;
+        totals_.erased += m.erased;
+        totals_.flipped_bits += m.flipped_bits;
+      }
+      const ChannelParams cp = PhaseParams();
       channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_.cic_tail_fraction));
+      carried_any_ = false;
+      if (settings_pending_) ApplyPendingSettings(0);
       spdlog::info("channel: phase {}, budget {} bits", phase_.index, cp.budget);
       // Codes that arrived before their phase control, in arrival order.
       std::vector<Stashed> later;
@@ -110,6 +209,7 @@ int ChannelNode::Run() {
       stash_ = std::move(later);
     });
     if (done) break;
+    PublishStats(false);  // about once a second, whatever the phase
     // Wake on either inbox: wait briefly on the codes, then look at the phases again.
     try {
       bool any = false;

@@ -4,6 +4,7 @@
 // the DeliveredBatch to the partner.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <span>
 #include <string>
@@ -42,6 +43,8 @@ class ChannelNode {
   Topic<msg::PhaseControl> phase_topic_;
   Topic<msg::CodeBatch> code_topic_;
   Topic<msg::DeliveredBatch> delivered_topic_;
+  Topic<msg::ChannelSettings> settings_topic_;
+  Topic<msg::ChannelStats> stats_topic_;
   StatusReporter status_;
   std::unique_ptr<Subscriber> code_subscriber_;
   std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
@@ -52,6 +55,21 @@ class ChannelNode {
   Phase phase_;
   std::unique_ptr<LaneChannel> channel_;
   std::vector<Stashed> stash_;  // codes of a phase whose control has not arrived yet
+  void ApplyPendingSettings(std::uint64_t tick);
+  ChannelParams PhaseParams() const;
+  void PublishStats(bool force);
+  std::unique_ptr<Inbox<msg::ChannelSettings>> settings_inbox_;
+  std::unique_ptr<Writer<msg::ChannelStats>> stats_;
+  bool have_settings_ = false;       // saic-ctl set something: it overrides the phase's budget
+  bool settings_pending_ = false;
+  msg::ChannelSettings settings_{};  // the latest received (pending or applied)
+  std::uint32_t applied_version_ = 0;
+  std::uint64_t settings_tick_ = 0;  // the step at which the applied settings took effect
+  std::uint64_t last_tick_ = 0;
+  bool carried_any_ = false;
+  ChannelStats totals_;  // over the whole run (the per-phase models' stats added up)
+  ChannelStats last_stats_;
+  std::chrono::steady_clock::time_point last_publish_{};
 };
 
 }  // namespace saic::dds

@@ -48,9 +48,12 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
     codebooks_.push_back(std::make_unique<Writer<msg::Codebook>>(*publishers_.back(), codebook_topic_));
   }
   subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, *subscriber_, obs_topic_);
+  // Keep-last: the lockstep protocol never has more than one batch per agent outstanding in
+  // the centralized phase, and in the agents' phases this reader must not hold the
+  // environment back (a keep-all reader would, until it is drained).
+  observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(
+      participant_, *subscriber_, obs_topic_, Qos::StepTraffic().KeepLast(Qos::kStepDepth));
   results_ = std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
-  waitset_.Attach(observations_->reader().condition(), 1);
   waitset_.Attach(results_->reader().condition(), 2);
 }
 
@@ -76,8 +79,8 @@ void CoordinatorNode::StartPhase(const Phase& phase) {
 }
 
 void CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
-  // Wake on either reader: the observations are not ours in this phase, but a full reader
-  // history would stall the environment (reliable keep-all), so they are taken as they come.
+  // The observations are not ours in this phase: the keep-last reader never stalls the
+  // environment, and is emptied whenever the step results wake us.
   bool done = false;
   while (!done) {
     observations_->Drain([](const msg::ObservationBatch&) {});

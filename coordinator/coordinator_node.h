@@ -56,7 +56,7 @@ class CoordinatorNode {
   Topic<msg::Codebook> codebook_topic_;
   Topic<msg::StepResultBatch> result_topic_;
   Writer<msg::PhaseControl> phases_;
-  WaitSet waitset_;  // observations and step results, while the agents run a phase
+  WaitSet waitset_;  // the step results, while the agents run a phase
   Watchdog watchdog_;  // names a process that died
   std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition
   std::vector<std::unique_ptr<Writer<msg::ActionBatch>>> actions_;

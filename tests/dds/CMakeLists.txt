@@ -30,7 +30,7 @@ set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_expl
                      PROPERTIES TIMEOUT 60 LABELS dds)
 
 # The five processes end to end (launch/run-local.sh): domains 131, 132, 133 (and 134 empty),
-# 135 (a capture).
+# 135 (a capture), 136 (rate changes).
 add_test(NAME dds_system_equivalence
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR} 131 equivalence)
@@ -43,5 +43,8 @@ add_test(NAME dds_system_ctl
 add_test(NAME dds_system_pcap
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR} 135 pcap)
+add_test(NAME dds_system_rate_change
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 136 rate)
 set_tests_properties(dds_system_equivalence dds_system_killed_agent dds_system_ctl dds_system_pcap
-                     PROPERTIES TIMEOUT 240 LABELS dds)
+                     dds_system_rate_change PROPERTIES TIMEOUT 240 LABELS dds)

@@ -107,6 +107,54 @@ pcap)
   [[ -z $others ]] || fail "traffic to $others"
   echo "pcap: RTPS with our topic names, $data DATA packets, loopback only"
   ;;
+rate)
+  # The codebooks from Q* (no centralized phase), B = 2, a long phase; then change the rate.
+  cat >"$workdir/exact.pbtxt" <<'CFG'
+format_version: 1
+environment { grid: 4 goal: 6 }
+training { lanes: 4 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+codebook { q_source: EXACT }
+CFG
+  ctl="$build/tools/ctl/saic-ctl"
+  start run 90 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
+    --scheme pac --bits 2 --seed 3 --episodes 2000000 --domain "$domain" --out "$workdir/dds" \
+    --timeout-s 10
+  for _ in $(seq 1 100); do
+    grep -q 'phase 0 (' "$workdir/dds/agent1.log" 2>/dev/null && break
+    sleep 0.1
+  done
+  sleep 1
+  start watch 20 "$ctl" --domain "$domain" echo saic_delivered --count 0 --seconds 4
+  sleep 1
+  "$ctl" --domain "$domain" channel set --bits 1 >"$workdir/set1.txt" || fail "set: $(cat "$workdir/set1.txt")"
+  from=$(grep -oE 'applied from step [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$')
+  [[ -n $from ]] || fail "no step in: $(cat "$workdir/set1.txt")"
+  finish watch >/dev/null || true
+  # Every delivery before that step carried 2 bits, every one from it on 1 bit: the change took
+  # effect at a step boundary, in both directions at once.
+  awk -v from="$from" '/^delivered/ {
+      for (i = 1; i <= NF; i++) { if ($i == "tick") t = $(i+1); if ($i == "budget") b = $(i+1) + 0 }
+      n++; if ((t < from && b != 2) || (t >= from && b != 1)) bad++
+      if (t >= from) after++; else before++ }
+    END { printf "deliveries %d (before %d, after %d), wrong budget %d\n", n, before, after, bad
+          exit !(bad == 0 && before > 0 && after > 0) }' "$workdir/watch.log" ||
+    fail "the budget did not change at step $from"
+  grep -q 'truncated' "$workdir/watch.log" || fail "no delivery marked truncated"
+  "$ctl" --domain "$domain" channel show >"$workdir/show1.txt" || fail "show"
+  trunc=$(grep -oE 'truncated [0-9]+' "$workdir/show1.txt" | head -1 | grep -oE '[0-9]+')
+  ((trunc > 0)) || fail "no truncation counted: $(cat "$workdir/show1.txt")"
+  # Impairments: erasure 0.25 and flips 0.1, measured over a whole second.
+  "$ctl" --domain "$domain" channel set --bits 2 --erasure 0.25 --flip 0.1 >/dev/null || fail "set 2"
+  sleep 3
+  "$ctl" --domain "$domain" channel show >"$workdir/show2.txt" || fail "show 2"
+  awk '/per second/ { for (i = 1; i <= NF; i++) { if ($i == "messages") m = $(i+1); if ($i == "bits") b = $(i+1);
+                                                   if ($i == "erased") e = $(i+1); if ($i == "flipped") f = $(i+1) }
+         printf "erasure %.4f (set 0.25), flips per carried bit %.4f (set 0.1), %d messages/s\n", e / m, f / b, m
+         exit !(m > 1000 && e / m > 0.22 && e / m < 0.28 && f / b > 0.08 && f / b < 0.12) }' \
+    "$workdir/show2.txt" || fail "impairment statistics: $(cat "$workdir/show2.txt")"
+  echo "rate change at step $from, $trunc truncations counted"
+  ;;
 *)
   fail "unknown case $case_name"
   ;;

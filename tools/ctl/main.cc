@@ -3,6 +3,8 @@
 //   saic-ctl [--domain D] topics                 the topics on the domain (discovery)
 //   saic-ctl [--domain D] echo TOPIC [--agent I] [--count N] [--seconds S]   samples as text
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
+//   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
+//   saic-ctl [--domain D] channel show                              what the channel applies
 // Reads only; it uses the project's loopback configuration like every saic process.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -133,6 +135,20 @@ void PrintCodebook(const msg::Codebook& m) {
   }
 }
 
+void PrintStats(const msg::ChannelStats& s) {
+  std::printf("channel run %llu phase %u step %llu settings version %u (from step %llu): budget %u "
+              "bits, erasure %g, flip %g\n"
+              "  messages %llu bits %llu truncated %llu erased %llu flipped_bits %llu\n"
+              "  per second: messages %.0f bits %.0f truncated %.0f erased %.0f flipped %.0f\n",
+              static_cast<unsigned long long>(s.run_id), s.phase_index,
+              static_cast<unsigned long long>(s.tick), s.settings_version,
+              static_cast<unsigned long long>(s.settings_tick), s.budget, s.erasure, s.flip,
+              static_cast<unsigned long long>(s.messages), static_cast<unsigned long long>(s.bits),
+              static_cast<unsigned long long>(s.truncated), static_cast<unsigned long long>(s.erased),
+              static_cast<unsigned long long>(s.flipped_bits), s.messages_per_s, s.bits_per_s,
+              s.truncated_per_s, s.erased_per_s, s.flipped_bits_per_s);
+}
+
 std::vector<std::string> AllAgentPartitions() {
   std::vector<std::string> v;
   for (int i = 1; i <= saic::kNumAgents; ++i) v.push_back(AgentPartition(i));
@@ -175,6 +191,20 @@ int main(int argc, char** argv) {
   show->add_option("--agent", cb_agent, "agent id")->check(CLI::Range(1, saic::kNumAgents));
   show->add_option("--seconds", cb_s, "how long to listen");
   codebook->require_subcommand(1);
+
+  auto* channel = app.add_subcommand("channel", "the rate-limited channel");
+  channel->require_subcommand(1);
+  auto* ch_set = channel->add_subcommand("set", "new settings, applied at the next step boundary");
+  int budget = -1;
+  double erasure = 0.0, flip = 0.0, wait_s = 10.0;
+  ch_set->add_option("--bits", budget, "C, bits per step per direction")->required()
+      ->check(CLI::Range(0, 30));
+  ch_set->add_option("--erasure", erasure, "probability a message is lost")->check(CLI::Range(0.0, 1.0));
+  ch_set->add_option("--flip", flip, "probability a carried bit is inverted")->check(CLI::Range(0.0, 1.0));
+  ch_set->add_option("--wait-s", wait_s, "how long to wait for the channel to apply them");
+  auto* ch_show = channel->add_subcommand("show", "the settings in effect and the statistics");
+  double show_s = 2.0;
+  ch_show->add_option("--seconds", show_s, "how long to listen");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -230,6 +260,72 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (*show) return Echo<msg::Codebook>(p, {AgentPartition(cb_agent)}, 0, cb_s, PrintCodebook);
+    // The channel's latest statistics: of every run's instance, the newest (the durable history
+    // arrives first, then about one sample a second).
+    Topic<msg::ChannelStats> stats_topic = MakeTopic<msg::ChannelStats>(p);
+    auto latest_stats = [&](Inbox<msg::ChannelStats>& stats, double seconds, msg::ChannelStats* out) {
+      bool have = false;
+      auto newer = [&](const msg::ChannelStats& st) {
+        if (!have || st.run_id > out->run_id ||
+            (st.run_id == out->run_id && (st.settings_version > out->settings_version ||
+                                          (st.settings_version == out->settings_version &&
+                                           st.tick >= out->tick))))
+          *out = st;
+        have = true;
+      };
+      try {
+        stats.Pump(newer, [&] { return false; }, Ms(static_cast<long>(seconds * 1000)), "stats");
+      } catch (const Timeout&) {
+      }
+      return have;
+    };
+    if (*ch_show) {
+      Inbox<msg::ChannelStats> stats(p, p, stats_topic);
+      msg::ChannelStats st{};
+      if (!latest_stats(stats, show_s, &st)) {
+        spdlog::error("saic-ctl: no channel statistics on domain {}", domain);
+        return 1;
+      }
+      PrintStats(st);
+      return 0;
+    }
+    if (*ch_set) {
+      // The next version: one more than what the channel reports it applies.
+      Inbox<msg::ChannelStats> stats(p, p, stats_topic);
+      msg::ChannelStats latest{};
+      if (!latest_stats(stats, 1.5, &latest)) {
+        spdlog::error("saic-ctl: no channel on domain {} (no statistics)", domain);
+        return 1;
+      }
+      Topic<msg::ChannelSettings> settings_topic = MakeTopic<msg::ChannelSettings>(p);
+      Writer<msg::ChannelSettings> writer(p, settings_topic);
+      AwaitReaders(writer, 1, Ms(5000), "channel reading settings");
+      msg::ChannelSettings set{};
+      set.run_id = latest.run_id;
+      set.version = latest.settings_version + 1;
+      set.budget = static_cast<std::uint16_t>(budget);
+      set.erasure = erasure;
+      set.flip = flip;
+      writer.Write(set);
+      writer.WaitForAcks(DDS_SECS(5));
+      // Wait until the channel says it applies them.
+      bool applied = false;
+      try {
+        stats.Pump([&](const msg::ChannelStats& st) {
+                     if (st.settings_version >= set.version) latest = st, applied = true;
+                   },
+                   [&] { return applied; }, Ms(static_cast<long>(wait_s * 1000)), "applied settings");
+      } catch (const Timeout&) {
+        spdlog::error("saic-ctl: the channel did not apply version {} within {} s (is a phase running?)",
+                      set.version, wait_s);
+        return 1;
+      }
+      std::printf("channel settings version %u applied from step %llu: budget %u bits, erasure %g, "
+                  "flip %g\n",
+                  latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
+                  latest.budget, latest.erasure, latest.flip);
+      return 0;
+    }
   } catch (const Interrupted&) {
     return 130;
   } catch (const std::exception& e) {
