@@ -116,14 +116,7 @@ void ChannelNode::PublishStats(bool force) {
   if (!force && now - last_publish_ < std::chrono::seconds(1)) return;
   const double dt = std::chrono::duration<double>(now - last_publish_).count();
   ChannelStats t = totals_;
-  if (channel_) {
-    const ChannelStats& m = channel_->model().stats();
-    t.messages += m.messages;
-    t.bits += m.bits;
-    t.truncated += m.truncated;
-    t.erased += m.erased;
-    t.flipped_bits += m.flipped_bits;
-  }
+  if (channel_) t += channel_->model().stats();
   msg::ChannelStats st{};
   st.run_id = phase_.run_id;
   st.phase_index = phase_.index;
@@ -185,14 +178,7 @@ int ChannelNode::Run() {
         done = true;
         return;
       }
-      if (channel_) {  // the run's totals go on across phases
-        const ChannelStats& m = channel_->model().stats();
-        totals_.messages += m.messages;
-        totals_.bits += m.bits;
-        totals_.truncated += m.truncated;
-        totals_.erased += m.erased;
-        totals_.flipped_bits += m.flipped_bits;
-      }
+      if (channel_) totals_ += channel_->model().stats();  // the run's totals go on
       const ChannelParams cp = PhaseParams();
       channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_.cic_tail_fraction));
       carried_any_ = false;

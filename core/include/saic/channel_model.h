@@ -26,6 +26,15 @@ struct ChannelStats {
   std::uint64_t truncated = 0;   // messages wider than the budget
   std::uint64_t erased = 0;
   std::uint64_t flipped_bits = 0;
+
+  ChannelStats& operator+=(const ChannelStats& o) {
+    messages += o.messages;
+    bits += o.bits;
+    truncated += o.truncated;
+    erased += o.erased;
+    flipped_bits += o.flipped_bits;
+    return *this;
+  }
 };
 
 struct Delivery {
