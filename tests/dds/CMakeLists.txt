@@ -29,22 +29,17 @@ add_test(NAME dds_idl_explicit_extensibility
 set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_explicit_extensibility
                      PROPERTIES TIMEOUT 60 LABELS dds)
 
-# The five processes end to end (launch/run-local.sh): domains 131, 132, 133 (and 134 empty),
-# 135 (a capture), 136 (rate changes).
-add_test(NAME dds_system_equivalence
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 131 equivalence)
-add_test(NAME dds_system_killed_agent
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 132 killed)
-add_test(NAME dds_system_ctl
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 133 ctl)
-add_test(NAME dds_system_pcap
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 135 pcap)
-add_test(NAME dds_system_rate_change
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 136 rate)
-set_tests_properties(dds_system_equivalence dds_system_killed_agent dds_system_ctl dds_system_pcap
-                     dds_system_rate_change PROPERTIES TIMEOUT 240 LABELS dds)
+# The five processes end to end (launch/run-local.sh, system_test.sh), each case on its own
+# domain: 131 equivalence, 132 killed, 133 ctl (134 stays empty), 135 pcap, 136 rate.
+set(system_cases equivalence killed ctl pcap rate)
+set(system_names equivalence killed_agent ctl pcap rate_change)
+set(system_domains 131 132 133 135 136)
+foreach(k RANGE 4)
+  list(GET system_cases ${k} case)
+  list(GET system_names ${k} name)
+  list(GET system_domains ${k} domain)
+  add_test(NAME dds_system_${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR} ${domain} ${case})
+  set_tests_properties(dds_system_${name} PROPERTIES TIMEOUT 240 LABELS dds)
+endforeach()

@@ -8,6 +8,15 @@
 root=$1 build=$2 domain=$3 case_name=$4
 source "$(dirname "$0")/lib.sh"
 
+# await_log FILE PATTERN: waits up to 10 s for PATTERN to appear in FILE.
+await_log() {
+  for _ in $(seq 1 100); do
+    grep -q "$2" "$1" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  return 1
+}
+
 cat >"$workdir/small.pbtxt" <<'CFG'
 format_version: 1
 name: "small"
@@ -40,11 +49,8 @@ killed)
     --scheme pac --bits 1 --seed 3 --episodes 500000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 5
   # Wait until the run is under way (the centralized phase has started), then kill agent 2.
-  for _ in $(seq 1 100); do
-    grep -q 'phase 0 is centralized' "$workdir/dds/agent2.log" 2>/dev/null && break
-    sleep 0.1
-  done
-  grep -q 'phase 0 is centralized' "$workdir/dds/agent2.log" || fail "the run did not start: $(cat "$workdir"/dds/*.log)"
+  await_log "$workdir/dds/agent2.log" 'phase 0 is centralized' ||
+    fail "the run did not start: $(cat "$workdir"/dds/*.log)"
   sleep 1
   victim=$(pgrep -f "saic-agent --id 2 .*--out $workdir/dds" | head -1)
   [[ -n $victim ]] || fail "agent 2 is not running"
@@ -67,10 +73,7 @@ ctl)
   start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
     --scheme pac --bits 1 --seed 3 --episodes 500000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 10
-  for _ in $(seq 1 100); do
-    grep -q 'phase 0 is centralized' "$workdir/dds/agent2.log" 2>/dev/null && break
-    sleep 0.1
-  done
+  await_log "$workdir/dds/agent2.log" 'phase 0 is centralized' || fail "the run did not start"
   "$ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status: $(cat "$workdir/status.txt")"
   for p in environment channel agent1 agent2; do
     grep -qE "^$p +.* ready" "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
@@ -120,10 +123,7 @@ CFG
   start run 90 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
     --scheme pac --bits 2 --seed 3 --episodes 2000000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 10
-  for _ in $(seq 1 100); do
-    grep -q 'phase 0 (' "$workdir/dds/agent1.log" 2>/dev/null && break
-    sleep 0.1
-  done
+  await_log "$workdir/dds/agent1.log" 'phase 0 (' || fail "the run did not start"
   sleep 1
   start watch 20 "$ctl" --domain "$domain" echo saic_delivered --count 0 --seconds 4
   sleep 1
