@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The distributed system end to end: the five real processes over DDS on loopback, started by
 # launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
-#   equivalence: a small run completes, and its Q-tables, codebooks and objective are identical
-#                to `saic-lab train` with the same config, seed and lanes;
+#   equivalence: small runs of pac, saic, centralized and nocomm complete, and their Q-tables,
+#                codebooks and objective are identical to `saic-lab train` with the same config,
+#                seed and lanes;
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
 root=$1 build=$2 domain=$3 case_name=$4
@@ -28,20 +29,24 @@ CFG
 
 case "$case_name" in
 equivalence)
-  for scheme in pac saic; do
+  for scheme in pac saic centralized nocomm; do
     start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
       --scheme $scheme --bits 1 --seed 3 --domain "$domain" --out "$workdir/dds_$scheme" --timeout-s 20
     finish run || fail "the distributed $scheme run failed: $(tail -n 3 "$workdir"/dds_$scheme/*.log)"
     "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --scheme $scheme --bits 1 \
       --seed 3 --out "$workdir/lab_$scheme" >"$workdir/lab_$scheme.out" 2>&1 || fail "saic-lab train"
-    for f in qtable_centralized.pb qtable_agent1.pb qtable_agent2.pb codebook_agent1.pb \
-      codebook_agent2.pb; do
-      cmp "$workdir/lab_$scheme/$f" "$workdir/dds_$scheme/$f" || fail "$scheme: $f differs"
+    files=0
+    for path in "$workdir/lab_$scheme"/*.pb; do  # every table and codebook saic-lab wrote
+      f=$(basename "$path")
+      [[ $f == result.pb ]] && continue
+      cmp "$path" "$workdir/dds_$scheme/$f" || fail "$scheme: $f differs (or is missing)"
+      files=$((files + 1))
     done
+    ((files > 0)) || fail "$scheme: nothing to compare"
     lab=$(grep -o 'objective [0-9.]*' "$workdir/lab_$scheme.out")
     dds=$(grep -o 'objective [0-9.]*' "$workdir/dds_$scheme/coordinator.log" | tail -1)
     [[ -n $lab && $lab == "$dds" ]] || fail "$scheme: objective '$dds' over DDS vs '$lab' in-process"
-    echo "$scheme: identical Q-tables and codebooks, $dds"
+    echo "$scheme: $files identical Q-table and codebook files, $dds"
   done
   ;;
 killed)
