@@ -83,6 +83,7 @@ int AgentNode::Run() {
       return 0;
     }
     if (next.kind == saic_msg_PHASE_CENTRALIZED) SkipPhase(next);
+    else if (next.kind == saic_msg_PHASE_EVALUATION) RunEvaluation(next);
     else RunDecentralized(next);
   }
 }
@@ -239,6 +240,14 @@ void AgentNode::RunDecentralized(const Phase& phase) {
       action_out.push_back(a);
     }
     const bool last = action_out.empty();
+    if (last && phase.kind == saic_msg_PHASE_DECENTRALIZED) {  // keep the greedy policy of this B
+      Policy pol;
+      pol.codebook = own;
+      pol.received_codes = received;
+      Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
+      pol.action = learner.learner().GreedyPolicy(extract);
+      policies_[own.bits] = std::move(pol);
+    }
     if (last) {  // nothing to act on: the phase is over; keep the table before saying so
       std::filesystem::create_directories(options_.out);
       const auto& q = learner.learner();
@@ -260,6 +269,119 @@ void AgentNode::RunDecentralized(const Phase& phase) {
     if (last) break;
   }
   spdlog::info("agent {}: phase {} done after {} ticks", options_.id, phase.index, tick);
+}
+
+void AgentNode::RunEvaluation(const Phase& phase) {
+  const Rendezvous& env = experiment_->env();
+  if (policies_.empty()) throw InputError("evaluation phase without a trained policy");
+  auto largest_at_most = [&](int bits) {  // the largest trained B <= bits (else the smallest)
+    auto it = policies_.upper_bound(bits);
+    return it == policies_.begin() ? it->first : std::prev(it)->first;
+  };
+  int budget = phase.bits;
+  int in_use = largest_at_most(budget);
+  spdlog::info("agent {}: phase {} (evaluation, trained B:{}), B = {} from tick 0", options_.id,
+               phase.index, [&] {
+                 std::string s;
+                 for (const auto& [b, p] : policies_) s.append(" ").append(std::to_string(b));
+                 return s;
+               }(),
+               in_use);
+  std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs;
+  std::map<std::uint64_t, std::vector<msg::DeliveredLane>> del;
+  std::map<std::uint64_t, int> del_budget;
+  std::vector<msg::CodeLane> code_out;
+  std::vector<msg::ActionLane> action_out;
+  for (std::uint64_t tick = 0;; ++tick) {
+    observations_->Pump(
+        [&](const msg::ObservationBatch& b) {
+          if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick) return;
+          auto v = View(b.lanes);
+          obs[b.tick].assign(v.begin(), v.end());
+        },
+        [&] { return obs.count(tick) > 0; }, options_.timeout,
+        "observations of tick " + std::to_string(tick));
+    const std::vector<msg::ObservationLane> lanes = std::move(obs[tick]);
+    obs.erase(tick);
+    // Switch within one step: the width for this step follows the budget last delivered.
+    const int want = largest_at_most(budget);
+    if (want != in_use) {
+      spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick, budget);
+      in_use = want;
+    }
+    const Policy& send = policies_.at(in_use);
+    code_out.clear();
+    for (const auto& o : lanes) {
+      if (o.idle) continue;
+      if (o.lane >= phase.lanes || o.cell < 1 || o.cell > env.num_cells())
+        throw InputError("observation of lane " + std::to_string(o.lane) + " out of range");
+      msg::CodeLane c{};
+      c.episode = o.episode;
+      c.step = o.step;
+      c.lane = o.lane;
+      c.code = static_cast<std::uint16_t>(send.codebook.Encode(o.cell - 1));
+      c.bits = static_cast<std::uint8_t>(in_use);
+      c.final_observation = o.final_observation;
+      code_out.push_back(c);
+    }
+    std::vector<msg::DeliveredLane> partner;
+    if (!code_out.empty()) {
+      msg::CodeBatch cb{};
+      cb.run_id = phase.run_id;
+      cb.agent_id = static_cast<std::uint16_t>(options_.id);
+      cb.phase_index = phase.index;
+      cb.tick = tick;
+      Borrow(cb.lanes, code_out);
+      codes_.Write(cb);
+      delivered_->Pump(
+          [&](const msg::DeliveredBatch& b) {
+            if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
+                b.agent_id != options_.id)
+              return;
+            auto v = View(b.lanes);
+            del[b.tick].assign(v.begin(), v.end());
+            del_budget[b.tick] = b.budget;
+          },
+          [&] { return del.count(tick) > 0; }, options_.timeout,
+          "partner's codes of tick " + std::to_string(tick));
+      partner = std::move(del[tick]);
+      budget = del_budget[tick];
+      del.erase(tick);
+      del_budget.erase(tick);
+    }
+    action_out.clear();
+    std::size_t k = 0;
+    for (const auto& o : lanes) {
+      if (o.idle) continue;
+      if (k >= partner.size() || partner[k].lane != o.lane)
+        throw InputError("the partner's codes do not match the observations of tick " +
+                         std::to_string(tick));
+      const msg::DeliveredLane& d = partner[k++];
+      if (o.final_observation) continue;
+      // Act with the policy of the width the partner's code arrived in.
+      const Policy& act = policies_.at(largest_at_most(d.bits));
+      const int code = std::min<int>(d.code, act.received_codes - 1);
+      msg::ActionLane a{};
+      a.episode = o.episode;
+      a.step = o.step;
+      a.lane = o.lane;
+      a.action = static_cast<std::uint8_t>(
+          act.action[static_cast<std::size_t>((o.cell - 1) * act.received_codes + code)]);
+      action_out.push_back(a);
+    }
+    msg::ActionBatch ab{};
+    ab.run_id = phase.run_id;
+    ab.agent_id = static_cast<std::uint16_t>(options_.id);
+    ab.phase_index = phase.index;
+    ab.tick = tick;
+    Borrow(ab.lanes, action_out);
+    actions_.Write(ab);
+    if (action_out.empty()) {
+      spdlog::info("agent {}: phase {} (evaluation) done after {} ticks", options_.id, phase.index,
+                   tick + 1);
+      return;
+    }
+  }
 }
 
 }  // namespace saic::dds

@@ -30,6 +30,9 @@ class AgentNode {
 
  private:
   void RunDecentralized(const Phase& phase);
+  // Greedy execution with the policies of every trained B: encode with the largest trained
+  // B <= the budget last delivered, act with the policy of the width the partner's code came in.
+  void RunEvaluation(const Phase& phase);
   void SkipPhase(const Phase& phase);
   Codebook AwaitCodebook(const Phase& phase);
   bool NewerPhase(Phase* next);
@@ -56,6 +59,12 @@ class AgentNode {
   bool have_phase_ = false;
   std::uint32_t last_phase_ = 0;
   std::vector<Phase> queued_;
+  struct Policy {
+    Codebook codebook;
+    int received_codes = 0;
+    std::vector<int> action;  // greedy, extracted once as the coordinator does
+  };
+  std::map<int, Policy> policies_;  // by B, from the decentralized phases of this run
   // Observations of a later phase that arrived while the centralized phase ran: (phase, tick).
   std::map<std::pair<std::uint32_t, std::uint64_t>, std::vector<msg::ObservationLane>> early_;
 };

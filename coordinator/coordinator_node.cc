@@ -58,14 +58,14 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
 }
 
 Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
-                                const std::string& name) {
+                                const std::string& name, std::int64_t episodes) {
   Phase p;
   p.run_id = options_.run_id;
   p.index = next_index_++;
   p.kind = kind;
   p.scheme = scheme;
   p.bits = bits;
-  p.episodes = params_.episodes;
+  p.episodes = episodes > 0 ? episodes : params_.episodes;
   p.lanes = params_.lanes;
   p.seed = options_.seed;
   p.purpose = HashName(name);
@@ -174,11 +174,11 @@ CentralizedRun CoordinatorNode::RunCentralized() {
 }
 
 DecentralizedRun CoordinatorNode::RunDecentralized(
-    const std::array<Codebook, kNumAgents>& codebooks) {
+    const std::array<Codebook, kNumAgents>& codebooks, int width) {
   const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
-  const int bits = UsesBits(scheme) ? options_.bits : 0;
-  const Phase phase = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, options_.bits));
+  const int bits = UsesBits(scheme) ? width : 0;
+  const Phase phase = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, width));
   for (int i = 0; i < kNumAgents; ++i) {  // 1. the codebooks (late joiners get the latest)
     msg::Codebook m{};
     m.run_id = phase.run_id;
@@ -258,6 +258,14 @@ int CoordinatorNode::Run() {
   if (scheme == Scheme::kCentralized) {
     result.set_objective(central->objective);
   } else {
+    // The rate set's other widths first (ascending), the result's width last.
+    for (int b : options_.rate_set) {
+      if (b == options_.bits) continue;
+      const auto cbs = experiment_->Codebooks(scheme, b, central.get(), nullptr);
+      const DecentralizedRun r = RunDecentralized(cbs, b);
+      spdlog::info("coordinator: {} B = {}: J = {:.6f} ({:.4f} of J*)", SchemeName(scheme), b,
+                   r.objective, r.objective / experiment_->optimum());
+    }
     const auto codebooks = experiment_->Codebooks(scheme, std::max(options_.bits, 1), central.get(), nullptr);
     for (int i = 0; i < kNumAgents; ++i) {
       std::vector<double> values;  // the per-cell values the codebook was made from (eq. 14)
@@ -268,7 +276,7 @@ int CoordinatorNode::Run() {
       WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
                    CodebookToProto(codebooks[i], env, SchemeName(scheme), i + 1, values));
     }
-    const DecentralizedRun run = RunDecentralized(codebooks);
+    const DecentralizedRun run = RunDecentralized(codebooks, options_.bits);
     result.set_objective(run.objective);
   }
   result.set_normalized(result.objective() / experiment_->optimum());
@@ -278,6 +286,14 @@ int CoordinatorNode::Run() {
               SchemeName(scheme).c_str(), result.bits(),
               static_cast<unsigned long long>(options_.seed), result.objective(),
               result.normalized(), experiment_->optimum());
+  if (!options_.rate_set.empty()) {  // greedy execution, the agents switching B with the budget
+    int top = options_.bits;
+    for (int b : options_.rate_set) top = std::max(top, b);
+    const Phase eval = NewPhase(saic_msg_PHASE_EVALUATION, scheme, top, "evaluation",
+                                options_.eval_episodes);
+    StartPhase(eval);
+    AwaitPhaseEnd(eval);
+  }
   // Tell everyone to stop, and make sure they heard it.
   Phase done;
   done.run_id = options_.run_id;

@@ -31,6 +31,10 @@ struct CoordinatorOptions {
   std::int64_t episodes = 0;  // 0: the config's
   int lanes = 0;              // 0: the config's
   std::uint64_t run_id = 1;
+  // The rate set: train phase 2 for every B in it, then run greedy execution for
+  // eval_episodes with the agents switching B as the channel's budget changes.
+  std::vector<int> rate_set;
+  std::int64_t eval_episodes = 20000;
   std::chrono::milliseconds timeout{30000};
 };
 
@@ -43,8 +47,9 @@ class CoordinatorNode {
   CentralizedRun RunCentralized();
   void StartPhase(const Phase& phase);
   void AwaitPhaseEnd(const Phase& phase);
-  DecentralizedRun RunDecentralized(const std::array<Codebook, kNumAgents>& codebooks);
-  Phase NewPhase(msg::PhaseKind kind, Scheme scheme, int bits, const std::string& name);
+  DecentralizedRun RunDecentralized(const std::array<Codebook, kNumAgents>& codebooks, int bits);
+  Phase NewPhase(msg::PhaseKind kind, Scheme scheme, int bits, const std::string& name,
+                 std::int64_t episodes = 0);
 
   CoordinatorOptions options_;
   ExperimentParams params_;

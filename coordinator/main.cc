@@ -24,6 +24,11 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "output folder (shared with the agents)")->required();
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--run", o.run_id, "run id")->check(CLI::PositiveNumber);
+  app.add_option("--rate-set", o.rate_set, "train every B of this set, then run greedy execution "
+                                            "with switching (e.g. --rate-set 1 2 3)")
+      ->check(CLI::Range(1, 16));
+  app.add_option("--eval-episodes", o.eval_episodes, "episodes of greedy execution (with --rate-set)")
+      ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));
   CLI11_PARSE(app, argc, argv);
@@ -35,6 +40,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   o.scheme = *s;
+  if (!o.rate_set.empty() && !saic::UsesBits(o.scheme)) {
+    spdlog::error("--rate-set: scheme {} has no bit width", scheme);
+    return 2;
+  }
   spdlog::info("saic-coordinator: {} B={} seed {} config {} domain {}", scheme, o.bits, o.seed,
                o.config, o.domain);
   try {

@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+#include <sstream>
+
 #include "saic/dds/sequence.h"
 #include "saic/files.h"
 #include "saic/runner.h"
@@ -21,9 +24,15 @@ class EnvironmentNode::WireTeam {
   void Observe(int lane, const JointState& s, std::int64_t episode, Slot slot) {
     exchanged_ = false;
     lanes_[lane].entries.push_back({s, episode, slot});
+    if (slot == kCurrent) lanes_[lane].episode = episode;
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     LaneState& ln = lanes_[lane];
+    if (terminal || stuck || slot == kFinal) {  // the episode ended with the last exchange
+      const auto e = static_cast<std::size_t>(ln.episode);
+      if (end_tick_.size() <= e) end_tick_.resize(e + 1, 0);
+      end_tick_[e] = tick_ - 1;
+    }
     ln.pending = true;
     ln.reward = reward;
     ln.terminal = terminal;
@@ -41,6 +50,8 @@ class EnvironmentNode::WireTeam {
     if (any) Exchange();
   }
   std::uint64_t ticks() const { return tick_; }
+  // The step (tick) in which each episode ended.
+  const std::vector<std::uint64_t>& end_ticks() const { return end_tick_; }
 
  private:
   struct Entry {
@@ -54,6 +65,7 @@ class EnvironmentNode::WireTeam {
     double reward = 0.0;
     std::array<int, kNumAgents> actions{};
     bool acted = false;
+    std::int64_t episode = 0;
   };
 
   void Exchange() {
@@ -130,6 +142,7 @@ class EnvironmentNode::WireTeam {
   std::vector<LaneState> lanes_;
   std::uint64_t tick_ = 0;
   bool exchanged_ = false;
+  std::vector<std::uint64_t> end_tick_;
 };
 
 EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
@@ -203,6 +216,16 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   team.Flush();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (phase.kind == saic_msg_PHASE_EVALUATION && !options_.out.empty()) {
+    std::ostringstream csv;
+    csv << "episode,return,end_tick\n";
+    const auto& ends = team.end_ticks();
+    for (std::size_t e = 0; e < rec.returns.size(); ++e)
+      csv << e << "," << rec.returns[e] << "," << (e < ends.size() ? ends[e] : 0) << "\n";
+    std::filesystem::create_directories(options_.out);
+    WriteFileAtomically((std::filesystem::path(options_.out) / "evaluation_returns.csv").string(),
+                        csv.str());
+  }
   // The phase is over: an empty batch with the final count says so.
   msg::StepResultBatch done{};
   done.run_id = phase.run_id;

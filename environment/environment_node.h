@@ -17,6 +17,7 @@ struct EnvironmentOptions {
   int domain = 0;
   std::string config;
   std::chrono::milliseconds timeout{30000};
+  std::string out;  // if set: evaluation_returns.csv of every greedy-execution phase goes here
 };
 
 class EnvironmentNode {

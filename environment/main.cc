@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
       ->check(CLI::ExistingFile);
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
+  app.add_option("--out", o.out, "folder for evaluation_returns.csv (greedy execution)");
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));
   CLI11_PARSE(app, argc, argv);

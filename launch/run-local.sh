@@ -3,12 +3,13 @@
 # project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment.
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
+#                       [--rate-set "1 2 3" [--eval-episodes E]]
 # One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
 # process failed. Results: DIR/result.json and the Q-table and codebook files, as saic-lab's.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
-out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60
+out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -21,6 +22,8 @@ while (($#)); do
     --out) out=$2; shift 2 ;;
     --build) build=$2; shift 2 ;;
     --timeout-s) timeout_s=$2; shift 2 ;;
+    --rate-set) rate_set=$2; shift 2 ;;          # e.g. "1 2 3": train each, then greedy execution
+    --eval-episodes) eval_episodes=$2; shift 2 ;;
     -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -41,7 +44,8 @@ stop_all() {
 }
 trap 'echo "run-local.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 
-start environment "$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s"
+start environment "$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s" \
+  --out "$out"
 start channel "$build/channel/saic-channel" "${common[@]}"
 start agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
 start agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
@@ -49,6 +53,9 @@ coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" -
        --seed "$seed" --out "$out" --timeout-s "$timeout_s")
 [[ -n $episodes ]] && coord+=(--episodes "$episodes")
 [[ -n $lanes ]] && coord+=(--lanes "$lanes")
+# shellcheck disable=SC2206
+[[ -n $rate_set ]] && coord+=(--rate-set $rate_set)
+[[ -n $eval_episodes ]] && coord+=(--eval-episodes "$eval_episodes")
 start coordinator "${coord[@]}"
 coordinator_pid=${pids[-1]}
 echo "run-local.sh: domain $domain, logs in $out (${names[*]})"

@@ -160,6 +160,42 @@ CFG
     "$workdir/show2.txt" || fail "impairment statistics: $(cat "$workdir/show2.txt")"
   echo "rate change at step $from, $trunc truncations counted"
   ;;
+switch)
+  # Train B = 1 and 2, then greedy execution: when the budget drops to 1 the agents switch to
+  # their B = 1 policy in the next step, and back when it rises.
+  cat >"$workdir/exact.pbtxt" <<'CFG'
+format_version: 1
+environment { grid: 4 goal: 6 }
+training { episodes: 1500 lanes: 4 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+codebook { q_source: EXACT }
+CFG
+  ctl="$build/tools/ctl/saic-ctl"
+  start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
+    --scheme pac --bits 2 --seed 3 --rate-set "1 2" --eval-episodes 3000000 --domain "$domain" \
+    --out "$workdir/dds" --timeout-s 10
+  await_log "$workdir/dds/agent1.log" 'evaluation, trained B: 1 2' || fail "no evaluation phase"
+  sleep 1
+  before=$("$ctl" --domain "$domain" channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+')
+  "$ctl" --domain "$domain" channel set --bits 1 >"$workdir/set1.txt" || fail "set 1"
+  down=$(grep -oE 'applied from step [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$')
+  sleep 1
+  "$ctl" --domain "$domain" channel set --bits 2 >"$workdir/set2.txt" || fail "set 2"
+  up=$(grep -oE 'applied from step [0-9]+' "$workdir/set2.txt" | grep -oE '[0-9]+$')
+  sleep 1
+  after=$("$ctl" --domain "$domain" channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+')
+  for a in 1 2; do
+    grep -q "B = 1 from tick $((down + 1)) " "$workdir/dds/agent$a.log" ||
+      fail "agent $a did not switch to B = 1 at step $((down + 1)): $(grep 'B = ' "$workdir/dds/agent$a.log")"
+    grep -q "B = 2 from tick $((up + 1)) " "$workdir/dds/agent$a.log" ||
+      fail "agent $a did not switch back at step $((up + 1))"
+  done
+  # Only the step of the change carries codes wider than the budget: 2 directions x 4 lanes
+  # (a truncated episode's final observation may add one more per lane).
+  n=$((after - before))
+  ((n >= 1 && n <= 16)) || fail "$n truncations counted around the change (expected 1..16)"
+  echo "switch: down at step $down, agents at $((down + 1)); up at $up, agents at $((up + 1)); $n truncations"
+  ;;
 *)
   fail "unknown case $case_name"
   ;;
