@@ -266,6 +266,7 @@ void AgentNode::RunDecentralized(const Phase& phase) {
     Borrow(ab.lanes, action_out);
     actions_.Write(ab);
     ++tick;
+    if (!lanes.empty()) status_.Progress(phase, lanes.back().episode, tick);
     if (last) break;
   }
   spdlog::info("agent {}: phase {} done after {} ticks", options_.id, phase.index, tick);
@@ -376,6 +377,7 @@ void AgentNode::RunEvaluation(const Phase& phase) {
     ab.tick = tick;
     Borrow(ab.lanes, action_out);
     actions_.Write(ab);
+    if (!lanes.empty()) status_.Progress(phase, lanes.back().episode, tick + 1);
     if (action_out.empty()) {
       spdlog::info("agent {}: phase {} (evaluation) done after {} ticks", options_.id, phase.index,
                    tick + 1);

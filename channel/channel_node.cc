@@ -140,6 +140,7 @@ void ChannelNode::PublishStats(bool force) {
     st.flipped_bits_per_s = static_cast<double>(t.flipped_bits - last_stats_.flipped_bits) / dt;
   }
   stats_->Write(st);
+  status_.Progress(phase_, 0, last_tick_);
   last_stats_ = t;
   last_publish_ = now;
 }

@@ -134,6 +134,9 @@ class EnvironmentNode::WireTeam {
     }
     ++tick_;
     exchanged_ = true;
+    std::uint64_t episode = 0;
+    for (const auto& ln : lanes_) episode = std::max<std::uint64_t>(episode, static_cast<std::uint64_t>(ln.episode));
+    node_.status_.Progress(phase_, episode, tick_);
   }
 
   EnvironmentNode& node_;

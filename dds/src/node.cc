@@ -115,6 +115,29 @@ void Watchdog::Check() {
     }
 }
 
+void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks) {
+  const auto now = std::chrono::steady_clock::now();
+  if (phase.index != last_phase_) last_ticks_ = 0, last_phase_ = phase.index;
+  if (now - last_ < std::chrono::seconds(1)) return;
+  const double dt = std::chrono::duration<double>(now - last_).count();
+  msg::ProcessStatus st{};
+  std::strncpy(st.name, name_.c_str(), sizeof st.name - 1);
+  st.role = role_;
+  st.agent_id = static_cast<std::uint16_t>(agent_id_);
+  st.pid = static_cast<std::uint32_t>(::getpid());
+  st.run_id = phase.run_id;
+  st.phase_index = phase.index;
+  st.kind = phase.kind;
+  st.episode = episode;
+  st.steps_per_s = last_.time_since_epoch().count() > 0 && ticks >= last_ticks_
+                       ? static_cast<double>(ticks - last_ticks_) / dt
+                       : 0.0;
+  st.state = saic_msg_STATE_RUNNING;
+  writer_.Write(st);
+  last_ = now;
+  last_ticks_ = ticks;
+}
+
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
                 std::chrono::milliseconds timeout) {
   Topic<msg::ProcessStatus> topic = MakeTopic<msg::ProcessStatus>(participant);

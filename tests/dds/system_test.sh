@@ -81,8 +81,13 @@ ctl)
   await_log "$workdir/dds/agent2.log" 'phase 0 is centralized' || fail "the run did not start"
   "$ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status: $(cat "$workdir/status.txt")"
   for p in environment channel agent1 agent2; do
-    grep -qE "^$p +.* ready" "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
+    grep -qE "^$p +.* (ready|running) " "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
   done
+  sleep 1.5  # the running processes report their progress about once a second
+  "$ctl" --domain "$domain" status >"$workdir/status2.txt" || fail "status"
+  awk '$1 == "environment" && $5 == "running" && $7 == "centralized" && $9 > 0 { ok = 1 }
+       END { exit !ok }' "$workdir/status2.txt" ||
+    fail "no running environment with steps/s: $(cat "$workdir/status2.txt")"
   "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
   for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook; do
     grep -q "^$t " "$workdir/topics.txt" || fail "topics lacks $t: $(cat "$workdir/topics.txt")"

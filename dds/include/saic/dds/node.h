@@ -101,14 +101,22 @@ void AwaitWriters(const Reader<T>& reader, std::uint32_t n, std::chrono::millise
                   std::to_string(n) + ")");
 }
 
+struct Phase;
+
 // A process's status on saic_process_status (reliable, transient-local, keep-last 1): the
 // coordinator starts a run only when every process says READY, i.e. has matched its peers.
 class StatusReporter {
  public:
   StatusReporter(const Participant& participant, std::string name, msg::Role role, int agent_id);
   void Report(msg::ProcessState state, const std::string& detail = "");
+  // While a phase runs: at most about once a second, with the phase, the episodes finished (or
+  // begun) and the lockstep steps per second since the last report.
+  void Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks);
 
  private:
+  std::chrono::steady_clock::time_point last_{};
+  std::uint64_t last_ticks_ = 0;
+  std::uint32_t last_phase_ = 0;
   Topic<msg::ProcessStatus> topic_;
   Writer<msg::ProcessStatus> writer_;
   std::string name_;
