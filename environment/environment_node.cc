@@ -64,7 +64,6 @@ class EnvironmentNode::WireTeam {
     bool pending = false, terminal = false, stuck = false, truncated = false;
     double reward = 0.0;
     std::array<int, kNumAgents> actions{};
-    bool acted = false;
     std::int64_t episode = 0;
   };
 
@@ -75,6 +74,15 @@ class EnvironmentNode::WireTeam {
       out.clear();
       for (int l = 0; l < lanes; ++l) {
         LaneState& ln = lanes_[l];
+        // The previous transition's outcome rides on the lane's observation, or on an idle
+        // entry when there is nothing to act on.
+        auto outcome = [&](msg::ObservationLane& o) {
+          o.pending = true;
+          o.reward = ln.reward;
+          o.terminated = ln.terminal && !ln.stuck;
+          o.stuck = ln.stuck;
+          o.truncated = ln.truncated;
+        };
         bool carried_pending = false;
         for (const Entry& e : ln.entries) {
           msg::ObservationLane o{};
@@ -83,26 +91,19 @@ class EnvironmentNode::WireTeam {
           o.step = static_cast<std::uint32_t>(e.s.step);
           o.cell = static_cast<std::uint16_t>(e.s.cell[i] + 1);
           o.final_observation = e.slot == kFinal;
-          if (e.slot == kCurrent && ln.pending) {  // the outcome rides on the lane's observation
-            o.pending = true;
+          if (e.slot == kCurrent && ln.pending) {
+            outcome(o);
             carried_pending = true;
           }
           out.push_back(o);
         }
-        if (ln.pending && !carried_pending) {  // no observation to act on: an idle entry
+        if (ln.pending && !carried_pending) {
           msg::ObservationLane o{};
           o.lane = static_cast<std::uint16_t>(l);
           o.idle = true;
-          o.pending = true;
+          outcome(o);
           out.push_back(o);
         }
-        for (auto& o : out)
-          if (o.lane == l && o.pending) {
-            o.reward = ln.reward;
-            o.terminated = ln.terminal && !ln.stuck;
-            o.stuck = ln.stuck;
-            o.truncated = ln.truncated;
-          }
       }
       msg::ObservationBatch b{};
       b.run_id = phase_.run_id;
@@ -114,7 +115,6 @@ class EnvironmentNode::WireTeam {
     }
     // Wait for every agent's actions of this tick.
     std::array<bool, kNumAgents> got{};
-    for (auto& ln : lanes_) ln.acted = false;
     node_.actions_->Pump(
         [&](const msg::ActionBatch& a) {
           if (a.run_id != phase_.run_id || a.phase_index != phase_.index || a.tick != tick_) return;
