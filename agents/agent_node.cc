@@ -141,6 +141,83 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
   return cb;
 }
 
+std::vector<msg::ObservationLane> AgentNode::TakeObservations(const Phase& phase,
+                                                              std::uint64_t tick) {
+  observations_->Pump(
+      [&](const msg::ObservationBatch& b) {
+        if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick) return;
+        auto v = View(b.lanes);
+        obs_by_tick_[b.tick].assign(v.begin(), v.end());
+      },
+      [&] { return obs_by_tick_.count(tick) > 0; }, options_.timeout,
+      "observations of tick " + std::to_string(tick));
+  std::vector<msg::ObservationLane> lanes = std::move(obs_by_tick_[tick]);
+  obs_by_tick_.erase(tick);
+  const int cells = experiment_->env().num_cells();
+  for (const auto& o : lanes)
+    if (!o.idle && (o.lane >= phase.lanes || o.cell < 1 || o.cell > cells))
+      throw InputError("observation of lane " + std::to_string(o.lane) + " out of range");
+  return lanes;
+}
+
+std::vector<msg::DeliveredLane> AgentNode::ExchangeCodes(
+    const Phase& phase, std::uint64_t tick, const std::vector<msg::ObservationLane>& lanes,
+    const Codebook& codebook, int* budget) {
+  code_out_.clear();
+  for (const auto& o : lanes) {  // every observation's code, in lane order
+    if (o.idle) continue;
+    msg::CodeLane c{};
+    c.episode = o.episode;
+    c.step = o.step;
+    c.lane = o.lane;
+    c.code = static_cast<std::uint16_t>(codebook.Encode(o.cell - 1));
+    c.bits = static_cast<std::uint8_t>(codebook.bits);
+    c.final_observation = o.final_observation;
+    code_out_.push_back(c);
+  }
+  if (code_out_.empty()) return {};
+  msg::CodeBatch cb{};
+  cb.run_id = phase.run_id;
+  cb.agent_id = static_cast<std::uint16_t>(options_.id);
+  cb.phase_index = phase.index;
+  cb.tick = tick;
+  Borrow(cb.lanes, code_out_);
+  codes_.Write(cb);
+  std::map<std::uint64_t, std::pair<int, std::vector<msg::DeliveredLane>>> got;
+  delivered_->Pump(
+      [&](const msg::DeliveredBatch& b) {
+        if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick != tick ||
+            b.agent_id != options_.id)
+          return;
+        auto v = View(b.lanes);
+        got[b.tick] = {b.budget, {v.begin(), v.end()}};
+      },
+      [&] { return got.count(tick) > 0; }, options_.timeout,
+      "partner's codes of tick " + std::to_string(tick));
+  auto& [delivered_budget, partner] = got[tick];
+  if (budget) *budget = delivered_budget;
+  // The partner's codes come in the order of the observations: one per non-idle entry.
+  std::size_t k = 0;
+  for (const auto& o : lanes) {
+    if (o.idle) continue;
+    if (k >= partner.size() || partner[k].lane != o.lane)
+      throw InputError("the partner's codes do not match the observations of tick " +
+                       std::to_string(tick));
+    ++k;
+  }
+  return std::move(partner);
+}
+
+void AgentNode::SendActions(const Phase& phase, std::uint64_t tick) {
+  msg::ActionBatch ab{};
+  ab.run_id = phase.run_id;
+  ab.agent_id = static_cast<std::uint16_t>(options_.id);
+  ab.phase_index = phase.index;
+  ab.tick = tick;
+  Borrow(ab.lanes, action_out_);
+  actions_.Write(ab);
+}
+
 void AgentNode::RunDecentralized(const Phase& phase) {
   const Rendezvous& env = experiment_->env();
   const ExperimentParams& p = experiment_->params();
@@ -155,73 +232,22 @@ void AgentNode::RunDecentralized(const Phase& phase) {
   AwaitReaders(actions_, 1, options_.timeout, "environment reading agent " + std::to_string(options_.id));
   spdlog::info("agent {}: phase {} ({} B = {})", options_.id, phase.index, SchemeName(phase.scheme),
                own.bits);
-  std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs;  // by tick
+  obs_by_tick_.clear();
   for (auto it = early_.begin(); it != early_.end();) {  // kept while the last phase ran
-    if (it->first.first == phase.index) obs[it->first.second] = std::move(it->second);
+    if (it->first.first == phase.index) obs_by_tick_[it->first.second] = std::move(it->second);
     it = it->first.first <= phase.index ? early_.erase(it) : std::next(it);
   }
-  std::map<std::uint64_t, std::vector<msg::DeliveredLane>> del;
   std::uint64_t tick = 0;
-  std::vector<msg::CodeLane> code_out;
-  std::vector<msg::ActionLane> action_out;
   while (true) {
-    observations_->Pump(
-        [&](const msg::ObservationBatch& b) {
-          if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick) return;
-          auto v = View(b.lanes);
-          obs[b.tick].assign(v.begin(), v.end());
-        },
-        [&] { return obs.count(tick) > 0; }, options_.timeout,
-        "observations of tick " + std::to_string(tick));
-    const std::vector<msg::ObservationLane> lanes = std::move(obs[tick]);
-    obs.erase(tick);
-    // 1. encode and send every observation's code
-    code_out.clear();
-    for (const auto& o : lanes) {
-      if (o.idle) continue;
-      if (o.lane >= phase.lanes || o.cell < 1 || o.cell > env.num_cells())
-        throw InputError("observation of lane " + std::to_string(o.lane) + " out of range");
-      msg::CodeLane c{};
-      c.episode = o.episode;
-      c.step = o.step;
-      c.lane = o.lane;
-      c.code = static_cast<std::uint16_t>(learner.Encode(o.cell - 1));
-      c.bits = static_cast<std::uint8_t>(own.bits);
-      c.final_observation = o.final_observation;
-      code_out.push_back(c);
-    }
-    std::vector<msg::DeliveredLane> partner;
-    if (!code_out.empty()) {
-      msg::CodeBatch cb{};
-      cb.run_id = phase.run_id;
-      cb.agent_id = static_cast<std::uint16_t>(options_.id);
-      cb.phase_index = phase.index;
-      cb.tick = tick;
-      Borrow(cb.lanes, code_out);
-      codes_.Write(cb);
-      delivered_->Pump(
-          [&](const msg::DeliveredBatch& b) {
-            if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
-                b.agent_id != options_.id)
-              return;
-            auto v = View(b.lanes);
-            del[b.tick].assign(v.begin(), v.end());
-          },
-          [&] { return del.count(tick) > 0; }, options_.timeout,
-          "partner's codes of tick " + std::to_string(tick));
-      partner = std::move(del[tick]);
-      del.erase(tick);
-    }
+    const std::vector<msg::ObservationLane> lanes = TakeObservations(phase, tick);
+    // 1. send every observation's code, receive the partner's
+    const std::vector<msg::DeliveredLane> partner = ExchangeCodes(phase, tick, lanes, own, nullptr);
     // 2. observe: own cell and the partner's code, entry by entry (the same order both ways)
     std::size_t k = 0;
     for (const auto& o : lanes) {
       if (o.idle) continue;
-      if (k >= partner.size() || partner[k].lane != o.lane)
-        throw InputError("the partner's codes do not match the observations of tick " +
-                         std::to_string(tick));
-      const int code = std::min<int>(partner[k].code, received - 1);
+      const int code = std::min<int>(partner[k++].code, received - 1);
       learner.Observe(o.lane, o.cell - 1, code, o.final_observation ? kFinal : kCurrent);
-      ++k;
     }
     // 3. the pending updates, in lane order
     for (const auto& o : lanes)
@@ -229,7 +255,7 @@ void AgentNode::RunDecentralized(const Phase& phase) {
         learner.Learn(o.lane, o.reward, o.terminated || o.stuck, o.stuck,
                       o.truncated ? kFinal : kCurrent);
     // 4. act
-    action_out.clear();
+    action_out_.clear();
     for (const auto& o : lanes) {
       if (o.idle || o.final_observation) continue;
       msg::ActionLane a{};
@@ -237,9 +263,9 @@ void AgentNode::RunDecentralized(const Phase& phase) {
       a.step = o.step;
       a.lane = o.lane;
       a.action = static_cast<std::uint8_t>(learner.Act(o.lane, o.episode));
-      action_out.push_back(a);
+      action_out_.push_back(a);
     }
-    const bool last = action_out.empty();
+    const bool last = action_out_.empty();
     if (last && phase.kind == saic_msg_PHASE_DECENTRALIZED) {  // keep the greedy policy of this B
       Policy pol;
       pol.codebook = own;
@@ -258,13 +284,7 @@ void AgentNode::RunDecentralized(const Phase& phase) {
                                {static_cast<unsigned>(options_.id)}, q.num_states(), kNumActions,
                                "own_code", received, q.q_values(), q.visit_counts(), env));
     }
-    msg::ActionBatch ab{};
-    ab.run_id = phase.run_id;
-    ab.agent_id = static_cast<std::uint16_t>(options_.id);
-    ab.phase_index = phase.index;
-    ab.tick = tick;
-    Borrow(ab.lanes, action_out);
-    actions_.Write(ab);
+    SendActions(phase, tick);
     ++tick;
     if (!lanes.empty()) status_.Progress(phase, lanes.back().episode, tick);
     if (last) break;
@@ -273,7 +293,6 @@ void AgentNode::RunDecentralized(const Phase& phase) {
 }
 
 void AgentNode::RunEvaluation(const Phase& phase) {
-  const Rendezvous& env = experiment_->env();
   if (policies_.empty()) throw InputError("evaluation phase without a trained policy");
   auto largest_at_most = [&](int bits) {  // the largest trained B <= bits (else the smallest)
     auto it = policies_.upper_bound(bits);
@@ -288,75 +307,21 @@ void AgentNode::RunEvaluation(const Phase& phase) {
                  return s;
                }(),
                in_use);
-  std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs;
-  std::map<std::uint64_t, std::vector<msg::DeliveredLane>> del;
-  std::map<std::uint64_t, int> del_budget;
-  std::vector<msg::CodeLane> code_out;
-  std::vector<msg::ActionLane> action_out;
+  obs_by_tick_.clear();
   for (std::uint64_t tick = 0;; ++tick) {
-    observations_->Pump(
-        [&](const msg::ObservationBatch& b) {
-          if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick) return;
-          auto v = View(b.lanes);
-          obs[b.tick].assign(v.begin(), v.end());
-        },
-        [&] { return obs.count(tick) > 0; }, options_.timeout,
-        "observations of tick " + std::to_string(tick));
-    const std::vector<msg::ObservationLane> lanes = std::move(obs[tick]);
-    obs.erase(tick);
+    const std::vector<msg::ObservationLane> lanes = TakeObservations(phase, tick);
     // Switch within one step: the width for this step follows the budget last delivered.
     const int want = largest_at_most(budget);
     if (want != in_use) {
       spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick, budget);
       in_use = want;
     }
-    const Policy& send = policies_.at(in_use);
-    code_out.clear();
-    for (const auto& o : lanes) {
-      if (o.idle) continue;
-      if (o.lane >= phase.lanes || o.cell < 1 || o.cell > env.num_cells())
-        throw InputError("observation of lane " + std::to_string(o.lane) + " out of range");
-      msg::CodeLane c{};
-      c.episode = o.episode;
-      c.step = o.step;
-      c.lane = o.lane;
-      c.code = static_cast<std::uint16_t>(send.codebook.Encode(o.cell - 1));
-      c.bits = static_cast<std::uint8_t>(in_use);
-      c.final_observation = o.final_observation;
-      code_out.push_back(c);
-    }
-    std::vector<msg::DeliveredLane> partner;
-    if (!code_out.empty()) {
-      msg::CodeBatch cb{};
-      cb.run_id = phase.run_id;
-      cb.agent_id = static_cast<std::uint16_t>(options_.id);
-      cb.phase_index = phase.index;
-      cb.tick = tick;
-      Borrow(cb.lanes, code_out);
-      codes_.Write(cb);
-      delivered_->Pump(
-          [&](const msg::DeliveredBatch& b) {
-            if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
-                b.agent_id != options_.id)
-              return;
-            auto v = View(b.lanes);
-            del[b.tick].assign(v.begin(), v.end());
-            del_budget[b.tick] = b.budget;
-          },
-          [&] { return del.count(tick) > 0; }, options_.timeout,
-          "partner's codes of tick " + std::to_string(tick));
-      partner = std::move(del[tick]);
-      budget = del_budget[tick];
-      del.erase(tick);
-      del_budget.erase(tick);
-    }
-    action_out.clear();
+    const std::vector<msg::DeliveredLane> partner =
+        ExchangeCodes(phase, tick, lanes, policies_.at(in_use).codebook, &budget);
+    action_out_.clear();
     std::size_t k = 0;
     for (const auto& o : lanes) {
       if (o.idle) continue;
-      if (k >= partner.size() || partner[k].lane != o.lane)
-        throw InputError("the partner's codes do not match the observations of tick " +
-                         std::to_string(tick));
       const msg::DeliveredLane& d = partner[k++];
       if (o.final_observation) continue;
       // Act with the policy of the width the partner's code arrived in.
@@ -368,17 +333,11 @@ void AgentNode::RunEvaluation(const Phase& phase) {
       a.lane = o.lane;
       a.action = static_cast<std::uint8_t>(
           act.action[static_cast<std::size_t>((o.cell - 1) * act.received_codes + code)]);
-      action_out.push_back(a);
+      action_out_.push_back(a);
     }
-    msg::ActionBatch ab{};
-    ab.run_id = phase.run_id;
-    ab.agent_id = static_cast<std::uint16_t>(options_.id);
-    ab.phase_index = phase.index;
-    ab.tick = tick;
-    Borrow(ab.lanes, action_out);
-    actions_.Write(ab);
+    SendActions(phase, tick);
     if (!lanes.empty()) status_.Progress(phase, lanes.back().episode, tick + 1);
-    if (action_out.empty()) {
+    if (action_out_.empty()) {
       spdlog::info("agent {}: phase {} (evaluation) done after {} ticks", options_.id, phase.index,
                    tick + 1);
       return;

@@ -35,6 +35,14 @@ class AgentNode {
   void RunEvaluation(const Phase& phase);
   void SkipPhase(const Phase& phase);
   Codebook AwaitCodebook(const Phase& phase);
+  // One step's traffic, the same in every phase the agent acts in: the observations of a tick
+  // (checked), the codes out and the partner's codes back (checked against the observations;
+  // `budget` gets the budget they were carried under), the actions out (action_out_).
+  std::vector<msg::ObservationLane> TakeObservations(const Phase& phase, std::uint64_t tick);
+  std::vector<msg::DeliveredLane> ExchangeCodes(const Phase& phase, std::uint64_t tick,
+                                                const std::vector<msg::ObservationLane>& lanes,
+                                                const Codebook& codebook, int* budget);
+  void SendActions(const Phase& phase, std::uint64_t tick);
   bool NewerPhase(Phase* next);
 
   AgentOptions options_;
@@ -65,6 +73,9 @@ class AgentNode {
     std::vector<int> action;  // greedy, extracted once as the coordinator does
   };
   std::map<int, Policy> policies_;  // by B, from the decentralized phases of this run
+  std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs_by_tick_;  // this phase's
+  std::vector<msg::CodeLane> code_out_;
+  std::vector<msg::ActionLane> action_out_;
   // Observations of a later phase that arrived while the centralized phase ran: (phase, tick).
   std::map<std::pair<std::uint32_t, std::uint64_t>, std::vector<msg::ObservationLane>> early_;
 };
