@@ -10,7 +10,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
 episodes=${2:-20000}
 work=$(mktemp -d -t saic_dds_perf.XXXXXX)
-trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+trap 'kill $(jobs -p) 2>/dev/null || true; [[ -n ${SAIC_KEEP:-} ]] || rm -rf "$work"' EXIT
 export CYCLONEDDS_URI="file://$root/launch/dds/loopback.xml"
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 

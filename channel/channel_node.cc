@@ -31,6 +31,10 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
 }
 
+ChannelNode::~ChannelNode() {
+  codes_.reset();  // no code is carried any more: the listener goes first
+}
+
 void ChannelNode::Carry(const msg::CodeBatch& batch) {
   if (batch.agent_id < 1 || batch.agent_id > kNumAgents) return;
   if (!have_phase_ || batch.phase_index > phase_.index) {  // its phase control is on the way
@@ -151,9 +155,15 @@ int ChannelNode::Run() {
   AwaitWriters(codes_->reader(), kNumAgents, timeout, "agents' code writers");
   for (int i = 0; i < kNumAgents; ++i)
     AwaitReaders(*delivered_[i], 1, timeout, "agent " + std::to_string(i + 1) + " reading codes");
+  codes_->Listen(mutex_, [this](const msg::CodeBatch& b) { Carry(b); });
+  WaitSet waitset(participant_);
+  waitset.Attach(phases_->reader().condition(), 1);
+  waitset.Attach(settings_inbox_->reader().condition(), 2);
   status_.Report(saic_msg_STATE_READY);
   bool done = false;
   while (!done) {
+    std::unique_lock lock(mutex_);
+    if (auto failure = codes_->failure()) std::rethrow_exception(failure);
     settings_inbox_->Drain([&](const msg::ChannelSettings& c) {
       if (c.version <= std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) return;
       if (c.run_id != 0 && have_phase_ && c.run_id != phase_.run_id) return;
@@ -170,7 +180,6 @@ int ChannelNode::Run() {
       settings_ = c;
       settings_pending_ = true;
     });
-    codes_->Drain([&](const msg::CodeBatch& b) { Carry(b); });
     phases_->Drain([&](const msg::PhaseControl& c) {
       if (have_phase_ && c.phase_index <= phase_.index) return;
       phase_ = FromWire(c);
@@ -197,13 +206,9 @@ int ChannelNode::Run() {
     });
     if (done) break;
     PublishStats(false);  // about once a second, whatever the phase
-    // Wake on either inbox: wait briefly on the codes, then look at the phases again.
-    try {
-      bool any = false;
-      codes_->Pump([&](const msg::CodeBatch& b) { Carry(b), any = true; }, [&] { return any; },
-                   std::chrono::milliseconds(50), "codes");
-    } catch (const Timeout&) {
-    }
+    lock.unlock();
+    for (dds_attach_t t : waitset.Wait(DDS_MSECS(200)))
+      if (t == WaitSet::kShutdown) throw Interrupted("interrupted");
   }
   spdlog::info("channel: the coordinator says done");
   return 0;

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@ struct ChannelOptions {
 class ChannelNode {
  public:
   explicit ChannelNode(const ChannelOptions& options);
+  ~ChannelNode();
   int Run();
 
  private:
@@ -39,6 +41,9 @@ class ChannelNode {
 
   ChannelOptions options_;
   ExperimentParams params_;
+  // Codes are carried on Cyclone's receive thread as they arrive (Inbox::Listen); the main
+  // thread handles phases, settings and statistics. Everything below is under this mutex.
+  std::mutex mutex_;
   Participant participant_;
   Topic<msg::PhaseControl> phase_topic_;
   Topic<msg::CodeBatch> code_topic_;

@@ -8,8 +8,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <functional>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -73,13 +76,66 @@ class Inbox {
     }
   }
 
+  // From now on `consume` gets every valid sample as it arrives, on Cyclone's receive thread,
+  // with `mutex` held: the step's work runs where the sample lands, with no hand-over to
+  // another thread (the fast path of the per-step traffic). Anything `consume` throws is kept
+  // for failure(). Drain/Pump may then only be called with `mutex` held.
+  void Listen(std::mutex& mutex, std::function<void(const T&)> consume) {
+    mutex_ = &mutex;
+    consume_ = std::move(consume);
+    dds_listener_t* l = dds_create_listener(this);
+    dds_lset_data_available(l, &Inbox::OnDataAvailable);
+    const dds_return_t rc = dds_set_listener(reader_.handle(), l);
+    dds_delete_listener(l);
+    Check(rc, "dds_set_listener", reader_.description());
+    // Samples that arrived before the listener was set: no callback will come for them.
+    std::lock_guard lock(mutex);
+    Take();
+  }
+  // The first exception `consume` threw on the receive thread (null if none); call with the
+  // mutex held.
+  std::exception_ptr failure() const { return failure_; }
+
+  ~Inbox() {
+    // Waits for a running callback; none starts after this.
+    if (consume_) (void)dds_set_listener(reader_.handle(), nullptr);
+  }
+  Inbox(const Inbox&) = delete;
+  Inbox& operator=(const Inbox&) = delete;
+
   Reader<T>& reader() { return reader_; }
 
  private:
+  static void OnDataAvailable(dds_entity_t /*reader*/, void* arg) {
+    auto* self = static_cast<Inbox*>(arg);
+    std::lock_guard lock(*self->mutex_);
+    self->Take();
+  }
+  void Take() {
+    try {
+      Drain(consume_);
+    } catch (...) {
+      if (!failure_) failure_ = std::current_exception();
+    }
+  }
+
   Reader<T> reader_;
   WaitSet waitset_;
   Samples<T> samples_;
+  std::mutex* mutex_ = nullptr;
+  std::function<void(const T&)> consume_;
+  std::exception_ptr failure_;
 };
+
+// The main thread's side of a phase whose steps run in listeners (Inbox::Listen): waits on
+// `cv` with `lock` (the listeners' mutex) held until `done()`; every 200 ms at most it checks
+// for shutdown (Interrupted) and calls `idle` (a watchdog); it throws Timeout naming `what()`
+// when `progress()` (a step counter) did not move for `timeout`.
+void AwaitListeners(std::unique_lock<std::mutex>& lock, std::condition_variable& cv,
+                    const std::function<bool()>& done,
+                    const std::function<std::uint64_t()>& progress,
+                    std::chrono::milliseconds timeout, const std::function<std::string()>& what,
+                    const std::function<void()>& idle = {});
 
 // Waits until `writer` has at least n matched readers; throws Timeout naming `what`.
 template <DdsType T>
