@@ -4,8 +4,11 @@
 // action to the environment. At the end of a phase it writes its Q-table file.
 #pragma once
 
+#include <condition_variable>
+#include <exception>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,24 +29,27 @@ struct AgentOptions {
 class AgentNode {
  public:
   explicit AgentNode(const AgentOptions& options);
+  ~AgentNode();
   int Run();
 
  private:
-  void RunDecentralized(const Phase& phase);
-  // Greedy execution with the policies of every trained B: encode with the largest trained
-  // B <= the budget last delivered, act with the policy of the width the partner's code came in.
-  void RunEvaluation(const Phase& phase);
-  void SkipPhase(const Phase& phase);
+  // A phase the agent acts in (decentralized learning, or greedy execution with the policies
+  // of every trained B). Its steps run in the listeners of the observations and the partner's
+  // codes, on Cyclone's receive thread, as the samples arrive; the main thread sets the phase
+  // up, waits for its end (or a timeout), and reports.
+  void RunActive(const Phase& phase);
+  void OnObservations(const msg::ObservationBatch& b);
+  void OnDelivered(const msg::DeliveredBatch& b);
+  // As many steps as the samples at hand allow: observations of the tick -> codes out; the
+  // partner's codes back -> learn and act (or act greedily) -> actions out.
+  void Advance();
+  void SendCodes(const Codebook& codebook);
+  void FinishLearningStep(const std::vector<msg::DeliveredLane>& partner);
+  void FinishEvaluationStep(const std::vector<msg::DeliveredLane>& partner);
+  void SendActions();
+  void WriteQTable();  // the file in --out and the sample on saic_qtable
+  int LargestTrainedAtMost(int bits) const;  // the largest trained B <= bits (else the smallest)
   Codebook AwaitCodebook(const Phase& phase);
-  // One step's traffic, the same in every phase the agent acts in: the observations of a tick
-  // (checked), the codes out and the partner's codes back (checked against the observations;
-  // `budget` gets the budget they were carried under), the actions out (action_out_).
-  std::vector<msg::ObservationLane> TakeObservations(const Phase& phase, std::uint64_t tick);
-  std::vector<msg::DeliveredLane> ExchangeCodes(const Phase& phase, std::uint64_t tick,
-                                                const std::vector<msg::ObservationLane>& lanes,
-                                                const Codebook& codebook, int* budget);
-  void SendActions(const Phase& phase, std::uint64_t tick);
-  bool NewerPhase(Phase* next);
 
   AgentOptions options_;
   ExperimentParams params_;
@@ -55,29 +61,56 @@ class AgentNode {
   Topic<msg::DeliveredBatch> delivered_topic_;
   Topic<msg::ActionBatch> action_topic_;
   Topic<msg::Codebook> codebook_topic_;
+  Topic<msg::QTable> qtable_topic_;
   Publisher publisher_;
   Subscriber subscriber_;
   Writer<msg::CodeBatch> codes_;
   Writer<msg::ActionBatch> actions_;
+  Writer<msg::QTable> qtables_;  // each learning phase's table, for the coordinator
   StatusReporter status_;
-  std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;
-  std::unique_ptr<Inbox<msg::DeliveredBatch>> delivered_;
   std::unique_ptr<Inbox<msg::Codebook>> codebooks_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
+
+  // Everything below is shared with the listeners and guarded by mutex_.
+  std::mutex mutex_;
+  std::condition_variable changed_;  // the active phase ended or failed
+  std::exception_ptr failure_;       // what a listener threw
   bool have_phase_ = false;
-  std::uint32_t last_phase_ = 0;
-  std::vector<Phase> queued_;
+  std::uint32_t current_index_ = 0;  // the last phase control taken
+  // The active phase.
+  bool active_ = false;
+  bool evaluation_ = false;
+  Phase phase_;
+  Codebook own_;
+  int received_ = 0;
+  std::unique_ptr<AgentLearner> learner_;
+  int budget_ = 0;  // evaluation: the budget the last codes were delivered under
+  int in_use_ = 0;  // evaluation: the B encoding with now
+  std::uint64_t tick_ = 0;
+  bool codes_sent_ = false;    // for tick_
+  bool expect_codes_ = false;  // tick_ has observations to act on: the partner's codes come
+  bool done_ = false;
+  std::vector<msg::ObservationLane> lanes_;  // tick_'s observations
+  std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs_by_tick_;
+  std::map<std::uint64_t, std::pair<int, std::vector<msg::DeliveredLane>>> delivered_by_tick_;
+  std::vector<msg::CodeLane> code_out_;
+  std::vector<msg::ActionLane> action_out_;
   struct Policy {
     Codebook codebook;
     int received_codes = 0;
     std::vector<int> action;  // greedy, extracted once as the coordinator does
   };
   std::map<int, Policy> policies_;  // by B, from the decentralized phases of this run
-  std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs_by_tick_;  // this phase's
-  std::vector<msg::CodeLane> code_out_;
-  std::vector<msg::ActionLane> action_out_;
-  // Observations of a later phase that arrived while the centralized phase ran: (phase, tick).
+  // Observations of a later phase that arrived before its phase control: (phase, tick).
   std::map<std::pair<std::uint32_t, std::uint64_t>, std::vector<msg::ObservationLane>> early_;
+  // The partner's codes of such a phase: (phase, tick) -> (budget, deliveries).
+  std::map<std::pair<std::uint32_t, std::uint64_t>,
+           std::pair<int, std::vector<msg::DeliveredLane>>>
+      early_delivered_;
+
+  // Last: the listeners go first when the node is destroyed.
+  std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;
+  std::unique_ptr<Inbox<msg::DeliveredBatch>> delivered_;
 };
 
 }  // namespace saic::dds
