@@ -19,9 +19,6 @@ ExperimentParams Resolve(const CoordinatorOptions& o) {
   if (o.episodes > 0) p.episodes = o.episodes;
   if (o.lanes > 0) p.lanes = o.lanes;
   p.bits = p.budget = std::max(o.bits, 1);  // B = C, as in the lab
-  if (p.value_distribution != ValueDistribution::kUniform)
-    throw InputError(o.config + ": codebook.value_distribution EMPIRICAL is not supported over "
-                                "DDS yet (the visit counts stay in the environment)");
   return p;
 }
 
@@ -37,6 +34,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
       codebook_topic_(MakeTopic<msg::Codebook>(participant_)),
       result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
+      summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
+      qtable_topic_(MakeTopic<msg::QTable>(participant_)),
       phases_(participant_, phase_topic_),
       waitset_(participant_),
       watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}) {
@@ -54,7 +53,10 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
   observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(
       participant_, *subscriber_, obs_topic_, Qos::StepTraffic().KeepLast(Qos::kStepDepth));
   results_ = std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
+  summaries_ = std::make_unique<Inbox<msg::PhaseSummary>>(participant_, participant_, summary_topic_);
+  qtables_ = std::make_unique<Inbox<msg::QTable>>(participant_, *subscriber_, qtable_topic_);
   waitset_.Attach(results_->reader().condition(), 2);
+  waitset_.Attach(summaries_->reader().condition(), 3);
 }
 
 Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
@@ -78,24 +80,43 @@ void CoordinatorNode::StartPhase(const Phase& phase) {
                phase.episodes, phase.lanes);
 }
 
-void CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
+PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
   // The observations are not ours in this phase: the keep-last reader never stalls the
   // environment, and is emptied whenever the step results wake us.
-  bool done = false;
-  while (!done) {
+  bool done = false, summarized = false;
+  PhaseRecord rec;
+  const int cells = experiment_->env().num_cells();
+  while (!done || !summarized) {
     observations_->Drain([](const msg::ObservationBatch&) {});
     results_->Drain([&](const msg::StepResultBatch& r) {
       if (r.run_id == phase.run_id && r.phase_index == phase.index &&
           r.episodes_finished == static_cast<std::uint64_t>(phase.episodes))
         done = true;
     });
-    if (done) break;
+    summaries_->Drain([&](const msg::PhaseSummary& m) {
+      if (m.run_id != phase.run_id || m.phase_index != phase.index || summarized) return;
+      const auto v = View(m.visits);
+      if (m.agents != kNumAgents || m.cells != cells ||
+          v.size() != static_cast<std::size_t>(kNumAgents) * static_cast<std::size_t>(cells)) {
+        spdlog::warn("coordinator: dropped a phase summary of {} agents x {} cells ({} visits)",
+                     m.agents, m.cells, v.size());
+        return;
+      }
+      for (int i = 0; i < kNumAgents; ++i)
+        rec.visits[i].assign(v.begin() + i * cells, v.begin() + (i + 1) * cells);
+      rec.steps = static_cast<std::int64_t>(m.steps);
+      rec.stuck_episodes = static_cast<std::int64_t>(m.stuck_episodes);
+      rec.truncated_episodes = static_cast<std::int64_t>(m.truncated_episodes);
+      summarized = true;
+    });
+    if (done && summarized) break;
     watchdog_.Check();
     for (dds_attach_t t : waitset_.Wait(DDS_MSECS(200)))
       if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for phase " +
                                                      std::to_string(phase.index) + " to end");
   }
-  spdlog::info("coordinator: phase {} done", phase.index);
+  spdlog::info("coordinator: phase {} done ({} lane-steps)", phase.index, rec.steps);
+  return rec;
 }
 
 CentralizedRun CoordinatorNode::RunCentralized() {
@@ -163,8 +184,8 @@ CentralizedRun CoordinatorNode::RunCentralized() {
     ++tick;
     if (out[0].empty()) break;
   }
-  AwaitPhaseEnd(phase);
   CentralizedRun run;
+  run.record = AwaitPhaseEnd(phase);
   run.q = team.learner().q_values();
   run.visits = team.learner().visit_counts();
   Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract, 0);
@@ -193,29 +214,65 @@ DecentralizedRun CoordinatorNode::RunDecentralized(
     codebooks_[i]->Write(m);
   }
   StartPhase(phase);  // 2. phase 2
-  AwaitPhaseEnd(phase);
-  DecentralizedRun run;  // 3. the agents' tables, the greedy policies, exact evaluation
+  const PhaseRecord rec = AwaitPhaseEnd(phase);
+  DecentralizedRun run = CollectTables(phase, codebooks, bits);  // 3. tables, policies, J
+  run.record.visits = rec.visits;
+  run.record.steps = rec.steps;
+  return run;
+}
+
+DecentralizedRun CoordinatorNode::RunFullInformation() {
+  const Phase phase = NewPhase(saic_msg_PHASE_FULL_INFORMATION, Scheme::kFullInformation, 0,
+                               "full_information");
+  const Codebook full = FullInformationCodebook(experiment_->env());
+  StartPhase(phase);
+  const PhaseRecord rec = AwaitPhaseEnd(phase);
+  DecentralizedRun run = CollectTables(phase, {full, full}, 30);  // a perfect channel
+  run.record.visits = rec.visits;
+  run.record.steps = rec.steps;
+  return run;
+}
+
+DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
+                                                const std::array<Codebook, kNumAgents>& codebooks,
+                                                int budget) {
+  const Rendezvous& env = experiment_->env();
+  DecentralizedRun run;
   run.codebooks = codebooks;
-  for (int i = 0; i < kNumAgents; ++i) {
-    const std::string path = (fs::path(options_.out) / ("qtable_agent" + std::to_string(i + 1) + ".pb")).string();
-    pb::QTable t;
-    ReadMessage(path, &t);
-    const int received = ReceivedCodes(codebooks[1 - i], bits);
-    if (static_cast<int>(t.num_states()) != env.num_cells() * received ||
-        t.num_actions() != static_cast<unsigned>(kNumActions) ||
-        t.q_size() != static_cast<int>(t.num_states()) * kNumActions)
-      throw InputError(path + ": the Q-table does not fit the phase (" +
-                       std::to_string(t.num_states()) + " states)");
-    TabularQ q(static_cast<int>(t.num_states()), kNumActions, experiment_->params().decentralized,
-               phase.episodes);
-    q.set_q_values({t.q().begin(), t.q().end()});
-    run.q[i] = q.q_values();
-    run.visits[i] = {t.visits().begin(), t.visits().end()};
-    run.received_codes[i] = received;
-    Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
-    run.policy.codebook[i] = codebooks[i];
-    run.policy.action[i] = q.GreedyPolicy(extract);
-  }
+  std::array<bool, kNumAgents> have{};
+  qtables_->Pump(
+      [&](const msg::QTable& t) {
+        if (t.run_id != phase.run_id || t.phase_index != phase.index || t.agent_id < 1 ||
+            t.agent_id > kNumAgents || have[t.agent_id - 1])
+          return;
+        const int i = t.agent_id - 1;
+        const int received = ReceivedCodes(codebooks[1 - i], budget);
+        const auto q = View(t.q), visits = View(t.visits);
+        const std::size_t size = static_cast<std::size_t>(env.num_cells()) * received * kNumActions;
+        if (t.num_states != static_cast<std::uint32_t>(env.num_cells() * received) ||
+            t.num_actions != kNumActions || t.received_codes != received || q.size() != size ||
+            visits.size() != size) {
+          spdlog::warn("coordinator: dropped agent {}'s Q-table of phase {}: {} states, {} "
+                       "values, {} received codes (expected {} states)",
+                       t.agent_id, t.phase_index, t.num_states, q.size(), t.received_codes,
+                       env.num_cells() * received);
+          return;
+        }
+        TabularQ table(static_cast<int>(t.num_states), kNumActions,
+                       experiment_->params().decentralized, phase.episodes);
+        table.set_q_values({q.begin(), q.end()});
+        run.q[i] = table.q_values();
+        run.visits[i] = {visits.begin(), visits.end()};
+        run.received_codes[i] = received;
+        Rng extract = Rng::Stream(phase.seed, phase.purpose,
+                                  kRoleExtract + static_cast<std::uint64_t>(i), 0);
+        run.policy.codebook[i] = codebooks[i];
+        run.policy.action[i] = table.GreedyPolicy(extract);
+        have[i] = true;
+      },
+      [&] { return std::all_of(have.begin(), have.end(), [](bool h) { return h; }); },
+      options_.timeout, "the agents' Q-tables of phase " + std::to_string(phase.index),
+      [&] { watchdog_.Check(); });
   run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
   return run;
 }
@@ -224,8 +281,6 @@ int CoordinatorNode::Run() {
   const auto start = std::chrono::steady_clock::now();
   const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
-  if (scheme == Scheme::kCic || scheme == Scheme::kFullInformation)
-    throw InputError("scheme " + SchemeName(scheme) + " is not run over DDS yet");
   fs::create_directories(options_.out);
   // Everyone is there and matched with everyone: the environment, the channel and both agents
   // say READY once their own endpoints matched their peers'.
@@ -245,6 +300,12 @@ int CoordinatorNode::Run() {
                  QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint", 0, central->q,
                              central->visits, env));
   }
+  std::unique_ptr<DecentralizedRun> full;
+  if (scheme == Scheme::kCic || scheme == Scheme::kFullInformation) {
+    full = std::make_unique<DecentralizedRun>(RunFullInformation());
+    spdlog::info("coordinator: full information J = {:.6f} ({:.4f} of J*)", full->objective,
+                 full->objective / experiment_->optimum());
+  }
   pb::Result result;
   result.set_format_version(kFormatVersion);
   result.set_scheme(SchemeName(scheme));
@@ -257,16 +318,21 @@ int CoordinatorNode::Run() {
   result.set_config_name(options_.config);
   if (scheme == Scheme::kCentralized) {
     result.set_objective(central->objective);
+    result.set_steps(central->record.steps);
+  } else if (scheme == Scheme::kFullInformation) {
+    result.set_objective(full->objective);
+    result.set_steps(full->record.steps);
   } else {
     // The rate set's other widths first (ascending), the result's width last.
     for (int b : options_.rate_set) {
       if (b == options_.bits) continue;
-      const auto cbs = experiment_->Codebooks(scheme, b, central.get(), nullptr);
+      const auto cbs = experiment_->Codebooks(scheme, b, central.get(), full.get());
       const DecentralizedRun r = RunDecentralized(cbs, b);
       spdlog::info("coordinator: {} B = {}: J = {:.6f} ({:.4f} of J*)", SchemeName(scheme), b,
                    r.objective, r.objective / experiment_->optimum());
     }
-    const auto codebooks = experiment_->Codebooks(scheme, std::max(options_.bits, 1), central.get(), nullptr);
+    const auto codebooks =
+        experiment_->Codebooks(scheme, std::max(options_.bits, 1), central.get(), full.get());
     for (int i = 0; i < kNumAgents; ++i) {
       std::vector<double> values;  // the per-cell values the codebook was made from (eq. 14)
       if (scheme == Scheme::kSaic || scheme == Scheme::kPac)
@@ -278,6 +344,8 @@ int CoordinatorNode::Run() {
     }
     const DecentralizedRun run = RunDecentralized(codebooks, options_.bits);
     result.set_objective(run.objective);
+    result.set_steps(run.record.steps + (central ? central->record.steps : 0) +
+                     (full ? full->record.steps : 0));
   }
   result.set_normalized(result.objective() / experiment_->optimum());
   result.set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());

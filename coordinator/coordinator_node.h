@@ -5,11 +5,13 @@
 // coordinator reads both agents' batches (it subscribes in both agent partitions), is the
 // centralized learner (the core's CentralizedTeam), and answers with one ActionBatch per agent
 // id, which the environment reads exactly as it reads the agents' own. The agents sit the phase
-// out. Then the coordinator computes the codebooks (SAIC's k-median or ours), publishes them
-// (reliable, transient-local: a late or restarted agent gets them) and starts phase 2, in which
-// the agents learn and act on their own. At the end each agent writes its Q-table file into the
-// shared output folder; the coordinator extracts the greedy policies exactly as saic-lab does,
-// evaluates them exactly and writes result.{pb,json}.
+// out. (CIC's phase 1 is instead a full-information phase that the agents run themselves.)
+// Then the coordinator computes the codebooks (SAIC's k-median, CIC's Lloyd from the tail
+// visits the environment reports in its PhaseSummary, or pac), publishes them (reliable,
+// transient-local: a late or restarted agent gets them) and starts phase 2, in which the agents
+// learn and act on their own. At the end each agent publishes its Q-table (saic_qtable; no
+// shared file system needed); the coordinator extracts the greedy policies exactly as saic-lab
+// does, evaluates them exactly and writes result.{pb,json}.
 #pragma once
 
 #include <memory>
@@ -45,9 +47,16 @@ class CoordinatorNode {
 
  private:
   CentralizedRun RunCentralized();
+  // CIC's phase 1: the agents learn with the full-information code over a perfect channel.
+  DecentralizedRun RunFullInformation();
   void StartPhase(const Phase& phase);
-  void AwaitPhaseEnd(const Phase& phase);
+  // Waits for the environment's end of the phase and returns its account (PhaseSummary).
+  PhaseRecord AwaitPhaseEnd(const Phase& phase);
   DecentralizedRun RunDecentralized(const std::array<Codebook, kNumAgents>& codebooks, int bits);
+  // The agents' tables of a learning phase (saic_qtable), their greedy policies and the exact
+  // objective of the pair.
+  DecentralizedRun CollectTables(const Phase& phase,
+                                 const std::array<Codebook, kNumAgents>& codebooks, int budget);
   Phase NewPhase(msg::PhaseKind kind, Scheme scheme, int bits, const std::string& name,
                  std::int64_t episodes = 0);
 
@@ -60,6 +69,8 @@ class CoordinatorNode {
   Topic<msg::ActionBatch> action_topic_;
   Topic<msg::Codebook> codebook_topic_;
   Topic<msg::StepResultBatch> result_topic_;
+  Topic<msg::PhaseSummary> summary_topic_;
+  Topic<msg::QTable> qtable_topic_;
   Writer<msg::PhaseControl> phases_;
   WaitSet waitset_;  // the step results, while the agents run a phase
   Watchdog watchdog_;  // names a process that died
@@ -69,6 +80,8 @@ class CoordinatorNode {
   std::unique_ptr<Subscriber> subscriber_;  // both agent partitions
   std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;
   std::unique_ptr<Inbox<msg::StepResultBatch>> results_;
+  std::unique_ptr<Inbox<msg::PhaseSummary>> summaries_;
+  std::unique_ptr<Inbox<msg::QTable>> qtables_;  // both agent partitions
   std::uint32_t next_index_ = 0;
 };
 

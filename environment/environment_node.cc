@@ -157,7 +157,9 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       obs_topic_(MakeTopic<msg::ObservationBatch>(participant_)),
       action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
       result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
+      summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       results_(participant_, result_topic_),
+      summaries_(participant_, summary_topic_),
       status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
@@ -229,6 +231,29 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
     WriteFileAtomically((std::filesystem::path(options_.out) / "evaluation_returns.csv").string(),
                         csv.str());
   }
+  // The phase's account (the tail visits CIC and EMPIRICAL p are made from), then an empty
+  // batch with the final count that says the phase is over.
+  const int cells = experiment_->env().num_cells();
+  std::vector<double> visits;
+  visits.reserve(static_cast<std::size_t>(kNumAgents * cells));
+  for (const auto& v : rec.visits) {
+    if (static_cast<int>(v.size()) != cells)
+      throw std::logic_error("phase record: visits of " + std::to_string(v.size()) + " cells");
+    visits.insert(visits.end(), v.begin(), v.end());
+  }
+  msg::PhaseSummary summary{};
+  summary.run_id = phase.run_id;
+  summary.phase_index = phase.index;
+  summary.ticks = team.ticks();
+  summary.steps = static_cast<std::uint64_t>(rec.steps);
+  summary.episodes = static_cast<std::uint64_t>(phase.episodes);
+  summary.stuck_episodes = static_cast<std::uint64_t>(rec.stuck_episodes);
+  summary.truncated_episodes = static_cast<std::uint64_t>(rec.truncated_episodes);
+  summary.visit_tail_fraction = tail;
+  summary.agents = static_cast<std::uint16_t>(kNumAgents);
+  summary.cells = static_cast<std::uint16_t>(cells);
+  Borrow(summary.visits, visits);
+  summaries_.Write(summary);
   // The phase is over: an empty batch with the final count says so.
   msg::StepResultBatch done{};
   done.run_id = phase.run_id;

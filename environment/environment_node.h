@@ -38,12 +38,14 @@ class EnvironmentNode {
   Topic<msg::ObservationBatch> obs_topic_;
   Topic<msg::ActionBatch> action_topic_;
   Topic<msg::StepResultBatch> result_topic_;
+  Topic<msg::PhaseSummary> summary_topic_;
   std::vector<std::unique_ptr<Publisher>> publishers_;   // one per agent partition
   std::vector<std::unique_ptr<Writer<msg::ObservationBatch>>> obs_writers_;
   std::unique_ptr<Subscriber> action_subscriber_;        // all agent partitions
   std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   Writer<msg::StepResultBatch> results_;
+  Writer<msg::PhaseSummary> summaries_;
   StatusReporter status_;
   std::uint32_t last_phase_ = 0;
   bool have_phase_ = false;

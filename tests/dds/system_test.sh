@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The distributed system end to end: the five real processes over DDS on loopback, started by
 # launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
-#   equivalence: small runs of pac, saic, centralized and nocomm complete, and their Q-tables,
+#   equivalence: small runs of pac, saic, centralized, nocomm, cic, fullinfo and saic with the
+#                EMPIRICAL p complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
@@ -29,12 +30,18 @@ CFG
 
 case "$case_name" in
 equivalence)
-  for scheme in pac saic centralized nocomm; do
-    start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
-      --scheme $scheme --bits 1 --seed 3 --domain "$domain" --out "$workdir/dds_$scheme" --timeout-s 20
-    finish run || fail "the distributed $scheme run failed: $(tail -n 3 "$workdir"/dds_$scheme/*.log)"
-    "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --scheme $scheme --bits 1 \
-      --seed 3 --out "$workdir/lab_$scheme" >"$workdir/lab_$scheme.out" 2>&1 || fail "saic-lab train"
+  # saic with the EMPIRICAL p of eq. 14: the visits of phase 1 travel in the PhaseSummary.
+  sed 's/^name: "small"/name: "small_empirical"/' "$workdir/small.pbtxt" >"$workdir/empirical.pbtxt"
+  echo 'codebook { value_distribution: EMPIRICAL }' >>"$workdir/empirical.pbtxt"
+  for case in pac saic centralized nocomm cic fullinfo saic:empirical; do
+    scheme=${case%%:*} config=$workdir/small.pbtxt name=$scheme
+    [[ $case == *:empirical ]] && config=$workdir/empirical.pbtxt name=${scheme}_empirical
+    start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$config" \
+      --scheme $scheme --bits 1 --seed 3 --domain "$domain" --out "$workdir/dds_$name" --timeout-s 20
+    finish run || fail "the distributed $name run failed: $(tail -n 3 "$workdir"/dds_$name/*.log)"
+    "$build/tools/lab/saic-lab" train --config "$config" --scheme $scheme --bits 1 \
+      --seed 3 --out "$workdir/lab_$name" >"$workdir/lab_$name.out" 2>&1 || fail "saic-lab train"
+    scheme=$name
     files=0
     for path in "$workdir/lab_$scheme"/*.pb; do  # every table and codebook saic-lab wrote
       f=$(basename "$path")
@@ -48,6 +55,10 @@ equivalence)
     [[ -n $lab && $lab == "$dds" ]] || fail "$scheme: objective '$dds' over DDS vs '$lab' in-process"
     echo "$scheme: $files identical Q-table and codebook files, $dds"
   done
+  # The empirical p came from phase 1's visits (PhaseSummary), not the uniform default: the
+  # codebooks' per-cell values differ.
+  ! cmp -s "$workdir/dds_saic/codebook_agent1.pb" "$workdir/dds_saic_empirical/codebook_agent1.pb" ||
+    fail "saic with EMPIRICAL p made the same codebook file as with UNIFORM p"
   ;;
 killed)
   start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \

@@ -48,6 +48,8 @@ SAIC_DDS_TOPIC_SPEC(msg::Codebook,         "saic_codebook",         true,  Qos::
 SAIC_DDS_TOPIC_SPEC(msg::ChannelSettings,  "saic_channel_settings", false, Qos::LateJoiner());
 SAIC_DDS_TOPIC_SPEC(msg::ChannelStats,     "saic_channel_stats",    false, Qos::LateJoiner());
 SAIC_DDS_TOPIC_SPEC(msg::ProcessStatus,    "saic_process_status",   false, Qos::Status());
+SAIC_DDS_TOPIC_SPEC(msg::PhaseSummary,     "saic_phase_summary",    false, Qos::LateJoiner());
+SAIC_DDS_TOPIC_SPEC(msg::QTable,           "saic_qtable",           true,  Qos::LateJoiner());
 // clang-format on
 
 #undef SAIC_DDS_TOPIC_SPEC

@@ -31,6 +31,8 @@ using Codebook = ::saic_msg_Codebook;
 using ChannelSettings = ::saic_msg_ChannelSettings;
 using ChannelStats = ::saic_msg_ChannelStats;
 using ProcessStatus = ::saic_msg_ProcessStatus;
+using PhaseSummary = ::saic_msg_PhaseSummary;
+using QTable = ::saic_msg_QTable;
 
 inline constexpr int kMaxLanes = saic_msg_MAX_LANES;
 inline constexpr int kMaxLaneEntries = saic_msg_MAX_LANE_ENTRIES;
@@ -47,3 +49,5 @@ SAIC_DDS_TYPE_SUPPORT(saic_msg_Codebook);
 SAIC_DDS_TYPE_SUPPORT(saic_msg_ChannelSettings);
 SAIC_DDS_TYPE_SUPPORT(saic_msg_ChannelStats);
 SAIC_DDS_TYPE_SUPPORT(saic_msg_ProcessStatus);
+SAIC_DDS_TYPE_SUPPORT(saic_msg_PhaseSummary);
+SAIC_DDS_TYPE_SUPPORT(saic_msg_QTable);
