@@ -96,28 +96,31 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
   const Rendezvous& env = experiment_->env();
   if (phase.kind == saic_msg_PHASE_FULL_INFORMATION) return FullInformationCodebook(env);
   if (phase.scheme == Scheme::kNoComm) return NoCommunicationCodebook(env);
-  Codebook cb;
-  std::uint32_t version = 0;
+  // Every valid codebook of the run is kept, by scheme and width (the coordinator may publish
+  // all widths at once, before their phases); the newest version of each counts.
+  const auto key = std::make_pair(phase.scheme, phase.bits);
   codebooks_->Pump(
       [&](const msg::Codebook& m) {
-        if (m.run_id != phase.run_id || m.agent_id != options_.id ||
-            FromWire(m.scheme) != phase.scheme || m.bits != phase.bits || m.version <= version)
-          return;
+        if (m.run_id != phase.run_id || m.agent_id != options_.id) return;
+        const auto k = std::make_pair(FromWire(m.scheme), static_cast<int>(m.bits));
+        if (auto it = held_.find(k); it != held_.end() && m.version <= it->second.first) return;
         Codebook c;
         c.bits = m.bits;
         for (auto code : View(m.codes)) c.code.push_back(code);
-        if (m.grid != env.grid() || m.goal != env.goal() + 1) return;
         try {
+          if (m.grid != env.grid() || m.goal != env.goal() + 1)
+            throw InputError("made for a " + std::to_string(m.grid) + "x" +
+                             std::to_string(m.grid) + " grid with goal " + std::to_string(m.goal));
           Validate(c, env);
         } catch (const InputError& e) {
-          spdlog::warn("agent {}: dropped a bad codebook: {}", options_.id, e.what());
+          spdlog::warn("agent {}: dropped a bad codebook (B = {}): {}", options_.id, m.bits,
+                       e.what());
           return;
         }
-        cb = c;
-        version = m.version;
+        held_[k] = {m.version, std::move(c)};
       },
-      [&] { return version > 0; }, options_.timeout, "codebook");
-  return cb;
+      [&] { return held_.count(key) > 0; }, options_.timeout, "codebook");
+  return held_.at(key).second;
 }
 
 void AgentNode::RunActive(const Phase& phase) {

@@ -70,6 +70,7 @@ class AgentNode {
   StatusReporter status_;
   std::unique_ptr<Inbox<msg::Codebook>> codebooks_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
+  std::map<std::pair<Scheme, int>, std::pair<std::uint32_t, Codebook>> held_;  // (scheme, B) -> (version, codebook)
 
   // Everything below is shared with the listeners and guarded by mutex_.
   std::mutex mutex_;

@@ -196,15 +196,27 @@ CentralizedRun CoordinatorNode::RunCentralized() {
 
 DecentralizedRun CoordinatorNode::RunDecentralized(
     const std::array<Codebook, kNumAgents>& codebooks, int width) {
-  const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
   const int bits = UsesBits(scheme) ? width : 0;
   const Phase phase = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, width));
-  for (int i = 0; i < kNumAgents; ++i) {  // 1. the codebooks (late joiners get the latest)
+  PublishCodebooks(codebooks, bits);  // 1. the codebooks (late joiners get the latest)
+  StartPhase(phase);  // 2. phase 2
+  const PhaseRecord rec = AwaitPhaseEnd(phase);
+  DecentralizedRun run = CollectTables(phase, codebooks, bits);  // 3. tables, policies, J
+  run.record.visits = rec.visits;
+  run.record.steps = rec.steps;
+  return run;
+}
+
+void CoordinatorNode::PublishCodebooks(const std::array<Codebook, kNumAgents>& codebooks,
+                                       int bits) {
+  if (!published_.insert(bits).second) return;  // version 1 of this B is out already
+  const Rendezvous& env = experiment_->env();
+  for (int i = 0; i < kNumAgents; ++i) {
     msg::Codebook m{};
-    m.run_id = phase.run_id;
+    m.run_id = options_.run_id;
     m.agent_id = static_cast<std::uint16_t>(i + 1);
-    m.scheme = ToWire(scheme);
+    m.scheme = ToWire(options_.scheme);
     m.bits = static_cast<std::uint8_t>(bits);
     m.version = 1;
     m.grid = static_cast<std::uint16_t>(env.grid());
@@ -213,12 +225,6 @@ DecentralizedRun CoordinatorNode::RunDecentralized(
     Borrow(m.codes, codes);
     codebooks_[i]->Write(m);
   }
-  StartPhase(phase);  // 2. phase 2
-  const PhaseRecord rec = AwaitPhaseEnd(phase);
-  DecentralizedRun run = CollectTables(phase, codebooks, bits);  // 3. tables, policies, J
-  run.record.visits = rec.visits;
-  run.record.steps = rec.steps;
-  return run;
 }
 
 DecentralizedRun CoordinatorNode::RunFullInformation() {
@@ -282,6 +288,16 @@ int CoordinatorNode::Run() {
   const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
   fs::create_directories(options_.out);
+  const bool needs_central = scheme == Scheme::kCentralized ||
+                             ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
+                              params_.q_source == QSource::kLearned);
+  // Codebooks that need no learning phase (q_source EXACT) go out before anyone else is
+  // there, for every B of the run: transient-local, so an agent that starts later gets them.
+  if (!needs_central && (scheme == Scheme::kSaic || scheme == Scheme::kPac)) {
+    std::vector<int> widths = options_.rate_set;
+    widths.push_back(std::max(options_.bits, 1));
+    for (int b : widths) PublishCodebooks(experiment_->Codebooks(scheme, b, nullptr, nullptr), b);
+  }
   // Everyone is there and matched with everyone: the environment, the channel and both agents
   // say READY once their own endpoints matched their peers'.
   AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
@@ -289,9 +305,6 @@ int CoordinatorNode::Run() {
   AwaitWriters(observations_->reader(), kNumAgents, options_.timeout, "environment's observations");
   const int n = env.num_cells();
   std::unique_ptr<CentralizedRun> central;
-  const bool needs_central = scheme == Scheme::kCentralized ||
-                             ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
-                              params_.q_source == QSource::kLearned);
   if (needs_central) {
     central = std::make_unique<CentralizedRun>(RunCentralized());
     spdlog::info("coordinator: centralized J = {:.6f} ({:.4f} of J*)", central->objective,

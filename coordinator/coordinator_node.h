@@ -15,6 +15,7 @@
 #pragma once
 
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,8 @@ class CoordinatorNode {
   // Waits for the environment's end of the phase and returns its account (PhaseSummary).
   PhaseRecord AwaitPhaseEnd(const Phase& phase);
   DecentralizedRun RunDecentralized(const std::array<Codebook, kNumAgents>& codebooks, int bits);
+  // Version 1 of both agents' codebooks of width `bits` (once per width).
+  void PublishCodebooks(const std::array<Codebook, kNumAgents>& codebooks, int bits);
   // The agents' tables of a learning phase (saic_qtable), their greedy policies and the exact
   // objective of the pair.
   DecentralizedRun CollectTables(const Phase& phase,
@@ -83,6 +86,7 @@ class CoordinatorNode {
   std::unique_ptr<Inbox<msg::PhaseSummary>> summaries_;
   std::unique_ptr<Inbox<msg::QTable>> qtables_;  // both agent partitions
   std::uint32_t next_index_ = 0;
+  std::set<int> published_;  // the widths whose codebooks are out
 };
 
 }  // namespace saic::dds

@@ -3,13 +3,16 @@
 # project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment.
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
-#                       [--rate-set "1 2 3" [--eval-episodes E]]
+#                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME]
+# --skip NAME (environment, channel, agent1, agent2) leaves that process out, to be started by
+# hand (a late joiner); the coordinator waits --timeout-s for it.
 # One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
 # process failed. Results: DIR/result.json and the Q-table and codebook files, as saic-lab's.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
+skip=""
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -24,6 +27,7 @@ while (($#)); do
     --timeout-s) timeout_s=$2; shift 2 ;;
     --rate-set) rate_set=$2; shift 2 ;;          # e.g. "1 2 3": train each, then greedy execution
     --eval-episodes) eval_episodes=$2; shift 2 ;;
+    --skip) skip=$2; shift 2 ;;                  # e.g. agent2: not started (start it by hand)
     -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -34,6 +38,7 @@ common=(--config "$config" --domain "$domain")
 pids=() names=()
 start() {  # start NAME CMD...: one process, its log in $out/NAME.log
   local name=$1; shift
+  [[ $name == "$skip" ]] && return 0
   "$@" >"$out/$name.log" 2>&1 &
   pids+=($!) names+=("$name")
 }

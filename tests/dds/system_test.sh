@@ -5,6 +5,7 @@
 #                EMPIRICAL p complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
+#   late:        agent 2 starts after its codebooks were published and gets them (durable);
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
 root=$1 build=$2 domain=$3 case_name=$4
@@ -100,7 +101,8 @@ ctl)
        END { exit !ok }' "$workdir/status2.txt" ||
     fail "no running environment with steps/s: $(cat "$workdir/status2.txt")"
   "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
-  for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook; do
+  for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook \
+           saic_phase_summary saic_qtable; do
     grep -q "^$t " "$workdir/topics.txt" || fail "topics lacks $t: $(cat "$workdir/topics.txt")"
   done
   grep -qE '^saic_observation .*agent1,agent2' "$workdir/topics.txt" || fail "partitions"
@@ -112,6 +114,38 @@ ctl)
     fail "echo observations: $(head -c 300 "$workdir/obs.txt")"
   "$ctl" --domain "$((domain + 1))" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
   echo "saic-ctl: status, topics, echo ok"
+  ;;
+late)
+  # Agent 2 starts only after the coordinator published every codebook of the run (q_source
+  # EXACT: no learning phase before them): it gets them from the durable history
+  # (transient-local), and the run ends as saic-lab's.
+  sed 's/^name: "small"/name: "small_exact"/' "$workdir/small.pbtxt" >"$workdir/exact.pbtxt"
+  echo 'codebook { q_source: EXACT }' >>"$workdir/exact.pbtxt"
+  start run 90 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
+    --scheme saic --bits 1 --rate-set "1 2" --eval-episodes 200 --seed 3 --domain "$domain" \
+    --out "$workdir/dds" --timeout-s 30 --skip agent2
+  # Both widths' codebooks of agent 2 are out before it exists.
+  "$build/tools/ctl/saic-ctl" --domain "$domain" echo saic_codebook --agent 2 --count 2 \
+    --seconds 20 >"$workdir/codebooks.txt" || fail "no codebook for agent 2: $(cat "$workdir/codebooks.txt")"
+  for b in 1 2; do
+    grep -q "^codebook run 1 agent 2 scheme .* bits $b version 1" "$workdir/codebooks.txt" ||
+      fail "agent 2's B = $b codebook is not out: $(cat "$workdir/codebooks.txt")"
+  done
+  pgrep -f "saic-agent --id 2 .*$workdir" >/dev/null && fail "agent 2 runs already"
+  sleep 1
+  start agent2 60 "$build/agents/saic-agent" --id 2 --config "$workdir/exact.pbtxt" \
+    --domain "$domain" --out "$workdir/dds" --timeout-s 30
+  finish run || fail "the run with a late agent 2 failed: $(tail -n 3 "$workdir"/dds/*.log "$workdir/agent2.log")"
+  finish agent2 >/dev/null || fail "agent 2 failed: $(cat "$workdir/agent2.log")"
+  "$build/tools/lab/saic-lab" train --config "$workdir/exact.pbtxt" --scheme saic --bits 1 \
+    --seed 3 --out "$workdir/lab" >"$workdir/lab.out" 2>&1 || fail "saic-lab train"
+  for f in qtable_agent1.pb qtable_agent2.pb codebook_agent2.pb; do
+    cmp "$workdir/lab/$f" "$workdir/dds/$f" || fail "$f differs from saic-lab's"
+  done
+  lab=$(grep -o 'objective [0-9.]*' "$workdir/lab.out")
+  dds=$(grep -o 'objective [0-9.]*' "$workdir/dds/coordinator.log" | tail -1)
+  [[ -n $lab && $lab == "$dds" ]] || fail "objective '$dds' over DDS vs '$lab' in-process"
+  echo "late agent 2: got the codebooks of B = 1, 2 published before it started; $dds as saic-lab"
   ;;
 pcap)
   command -v tshark >/dev/null || fail "tshark is not installed (tools/setup.sh installs it)"

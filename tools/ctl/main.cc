@@ -113,6 +113,33 @@ void PrintAction(const msg::ActionBatch& b) {
   for (const auto& a : View(b.lanes)) std::printf(" [lane %u action %u]", a.lane, a.action);
   std::printf("\n");
 }
+void PrintSummary(const msg::PhaseSummary& m) {
+  const auto v = View(m.visits);
+  std::printf("phase summary run %llu phase %u: %llu ticks, %llu lane-steps, %llu episodes "
+              "(%llu stuck, %llu truncated); visits over the last %.0f%% of episodes:",
+              static_cast<unsigned long long>(m.run_id), m.phase_index,
+              static_cast<unsigned long long>(m.ticks), static_cast<unsigned long long>(m.steps),
+              static_cast<unsigned long long>(m.episodes),
+              static_cast<unsigned long long>(m.stuck_episodes),
+              static_cast<unsigned long long>(m.truncated_episodes), 100 * m.visit_tail_fraction);
+  for (std::size_t a = 0; m.cells > 0 && (a + 1) * m.cells <= v.size(); ++a) {
+    double total = 0;
+    for (std::size_t c = 0; c < m.cells; ++c) total += v[a * m.cells + c];
+    std::printf(" agent %zu %.0f", a + 1, total);
+  }
+  std::printf("\n");
+}
+void PrintQTable(const msg::QTable& t) {
+  const auto q = View(t.q), visits = View(t.visits);
+  double max = q.empty() ? 0.0 : q[0], seen = 0;
+  for (double x : q) max = std::max(max, x);
+  for (double x : visits) seen += x > 0 ? 1 : 0;
+  std::printf("qtable run %llu phase %u agent %u scheme %d bits %u: %u states x %u actions "
+              "(%u partner codes), %zu values, max Q %.4f, %.0f of %zu entries visited\n",
+              static_cast<unsigned long long>(t.run_id), t.phase_index, t.agent_id, t.scheme,
+              t.bits, t.num_states, t.num_actions, t.received_codes, q.size(), max, seen,
+              visits.size());
+}
 void PrintCodebook(const msg::Codebook& m) {
   std::printf("codebook run %llu agent %u scheme %d bits %u version %u grid %u goal %u\n",
               static_cast<unsigned long long>(m.run_id), m.agent_id, m.scheme, m.bits, m.version,
@@ -178,7 +205,7 @@ int main(int argc, char** argv) {
   double echo_s = 5.0;
   echo->add_option("topic", topic, "saic_phase_control, saic_process_status, saic_step_result, "
                                    "saic_observation, saic_code, saic_delivered, saic_action, "
-                                   "saic_codebook")->required();
+                                   "saic_codebook, saic_qtable, saic_phase_summary")->required();
   echo->add_option("--agent", agent, "only this agent's partition (per-agent topics)")
       ->check(CLI::Range(1, saic::kNumAgents));
   echo->add_option("--count", count, "stop after N samples (0: until --seconds)")->check(CLI::Range(0, 1000000));
@@ -259,6 +286,8 @@ int main(int argc, char** argv) {
       if (topic == "saic_delivered") return Echo<msg::DeliveredBatch>(p, parts, count, echo_s, PrintDelivered, true);
       if (topic == "saic_action") return Echo<msg::ActionBatch>(p, parts, count, echo_s, PrintAction, true);
       if (topic == "saic_codebook") return Echo<msg::Codebook>(p, parts, count, echo_s, PrintCodebook);
+      if (topic == "saic_qtable") return Echo<msg::QTable>(p, parts, count, echo_s, PrintQTable);
+      if (topic == "saic_phase_summary") return Echo<msg::PhaseSummary>(p, {}, count, echo_s, PrintSummary);
       spdlog::error("echo: unknown topic '{}'", topic);
       return 2;
     }
