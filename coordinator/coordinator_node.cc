@@ -3,6 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
 #include <filesystem>
 #include <map>
 
@@ -47,11 +50,6 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
     codebooks_.push_back(std::make_unique<Writer<msg::Codebook>>(*publishers_.back(), codebook_topic_));
   }
   subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  // Keep-last: the lockstep protocol never has more than one batch per agent outstanding in
-  // the centralized phase, and in the agents' phases this reader must not hold the
-  // environment back (a keep-all reader would, until it is drained).
-  observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(
-      participant_, *subscriber_, obs_topic_, Qos::StepTraffic().KeepLast(Qos::kStepDepth));
   results_ = std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
   summaries_ = std::make_unique<Inbox<msg::PhaseSummary>>(participant_, participant_, summary_topic_);
   qtables_ = std::make_unique<Inbox<msg::QTable>>(participant_, *subscriber_, qtable_topic_);
@@ -81,13 +79,10 @@ void CoordinatorNode::StartPhase(const Phase& phase) {
 }
 
 PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
-  // The observations are not ours in this phase: the keep-last reader never stalls the
-  // environment, and is emptied whenever the step results wake us.
   bool done = false, summarized = false;
   PhaseRecord rec;
   const int cells = experiment_->env().num_cells();
   while (!done || !summarized) {
-    observations_->Drain([](const msg::ObservationBatch&) {});
     results_->Drain([&](const msg::StepResultBatch& r) {
       if (r.run_id == phase.run_id && r.phase_index == phase.index &&
           r.episodes_finished == static_cast<std::uint64_t>(phase.episodes))
@@ -124,27 +119,17 @@ CentralizedRun CoordinatorNode::RunCentralized() {
   const PhaseOptions opt = Options(phase, experiment_->params().empirical_tail_fraction);
   CentralizedTeam team(experiment_->env(), experiment_->params().centralized, opt);
   for (const auto& w : actions_) AwaitReaders(*w, 1, options_.timeout, "environment reading actions");
-  StartPhase(phase);
+  // The steps run in the observations' listener, on Cyclone's receive thread, as the second
+  // agent's batch of a tick arrives; this thread waits for the end (or a dead peer).
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::exception_ptr failure;
+  bool done = false;
+  std::uint64_t tick = 0;
   std::map<std::uint64_t, std::array<std::vector<msg::ObservationLane>, kNumAgents>> obs;
   std::map<std::uint64_t, std::array<bool, kNumAgents>> have;
-  std::uint64_t tick = 0;
   std::array<std::vector<msg::ActionLane>, kNumAgents> out;
-  while (true) {
-    observations_->Pump(
-        [&](const msg::ObservationBatch& b) {
-          if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
-              b.agent_id < 1 || b.agent_id > kNumAgents)
-            return;
-          auto v = View(b.lanes);
-          obs[b.tick][b.agent_id - 1].assign(v.begin(), v.end());
-          have[b.tick][b.agent_id - 1] = true;
-        },
-        [&] { return have.count(tick) && have[tick][0] && have[tick][1]; }, options_.timeout,
-        "observations of tick " + std::to_string(tick), [&] { watchdog_.Check(); });
-    const auto lanes = std::move(obs[tick]);
-    obs.erase(tick);
-    have.erase(tick);
-    if (tick % 256 == 0) watchdog_.Check();  // also while the samples never keep us waiting
+  auto step = [&](const std::array<std::vector<msg::ObservationLane>, kNumAgents>& lanes) {
     if (lanes[0].size() != lanes[1].size())
       throw InputError("the agents' observations of tick " + std::to_string(tick) + " differ");
     const std::size_t n = lanes[0].size();
@@ -182,7 +167,41 @@ CentralizedRun CoordinatorNode::RunCentralized() {
       actions_[i]->Write(ab);
     }
     ++tick;
-    if (out[0].empty()) break;
+    if (out[0].empty()) done = true;
+  };
+  auto consume = [&](const msg::ObservationBatch& b) {
+    if (failure || done) return;
+    try {
+      if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
+          b.agent_id < 1 || b.agent_id > kNumAgents)
+        return;
+      auto v = View(b.lanes);
+      obs[b.tick][b.agent_id - 1].assign(v.begin(), v.end());
+      have[b.tick][b.agent_id - 1] = true;
+      while (!done && have.count(tick) && have[tick][0] && have[tick][1]) {
+        const auto lanes = std::move(obs[tick]);
+        obs.erase(tick);
+        have.erase(tick);
+        step(lanes);
+      }
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    if (done || failure) changed.notify_all();
+  };
+  {
+    // This phase's reader only: in the agents' phases the coordinator reads no observations
+    // (a reader would double the environment's observation packets: no multicast here).
+    Inbox<msg::ObservationBatch> observations(participant_, *subscriber_, obs_topic_);
+    AwaitWriters(observations.reader(), kNumAgents, options_.timeout, "environment's observations");
+    observations.Listen(mutex, consume);
+    StartPhase(phase);
+    std::unique_lock lock(mutex);
+    AwaitListeners(
+        lock, changed, [&] { return done || failure != nullptr; }, [&] { return tick; },
+        options_.timeout, [&] { return "observations of tick " + std::to_string(tick); },
+        [&] { watchdog_.Check(); });
+    if (failure) std::rethrow_exception(failure);
   }
   CentralizedRun run;
   run.record = AwaitPhaseEnd(phase);
@@ -302,7 +321,6 @@ int CoordinatorNode::Run() {
   // say READY once their own endpoints matched their peers'.
   AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
   AwaitReady(participant_, {"environment", "channel", "agent1", "agent2"}, options_.timeout);
-  AwaitWriters(observations_->reader(), kNumAgents, options_.timeout, "environment's observations");
   const int n = env.num_cells();
   std::unique_ptr<CentralizedRun> central;
   if (needs_central) {

@@ -81,7 +81,6 @@ class CoordinatorNode {
   std::vector<std::unique_ptr<Writer<msg::ActionBatch>>> actions_;
   std::vector<std::unique_ptr<Writer<msg::Codebook>>> codebooks_;
   std::unique_ptr<Subscriber> subscriber_;  // both agent partitions
-  std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;
   std::unique_ptr<Inbox<msg::StepResultBatch>> results_;
   std::unique_ptr<Inbox<msg::PhaseSummary>> summaries_;
   std::unique_ptr<Inbox<msg::QTable>> qtables_;  // both agent partitions

@@ -113,21 +113,29 @@ class EnvironmentNode::WireTeam {
       Borrow(b.lanes, out);
       node_.obs_writers_[i]->Write(b);
     }
-    // Wait for every agent's actions of this tick.
-    std::array<bool, kNumAgents> got{};
-    node_.actions_->Pump(
-        [&](const msg::ActionBatch& a) {
-          if (a.run_id != phase_.run_id || a.phase_index != phase_.index || a.tick != tick_) return;
-          if (a.agent_id < 1 || a.agent_id > kNumAgents) return;
-          const int i = a.agent_id - 1;
-          got[i] = true;
-          for (const auto& al : View(a.lanes)) {
-            if (al.lane >= lanes || al.action >= kNumActions) continue;
-            lanes_[al.lane].actions[i] = al.action;
-          }
-        },
-        [&] { return got[0] && got[1]; }, node_.options_.timeout,
-        "actions of tick " + std::to_string(tick_));
+    // Wait for every agent's actions of this tick (the listener collects them).
+    std::array<std::vector<msg::ActionLane>, kNumAgents> got;
+    {
+      std::unique_lock lock(node_.mutex_);
+      auto ready = [&] {
+        auto it = node_.actions_by_tick_.find(tick_);
+        return node_.action_failure_ ||
+               (it != node_.actions_by_tick_.end() && it->second.count == kNumAgents);
+      };
+      AwaitListeners(lock, node_.actions_changed_, ready, [] { return std::uint64_t{0}; },
+                     node_.options_.timeout,
+                     [&] { return "actions of tick " + std::to_string(tick_); });
+      if (node_.action_failure_) std::rethrow_exception(node_.action_failure_);
+      auto it = node_.actions_by_tick_.find(tick_);
+      got = std::move(it->second.lanes);
+      node_.actions_by_tick_.erase(node_.actions_by_tick_.begin(), std::next(it));
+      node_.tick_ = tick_ + 1;  // later samples of this tick are duplicates
+    }
+    for (int i = 0; i < kNumAgents; ++i)
+      for (const auto& al : got[i]) {
+        if (al.lane >= lanes || al.action >= kNumActions) continue;
+        lanes_[al.lane].actions[i] = al.action;
+      }
     for (auto& ln : lanes_) {
       ln.entries.clear();
       ln.pending = false;
@@ -176,12 +184,21 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
 
 int EnvironmentNode::Run() {
   // Matched with everyone before saying READY: the coordinator, both agents (and the
-  // coordinator's action writers for the centralized phase).
+  // coordinator's action writers for the centralized phase; its observation readers exist
+  // only while that phase runs).
   AwaitWriters(phases_->reader(), 1, options_.timeout, "coordinator's phase control");
   AwaitWriters(actions_->reader(), 2 * kNumAgents, options_.timeout, "action writers");
-  for (int i = 0; i < kNumAgents; ++i)
-    AwaitReaders(*obs_writers_[i], 2, options_.timeout,
-                 "readers of agent " + std::to_string(i + 1) + "'s observations");
+  for (int i = 0; i < kNumAgents; ++i)  // the coordinator's reader comes with phase 1
+    AwaitReaders(*obs_writers_[i], 1, options_.timeout,
+                 "agent " + std::to_string(i + 1) + " reading its observations");
+  actions_->Listen(mutex_, [this](const msg::ActionBatch& a) {
+    try {
+      OnActions(a);
+    } catch (...) {
+      if (!action_failure_) action_failure_ = std::current_exception();
+      actions_changed_.notify_all();
+    }
+  });
   status_.Report(saic_msg_STATE_READY);
   while (true) {
     Phase next;
@@ -203,6 +220,22 @@ int EnvironmentNode::Run() {
   }
 }
 
+void EnvironmentNode::OnActions(const msg::ActionBatch& a) {
+  if (!active_ || a.run_id != phase_run_ || a.phase_index != phase_index_ || a.tick < tick_)
+    return;
+  if (a.agent_id < 1 || a.agent_id > kNumAgents) return;
+  if (a.tick > tick_)  // the environment has not published that tick's observations yet
+    throw InputError("actions of tick " + std::to_string(a.tick) + " at tick " +
+                     std::to_string(tick_));
+  Pending& p = actions_by_tick_[a.tick];
+  auto& slot = p.lanes[a.agent_id - 1];
+  if (p.have[a.agent_id - 1]) return;  // a duplicate
+  auto v = View(a.lanes);
+  slot.assign(v.begin(), v.end());
+  p.have[a.agent_id - 1] = true;
+  if (++p.count == kNumAgents) actions_changed_.notify_all();
+}
+
 void EnvironmentNode::RunOnePhase(const Phase& phase) {
   const ExperimentParams& p = experiment_->params();
   // Every agent partition: its agent and, in the centralized phase, the coordinator.
@@ -215,6 +248,21 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   const double tail = phase.kind == saic_msg_PHASE_CENTRALIZED ? p.empirical_tail_fraction
                                                            : p.cic_tail_fraction;
   const PhaseOptions opt = Options(phase, tail);
+  {
+    std::lock_guard lock(mutex_);
+    active_ = true;
+    phase_run_ = phase.run_id;
+    phase_index_ = phase.index;
+    tick_ = 0;
+    actions_by_tick_.clear();
+  }
+  struct Deactivate {
+    EnvironmentNode& n;
+    ~Deactivate() {
+      std::lock_guard lock(n.mutex_);
+      n.active_ = false;
+    }
+  } deactivate{*this};
   WireTeam team(*this, phase, PhaseLearner(p, phase.kind).stuck_steps);
   const auto start = std::chrono::steady_clock::now();
   const PhaseRecord rec = RunPhase(experiment_->env(), team, opt);

@@ -5,7 +5,11 @@
 #pragma once
 
 #include <array>
+#include <condition_variable>
+#include <exception>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -29,6 +33,9 @@ class EnvironmentNode {
  private:
   class WireTeam;
   void RunOnePhase(const Phase& phase);
+  // The actions listener (Cyclone's receive thread, mutex_ held): collects each tick's actions
+  // of every agent and wakes the stepping thread once all are there.
+  void OnActions(const msg::ActionBatch& a);
 
   EnvironmentOptions options_;
   ExperimentParams params_;
@@ -42,13 +49,29 @@ class EnvironmentNode {
   std::vector<std::unique_ptr<Publisher>> publishers_;   // one per agent partition
   std::vector<std::unique_ptr<Writer<msg::ObservationBatch>>> obs_writers_;
   std::unique_ptr<Subscriber> action_subscriber_;        // all agent partitions
-  std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   Writer<msg::StepResultBatch> results_;
   Writer<msg::PhaseSummary> summaries_;
   StatusReporter status_;
   std::uint32_t last_phase_ = 0;
   bool have_phase_ = false;
+
+  // Shared with the actions listener, under mutex_.
+  struct Pending {
+    std::array<std::vector<msg::ActionLane>, kNumAgents> lanes;
+    std::array<bool, kNumAgents> have{};
+    int count = 0;
+  };
+  std::mutex mutex_;
+  std::condition_variable actions_changed_;
+  std::exception_ptr action_failure_;
+  bool active_ = false;
+  std::uint64_t phase_run_ = 0;
+  std::uint32_t phase_index_ = 0;
+  std::uint64_t tick_ = 0;  // the tick whose actions are awaited
+  std::map<std::uint64_t, Pending> actions_by_tick_;
+  // Last: its listener stops before the state above goes.
+  std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
 };
 
 }  // namespace saic::dds
