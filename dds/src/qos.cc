@@ -31,10 +31,12 @@ Qos Qos::Of(dds_entity_t entity) {
 
 Qos Qos::StepTraffic(std::int32_t depth) {
   Qos q;
-  q.Reliable(DDS_SECS(10))
-      .Volatile()
-      .KeepAll()
-      .ResourceLimits(DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, depth);
+  // Keep-last, not keep-all: Cyclone never throttles a keep-last writer (a keep-all one blocks
+  // once its unacknowledged bytes pass the WHC high-water mark, and the steps are written from
+  // listeners on the receive thread, which is the thread that would process the ACKs that
+  // unblock it). In lockstep no writer gets more than a step ahead of its in-loop readers, so
+  // `depth` samples per instance always hold every sample a reader may still need repaired.
+  q.Reliable(DDS_SECS(10)).Volatile().KeepLast(depth);
   return q;
 }
 

@@ -222,10 +222,8 @@ TEST(DdsQos, RecipesAreWhatTheySay) {
   const sd::Qos step = sd::Qos::StepTraffic();
   EXPECT_TRUE(step.reliable());
   EXPECT_EQ(step.durability(), DDS_DURABILITY_VOLATILE);
-  EXPECT_EQ(step.history_kind(), DDS_HISTORY_KEEP_ALL);
-  int32_t max_samples = 0, max_instances = 0, per_instance = 0;
-  ASSERT_TRUE(dds_qget_resource_limits(step.get(), &max_samples, &max_instances, &per_instance));
-  EXPECT_EQ(per_instance, sd::Qos::kStepDepth);
+  EXPECT_EQ(step.history_kind(), DDS_HISTORY_KEEP_LAST);  // writes from listeners never block
+  EXPECT_EQ(step.history_depth(), sd::Qos::kStepDepth);
 
   const sd::Qos late = sd::Qos::LateJoiner();
   EXPECT_TRUE(late.reliable());

@@ -117,6 +117,12 @@ int RunWriter(const Options& o) {
     batch.tick = static_cast<std::uint64_t>(t);
     sd::Borrow(batch.lanes, lanes);
     writer.Write(batch);
+    // The recipe is keep-last (writes never block): like the lockstep protocol, stay within
+    // the history's depth of what the reader acknowledged.
+    if ((t + 1) % (sd::Qos::kStepDepth / 4) == 0 && !writer.WaitForAcks(Seconds(15))) {
+      std::printf("writer: sample %d not acknowledged within 15 s\n", t);
+      return 1;
+    }
   }
   // 6. do not leave before the reader has everything
   const bool acked = writer.WaitForAcks(Seconds(15));
@@ -133,7 +139,8 @@ int RunReader(const Options& o) {
   // 3. a subscriber in the agent's partition
   sd::Subscriber subscriber(participant, {sd::AgentPartition(o.agent)});
   // 4. the reader
-  sd::Reader<msg::ObservationBatch> reader(subscriber, topic, sd::Qos::StepTraffic());
+  // (keep-all here: this reader must see every sample however late it takes them)
+  sd::Reader<msg::ObservationBatch> reader(subscriber, topic, sd::Qos::StepTraffic().KeepAll());
   // 5. a waitset on its data (and on Ctrl-C)
   sd::WaitSet waitset(participant);
   waitset.Attach(reader.condition(), 1);

@@ -2,9 +2,11 @@
 //
 // Every endpoint of the project gets its QoS from one of the recipes below (explicit QoS at
 // every endpoint; dds/README.md lists which topic uses which):
-//   StepTraffic(depth)  per-step batches: reliable, volatile, keep-all bounded to `depth` samples
-//                       per instance. A lagging reader holds the writer back (dds_write blocks,
-//                       then fails with Timeout after max_blocking) instead of losing a step.
+//   StepTraffic(depth)  per-step batches: reliable, volatile, keep-last `depth` per instance.
+//                       dds_write never blocks (it is called from listeners, see qos.cc); the
+//                       lockstep protocol keeps every writer within a step of its in-loop
+//                       readers, so nothing they need leaves the history; a reader outside the
+//                       loop that lags by more than `depth` steps loses samples, never the run.
 //   Monitor(depth)      tools watching per-step traffic (saic-ctl echo): best-effort, keep-last,
 //                       so a slow watcher never slows the run down.
 //   LateJoiner(depth)   codebooks, phase control, channel settings: reliable + transient-local
