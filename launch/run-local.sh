@@ -3,7 +3,7 @@
 # project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment.
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
-#                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME]
+#                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME] [--progress]
 # --skip NAME (environment, channel, agent1, agent2) leaves that process out, to be started by
 # hand (a late joiner); the coordinator waits --timeout-s for it.
 # One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
@@ -12,7 +12,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
-skip=""
+skip="" progress=0
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -28,6 +28,7 @@ while (($#)); do
     --rate-set) rate_set=$2; shift 2 ;;          # e.g. "1 2 3": train each, then greedy execution
     --eval-episodes) eval_episodes=$2; shift 2 ;;
     --skip) skip=$2; shift 2 ;;                  # e.g. agent2: not started (start it by hand)
+    --progress) progress=1; shift ;;             # print the run's progress every few seconds
     -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -64,6 +65,21 @@ coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" -
 start coordinator "${coord[@]}"
 coordinator_pid=${pids[-1]}
 echo "run-local.sh: domain $domain, logs in $out (${names[*]})"
+if ((progress)); then
+  # The coordinator's milestones as they come, and every 5 s the environment's own report
+  # (saic-ctl status: phase, episodes finished, lockstep steps/s).
+  tail -n +1 --pid="$coordinator_pid" -f "$out/coordinator.log" 2>/dev/null |
+    grep --line-buffered -E 'phase [0-9]+ (started|done)|J = ' |
+    sed -u -E 's/^\[[^]]*\] \[[a-z]+\] /  /' &
+  (
+    t0=$(date +%s)
+    while sleep 5 && kill -0 "$coordinator_pid" 2>/dev/null; do
+      "$build/tools/ctl/saic-ctl" --domain "$domain" status --seconds 1 2>/dev/null |
+        awk -v t=$(($(date +%s) - t0)) '$1 == "environment" && $5 == "running" {
+          printf "  [%3d s] phase %s (%s): episode %s, %s lockstep steps/s\n", t, $6, $7, $8, $9 }'
+    done
+  ) &
+fi
 
 # Wait for all; the first failure stops the rest.
 status=0

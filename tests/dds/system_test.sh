@@ -5,6 +5,7 @@
 #                EMPIRICAL p complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
+#   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
 #   late:        agent 2 starts after its codebooks were published and gets them (durable);
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
@@ -146,6 +147,18 @@ late)
   dds=$(grep -o 'objective [0-9.]*' "$workdir/dds/coordinator.log" | tail -1)
   [[ -n $lab && $lab == "$dds" ]] || fail "objective '$dds' over DDS vs '$lab' in-process"
   echo "late agent 2: got the codebooks of B = 1, 2 published before it started; $dds as saic-lab"
+  ;;
+pipeline)
+  # The main job's script on a small config: the distributed pipeline (B = 1, 2) and the
+  # in-process sweep agree, and the table and figure are written.
+  bash "$root/launch/pipeline.sh" --build "$build" --config "$workdir/small.pbtxt" --scheme pac \
+    --rate-set "1 2" --lanes 4 --seed 2 --domain "$domain" --out "$workdir/pipeline" \
+    >"$workdir/pipeline.log" 2>&1 || fail "pipeline.sh failed: $(tail -n 20 "$workdir/pipeline.log")"
+  [[ $(grep -cE '^pac +[12] .* yes$' "$workdir/pipeline/table.txt") -eq 2 ]] ||
+    fail "table: $(cat "$workdir/pipeline/table.txt")"
+  grep -q 'phase 0 started' "$workdir/pipeline.log" || fail "no progress shown"
+  [[ -s $workdir/pipeline/pipeline.png && -s $workdir/pipeline/lab/fig5.png ]] || fail "no figures"
+  echo "pipeline: $(sed -n 3,4p "$workdir/pipeline/table.txt" | tr -s ' ' | tr '\n' ';')"
   ;;
 pcap)
   command -v tshark >/dev/null || fail "tshark is not installed (tools/setup.sh installs it)"
