@@ -1,0 +1,98 @@
+# One saic experiment in five containers on a private network of the project's own:
+#   docker/build-image.sh                      # the image saic:latest (base cached, seconds)
+#   docker compose -p saic -f docker/compose.yaml up --exit-code-from coordinator
+#   docker compose -p saic -f docker/compose.yaml run --rm ctl channel set --bits 1  # meanwhile
+#   docker compose -p saic -f docker/compose.yaml down -v
+# (`docker-compose` where the Compose plugin is missing, as with Debian's docker-compose 1.29.)
+# --exit-code-from coordinator (it implies --abort-on-container-exit) ends `up` with the
+# coordinator's status: 0 once the result is written and everyone acknowledged the end of the
+# run; 3 when a process was lost (named in its log), 2 for bad input.
+# Results (result.pb/.json, codebook_agent*, qtable_*, evaluation_returns.csv) and one log per
+# process (environment.log, channel.log, agent1.log, agent2.log, coordinator.log) land in
+# SAIC_OUT (default docker/out; a relative path is taken from this file's folder), the folder
+# that every process shares as /out, as with launch/run-local.sh. Logs are appended to, results
+# replaced.
+# Settings (environment variables or docker/.env):
+#   SAIC_IMAGE (saic:latest)  SAIC_OUT (./out)  SAIC_CONFIG_DIR (./configs, mounted as /config)
+#   SAIC_CONFIG (small.pbtxt, a file in SAIC_CONFIG_DIR; the presets: SAIC_CONFIG_DIR=../launch/configs
+#   SAIC_CONFIG=best.pbtxt)  SAIC_SCHEME (pac)  SAIC_BITS (1)  SAIC_SEED (1)  SAIC_DOMAIN (7)
+#   SAIC_TIMEOUT_S (30)  SAIC_COORDINATOR_ARGS (more coordinator flags, e.g.
+#   "--lanes 16 --episodes 20000" or "--rate-set 1 2 --eval-episodes 100000")
+#   SAIC_RESTART (no)  SAIC_USER (0:0, the owner of the files written to SAIC_OUT)
+# DDS: docker/dds.xml (mounted over the image's copy): multicast off, unicast peers by service
+# name, only on the network below, which is internal (Docker forwards nothing out of it).
+x-saic: &saic
+  image: ${SAIC_IMAGE:-saic:latest}
+  user: ${SAIC_USER:-0:0}
+  init: true
+  networks: [dds]
+  volumes:
+    - ${SAIC_OUT:-./out}:/out
+    - ${SAIC_CONFIG_DIR:-./configs}:/config:ro
+    - ./dds.xml:/etc/saic/dds.xml:ro
+  # A process that fails is restarted with SAIC_RESTART=on-failure (or on-failure:3), but it
+  # starts over: resuming a run on restart needs the checkpoints of issue 4, which do not exist
+  # yet. Until then a restarted process cannot rejoin the run it left (the coordinator has given
+  # up on it after the 2 s liveliness lease), so the default is no restart.
+  restart: ${SAIC_RESTART:-no}
+  stop_grace_period: 5s
+  # Docker's DNS (127.0.0.11) answers for the services; a name it does not know (a peer not
+  # started yet) it forwards upstream, by default to the host's resolver, even from an internal
+  # network (Docker 20.10), and says "no such name" only after 20 s. Upstream 127.0.0.1 (the
+  # container's own loopback, where nothing listens) keeps every lookup inside the container,
+  # and the options make a miss fail fast.
+  dns: ["127.0.0.1"]
+  dns_opt: ["timeout:1", "attempts:1"]
+
+services:
+  environment:
+    <<: *saic
+    environment: {SAIC_LOG: /out/environment.log, SAIC_HOLD_FOR: coordinator}
+    command: >-
+      saic-environment --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+      --out /out --timeout-s ${SAIC_TIMEOUT_S:-30}
+  channel:
+    <<: *saic
+    environment: {SAIC_LOG: /out/channel.log, SAIC_HOLD_FOR: coordinator}
+    command: saic-channel --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+  agent-1:
+    <<: *saic
+    environment: {SAIC_LOG: /out/agent1.log, SAIC_HOLD_FOR: coordinator}
+    command: >-
+      saic-agent --id 1 --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+      --out /out --timeout-s ${SAIC_TIMEOUT_S:-30}
+  agent-2:
+    <<: *saic
+    environment: {SAIC_LOG: /out/agent2.log, SAIC_HOLD_FOR: coordinator}
+    command: >-
+      saic-agent --id 2 --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+      --out /out --timeout-s ${SAIC_TIMEOUT_S:-30}
+  coordinator:
+    <<: *saic
+    environment: {SAIC_LOG: /out/coordinator.log}
+    depends_on: [environment, channel, agent-1, agent-2]
+    command: >-
+      saic-coordinator --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+      --scheme ${SAIC_SCHEME:-pac} --bits ${SAIC_BITS:-1} --seed ${SAIC_SEED:-1} --out /out
+      --timeout-s ${SAIC_TIMEOUT_S:-30} ${SAIC_COORDINATOR_ARGS:-}
+  # saic-ctl against the running experiment, e.g.
+  #   docker compose -f docker/compose.yaml run --rm ctl channel set --bits 1
+  #   docker compose -f docker/compose.yaml run --rm ctl status
+  # Not started by `up` (profile tools). It is nobody's peer: it names the five services and
+  # they learn its address from its announcement.
+  ctl:
+    image: ${SAIC_IMAGE:-saic:latest}
+    init: true
+    profiles: [tools]
+    networks: [dds]
+    volumes:
+      - ./dds.xml:/etc/saic/dds.xml:ro
+    environment: {SAIC_PEER_WAIT_S: "10"}
+    dns: ["127.0.0.1"]
+    dns_opt: ["timeout:1", "attempts:1"]
+    entrypoint: [saic-entry, saic-ctl, --domain, "${SAIC_DOMAIN:-7}"]
+    command: status
+
+networks:
+  dds:
+    internal: true

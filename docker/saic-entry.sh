@@ -1,0 +1,60 @@
+#!/bin/bash
+# Entrypoint of the saic image (docker/Dockerfile):
+#   saic-entry CMD [ARG...]
+# 1. Waits until every DDS peer named in SAIC_PEERS resolves (default: the five services of
+#    docker/compose.yaml). Docker's DNS answers for a container only while it runs, and
+#    docker/dds.xml names the peers, so a process must not create its participant before its
+#    peers' names resolve. A name still unresolved after SAIC_PEER_WAIT_S seconds (default 30)
+#    is an error (exit 69) that names the missing service. SAIC_PEERS= (empty) skips the wait.
+# 2. Runs CMD. With SAIC_LOG=FILE its stdout and stderr also go to FILE (appended), so the logs
+#    land in the mounted output folder as well as in `docker compose logs`. TERM and INT are
+#    passed on to CMD; the exit status is CMD's.
+# 3. With SAIC_HOLD_FOR=NAME, after CMD succeeded, waits until NAME no longer resolves (its
+#    container stopped), at most SAIC_HOLD_S seconds (default 15). docker/compose.yaml sets it
+#    to coordinator for the other services: all five end within milliseconds of each other, and
+#    `up --exit-code-from coordinator` stops the rest as soon as one container exits, which
+#    could otherwise interrupt the coordinator between its result and its last acknowledgement.
+#    A failed CMD exits at once.
+set -u
+# resolves NAME: one lookup, at most 1 s (Docker's DNS takes up to 20 s to say that a name does
+# not exist on an internal network), in the background so that a trapped signal is not held up.
+resolves() { timeout 1 getent hosts "$1" >/dev/null 2>&1 & wait $!; }
+peers=${SAIC_PEERS-environment channel agent-1 agent-2 coordinator}
+wait_s=${SAIC_PEER_WAIT_S:-30}
+start=$SECONDS
+for p in $peers; do
+  until resolves "$p"; do
+    if ((SECONDS - start >= wait_s)); then
+      echo "saic-entry: DDS peer '$p' does not resolve after ${wait_s} s (is its service up?)" >&2
+      exit 69
+    fi
+    sleep 0.1
+  done
+done
+(($#)) || set -- /bin/bash
+[[ -n ${SAIC_LOG:-} || -n ${SAIC_HOLD_FOR:-} ]] || exec "$@"
+
+fifo=$(mktemp -u /tmp/saic-entry.XXXXXX)
+mkfifo "$fifo"
+tee -a "${SAIC_LOG:-/dev/null}" <"$fifo" &
+tee_pid=$!
+"$@" >"$fifo" 2>&1 &
+pid=$!
+stopping=0
+trap 'stopping=1; kill -TERM "$pid" 2>/dev/null' TERM
+trap 'stopping=1; kill -INT "$pid" 2>/dev/null' INT
+rc=0
+wait "$pid" || rc=$?
+# A trapped signal interrupts wait: wait again until CMD is reaped (a zombie still answers kill -0).
+while kill -0 "$pid" 2>/dev/null; do rc=0; wait "$pid" || rc=$?; done
+wait "$tee_pid" 2>/dev/null
+rm -f "$fifo"
+hold() {
+  [[ -n ${SAIC_HOLD_FOR:-} ]] && ((rc == 0)) || return 0
+  local until=$((SECONDS + ${SAIC_HOLD_S:-15}))
+  while ((SECONDS < until && !stopping)) && resolves "$SAIC_HOLD_FOR"; do
+    sleep 0.1
+  done
+}
+hold
+exit "$rc"

@@ -1,0 +1,251 @@
+#!/usr/bin/env bash
+# The five saic processes in containers (docker/compose.yaml, image from docker/build-image.sh),
+# each case in its own Compose project (own private network), removed at the end.
+# Usage: docker_test.sh ROOT BUILD_DIR CASE
+#   image:       the base (docker/build-base.sh, cached) and the image of BUILD_DIR's binaries
+#                build, and every binary finds its libraries in it;
+#   equivalence: `docker compose up --exit-code-from coordinator` runs a small experiment to
+#                the end with exit code 0; its Q-tables, codebooks and result equal
+#                `saic-lab train`'s on this host (same config, seed and lanes); a capture on the
+#                project's bridge shows RTPS, nothing but unicast inside the private subnet;
+#   rate:        during greedy execution `docker compose run --rm ctl channel set --bits 1` (and
+#                back to 2) takes effect at a step boundary: both agents switch B in the next
+#                step, and the truncations at the change are counted (as tests/dds switch);
+#   disconnect:  `docker network disconnect` of agent 1 for SAIC_DISCONNECT_S seconds (3) in the
+#                decentralized phase, then `connect` with the address it had: the run stalls,
+#                recovers, ends with exit code 0, and its result still equals saic-lab train's.
+# Exit 77 (skipped) where Docker or Compose cannot be used.
+root=$1 build=$2 case_name=$3
+source "$(dirname "$0")/lib.sh"
+
+cat >"$workdir/config/small.pbtxt" <<'CFG'
+format_version: 1
+name: "small"
+environment { grid: 4 goal: 6 }
+training { episodes: 1500 lanes: 4 }
+centralized { alpha: 1.0 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+CFG
+lab=$build/tools/lab/saic-lab
+
+# run_lab OUT ARGS...: the in-process reference run, on the host.
+run_lab() {
+  local out=$1
+  shift
+  "$lab" train --config "$workdir/config/small.pbtxt" --out "$out" "$@" >"$out.log" 2>&1 ||
+    fail "saic-lab train: $(tail -n 3 "$out.log")"
+}
+
+case "$case_name" in
+image)
+  t=$(now)
+  base=$("$root/docker/build-base.sh" 2>"$workdir/base.log") || fail "docker/build-base.sh: $(cat "$workdir/base.log")"
+  echo "base $base in $(secs "$t") s: $(tail -n 1 "$workdir/base.log")"
+  build_image
+  docker run --rm --network none -e SAIC_PEERS= "$image" saic-coordinator --help >/dev/null ||
+    fail "saic-coordinator does not run in the image"
+  check_build_unchanged
+  echo "ok: $image holds this build's six binaries, every library found"
+  ;;
+
+equivalence)
+  build_image
+  export SAIC_CONFIG=small.pbtxt SAIC_SCHEME=pac SAIC_BITS=1 SAIC_SEED=3 SAIC_TIMEOUT_S=20
+  export SAIC_COORDINATOR_ARGS="--lanes 4"
+  compose up --no-start >"$workdir/create.log" 2>&1 || fail "compose up --no-start: $(cat "$workdir/create.log")"
+  net=${project}_dds
+  bridge=br-$(docker network inspect -f '{{.Id}}' "$net" | cut -c1-12)
+  subnet=$(docker network inspect -f '{{range .IPAM.Config}}{{.Subnet}}{{end}}' "$net")
+  gateway=$(docker network inspect -f '{{range .IPAM.Config}}{{.Gateway}}{{end}}' "$net")
+  [[ $(docker network inspect -f '{{.Internal}}' "$net") == true ]] || fail "$net is not internal"
+  capture=0
+  if command -v tshark >/dev/null; then
+    timeout 150 tshark -q -i "$bridge" -w "$workdir/run.pcap" >"$workdir/tshark.log" 2>&1 &
+    tshark_pid=$!
+    bg_pids+=("$tshark_pid")
+    for _ in $(seq 1 100); do grep -qs 'Capturing on' "$workdir/tshark.log" && break; sleep 0.1; done
+    grep -qs 'Capturing on' "$workdir/tshark.log" || fail "tshark does not capture on $bridge: $(cat "$workdir/tshark.log")"
+    capture=1
+  else
+    echo "note: tshark is not installed, no capture check (tools/setup.sh installs it)"
+  fi
+  t=$(now)
+  rc=0
+  timeout 150 "${compose_cmd[@]}" -p "$project" -f "$compose_file" up --exit-code-from coordinator \
+    >"$workdir/up.log" 2>&1 || rc=$?
+  elapsed=$(secs "$t")
+  ((rc == 0)) || fail "docker compose up ended with exit code $rc after $elapsed s: $(tail -n 5 "$workdir/up.log")"
+  for s in environment channel agent-1 agent-2 coordinator; do
+    [[ -f $workdir/out/$(tr -d - <<<"$s").log ]] || fail "no log of $s in the output folder"
+  done
+  echo "compose run: exit code 0 in $elapsed s (containers up to the end of the run)"
+  check_build_unchanged
+  run_lab "$workdir/lab" --scheme pac --bits 1 --seed 3 --lanes 4
+  compare_with_lab "$workdir/out" "$workdir/lab" "$workdir/lab.log"
+  if ((capture)); then
+    sleep 1
+    kill -INT "$tshark_pid" 2>/dev/null || true
+    wait "$tshark_pid" 2>/dev/null || true
+    # One pass over the capture: protocols and addresses of every frame.
+    tshark -r "$workdir/run.pcap" -T fields -E separator=' ' -e frame.protocols -e ip.src -e ip.dst \
+      >"$workdir/frames.txt" 2>/dev/null || fail "tshark could not read the capture"
+    # Every IPv4 packet between containers of the private subnet (not the host's gateway
+    # address, not the broadcast address), none to
+    # a multicast address, no DNS (lookups stay in the containers, see docker/compose.yaml), no
+    # IPv6 from the containers (they have none; the host's kernel sends its link-local ICMPv6,
+    # multicast listener reports and neighbour solicitations, on every new bridge port: counted).
+    read -r frames rtps outside mcast dns v6 icmp6 <<<"$(awk -v net="$subnet" -v gw="$gateway" '
+      function ip2n(a,  p) { split(a, p, "."); return ((p[1] * 256 + p[2]) * 256 + p[3]) * 256 + p[4] }
+      BEGIN { split(net, s, "/"); base = ip2n(s[1]); size = 2 ^ (32 - s[2]) }
+      { n++; pr = ":" $1 ":"
+        if (pr ~ /:rtps:/) rtps++
+        if (pr ~ /:dns:/) dns++
+        if (pr ~ /:ipv6:/) { if (pr ~ /:icmpv6:/) icmp6++; else v6++ }
+        if (pr ~ /:ip:/) for (i = 2; i <= 3; i++) {
+          k = split($i, addr, ",")  # an ICMP error quotes the packet it answers: two addresses
+          for (j = 1; j <= k; j++) {
+            a = ip2n(addr[j])
+            if (a >= ip2n("224.0.0.0") && a < ip2n("240.0.0.0") || addr[j] == "255.255.255.255") mcast++
+            else if (a < base || a >= base + size || a == base + size - 1 || addr[j] == gw) {
+              outside++; bad[addr[j]] = 1
+            }
+          }
+        } }
+      END { printf "%d %d %d %d %d %d %d\n", n, rtps, outside, mcast, dns, v6, icmp6
+            for (b in bad) print b > "/dev/stderr" }' "$workdir/frames.txt" 2>"$workdir/outside.txt")"
+    ((rtps > 100)) || fail "only $rtps RTPS packets among $frames captured on $bridge"
+    ((outside == 0)) || fail "$outside packets to or from addresses that are not containers of $subnet: $(sort -u "$workdir/outside.txt" | tr '\n' ' ')"
+    ((mcast == 0)) || fail "$mcast multicast or broadcast IP packets on $bridge"
+    ((dns == 0)) || fail "$dns DNS packets left the containers"
+    ((v6 == 0)) || fail "$v6 IPv6 packets (not ICMPv6) on $bridge"
+    echo "capture on $bridge: $frames frames, $rtps RTPS, all unicast between containers of $subnet; no multicast, no DNS, no IPv6 but the host kernel's $icmp6 link-local ICMPv6"
+  fi
+  ;;
+
+rate)
+  build_image
+  cat >"$workdir/config/exact.pbtxt" <<'CFG'
+format_version: 1
+environment { grid: 4 goal: 6 }
+training { episodes: 1500 lanes: 4 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+codebook { q_source: EXACT }
+CFG
+  export SAIC_CONFIG=exact.pbtxt SAIC_SCHEME=pac SAIC_BITS=2 SAIC_SEED=3 SAIC_TIMEOUT_S=10
+  export SAIC_COORDINATOR_ARGS="--rate-set 1 2 --eval-episodes ${SAIC_EVAL_EPISODES:-200000}"
+  timeout 200 "${compose_cmd[@]}" -p "$project" -f "$compose_file" up --exit-code-from coordinator \
+    >"$workdir/up.log" 2>&1 &
+  up_pid=$!
+  bg_pids+=("$up_pid")
+  await_log "$workdir/out/agent1.log" 'evaluation, trained B: 1 2' 90 ||
+    fail "no evaluation phase: $(tail -n 5 "$workdir/up.log")"
+  ctl() { compose run --rm -T ctl "$@" 2>>"$workdir/ctl.err"; }
+  t=$(now)
+  before=$(ctl channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+') ||
+    fail "ctl channel show: $(tail -n 3 "$workdir/ctl.err")"
+  echo "ctl channel show (a container started for it): $(secs "$t") s"
+  ctl channel set --bits 1 >"$workdir/set1.txt" || fail "ctl channel set --bits 1: $(cat "$workdir/set1.txt") $(tail -n 3 "$workdir/ctl.err")"
+  down=$(grep -oE 'applied from step [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$') ||
+    fail "no step in: $(cat "$workdir/set1.txt")"
+  sleep 1
+  ctl channel set --bits 2 >"$workdir/set2.txt" || fail "ctl channel set --bits 2: $(cat "$workdir/set2.txt")"
+  up=$(grep -oE 'applied from step [0-9]+' "$workdir/set2.txt" | grep -oE '[0-9]+$') ||
+    fail "no step in: $(cat "$workdir/set2.txt")"
+  sleep 1
+  after=$(ctl channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+') || fail "ctl channel show"
+  kill -0 "$up_pid" 2>/dev/null || fail "the run ended before the checks: evaluation too short (SAIC_EVAL_EPISODES)"
+  for a in 1 2; do
+    grep -q "B = 1 from tick $((down + 1)) " "$workdir/out/agent$a.log" ||
+      fail "agent $a did not switch to B = 1 at step $((down + 1)): $(grep 'B = ' "$workdir/out/agent$a.log")"
+    grep -q "B = 2 from tick $((up + 1)) " "$workdir/out/agent$a.log" ||
+      fail "agent $a did not switch back to B = 2 at step $((up + 1)): $(grep 'B = ' "$workdir/out/agent$a.log")"
+  done
+  n=$((after - before))
+  ((n >= 1 && n <= 16)) || fail "$n truncations counted around the change (expected 1..16)"
+  echo "rate change from the ctl container: down at step $down, agents at $((down + 1)); up at $up, agents at $((up + 1)); $n truncations counted"
+  rc=0
+  wait "$up_pid" || rc=$?
+  ((rc == 0)) || fail "docker compose up ended with exit code $rc: $(tail -n 5 "$workdir/up.log")"
+  [[ -s $workdir/out/evaluation_returns.csv ]] || fail "no evaluation_returns.csv"
+  echo "the run ended with exit code 0 ($(($(wc -l <"$workdir/out/evaluation_returns.csv") - 1)) greedy episodes)"
+  ;;
+
+disconnect)
+  build_image
+  gap=${SAIC_DISCONNECT_S:-3}
+  episodes=${SAIC_DISCONNECT_EPISODES:-40000}
+  # Codebooks from Q* (no centralized phase): the whole run is the decentralized phase, where
+  # every step goes agent -> channel -> agent.
+  cat >"$workdir/config/exact.pbtxt" <<'CFG'
+format_version: 1
+environment { grid: 4 goal: 6 }
+training { episodes: 1500 lanes: 4 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+codebook { q_source: EXACT }
+CFG
+  export SAIC_CONFIG=exact.pbtxt SAIC_SCHEME=pac SAIC_BITS=1 SAIC_SEED=3 SAIC_TIMEOUT_S=30
+  export SAIC_COORDINATOR_ARGS="--lanes 4 --episodes $episodes"
+  # A subnet of our choosing (an override of the network), so that agent-1 can come back with
+  # the address it had (`docker network connect --ip` needs a configured subnet): its peers
+  # know it by that address. Docker would otherwise hand out the lowest free one.
+  created=0
+  for _ in 1 2 3 4 5; do
+    subnet=10.231.$(( $(od -An -N1 -tu1 /dev/urandom) )).0/24
+    printf 'networks:\n  dds:\n    ipam:\n      config:\n        - subnet: %s\n' "$subnet" >"$workdir/subnet.yaml"
+    if "${compose_cmd[@]}" -p "$project" -f "$compose_file" -f "$workdir/subnet.yaml" up --no-start \
+         >"$workdir/create.log" 2>&1; then created=1; break; fi
+    grep -q -i overlap "$workdir/create.log" || break
+  done
+  ((created)) || fail "compose up --no-start: $(cat "$workdir/create.log")"
+  compose() { "${compose_cmd[@]}" -p "$project" -f "$compose_file" -f "$workdir/subnet.yaml" "$@"; }
+  t0=$(now)
+  timeout 200 "${compose_cmd[@]}" -p "$project" -f "$compose_file" -f "$workdir/subnet.yaml" \
+    up --exit-code-from coordinator >"$workdir/up.log" 2>&1 &
+  up_pid=$!
+  bg_pids+=("$up_pid")
+  await_log "$workdir/out/agent1.log" 'phase [0-9]* (pac' 90 ||
+    fail "the decentralized phase did not start: $(tail -n 5 "$workdir/up.log")"
+  sleep 2
+  net=${project}_dds
+  victim=$(container agent-1)
+  ip_before=$(docker inspect -f "{{(index .NetworkSettings.Networks \"$net\").IPAddress}}" "$victim")
+  t=$(now) cut_at=$(date +%T.%3N)
+  docker network disconnect "$net" "$victim" || fail "docker network disconnect"
+  cut_cmd=$(secs "$t") cut_done=$(date +%T.%3N)
+  sleep "$gap"
+  t_connect=$(now)
+  ended_early=0
+  kill -0 "$up_pid" 2>/dev/null || ended_early=1
+  docker network connect --ip "$ip_before" "$net" "$victim" 2>"$workdir/connect.err" || ((ended_early)) ||
+    fail "docker network connect: $(cat "$workdir/connect.err")"
+  back_at=$(date +%T.%3N)
+  ip_after=$(docker inspect -f "{{(index .NetworkSettings.Networks \"$net\").IPAddress}}" "$victim")
+  echo "agent-1 ($ip_before) off the network: disconnect from $cut_at to $cut_done ($cut_cmd s), ${gap} s, connect until $back_at ($(secs "$t_connect") s); $(secs "$t") s in all; back as ${ip_after:-(not running)}"
+  rc=0
+  wait "$up_pid" || rc=$?
+  echo "--- what the processes said from the decentralized phase on (Cyclone's 'ddsi_udp_conn_write ... failed' lines of the cut left out)"
+  for f in coordinator agent1 agent2 environment channel; do
+    awk '/phase [0-9]+ \(/ { on = 1 } on && !/ddsi_udp_conn_write/' "$workdir/out/$f.log" | sed "s/^/$f: /"
+  done
+  writes=$(grep -c 'ddsi_udp_conn_write' "$workdir/out/agent1.log" || true)
+  echo "agent 1's Cyclone reported $writes failed sends while cut off"
+  if ((rc != 0)); then
+    why=$(grep -hE 'error' "$workdir/out/coordinator.log" | tail -1)
+    fail "the run did not survive a ${gap} s disconnection: docker compose up ended with exit code $rc (coordinator $(exit_code coordinator), agent-1 $(exit_code agent-1)) after $(secs "$t0") s; the coordinator: ${why:-nothing}"
+  fi
+  [[ $ip_before == "$ip_after" ]] || fail "agent-1 came back with another address ($ip_after, was $ip_before)"
+  for s in environment channel agent-1 agent-2 coordinator; do
+    r=$(restarts "$s")
+    ((r == 0)) || fail "$s was restarted $r times"
+  done
+  echo "the run stalled, recovered and ended with exit code 0 after $(secs "$t0") s"
+  check_build_unchanged
+  "$lab" train --config "$workdir/config/exact.pbtxt" --out "$workdir/lab" --scheme pac --bits 1 \
+    --seed 3 --lanes 4 --episodes "$episodes" >"$workdir/lab.log" 2>&1 || fail "saic-lab train: $(tail -n 3 "$workdir/lab.log")"
+  compare_with_lab "$workdir/out" "$workdir/lab" "$workdir/lab.log"
+  ;;
+
+*)
+  fail "unknown case $case_name"
+  ;;
+esac
