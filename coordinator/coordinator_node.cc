@@ -41,7 +41,7 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
       phases_(participant_, phase_topic_),
       waitset_(participant_),
-      watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}) {
+      watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}, options.grace) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));

@@ -39,6 +39,9 @@ struct CoordinatorOptions {
   std::vector<int> rate_set;
   std::int64_t eval_episodes = 20000;
   std::chrono::milliseconds timeout{30000};
+  // A process whose status lost liveliness may come back within this (a network cut of a few
+  // seconds); after it the coordinator names it and ends the run.
+  std::chrono::milliseconds grace{5000};
 };
 
 class CoordinatorNode {

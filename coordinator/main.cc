@@ -1,6 +1,6 @@
 // saic-coordinator: one experiment over DDS (phase 1 centralized, codebooks, phase 2).
 //   saic-coordinator --config F --scheme S --bits B --seed S --out DIR [--episodes K]
-//                    [--lanes L] [--domain D] [--run R] [--timeout-s 30]
+//                    [--lanes L] [--domain D] [--run R] [--timeout-s 30] [--grace-s 5]
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -31,9 +31,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));
+  double grace_s = 5.0;
+  app.add_option("--grace-s", grace_s, "how long a process whose status lost liveliness may take "
+                                       "to come back (a network cut) before the run is abandoned")
+      ->check(CLI::Range(0.0, 3600.0));
   CLI11_PARSE(app, argc, argv);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);
+  o.grace = std::chrono::milliseconds(static_cast<long>(grace_s * 1000));
   const auto s = saic::ParseScheme(scheme);
   if (!s) {
     spdlog::error("--scheme: unknown scheme '{}'", scheme);

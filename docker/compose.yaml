@@ -32,8 +32,9 @@ x-saic: &saic
     - ./dds.xml:/etc/saic/dds.xml:ro
   # A process that fails is restarted with SAIC_RESTART=on-failure (or on-failure:3), but it
   # starts over: resuming a run on restart needs the checkpoints of issue 4, which do not exist
-  # yet. Until then a restarted process cannot rejoin the run it left (the coordinator has given
-  # up on it after the 2 s liveliness lease), so the default is no restart.
+  # yet. Until then a restarted process cannot rejoin the run it left (it starts from scratch,
+  # and the coordinator gives up on the old one after the 2 s lease + --grace-s), so the
+  # default is no restart.
   restart: ${SAIC_RESTART:-no}
   stop_grace_period: 5s
   # Docker's DNS (127.0.0.11) answers for the services; a name it does not know (a peer not

@@ -1,5 +1,7 @@
 #include "saic/dds/node.h"
 
+#include <spdlog/spdlog.h>
+
 #include <unistd.h>
 
 #include <cstring>
@@ -125,23 +127,36 @@ void StatusReporter::Report(msg::ProcessState state, const std::string& detail) 
   writer_.Write(st);
 }
 
-Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names)
+Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names,
+                   std::chrono::milliseconds grace)
     : topic_(MakeTopic<msg::ProcessStatus>(participant)),
       reader_(participant, topic_),
       samples_(32),
-      names_(std::move(names)) {}
+      names_(std::move(names)),
+      grace_(grace) {}
 
 void Watchdog::Check() {
+  const auto now = std::chrono::steady_clock::now();
   while (reader_.Take(samples_) > 0)
     for (std::size_t i = 0; i < samples_.size(); ++i) {
-      const auto state = samples_.info(i).instance_state;
-      if (state == DDS_IST_ALIVE) continue;
       const std::string name = samples_[i].name;  // key fields are set in invalid samples too
-      for (const auto& n : names_)
-        if (n == name)
-          throw PeerLost(name + " is gone (its status lost liveliness" +
-                         (state == DDS_IST_NOT_ALIVE_DISPOSED ? ", disposed" : "") + ")");
+      if (std::find(names_.begin(), names_.end(), name) == names_.end()) continue;
+      const auto state = samples_.info(i).instance_state;
+      if (state == DDS_IST_ALIVE) {
+        if (lost_.erase(name) > 0) spdlog::info("{} is back (its status is alive again)", name);
+        continue;
+      }
+      if (lost_.count(name) == 0) {
+        spdlog::warn("{}'s status lost liveliness; waiting {} ms for it to come back", name,
+                     grace_.count());
+        lost_[name] = {now, state == DDS_IST_NOT_ALIVE_DISPOSED};
+      }
     }
+  for (const auto& [name, lost] : lost_)
+    if (now - lost.since >= grace_)
+      throw PeerLost(name + " is gone (its status lost liveliness" +
+                     (lost.disposed ? ", disposed" : "") + ", not back within " +
+                     std::to_string(grace_.count()) + " ms)");
 }
 
 void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks) {

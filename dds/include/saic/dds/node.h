@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -187,17 +188,27 @@ class PeerLost : public std::runtime_error {
 };
 
 // Watches the processes' status instances: Check() throws PeerLost naming the first watched
-// process whose status writer is no longer alive (its 2 s liveliness lease expired).
+// process whose status writer stayed not alive (its 2 s liveliness lease expired, or it
+// disposed its status) for `grace`; a status sample of that process meanwhile (it came back,
+// e.g. after a network cut) clears it. So a killed process is named about lease + grace after
+// its death.
 class Watchdog {
  public:
-  Watchdog(const Participant& participant, std::vector<std::string> names);
+  Watchdog(const Participant& participant, std::vector<std::string> names,
+           std::chrono::milliseconds grace = std::chrono::seconds(5));
   void Check();
 
  private:
+  struct Lost {
+    std::chrono::steady_clock::time_point since;
+    bool disposed = false;
+  };
   Topic<msg::ProcessStatus> topic_;
   Reader<msg::ProcessStatus> reader_;
   Samples<msg::ProcessStatus> samples_;
   std::vector<std::string> names_;
+  std::chrono::milliseconds grace_;
+  std::map<std::string, Lost> lost_;
 };
 
 // Waits until every named process reported READY (or later states); throws Timeout naming the
