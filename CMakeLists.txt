@@ -16,12 +16,18 @@ option(SAIC_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SAIC_WERROR "Treat warnings as errors" OFF)
 option(SAIC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SAIC_BUILD_DDS "Build the DDS layer and processes (Cyclone DDS)" ON)
+option(SAIC_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments the whole build)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SaicWarnings)
 
 if(SAIC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(SAIC_FUZZ)  # coverage for libFuzzer, ASan and UBSan everywhere; fuzz/ links libFuzzer's main
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -42,6 +48,9 @@ if(SAIC_BUILD_DDS)
   add_subdirectory(coordinator)
 endif()
 add_subdirectory(tools)
+if(SAIC_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(SAIC_BUILD_TESTS)
   enable_testing()

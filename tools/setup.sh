@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
   cyclonedds-dev cyclonedds-tools
   # tests, benchmarks, figures, traffic captures (tshark decodes RTPS)
-  libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox tshark
+  libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox tshark clang libclang-rt-14-dev
 )
 
 missing=()

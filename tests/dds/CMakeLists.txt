@@ -11,6 +11,13 @@ gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." DISCOVERY_TIME
                      PROPERTIES TIMEOUT 60 LABELS dds
                                 ENVIRONMENT "CYCLONEDDS_URI=")
 
+# The wire-sample validators (saic/dds/validate.h): pure functions, no DDS entity and no domain,
+# so a plain gtest without the dds label (ctest -E dds still runs it).
+add_executable(saic_validate_test validate_test.cc)
+target_link_libraries(saic_validate_test PRIVATE saic::dds saic::core GTest::gtest_main)
+saic_set_warnings(saic_validate_test)
+gtest_discover_tests(saic_validate_test TEST_PREFIX "validate." DISCOVERY_TIMEOUT 60)
+
 add_executable(saic_dds_peer dds_peer.cc)
 target_link_libraries(saic_dds_peer PRIVATE saic::dds CLI11::CLI11)
 saic_set_warnings(saic_dds_peer)

@@ -1,0 +1,1 @@
+pac (¸09Û—İ“‡…@AÓÍ=Âôî @I²,g‹(ê?Q\Ââ³@YÓAtPØë?aÓÍ=Âôî @hûçqñ—•t4·?zg4.pbtxt‚qtable_centralized.pb‚qtable_centralized.json‚codebook_agent1.pb‚codebook_agent1.json‚codebook_agent2.pb‚codebook_agent2.json‚qtable_agent1.pb‚qtable_agent1.json‚qtable_agent2.pb‚qtable_agent2.json

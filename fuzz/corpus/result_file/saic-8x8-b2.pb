@@ -1,0 +1,1 @@
+saic ( 09?“IÄƒù?A¸Ö²ù¥@IæÀ,¼øĞ?QA§&Z$÷?YYî-\Î?a¸Ö²ù¥@hÿ³qUíHåÙ?z$/work/main/launch/configs/best.pbtxt‚qtable_centralized.pb‚qtable_centralized.json‚codebook_agent1.pb‚codebook_agent1.json‚codebook_agent2.pb‚codebook_agent2.json‚qtable_agent1.pb‚qtable_agent1.json‚qtable_agent2.pb‚qtable_agent2.json
