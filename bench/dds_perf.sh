@@ -42,5 +42,13 @@ for lanes in 1 64; do
   "$root/launch/run-local.sh" --build "$build" --config "$work/perf.pbtxt" --scheme pac --bits 1 \
     --lanes "$lanes" --episodes "$k" --domain 148 --out "$work/run$lanes" --timeout-s 60 >/dev/null
   grep -h 'phase [01] done' "$work/run$lanes/environment.log" | sed -E 's/.*(phase [01] done.*)/\1/' |
-    sed "s/^/  L = $lanes: /"
+    sed "s/^/  L = $lanes: /" | tee -a "$work/ours.txt"
 done
+# The ratios of issue 3's targets: L = 1 against the floor (phase 1, the agents' path of two
+# round trips; phase 0, the coordinator's, needs one), L = 64 in lane-steps/s.
+awk -v h="${median_us:-0}" '
+  { ls = $(NF - 1); phase = $5; lanes = $3 + 0 }
+  lanes == 1 && h > 0 { printf "  L = 1, %s: %.0f steps/s = %.2f of the floor (target >= 0.40)\n",
+                          phase == 0 ? "centralized" : "decentralized", ls, ls * 4 * h / 1e6 }
+  lanes == 64 { printf "  L = 64, %s: %.0f lane-steps/s (target >= 300000)\n",
+                  phase == 0 ? "centralized" : "decentralized", ls }' "$work/ours.txt"
