@@ -3,8 +3,11 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseLU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
 
 #include "saic/check.h"
 
@@ -99,6 +102,157 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
   const double j = AverageOverStart(env, full);
   if (values) *values = std::move(full);
   return j;
+}
+
+namespace {
+
+// A memoryless channel law: budget C, erasure e, and the flip probability of each carried bit
+// (flip[b] for bit b, b = 0 the least significant).
+struct Law {
+  int budget = 0;
+  double erasure = 0.0;
+  std::array<double, 31> flip{};
+};
+
+Law UniformLaw(const ChannelParams& channel) {
+  Validate(channel);
+  Law law;
+  law.budget = channel.budget;
+  law.erasure = channel.erasure;
+  law.flip.fill(channel.flip);
+  return law;
+}
+
+Law PerBitLaw(int budget, double erasure, const std::vector<double>& flip_per_bit) {
+  Validate(ChannelParams{.budget = budget, .erasure = erasure});
+  SAIC_CHECK_LE(flip_per_bit.size(), std::size_t{31});
+  Law law;
+  law.budget = budget;
+  law.erasure = erasure;
+  for (std::size_t b = 0; b < flip_per_bit.size(); ++b) {
+    if (!(flip_per_bit[b] >= 0.0 && flip_per_bit[b] <= 1.0))
+      throw InputError("flip probability " + std::to_string(flip_per_bit[b]) + " of bit " +
+                       std::to_string(b) + " is outside [0,1]");
+    law.flip[b] = flip_per_bit[b];
+  }
+  return law;
+}
+
+// Row `code` of the law: P(c' | code) for c' in [0, 2^w), w = min(bits, C).
+void ReceptionRow(int code, int bits, const Law& law, double* row) {
+  const int w = std::min(bits, law.budget);
+  const int carried = code >> (bits - w);
+  for (int c = 0; c < (1 << w); ++c) {
+    const int flipped = c ^ carried;
+    double q = 1.0 - law.erasure;
+    for (int b = 0; b < w; ++b) q *= (flipped >> b) & 1 ? law.flip[b] : 1.0 - law.flip[b];
+    row[c] = q;
+  }
+  row[0] += law.erasure;  // an erased message reads as code 0
+}
+
+std::vector<double> Reception(int bits, const Law& law) {
+  SAIC_CHECK(bits >= 0 && bits <= 16);
+  const int w = std::min(bits, law.budget);
+  const int sent = 1 << bits, received = 1 << w;
+  std::vector<double> p(static_cast<std::size_t>(sent) * received, 0.0);
+  for (int c = 0; c < sent; ++c)
+    ReceptionRow(c, bits, law, &p[static_cast<std::size_t>(c) * received]);
+  return p;
+}
+
+double EvaluateOverLaw(const Rendezvous& env, const DecentralizedPolicy& policy, const Law& law,
+                       std::vector<double>* values) {
+  const int n = env.num_cells();
+  const int states = n * n;
+  // recv[i][o_j]: the codes agent i can read when its partner is in cell o_j, with their
+  // probabilities (the zero ones left out).
+  std::array<std::vector<std::vector<std::pair<int, double>>>, kNumAgents> recv;
+  std::array<int, kNumAgents> received_codes{};
+  for (int i = 0; i < kNumAgents; ++i) {
+    const Codebook& partner = policy.codebook[1 - i];
+    Validate(policy.codebook[i], env);
+    const int w = std::min(partner.bits, law.budget);
+    received_codes[i] = 1 << w;
+    SAIC_CHECK_EQ(static_cast<int>(policy.action[i].size()), n * received_codes[i]);
+    std::vector<double> row(static_cast<std::size_t>(received_codes[i]));
+    recv[i].resize(static_cast<std::size_t>(n));
+    for (int o = 0; o < n; ++o) {
+      ReceptionRow(partner.Encode(o), partner.bits, law, row.data());
+      for (int c = 0; c < received_codes[i]; ++c)
+        if (row[c] > 0.0) recv[i][o].push_back({c, row[c]});
+    }
+  }
+  std::vector<int> index(states, -1);
+  int m = 0;
+  for (int s = 0; s < states; ++s)
+    if (!Terminal(env, s)) index[s] = m++;
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(static_cast<std::size_t>(6 * m));
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(m);
+  // Each agent's next cell given the state: at most five, with their probabilities.
+  auto next_cells = [&](int i, int own, int partner, std::vector<std::pair<int, double>>& out) {
+    out.clear();
+    for (const auto& [code, p] : recv[i][partner]) {
+      const int a = policy.action[i][static_cast<std::size_t>(own) * received_codes[i] + code];
+      SAIC_CHECK(a >= 0 && a < kNumActions);
+      const int next = env.NextCell(own, a);
+      auto it = std::find_if(out.begin(), out.end(), [&](const auto& x) { return x.first == next; });
+      if (it == out.end()) out.push_back({next, p});
+      else it->second += p;
+    }
+  };
+  std::vector<std::pair<int, double>> next0, next1;
+  for (int s = 0; s < states; ++s) {
+    if (index[s] < 0) continue;
+    const int o0 = s / n, o1 = s % n;
+    next_cells(0, o0, o1, next0);
+    next_cells(1, o1, o0, next1);
+    triplets.emplace_back(index[s], index[s], 1.0);
+    for (const auto& [c0, p0] : next0)
+      for (const auto& [c1, p1] : next1) {
+        const int next = env.JointIndex(c0, c1);
+        if (index[next] >= 0)
+          triplets.emplace_back(index[s], index[next], -env.gamma() * p0 * p1);
+        else
+          r[index[s]] += p0 * p1 * RewardInto(env, c0, c1);
+      }
+  }
+  Eigen::SparseMatrix<double> a(m, m);
+  a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
+  solver.compute(a);
+  SAIC_CHECK(solver.info() == Eigen::Success);
+  const Eigen::VectorXd v = solver.solve(r);
+  SAIC_CHECK(solver.info() == Eigen::Success);
+  std::vector<double> full(states, 0.0);
+  for (int s = 0; s < states; ++s)
+    if (index[s] >= 0) full[s] = v[index[s]];
+  const double j = AverageOverStart(env, full);
+  if (values) *values = std::move(full);
+  return j;
+}
+
+}  // namespace
+
+std::vector<double> ReceptionProbabilities(int bits, const ChannelParams& channel) {
+  return Reception(bits, UniformLaw(channel));
+}
+
+std::vector<double> ReceptionProbabilities(int bits, int budget, double erasure,
+                                           const std::vector<double>& flip_per_bit) {
+  return Reception(bits, PerBitLaw(budget, erasure, flip_per_bit));
+}
+
+double EvaluateImpaired(const Rendezvous& env, const DecentralizedPolicy& policy,
+                        const ChannelParams& channel, std::vector<double>* values) {
+  return EvaluateOverLaw(env, policy, UniformLaw(channel), values);
+}
+
+double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& policy, int budget,
+                              double erasure, const std::vector<double>& flip_per_bit,
+                              std::vector<double>* values) {
+  return EvaluateOverLaw(env, policy, PerBitLaw(budget, erasure, flip_per_bit), values);
 }
 
 double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,

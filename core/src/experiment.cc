@@ -105,14 +105,25 @@ CentralizedRun Experiment::RunCentralized(std::uint64_t seed, const Progress& pr
   return run;
 }
 
+ChannelParams Experiment::PhaseChannel(const std::string& name) const {
+  // The lab's channel carries B = C bits; the full-information phase has a perfect channel.
+  return ChannelParams{.budget = name == "full_information" ? 30 : params_.budget};
+}
+
 DecentralizedRun Experiment::RunDecentralized(const std::string& name,
                                               const std::array<Codebook, kNumAgents>& codebooks,
                                               std::uint64_t seed, const Progress& progress) const {
+  return RunDecentralized(name, codebooks, seed, PhaseChannel(name), progress);
+}
+
+DecentralizedRun Experiment::RunDecentralized(const std::string& name,
+                                              const std::array<Codebook, kNumAgents>& codebooks,
+                                              std::uint64_t seed, const ChannelParams& channel,
+                                              const Progress& progress) const {
   const bool full = name == "full_information";
   const PhaseOptions opt = Options(name, seed, progress, params_.cic_tail_fraction);
-  // The lab's channel carries B = C bits; the full-information phase has a perfect channel.
   DecentralizedTeam team(env_, codebooks, full ? params_.full_information : params_.decentralized,
-                         opt, ChannelParams{.budget = full ? 30 : params_.budget});
+                         opt, channel);
   DecentralizedRun run;
   run.codebooks = codebooks;
   run.record = RunPhase(env_, team, opt);
@@ -124,7 +135,10 @@ DecentralizedRun Experiment::RunDecentralized(const std::string& name,
     run.policy.codebook[i] = codebooks[i];
     run.policy.action[i] = team.learner(i).GreedyPolicy(extract);
   }
-  run.objective = Evaluate(env_, ToJointPolicy(env_, run.policy));
+  const bool ideal = channel.erasure == 0.0 && channel.flip == 0.0 &&
+                     codebooks[0].bits <= channel.budget && codebooks[1].bits <= channel.budget;
+  run.objective = ideal ? Evaluate(env_, ToJointPolicy(env_, run.policy))
+                        : EvaluateImpaired(env_, run.policy, channel);
   return run;
 }
 

@@ -190,6 +190,30 @@ std::vector<Scheme> ParseSchemes(const std::string& text) {
   return ordered;
 }
 
+std::vector<double> ParseProbabilities(const std::string& text, const std::string& option) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(part, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (part.empty() || used != part.size())
+      throw InputError(option + ": '" + part + "' is not a probability (a list like 0,0.05,0.1)");
+    if (!(v >= 0.0 && v <= 1.0))
+      throw InputError(option + ": " + part + " is outside [0,1]");
+    out.push_back(v);
+  }
+  if (out.empty()) throw InputError(option + ": no probability given");
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 int Optimum(const ExperimentParams& params) {
   const Rendezvous env(params.environment);
   const auto start = Clock::now();
@@ -625,6 +649,282 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
   }
   WriteFileAtomically((fs::path(opt.out) / "ceilings.csv").string(), csv.str());
   std::fputs(table.str().c_str(), stdout);
+  return 0;
+}
+
+int Impairments(const Common& common, const ImpairmentsOptions& opt) {
+  MakeDir(opt.out);
+  const auto start = Clock::now();
+  ExperimentParams base = common.params;
+  base.bits = base.budget = opt.bits;  // B = C in the lab
+  const Experiment ex(base);
+  const Rendezvous& env = ex.env();
+  const double optimum = ex.optimum();
+  auto has = [&](Scheme s) {
+    return std::find(opt.schemes.begin(), opt.schemes.end(), s) != opt.schemes.end();
+  };
+  for (Scheme k : opt.schemes)
+    if (k == Scheme::kCentralized)
+      throw InputError("--schemes: centralized has no channel (use saic, cic, pac, nocomm, fullinfo)");
+  // The grid: the erasure axis (e, 0) and the flip axis (0, f); (0, 0) once.
+  std::vector<std::pair<double, double>> points;
+  for (double e : opt.erasure) points.push_back({e, 0.0});
+  for (double f : opt.flip)
+    if (f > 0.0 || std::find(opt.erasure.begin(), opt.erasure.end(), 0.0) == opt.erasure.end())
+      points.push_back({0.0, f});
+  const int seeds = opt.seeds;
+  const std::size_t np = points.size();
+  spdlog::info("impairments: {} schemes, B = C = {}, {} seeds, {} channel settings{}, K = {}, "
+               "lanes {}, {} threads ({})", opt.schemes.size(), opt.bits, seeds, np,
+               opt.train_impaired ? ", phase 2 also trained over each" : "", base.episodes,
+               base.lanes, opt.threads, common.config_name);
+
+  // Phase 1, once per seed: centralized (saic, pac) and full information (cic, fullinfo).
+  const bool needs_central = (has(Scheme::kSaic) || has(Scheme::kPac)) &&
+                             base.q_source == QSource::kLearned;
+  const bool needs_full = has(Scheme::kCic) || has(Scheme::kFullInformation);
+  std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
+  std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
+  std::vector<std::pair<int, int>> phase1;  // (seed index, 0 centralized / 1 full information)
+  for (int s = 0; s < seeds; ++s) {
+    if (needs_central) phase1.push_back({s, 0});
+    if (needs_full) phase1.push_back({s, 1});
+  }
+  ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
+    const auto [s, kind] = phase1[i];
+    const auto seed = static_cast<std::uint64_t>(s + 1);
+    if (kind == 0) central[s] = std::make_unique<CentralizedRun>(ex.RunCentralized(seed));
+    else full[s] = std::make_unique<DecentralizedRun>(ex.RunFullInformation(seed));
+  });
+
+  // Codebooks once per (scheme, seed); the phase's name and its channel's budget.
+  struct Policy {
+    Scheme scheme;
+    int seed_index;
+    std::string phase;
+    int budget;
+    std::array<Codebook, kNumAgents> codebooks;
+  };
+  std::vector<Policy> policies;
+  for (Scheme k : opt.schemes)
+    for (int s = 0; s < seeds; ++s) {
+      const std::string phase =
+          k == Scheme::kFullInformation ? std::string("full_information") : PhaseName(k, opt.bits);
+      policies.push_back({k, s, phase, ex.PhaseChannel(phase).budget, {}});
+    }
+  ParallelFor(policies.size(), opt.threads, "codebooks", opt.quiet, [&](std::size_t i) {
+    Policy& p = policies[i];
+    p.codebooks = ex.Codebooks(p.scheme, opt.bits, central[p.seed_index].get(),
+                               full[p.seed_index].get());
+  });
+  auto channel = [&](const Policy& p, std::size_t k) {
+    ChannelParams c;
+    c.budget = p.budget;
+    c.erasure = points[k].first;
+    c.flip = points[k].second;
+    return c;
+  };
+  auto ideal = [&](std::size_t k) { return points[k].first == 0.0 && points[k].second == 0.0; };
+
+  // Phase 2: one task per policy learned over the perfect channel (then evaluated exactly at
+  // every point), and with --train-impaired one per (policy, impaired point), evaluated there.
+  // Each task writes only its own slots: the result does not depend on the thread count.
+  std::vector<double> clean(policies.size() * np, 0.0), impaired(policies.size() * np, 0.0);
+  // Which bit's errors hurt: the clean-trained policy with one carried bit flipped (probability
+  // f of the flip axis, f > 0), the others intact; one_bit[policy][f index * w + bit].
+  std::vector<double> flips;
+  for (double f : opt.flip)
+    if (f > 0.0) flips.push_back(f);
+  auto carried_bits = [&](const Policy& p) {
+    return std::min(std::max(p.codebooks[0].bits, p.codebooks[1].bits), p.budget);
+  };
+  std::vector<std::vector<double>> one_bit(policies.size());
+  struct Task {
+    std::size_t policy;
+    std::size_t point;  // np: the clean-trained task
+  };
+  std::vector<Task> tasks;
+  for (std::size_t i = 0; i < policies.size(); ++i) tasks.push_back({i, np});
+  if (opt.train_impaired)
+    for (std::size_t i = 0; i < policies.size(); ++i)
+      for (std::size_t k = 0; k < np; ++k)
+        if (!ideal(k)) tasks.push_back({i, k});
+  ParallelFor(tasks.size(), opt.threads, "phase 2", opt.quiet, [&](std::size_t t) {
+    const Policy& p = policies[tasks[t].policy];
+    const auto seed = static_cast<std::uint64_t>(p.seed_index + 1);
+    const std::size_t k = tasks[t].point;
+    if (k == np) {
+      DecentralizedRun learned;
+      const DecentralizedRun* run = full[p.seed_index].get();  // fullinfo: phase 1 is the policy
+      if (p.scheme != Scheme::kFullInformation) {
+        learned = ex.RunDecentralized(p.phase, p.codebooks, seed);
+        run = &learned;
+      }
+      for (std::size_t j = 0; j < np; ++j) {
+        const double v = EvaluateImpaired(env, run->policy, channel(p, j));
+        // Over the perfect channel it is the exact evaluator's value (tested; checked here too).
+        if (ideal(j)) SAIC_CHECK_LE(std::abs(v - run->objective), 1e-12);
+        clean[tasks[t].policy * np + j] = v;
+        // Over the perfect channel the impaired-trained run is this run (the same streams).
+        if (ideal(j)) impaired[tasks[t].policy * np + j] = v;
+      }
+      const int w = carried_bits(p);
+      std::vector<double>& out = one_bit[tasks[t].policy];
+      for (double f : flips)
+        for (int b = 0; b < w; ++b) {
+          std::vector<double> per_bit(static_cast<std::size_t>(w), 0.0);
+          per_bit[static_cast<std::size_t>(b)] = f;
+          out.push_back(EvaluateImpairedPerBit(env, run->policy, p.budget, 0.0, per_bit));
+        }
+    } else {
+      impaired[tasks[t].policy * np + k] =
+          ex.RunDecentralized(p.phase, p.codebooks, seed, channel(p, k)).objective;
+    }
+  });
+
+  // impairments.csv, in a fixed order with fixed formats.
+  std::ostringstream csv;
+  csv << "scheme,bits,seed,erasure,flip,trained_impaired,objective,normalized\n";
+  for (int trained = 0; trained <= (opt.train_impaired ? 1 : 0); ++trained)
+    for (std::size_t i = 0; i < policies.size(); ++i)
+      for (std::size_t k = 0; k < np; ++k) {
+        const Policy& p = policies[i];
+        const double v = (trained ? impaired : clean)[i * np + k];
+        csv << SchemeName(p.scheme) << "," << (UsesBits(p.scheme) ? opt.bits : 0) << ","
+            << p.seed_index + 1 << "," << Fmt("%g", points[k].first) << ","
+            << Fmt("%g", points[k].second) << "," << trained << "," << Fmt("%.9f", v) << ","
+            << Fmt("%.6f", v / optimum) << "\n";
+      }
+  WriteFileAtomically((fs::path(opt.out) / "impairments.csv").string(), csv.str());
+
+  // Mean and sd over seeds of J / J*, per scheme, point and training channel.
+  auto stats = [&](Scheme k, std::size_t point, bool trained) {
+    std::vector<double> v;
+    for (std::size_t i = 0; i < policies.size(); ++i)
+      if (policies[i].scheme == k) v.push_back((trained ? impaired : clean)[i * np + point] / optimum);
+    return StatsOf(v);
+  };
+  std::ostringstream table;
+  table << "J* = " << Fmt("%.9f", optimum) << " (" << env.grid() << "x" << env.grid() << ", goal "
+        << env.goal() + 1 << "), B = C = " << opt.bits << ", K = " << base.episodes << ", "
+        << seeds << " seeds, config " << common.config_name << "\n"
+        << "exact J / J* over the impaired channel, mean +- sd over seeds; clean-trained: phase 2\n"
+        << "learned over the perfect channel; impaired-trained: learned over the same channel\n"
+        << "scheme       erasure  flip   clean-trained         "
+        << (opt.train_impaired ? "impaired-trained" : "") << "\n";
+  for (Scheme k : opt.schemes)
+    for (std::size_t j = 0; j < np; ++j) {
+      const Stats c = stats(k, j, false);
+      char line[200];
+      std::snprintf(line, sizeof line, "%-12s %-7s  %-5s  %.4f +- %.4f", SchemeName(k).c_str(),
+                    Fmt("%g", points[j].first).c_str(), Fmt("%g", points[j].second).c_str(),
+                    c.mean, c.sd);
+      table << line;
+      if (opt.train_impaired) {
+        const Stats t = stats(k, j, true);
+        std::snprintf(line, sizeof line, "      %.4f +- %.4f", t.mean, t.sd);
+        table << line;
+      }
+      table << "\n";
+    }
+  // One bit at a time (bit 0 = the least significant carried bit).
+  std::ostringstream bit_csv;
+  bit_csv << "scheme,bits,seed,flip,bit,objective,normalized\n";
+  for (std::size_t i = 0; i < policies.size(); ++i) {
+    const Policy& p = policies[i];
+    const int w = carried_bits(p);
+    for (std::size_t fi = 0; fi < flips.size(); ++fi)
+      for (int b = 0; b < w; ++b) {
+        const double v = one_bit[i][fi * static_cast<std::size_t>(w) + static_cast<std::size_t>(b)];
+        bit_csv << SchemeName(p.scheme) << "," << (UsesBits(p.scheme) ? opt.bits : 0) << ","
+                << p.seed_index + 1 << "," << Fmt("%g", flips[fi]) << "," << b << ","
+                << Fmt("%.9f", v) << "," << Fmt("%.6f", v / optimum) << "\n";
+      }
+  }
+  WriteFileAtomically((fs::path(opt.out) / "bitflips.csv").string(), bit_csv.str());
+  if (!flips.empty()) {
+    table << "\nclean-trained, only one carried bit flipped (probability f; bit 0 = least "
+             "significant), mean +- sd\nscheme       flip ";
+    int widest = 0;
+    for (const Policy& p : policies) widest = std::max(widest, carried_bits(p));
+    for (int b = 0; b < widest; ++b) table << "  bit " << b << "           ";
+    table << "\n";
+    for (Scheme k : opt.schemes)
+      for (std::size_t fi = 0; fi < flips.size(); ++fi) {
+        int w = 0;
+        for (const Policy& p : policies)
+          if (p.scheme == k) w = carried_bits(p);
+        if (w == 0) continue;  // nocomm carries nothing
+        char line[80];
+        std::snprintf(line, sizeof line, "%-12s %-5s", SchemeName(k).c_str(),
+                      Fmt("%g", flips[fi]).c_str());
+        table << line;
+        for (int b = 0; b < w; ++b) {
+          std::vector<double> v;
+          for (std::size_t i = 0; i < policies.size(); ++i)
+            if (policies[i].scheme == k)
+              v.push_back(one_bit[i][fi * static_cast<std::size_t>(w) + static_cast<std::size_t>(b)] /
+                          optimum);
+          const Stats st = StatsOf(v);
+          std::snprintf(line, sizeof line, "  %.4f +- %.4f", st.mean, st.sd);
+          table << line;
+        }
+        table << "\n";
+      }
+  }
+  WriteFileAtomically((fs::path(opt.out) / "summary.txt").string(), table.str());
+  std::fputs(table.str().c_str(), stdout);
+
+  // The figure: J/J* vs erasure (f = 0) and vs flip (e = 0), a line per scheme, error bars sd.
+  std::ostringstream dat;
+  std::array<std::string, 2> plots;  // per panel
+  int index = 0;
+  const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#7f7f7f"};
+  for (std::size_t ki = 0; ki < opt.schemes.size(); ++ki) {
+    const Scheme k = opt.schemes[ki];
+    for (int trained = 0; trained <= (opt.train_impaired ? 1 : 0); ++trained)
+      for (int axis = 0; axis < 2; ++axis) {
+        dat << "# " << SchemeName(k) << (trained ? " impaired-trained" : " clean-trained")
+            << (axis == 0 ? " vs erasure" : " vs flip") << "\n";
+        int rows = 0;
+        for (std::size_t j = 0; j < np; ++j) {
+          const bool on_axis = axis == 0 ? points[j].second == 0.0 : points[j].first == 0.0;
+          if (!on_axis) continue;
+          const Stats st = stats(k, j, trained != 0);
+          dat << Fmt("%g", axis == 0 ? points[j].first : points[j].second) << " "
+              << Fmt("%.6f", st.mean) << " " << Fmt("%.6f", st.sd) << "\n";
+          ++rows;
+        }
+        dat << "\n\n";
+        if (rows > 0)
+          plots[axis] += ", dat index " + std::to_string(index) +
+                         " using 1:2:3 with yerrorlines lw 2 dt " + (trained ? "2 pt 6" : "1 pt 7") +
+                         " lc rgb '" + colors[ki % 6] + "' title '" + SchemeName(k) +
+                         (trained ? " (impaired-trained)'" : " (clean-trained)'");
+        ++index;
+      }
+  }
+  const std::string dat_path = (fs::path(opt.out) / "impairments.dat").string();
+  WriteFileAtomically(dat_path, dat.str());
+  std::ostringstream gp;
+  gp << "dat = " << GpQuote(dat_path) << "\n"
+     << "set multiplot layout 1,2 title 'J/J* over an impaired channel (" << env.grid() << "x"
+     << env.grid() << ", goal " << env.goal() + 1 << ", B = C = " << opt.bits << ", K = "
+     << base.episodes << ", " << seeds << " seeds, mean +- sd; exact evaluation)'\n"
+     << "set yrange [0:1.08]\nset grid\nset key top right at graph 0.98, graph 0.93 font ',9'\nset ylabel 'J / J*'\n"
+     << "set samples 2\n";
+  const char* xlabel[] = {"erasure probability e (f = 0)", "flip probability f per bit (e = 0)"};
+  for (int axis = 0; axis < 2; ++axis) {
+    const double hi = std::max(axis == 0 ? opt.erasure.back() : opt.flip.back(), 1e-3);
+    gp << "set xrange [" << Fmt("%g", -0.03 * hi) << ":" << Fmt("%g", 1.03 * hi) << "]\n"
+       << "set xlabel '" << xlabel[axis] << "'\nplot 1 with lines lw 1 lc rgb 'black' title "
+       << "'optimum J*'" << plots[axis] << "\n";
+  }
+  gp << "unset multiplot\n";
+  RunGnuplot((fs::path(opt.out) / "impairments.png").string(), gp.str(), "1400,620");
+  spdlog::info("wrote {}/impairments.csv, bitflips.csv, summary.txt, impairments.png in {:.1f} s",
+               opt.out,
+               std::chrono::duration<double>(Clock::now() - start).count());
   return 0;
 }
 

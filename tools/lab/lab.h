@@ -55,6 +55,18 @@ struct CeilingsOptions {
   std::string out;
 };
 
+struct ImpairmentsOptions {
+  std::vector<Scheme> schemes = {Scheme::kSaic, Scheme::kCic, Scheme::kPac};
+  int bits = 2;  // B = C
+  int seeds = 3;
+  std::vector<double> erasure = {0, 0.05, 0.1, 0.2, 0.3, 0.5};  // the erasure axis (f = 0)
+  std::vector<double> flip = {0, 0.01, 0.02, 0.05, 0.1, 0.2};    // the flip axis (e = 0)
+  bool train_impaired = false;  // also learn phase 2 over each impaired channel
+  int threads = 1;
+  std::string out;
+  bool quiet = false;
+};
+
 // Each returns the process exit code.
 int Optimum(const ExperimentParams& params);
 int Train(const Common& common, const TrainOptions& opt);
@@ -62,9 +74,13 @@ int Sweep(const Common& common, const SweepOptions& opt);
 int Curves(const Common& common, const CurvesOptions& opt);
 int Map(const Common& common, const MapOptions& opt);
 int Ceilings(const Common& common, const CeilingsOptions& opt);
+int Impairments(const Common& common, const ImpairmentsOptions& opt);
 
 // "1-6" or "2" or "1,3,5" -> the list; throws InputError.
 std::vector<int> ParseBits(const std::string& text);
 std::vector<Scheme> ParseSchemes(const std::string& text);
+// "0,0.05,0.1" -> probabilities in [0, 1], sorted, duplicates removed; throws InputError
+// naming `option`.
+std::vector<double> ParseProbabilities(const std::string& text, const std::string& option);
 
 }  // namespace saic::lab

@@ -6,6 +6,8 @@
 //   saic-lab curves  --config F [--bits 2] [--seed 1] --out DIR        -> fig3.png
 //   saic-lab map     --config F --bits B [--scheme saic] --out DIR      -> fig4.png + ASCII maps
 //   saic-lab ceilings --config F --bits 1-2 [--schemes saic,cic,pac] --out DIR
+//   saic-lab impairments --config F [--bits 2] [--seeds 3] [--erasure 0,0.1] [--flip 0,0.05]
+//                        [--train-impaired] --out DIR              -> impairments.png
 // Results go to stdout; logs and progress to stderr.
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -147,6 +149,27 @@ int main(int argc, char** argv) {
   ceilings->add_option("--threads", ceil_opt.threads, "worker threads")->check(CLI::Range(1, 256));
   ceilings->add_option("--out", ceil_opt.out, "output folder")->required();
 
+  // impairments
+  auto* impairments =
+      app.add_subcommand("impairments", "J/J* against erasure and flip probability (exact)");
+  Overrides imp_o;
+  AddCommon(impairments, imp_o);
+  std::string imp_schemes = "saic,cic,pac", imp_erasure = "0,0.05,0.1,0.2,0.3,0.5",
+              imp_flip = "0,0.01,0.02,0.05,0.1,0.2";
+  saic::lab::ImpairmentsOptions imp_opt;
+  imp_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  impairments->add_option("--schemes", imp_schemes, "saic, cic, pac, nocomm, fullinfo");
+  impairments->add_option("--bits", imp_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
+  impairments->add_option("--seeds", imp_opt.seeds, "number of seeds (1..N)")
+      ->check(CLI::Range(1, 100000));
+  impairments->add_option("--erasure", imp_erasure, "erasure probabilities (flip 0)");
+  impairments->add_option("--flip", imp_flip, "flip probabilities per bit (erasure 0)");
+  impairments->add_flag("--train-impaired", imp_opt.train_impaired,
+                        "also learn phase 2 over each impaired channel");
+  impairments->add_option("--threads", imp_opt.threads, "worker threads")->check(CLI::Range(1, 256));
+  impairments->add_option("--out", imp_opt.out, "output folder")->required();
+  impairments->add_flag("--quiet", imp_opt.quiet, "no progress display");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -179,6 +202,12 @@ int main(int argc, char** argv) {
         throw saic::InputError("--schemes: ceilings need codebook schemes (saic, cic, pac)");
       ceil_opt.bits = saic::lab::ParseBits(ceil_bits);
       return saic::lab::Ceilings(Resolve(ceil_o), ceil_opt);
+    }
+    if (*impairments) {
+      imp_opt.schemes = saic::lab::ParseSchemes(imp_schemes);
+      imp_opt.erasure = saic::lab::ParseProbabilities(imp_erasure, "--erasure");
+      imp_opt.flip = saic::lab::ParseProbabilities(imp_flip, "--flip");
+      return saic::lab::Impairments(Resolve(imp_o), imp_opt);
     }
     if (*curves) return saic::lab::Curves(Resolve(curves_o), curves_opt);
     if (*map) {

@@ -15,14 +15,14 @@ std::string GpQuote(const std::string& s) {
   return out + "'";
 }
 
-bool RunGnuplot(const std::string& png_path, const std::string& script) {
+bool RunGnuplot(const std::string& png_path, const std::string& script, const std::string& size) {
   namespace fs = std::filesystem;
   fs::path gp(png_path);
   gp.replace_extension(".gp");
   std::string tmp_name(".");
   tmp_name.append(fs::path(png_path).filename().string()).append(".tmp.png");
   const fs::path tmp_png = fs::path(png_path).parent_path() / tmp_name;
-  WriteFileAtomically(gp.string(), "set terminal pngcairo size 1000,650 font 'Sans,11'\nset output " +
+  WriteFileAtomically(gp.string(), "set terminal pngcairo size " + size + " font 'Sans,11'\nset output " +
                                        GpQuote(tmp_png.string()) + "\n" + script);
   const std::string cmd = "gnuplot " + GpQuote(gp.string()) + " 2>&1";
   const int rc = std::system(cmd.c_str());

@@ -6,10 +6,17 @@
 // trajectory from each state until the goal or a cycle (a cycle pays nothing). Both are exact
 // for the infinite-horizon objective; the step cap exists only to bound training episodes.
 // J^pi averages V^pi over the initial distribution. Value iteration gives Q* and J*.
+//
+// Over an impaired channel (erasure e, bit flips f, budget C; channel_model.h) the received
+// code is random given the sent one, with the closed-form law P(c' | c) below, independently
+// per direction and step. The process is then a Markov chain with up to 25 successors per
+// state: V(s) = sum_{c0', c1'} P(c0' | c_1(o_1)) P(c1' | c_0(o_0)) (r(s, a) + gamma [s' not
+// terminal] V(s')), a_i = pi_i(o_i, c_i'), solved exactly as above (SparseLU).
 #pragma once
 
 #include <vector>
 
+#include "saic/channel_model.h"
 #include "saic/codebook.h"
 #include "saic/environment.h"
 
@@ -37,6 +44,31 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
 double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
                           std::vector<double>* values = nullptr);
 double Evaluate(const Rendezvous& env, const JointPolicy& policy);  // the trajectory walk
+
+// The law of the channel on one direction, as ChannelModel::Carry delivers it: for a code of
+// `bits` bits, w = min(bits, C) bits are carried (truncation keeps the w most significant ones);
+// with probability e the receiver reads code 0 (erased), otherwise each carried bit is inverted
+// independently with probability f:
+//   P(c' | c) = e [c' = 0] + (1 - e) f^h (1 - f)^(w - h),  h = popcount(c' xor (c >> (bits - w))).
+// Returned row-major: p[c * 2^w + c'], c in [0, 2^bits), c' in [0, 2^w).
+std::vector<double> ReceptionProbabilities(int bits, const ChannelParams& channel);
+
+// The same law with a flip probability per carried bit: flip_per_bit[b] for bit b of the
+// carried code (b = 0 the least significant; bits beyond the list are never flipped). It says
+// which bit's errors a code is sensitive to; the channel model flips every bit alike.
+std::vector<double> ReceptionProbabilities(int bits, int budget, double erasure,
+                                           const std::vector<double>& flip_per_bit);
+
+// J^pi of a decentralized deterministic policy over the channel `channel` (both directions),
+// by the sparse linear system; `values` (optional) gets V^pi per joint state. Agent i's action
+// table must cover the codes it can receive: n * 2^min(B_j, C) entries. With e = f = 0 (and
+// B_j <= C) this is EvaluateLinear(env, ToJointPolicy(env, policy)).
+double EvaluateImpaired(const Rendezvous& env, const DecentralizedPolicy& policy,
+                        const ChannelParams& channel, std::vector<double>* values = nullptr);
+// The same over the per-bit law above (both directions).
+double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& policy, int budget,
+                              double erasure, const std::vector<double>& flip_per_bit,
+                              std::vector<double>* values = nullptr);
 
 // J of an arbitrary per-state value vector under the initial distribution.
 double AverageOverStart(const Rendezvous& env, const std::vector<double>& values);

@@ -112,6 +112,16 @@ class Experiment {
   DecentralizedRun RunDecentralized(const std::string& name,
                                     const std::array<Codebook, kNumAgents>& codebooks,
                                     std::uint64_t seed, const Progress& progress = {}) const;
+  // The same over a given channel (erasure and flips drawn from the phase's channel streams,
+  // one per lane and direction); the objective is then evaluated exactly over that channel.
+  // With PhaseChannel(name) it is the call above.
+  DecentralizedRun RunDecentralized(const std::string& name,
+                                    const std::array<Codebook, kNumAgents>& codebooks,
+                                    std::uint64_t seed, const ChannelParams& channel,
+                                    const Progress& progress = {}) const;
+  // The channel a phase runs over by default: budget C and no impairment (30 bits for the
+  // full-information phase).
+  ChannelParams PhaseChannel(const std::string& name) const;
 
   // The per-cell values of eq. 14 for agent i from a joint Q, with partner distribution p.
   std::vector<double> CellValues(const std::vector<double>& q, int agent,
