@@ -6,7 +6,7 @@ target_compile_definitions(saic_lab_tests PRIVATE
 saic_set_warnings(saic_lab_tests)
 gtest_discover_tests(saic_lab_tests)
 
-foreach(case optimum determinism train bad-input)
+foreach(case optimum determinism train impairments bad-input)
   add_test(NAME lab_cli_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:saic-lab>
                    ${PROJECT_SOURCE_DIR}/launch/configs ${case})

@@ -54,6 +54,25 @@ train)
   grep -q '"normalized"' "$work/run/result.json" || fail "result.json"
   grep -q 'objective' "$work/stdout" || fail "stdout: $(cat "$work/stdout")"
   ;;
+impairments)
+  # J over an impaired channel: the clean row equals the plain sweep's objective, J falls with
+  # the erasure probability, and the files do not depend on the thread count.
+  args=(--config "$configs/best.pbtxt" --grid 4 --goal 6 --episodes 3000 --bits 1 --seeds 1
+        --schemes pac,cic --erasure 0,0.2,0.5 --flip 0,0.1 --quiet)
+  "$lab" impairments "${args[@]}" --threads 1 --out "$work/i1" >/dev/null 2>&1 || fail "impairments"
+  "$lab" impairments "${args[@]}" --threads 2 --out "$work/i2" >/dev/null 2>&1 || fail "impairments -j2"
+  cmp "$work/i1/impairments.csv" "$work/i2/impairments.csv" || fail "thread count changed the result"
+  [[ -s $work/i1/impairments.png ]] || fail "no figure"
+  "$lab" sweep --config "$configs/best.pbtxt" --grid 4 --goal 6 --episodes 3000 --bits 1 --seeds 1 \
+    --schemes pac --quiet --out "$work/s" >/dev/null 2>&1 || fail "sweep"
+  clean=$(awk -F, '$1 == "pac" && $4 == 0 && $5 == 0 { print $7; exit }' "$work/i1/impairments.csv")
+  plain=$(awk -F, '$1 == "pac" { print $5 }' "$work/s/sweep.csv")
+  awk -v a="$clean" -v b="$plain" 'BEGIN { d = a - b; exit !(a != "" && d < 1e-9 && d > -1e-9) }' ||
+    fail "clean channel J $clean vs sweep $plain"
+  awk -F, '$1 == "pac" && $5 == 0 && $6 == 0 { j[$4] = $7 }
+    END { exit !(j[0] > j[0.2] && j[0.2] > j[0.5]) }' "$work/i1/impairments.csv" ||
+    fail "J does not fall with erasure: $(cat "$work/i1/impairments.csv")"
+  ;;
 bad-input)
   printf 'environment {\n  grid: 8\n  goal: 99\n}\n' >"$work/bad.pbtxt"
   set +e
