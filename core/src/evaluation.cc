@@ -66,6 +66,33 @@ double AverageOverStart(const Rendezvous& env, const std::vector<double>& values
   return j;
 }
 
+namespace {
+
+// Solves (I - gamma P) v = r over the m non-terminal states (`index` maps a joint state to
+// its row, -1 for terminal ones), fills *values (if given) with v over every joint state
+// (0 on terminal ones) and returns J, v averaged over the start distribution.
+double SolveAndAverage(const Rendezvous& env, int m,
+                       const std::vector<Eigen::Triplet<double>>& triplets,
+                       const Eigen::VectorXd& r, const std::vector<int>& index,
+                       std::vector<double>* values) {
+  const int states = static_cast<int>(index.size());
+  Eigen::SparseMatrix<double> a(m, m);
+  a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
+  solver.compute(a);
+  SAIC_CHECK(solver.info() == Eigen::Success);
+  const Eigen::VectorXd v = solver.solve(r);
+  SAIC_CHECK(solver.info() == Eigen::Success);
+  std::vector<double> full(states, 0.0);
+  for (int s = 0; s < states; ++s)
+    if (index[s] >= 0) full[s] = v[index[s]];
+  const double j = AverageOverStart(env, full);
+  if (values) *values = std::move(full);
+  return j;
+}
+
+}  // namespace
+
 double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
                       std::vector<double>* values) {
   const int n = env.num_cells();
@@ -89,19 +116,7 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
     else
       r[index[s]] = RewardInto(env, c0, c1);
   }
-  Eigen::SparseMatrix<double> a(m, m);
-  a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
-  solver.compute(a);
-  SAIC_CHECK(solver.info() == Eigen::Success);
-  const Eigen::VectorXd v = solver.solve(r);
-  SAIC_CHECK(solver.info() == Eigen::Success);
-  std::vector<double> full(states, 0.0);
-  for (int s = 0; s < states; ++s)
-    if (index[s] >= 0) full[s] = v[index[s]];
-  const double j = AverageOverStart(env, full);
-  if (values) *values = std::move(full);
-  return j;
+  return SolveAndAverage(env, m, triplets, r, index, values);
 }
 
 namespace {
@@ -218,19 +233,7 @@ double EvaluateOverLaw(const Rendezvous& env, const DecentralizedPolicy& policy,
           r[index[s]] += p0 * p1 * RewardInto(env, c0, c1);
       }
   }
-  Eigen::SparseMatrix<double> a(m, m);
-  a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
-  solver.compute(a);
-  SAIC_CHECK(solver.info() == Eigen::Success);
-  const Eigen::VectorXd v = solver.solve(r);
-  SAIC_CHECK(solver.info() == Eigen::Success);
-  std::vector<double> full(states, 0.0);
-  for (int s = 0; s < states; ++s)
-    if (index[s] >= 0) full[s] = v[index[s]];
-  const double j = AverageOverStart(env, full);
-  if (values) *values = std::move(full);
-  return j;
+  return SolveAndAverage(env, m, triplets, r, index, values);
 }
 
 }  // namespace
