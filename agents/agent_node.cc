@@ -27,7 +27,8 @@ AgentNode::AgentNode(const AgentOptions& options)
       codes_(publisher_, code_topic_),
       actions_(publisher_, action_topic_),
       qtables_(publisher_, qtable_topic_),
-      status_(participant_, "agent" + std::to_string(options.id), saic_msg_ROLE_AGENT, options.id) {
+      status_(participant_, "agent" + std::to_string(options.id), saic_msg_ROLE_AGENT, options.id),
+      drops_("agent " + std::to_string(options.id), status_) {
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
@@ -82,9 +83,11 @@ int AgentNode::Run() {
       std::lock_guard lock(mutex_);
       have_phase_ = true;
       current_index_ = next.index;
-      early_.erase(early_.begin(), early_.upper_bound({next.index, ~std::uint64_t{0}}));
-      early_delivered_.erase(early_delivered_.begin(),
-                             early_delivered_.upper_bound({next.index, ~std::uint64_t{0}}));
+      current_run_ = next.run_id;
+      const EarlyKey past{next.index, ~std::uint64_t{0}, ~std::uint64_t{0}};
+      early_.erase(early_.begin(), early_.upper_bound(past));
+      early_delivered_.erase(early_delivered_.begin(), early_delivered_.upper_bound(past));
+      CountEarly();
       spdlog::info("agent {}: phase {} is centralized; waiting", options_.id, next.index);
       continue;
     }
@@ -140,6 +143,7 @@ void AgentNode::RunActive(const Phase& phase) {
   if (failure_) std::rethrow_exception(failure_);
   have_phase_ = true;
   current_index_ = phase.index;
+  current_run_ = phase.run_id;
   phase_ = phase;
   evaluation_ = evaluation;
   if (evaluation) {
@@ -163,14 +167,28 @@ void AgentNode::RunActive(const Phase& phase) {
   codes_sent_ = expect_codes_ = done_ = false;
   obs_by_tick_.clear();
   delivered_by_tick_.clear();
-  for (auto it = early_.begin(); it != early_.end();) {  // kept while the last phase ran
-    if (it->first.first == phase.index) obs_by_tick_[it->first.second] = std::move(it->second);
-    it = it->first.first <= phase.index ? early_.erase(it) : std::next(it);
+  // Kept while the last phase ran: the first candidate of each tick that fits this phase.
+  for (auto it = early_.begin(); it != early_.end();) {
+    const auto& [index, tick, run] = it->first;
+    if (index == phase.index && run == phase.run_id)
+      for (auto& lanes : it->second)
+        if (drops_.Keep(ValidateObservationLanes(lanes, Context(tick)), "early observations")) {
+          obs_by_tick_[tick] = std::move(lanes);
+          break;
+        }
+    it = index <= phase.index ? early_.erase(it) : std::next(it);
   }
   for (auto it = early_delivered_.begin(); it != early_delivered_.end();) {
-    if (it->first.first == phase.index) delivered_by_tick_[it->first.second] = std::move(it->second);
-    it = it->first.first <= phase.index ? early_delivered_.erase(it) : std::next(it);
+    const auto& [index, tick, run] = it->first;
+    if (index == phase.index && run == phase.run_id)
+      for (auto& [budget, lanes] : it->second)
+        if (drops_.Keep(ValidateDeliveredLanes(lanes, budget, Context(tick)), "early deliveries")) {
+          delivered_by_tick_[tick] = {budget, std::move(lanes)};
+          break;
+        }
+    it = index <= phase.index ? early_delivered_.erase(it) : std::next(it);
   }
+  CountEarly();
   active_ = true;
   struct Deactivate {  // whatever happens, the listeners stop acting for this phase
     AgentNode& n;
@@ -191,10 +209,59 @@ void AgentNode::RunActive(const Phase& phase) {
                evaluation ? " (evaluation)" : "", tick_);
 }
 
+StepContext AgentNode::Context(std::uint64_t tick) const {
+  StepContext ctx;
+  ctx.run_id = phase_.run_id;
+  ctx.phase_index = phase_.index;
+  ctx.agent_id = options_.id;
+  ctx.agents = kNumAgents;
+  ctx.lanes = phase_.lanes;
+  ctx.cells = experiment_->env().num_cells();
+  ctx.episodes = phase_.episodes;
+  // The step under way and the next: nothing else can be genuine in lockstep.
+  ctx.ticks = TickWindow::From(tick, 1);
+  return ctx;
+}
+
+StepContext AgentNode::EarlyContext(std::uint64_t run_id, std::uint32_t phase_index) const {
+  StepContext ctx;  // a later phase whose control has not come: its lanes and K are unknown
+  ctx.agent_id = options_.id;
+  ctx.agents = kNumAgents;
+  ctx.lanes = msg::kMaxLanes;
+  ctx.cells = experiment_->env().num_cells();
+  ctx.ticks = {0, 1};  // only its first two steps can come before it is set up
+  // The next phase of the run followed (before the first phase control: whatever it says).
+  ctx.run_id = have_phase_ ? current_run_ : run_id;
+  ctx.phase_index = have_phase_ ? current_index_ + 1 : phase_index;
+  return ctx;
+}
+
+void AgentNode::CountEarly() {
+  early_count_ = 0;
+  for (const auto& [key, c] : early_) early_count_ += c.size();
+  for (const auto& [key, c] : early_delivered_) early_count_ += c.size();
+}
+
+template <class Candidates>
+Verdict AgentNode::EarlyRoom(Candidates& candidates) {
+  if (early_count_ >= kEarlyTotal)
+    return {Reason::kTooLong, "too many samples of phases not begun"};
+  if (candidates.size() >= kEarlyCandidates) {  // the genuine sample is among the newest
+    candidates.pop_front();
+    --early_count_;
+    return {Reason::kDuplicate, "more samples of one step of a phase not begun than kept"};
+  }
+  return Verdict::Ok();
+}
+
 void AgentNode::OnObservations(const msg::ObservationBatch& b) {
-  if (b.agent_id != options_.id) return;
+  if (b.agent_id != options_.id) {
+    drops_.Keep({Reason::kWrongAgent, "observations for agent " + std::to_string(b.agent_id)},
+                "observations");
+    return;
+  }
   if (active_ && b.run_id == phase_.run_id && b.phase_index == phase_.index) {
-    if (b.tick < tick_) return;  // a duplicate of a step already taken
+    if (!drops_.Keep(ValidateObservations(b, Context(tick_)), "observations")) return;
     auto v = View(b.lanes);
     obs_by_tick_[b.tick].assign(v.begin(), v.end());
     Advance();
@@ -202,20 +269,29 @@ void AgentNode::OnObservations(const msg::ObservationBatch& b) {
   }
   if (have_phase_ && b.phase_index <= current_index_) return;  // a phase we do not act in
   auto v = View(b.lanes);  // its phase control is on the way
-  early_[{b.phase_index, b.tick}].assign(v.begin(), v.end());
+  if (!drops_.Keep(ValidateObservations(b, EarlyContext(b.run_id, b.phase_index)),
+                   "early observations"))
+    return;
+  auto& candidates = early_[{b.phase_index, b.tick, b.run_id}];
+  if (const Verdict room = EarlyRoom(candidates); !drops_.Keep(room, "early observations") &&
+                                                     room.reason == Reason::kTooLong)
+    return;  // (an evicted oldest candidate is a drop too, and the new one is kept)
+  candidates.emplace_back(v.begin(), v.end());
+  ++early_count_;
 }
 
 void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
-  if (b.agent_id != options_.id) return;
+  if (b.agent_id != options_.id) {
+    drops_.Keep({Reason::kWrongAgent, "deliveries for agent " + std::to_string(b.agent_id)},
+                "deliveries");
+    return;
+  }
   auto v = View(b.lanes);
   if (active_ && b.run_id == phase_.run_id && b.phase_index == phase_.index) {
-    if (b.tick < tick_) return;  // a duplicate of a step already taken
     // The partner's codes of a tick may come before one's own observations of it: kept until
     // then (at most a tick ahead: the partner cannot send codes of a tick the environment has
     // not published).
-    if (b.tick > tick_ + 1)
-      throw InputError("deliveries of tick " + std::to_string(b.tick) + " while at tick " +
-                       std::to_string(tick_));
+    if (!drops_.Keep(ValidateDelivered(b, Context(tick_)), "deliveries")) return;
     delivered_by_tick_[b.tick] = {b.budget, {v.begin(), v.end()}};
     Advance();
     return;
@@ -223,20 +299,24 @@ void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
   if (have_phase_ && b.phase_index <= current_index_) return;  // a phase we do not act in
   // The partner started a phase whose control has not reached us yet (or we are still
   // setting it up): kept for it.
-  early_delivered_[{b.phase_index, b.tick}] = {b.budget, {v.begin(), v.end()}};
+  if (!drops_.Keep(ValidateDelivered(b, EarlyContext(b.run_id, b.phase_index)),
+                   "early deliveries"))
+    return;
+  auto& candidates = early_delivered_[{b.phase_index, b.tick, b.run_id}];
+  if (const Verdict room = EarlyRoom(candidates); !drops_.Keep(room, "early deliveries") &&
+                                                     room.reason == Reason::kTooLong)
+    return;  // (an evicted oldest candidate is a drop too, and the new one is kept)
+  candidates.emplace_back(b.budget, std::vector<msg::DeliveredLane>(v.begin(), v.end()));
+  ++early_count_;
 }
 
 void AgentNode::Advance() {
-  const int cells = experiment_->env().num_cells();
   while (active_ && !done_) {
     if (!codes_sent_) {
       auto it = obs_by_tick_.find(tick_);
       if (it == obs_by_tick_.end()) return;
       lanes_ = std::move(it->second);
       obs_by_tick_.erase(it);
-      for (const auto& o : lanes_)
-        if (!o.idle && (o.lane >= phase_.lanes || o.cell < 1 || o.cell > cells))
-          throw InputError("observation of lane " + std::to_string(o.lane) + " out of range");
       if (evaluation_) {  // switch within one step: the width follows the last budget delivered
         const int want = LargestTrainedAtMost(budget_);
         if (want != in_use_) {
@@ -251,18 +331,17 @@ void AgentNode::Advance() {
     if (expect_codes_) {
       auto it = delivered_by_tick_.find(tick_);
       if (it == delivered_by_tick_.end()) return;
-      budget_ = it->second.first;
-      partner = std::move(it->second.second);
-      delivered_by_tick_.erase(it);
       // The partner's codes come in the order of the observations: one per non-idle entry.
-      std::size_t k = 0;
-      for (const auto& o : lanes_) {
-        if (o.idle) continue;
-        if (k >= partner.size() || partner[k].lane != o.lane)
-          throw InputError("the partner's codes do not match the observations of tick " +
-                           std::to_string(tick_));
-        ++k;
+      const bool match =
+          drops_.Keep(ValidateDeliveredLanes(it->second.second, it->second.first, Context(tick_)),
+                      "deliveries") &&
+          drops_.Keep(ValidateDeliveredMatch(lanes_, it->second.second), "deliveries");
+      if (match) {
+        budget_ = it->second.first;
+        partner = std::move(it->second.second);
       }
+      delivered_by_tick_.erase(it);
+      if (!match) return;  // wait for deliveries that fit
     }
     if (evaluation_) FinishEvaluationStep(partner);
     else FinishLearningStep(partner);

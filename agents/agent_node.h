@@ -5,11 +5,13 @@
 #pragma once
 
 #include <condition_variable>
+#include <deque>
 #include <exception>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -48,6 +50,14 @@ class AgentNode {
   void FinishEvaluationStep(const std::vector<msg::DeliveredLane>& partner);
   void SendActions();
   void WriteQTable();  // the file in --out and the sample on saic_qtable
+  StepContext Context(std::uint64_t tick) const;  // what the active phase's samples must fit
+  // A later phase's, before its control: the run's next phase, ticks 0 and 1.
+  StepContext EarlyContext(std::uint64_t run_id, std::uint32_t phase_index) const;
+  // Room for one more early sample: evicts the oldest candidate of a full key (reported as a
+  // drop, and the new one is kept); refuses when all keys together are full.
+  template <class Candidates>
+  Verdict EarlyRoom(Candidates& candidates);
+  void CountEarly();
   int LargestTrainedAtMost(int bits) const;  // the largest trained B <= bits (else the smallest)
   Codebook AwaitCodebook(const Phase& phase);
 
@@ -68,6 +78,7 @@ class AgentNode {
   Writer<msg::ActionBatch> actions_;
   Writer<msg::QTable> qtables_;  // each learning phase's table, for the coordinator
   StatusReporter status_;
+  DropLog drops_;  // under mutex_ (the listeners)
   std::unique_ptr<Inbox<msg::Codebook>> codebooks_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   std::map<std::pair<Scheme, int>, std::pair<std::uint32_t, Codebook>> held_;  // (scheme, B) -> (version, codebook)
@@ -78,6 +89,7 @@ class AgentNode {
   std::exception_ptr failure_;       // what a listener threw
   bool have_phase_ = false;
   std::uint32_t current_index_ = 0;  // the last phase control taken
+  std::uint64_t current_run_ = 0;    // its run
   // The active phase.
   bool active_ = false;
   bool evaluation_ = false;
@@ -103,11 +115,16 @@ class AgentNode {
   };
   std::map<int, Policy> policies_;  // by B, from the decentralized phases of this run
   // Observations of a later phase that arrived before its phase control: (phase, tick).
-  std::map<std::pair<std::uint32_t, std::uint64_t>, std::vector<msg::ObservationLane>> early_;
+  // (phase, tick, run): only ticks 0 and 1 of a phase can come before it is set up. Without
+  // the phase's context a foreign sample cannot always be told from the genuine one, so up to
+  // kEarlyCandidates of each key are kept and the first that fits the phase is taken.
+  using EarlyKey = std::tuple<std::uint32_t, std::uint64_t, std::uint64_t>;
+  static constexpr std::size_t kEarlyCandidates = 64;  // per key: then the oldest go
+  static constexpr std::size_t kEarlyTotal = 1024;     // all keys together
+  std::size_t early_count_ = 0;
+  std::map<EarlyKey, std::deque<std::vector<msg::ObservationLane>>> early_;
   // The partner's codes of such a phase: (phase, tick) -> (budget, deliveries).
-  std::map<std::pair<std::uint32_t, std::uint64_t>,
-           std::pair<int, std::vector<msg::DeliveredLane>>>
-      early_delivered_;
+  std::map<EarlyKey, std::deque<std::pair<int, std::vector<msg::DeliveredLane>>>> early_delivered_;
 
   // Last: the listeners go first when the node is destroyed.
   std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;

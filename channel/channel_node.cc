@@ -16,7 +16,8 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       delivered_topic_(MakeTopic<msg::DeliveredBatch>(participant_)),
       settings_topic_(MakeTopic<msg::ChannelSettings>(participant_)),
       stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
-      status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0) {
+      status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0),
+      drops_("channel", status_) {
   settings_inbox_ = std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
   std::vector<std::string> all;
@@ -36,8 +37,12 @@ ChannelNode::~ChannelNode() {
 }
 
 void ChannelNode::Carry(const msg::CodeBatch& batch) {
-  if (batch.agent_id < 1 || batch.agent_id > kNumAgents) return;
+  StepContext ctx;
+  ctx.agents = kNumAgents;
+  ctx.cells = params_.environment.grid * params_.environment.grid;
   if (!have_phase_ || batch.phase_index > phase_.index) {  // its phase control is on the way
+    ctx.lanes = msg::kMaxLanes;  // that phase's lanes and K are not known yet
+    if (!drops_.Keep(ValidateCodeLanes(View(batch.lanes), ctx), "early codes")) return;
     Stashed st;
     st.run_id = batch.run_id;
     st.agent_id = batch.agent_id;
@@ -48,7 +53,14 @@ void ChannelNode::Carry(const msg::CodeBatch& batch) {
     stash_.push_back(std::move(st));
     return;
   }
-  if (!channel_ || batch.run_id != phase_.run_id || batch.phase_index != phase_.index) return;
+  if (!channel_ || batch.phase_index < phase_.index) return;  // a phase that is over
+  ctx.run_id = phase_.run_id;
+  ctx.phase_index = phase_.index;
+  ctx.lanes = phase_.lanes;
+  ctx.episodes = phase_.episodes;
+  // Both agents' codes of the step under way, or of the next once the first is carried.
+  ctx.ticks = TickWindow::From(carried_any_ ? last_tick_ : 0, 1);
+  if (!drops_.Keep(ValidateCodes(batch, ctx), "codes")) return;
   CarryLanes(batch.run_id, batch.agent_id, batch.phase_index, batch.tick, View(batch.lanes));
 }
 

@@ -51,6 +51,7 @@ class ChannelNode {
   Topic<msg::ChannelSettings> settings_topic_;
   Topic<msg::ChannelStats> stats_topic_;
   StatusReporter status_;
+  DropLog drops_;  // under mutex_
   std::unique_ptr<Subscriber> code_subscriber_;
   std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;

@@ -130,8 +130,9 @@ CentralizedRun CoordinatorNode::RunCentralized() {
   std::map<std::uint64_t, std::array<bool, kNumAgents>> have;
   std::array<std::vector<msg::ActionLane>, kNumAgents> out;
   auto step = [&](const std::array<std::vector<msg::ObservationLane>, kNumAgents>& lanes) {
-    if (lanes[0].size() != lanes[1].size())
-      throw InputError("the agents' observations of tick " + std::to_string(tick) + " differ");
+    if (Verdict v = ValidateJointObservations(lanes[0], lanes[1]); !v.ok())
+      throw InputError("the agents' observations of tick " + std::to_string(tick) +
+                       " differ: " + v.text);
     const std::size_t n = lanes[0].size();
     for (std::size_t k = 0; k < n; ++k) {  // observe
       const auto& a = lanes[0][k];
@@ -169,12 +170,24 @@ CentralizedRun CoordinatorNode::RunCentralized() {
     ++tick;
     if (out[0].empty()) done = true;
   };
+  DropCounter drops;  // samples that are not the environment's (saic/dds/validate.h)
+  StepContext ctx;
+  ctx.run_id = phase.run_id;
+  ctx.phase_index = phase.index;
+  ctx.agents = kNumAgents;
+  ctx.lanes = phase.lanes;
+  ctx.cells = experiment_->env().num_cells();
+  ctx.episodes = phase.episodes;
   auto consume = [&](const msg::ObservationBatch& b) {
     if (failure || done) return;
     try {
-      if (b.run_id != phase.run_id || b.phase_index != phase.index || b.tick < tick ||
-          b.agent_id < 1 || b.agent_id > kNumAgents)
+      ctx.ticks = TickWindow::From(tick, 1);
+      if (Verdict verdict = ValidateObservations(b, ctx); !verdict.ok()) {
+        if (drops.Count(verdict.reason))
+          spdlog::warn("coordinator: dropped observations: {} ({})", verdict.text,
+                       drops.Describe(verdict.reason));
         return;
+      }
       auto v = View(b.lanes);
       obs[b.tick][b.agent_id - 1].assign(v.begin(), v.end());
       have[b.tick][b.agent_id - 1] = true;
@@ -202,6 +215,7 @@ CentralizedRun CoordinatorNode::RunCentralized() {
         options_.timeout, [&] { return "observations of tick " + std::to_string(tick); },
         [&] { watchdog_.Check(); });
     if (failure) std::rethrow_exception(failure);
+    if (drops.total() > 0) spdlog::info("coordinator: phase {} dropped {}", phase.index, drops.Summary());
   }
   CentralizedRun run;
   run.record = AwaitPhaseEnd(phase);

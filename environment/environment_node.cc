@@ -168,7 +168,8 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       results_(participant_, result_topic_),
       summaries_(participant_, summary_topic_),
-      status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0) {
+      status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0),
+      drops_("environment", status_) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
@@ -221,12 +222,16 @@ int EnvironmentNode::Run() {
 }
 
 void EnvironmentNode::OnActions(const msg::ActionBatch& a) {
-  if (!active_ || a.run_id != phase_run_ || a.phase_index != phase_index_ || a.tick < tick_)
-    return;
-  if (a.agent_id < 1 || a.agent_id > kNumAgents) return;
-  if (a.tick > tick_)  // the environment has not published that tick's observations yet
-    throw InputError("actions of tick " + std::to_string(a.tick) + " at tick " +
-                     std::to_string(tick_));
+  if (!active_) return;  // between phases: nothing is awaited
+  StepContext ctx;
+  ctx.run_id = phase_run_;
+  ctx.phase_index = phase_index_;
+  ctx.agents = kNumAgents;
+  ctx.lanes = phase_lanes_;
+  ctx.cells = experiment_->env().num_cells();
+  ctx.episodes = phase_episodes_;
+  ctx.ticks = TickWindow::Exactly(tick_);  // the observations out are those of tick_ only
+  if (!drops_.Keep(ValidateActions(a, ctx), "actions")) return;
   Pending& p = actions_by_tick_[a.tick];
   auto& slot = p.lanes[a.agent_id - 1];
   if (p.have[a.agent_id - 1]) return;  // a duplicate
@@ -253,6 +258,8 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
     active_ = true;
     phase_run_ = phase.run_id;
     phase_index_ = phase.index;
+    phase_lanes_ = phase.lanes;
+    phase_episodes_ = phase.episodes;
     tick_ = 0;
     actions_by_tick_.clear();
   }

@@ -53,6 +53,7 @@ class EnvironmentNode {
   Writer<msg::StepResultBatch> results_;
   Writer<msg::PhaseSummary> summaries_;
   StatusReporter status_;
+  DropLog drops_;  // under mutex_ (the actions listener)
   std::uint32_t last_phase_ = 0;
   bool have_phase_ = false;
 
@@ -68,6 +69,8 @@ class EnvironmentNode {
   bool active_ = false;
   std::uint64_t phase_run_ = 0;
   std::uint32_t phase_index_ = 0;
+  int phase_lanes_ = 1;
+  std::int64_t phase_episodes_ = 0;
   std::uint64_t tick_ = 0;  // the tick whose actions are awaited
   std::map<std::uint64_t, Pending> actions_by_tick_;
   // Last: its listener stops before the state above goes.

@@ -177,9 +177,18 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
                        ? static_cast<double>(ticks - last_ticks_) / dt
                        : 0.0;
   st.state = saic_msg_STATE_RUNNING;
+  std::strncpy(st.detail, detail_.c_str(), sizeof st.detail - 1);
   writer_.Write(st);
   last_ = now;
   last_ticks_ = ticks;
+}
+
+bool DropLog::Keep(const Verdict& v, std::string_view what) {
+  if (v.ok()) return true;
+  if (counter_.Count(v.reason))
+    spdlog::warn("{}: dropped {}: {} ({})", who_, what, v.text, counter_.Describe(v.reason));
+  status_.SetDetail("dropped " + std::to_string(counter_.total()) + ": " + counter_.Summary());
+  return false;
 }
 
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,

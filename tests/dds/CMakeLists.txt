@@ -38,11 +38,12 @@ set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_expl
 
 # The five processes end to end (launch/run-local.sh, system_test.sh), each case on its own
 # domain: 131 equivalence, 132 killed, 133 ctl (134 stays empty), 135 pcap, 136 rate,
-# 137 switch, 138 late, 139 pipeline.
-set(system_cases equivalence killed ctl pcap rate switch late pipeline)
-set(system_names equivalence killed_agent ctl pcap rate_change rate_switch late_agent pipeline)
-set(system_domains 131 132 133 135 136 137 138 139)
-foreach(k RANGE 7)
+# 137 switch, 138 late, 139 pipeline, 130 intruder.
+set(system_cases equivalence killed ctl pcap rate switch late pipeline intruder)
+set(system_names equivalence killed_agent ctl pcap rate_change rate_switch late_agent pipeline
+                 intruder)
+set(system_domains 131 132 133 135 136 137 138 139 130)
+foreach(k RANGE 8)
   list(GET system_cases ${k} case)
   list(GET system_names ${k} name)
   list(GET system_domains ${k} domain)

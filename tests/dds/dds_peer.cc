@@ -10,6 +10,8 @@
 //                           touches --ready and stays until SIGINT/SIGTERM (or --seconds)
 //   --role codebook-reader  a late joiner: expects exactly the latest version of each instance
 //                           (--expect latest), or nothing at all (--expect none)
+//   --role intruder         writes samples of run 1 that no genuine process would send on the
+//                           per-step topics of both agent partitions, for --seconds
 //   --role probe            a participant with the default configuration that checks it really
 //                           is loopback-only: its sockets, the kernel's multicast memberships and
 //                           a packet capture of its own traffic (see multicast_off_test.sh)
@@ -27,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <string>
@@ -436,14 +439,87 @@ int RunProbe(const Options& o) {
   return failures == 0 ? 0 : 1;
 }
 
+// --- Intruder --------------------------------------------------------------------------------
+
+// A participant that is not part of the run (no DDS Security yet, so it may write anywhere)
+// sends samples on the per-step topics of run 1 that no genuine process would send: a wrong
+// run id, a phase or tick far from any the run is in, a lane, cell, code, budget or action out
+// of range, another agent's id. Every one must be dropped and counted by its readers and the
+// run must end as if it had not been there (system_test.sh intruder).
+int RunIntruder(const Options& o) {
+  sd::Participant participant(o.domain);
+  auto obs_topic = sd::MakeTopic<msg::ObservationBatch>(participant);
+  auto code_topic = sd::MakeTopic<msg::CodeBatch>(participant);
+  auto delivered_topic = sd::MakeTopic<msg::DeliveredBatch>(participant);
+  auto action_topic = sd::MakeTopic<msg::ActionBatch>(participant);
+  std::vector<std::unique_ptr<sd::Publisher>> pubs;
+  std::vector<sd::Writer<msg::ObservationBatch>> obs;
+  std::vector<sd::Writer<msg::CodeBatch>> codes;
+  std::vector<sd::Writer<msg::DeliveredBatch>> delivered;
+  std::vector<sd::Writer<msg::ActionBatch>> actions;
+  for (int a = 1; a <= 2; ++a) {
+    pubs.push_back(std::make_unique<sd::Publisher>(participant, std::vector{sd::AgentPartition(a)}));
+    obs.emplace_back(*pubs.back(), obs_topic);
+    codes.emplace_back(*pubs.back(), code_topic);
+    delivered.emplace_back(*pubs.back(), delivered_topic);
+    actions.emplace_back(*pubs.back(), action_topic);
+  }
+  sd::WaitSet waitset(participant);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.seconds);
+  std::uint64_t sent = 0;
+  for (std::uint32_t k = 0; !waitset.shutdown() && std::chrono::steady_clock::now() < deadline; ++k) {
+    const int a = static_cast<int>(k % 2);  // partition agent1, agent2
+    const std::uint32_t phase = k % 4;
+    const int kind = static_cast<int>((k / 2) % 4);
+    // header: run 99 (wrong), or run 1 with a tick no step of a small run reaches
+    const std::uint64_t run = kind == 0 ? 99 : 1;
+    const std::uint64_t tick = kind == 0 ? 0 : 1000000000ull + k;
+    std::vector<msg::ObservationLane> ol(1);
+    ol[0].lane = kind == 2 ? 4000 : 0;
+    ol[0].cell = kind == 3 ? 999 : 1;
+    msg::ObservationBatch ob{};
+    ob.run_id = run, ob.agent_id = static_cast<std::uint16_t>(a + 1), ob.phase_index = phase;
+    ob.tick = kind >= 2 ? 0 : tick;  // lane/cell out of range at a plausible tick
+    sd::Borrow(ob.lanes, ol);
+    obs[a].Write(ob);
+    std::vector<msg::CodeLane> cl(1);
+    cl[0].lane = 0, cl[0].bits = 1, cl[0].code = 7;  // 7 does not fit in 1 bit
+    msg::CodeBatch cb{};
+    cb.run_id = run, cb.agent_id = static_cast<std::uint16_t>(kind == 1 ? 9 : a + 1);
+    cb.phase_index = phase, cb.tick = kind >= 2 ? 0 : tick;
+    sd::Borrow(cb.lanes, cl);
+    codes[a].Write(cb);
+    std::vector<msg::DeliveredLane> dl(1);
+    dl[0].lane = 0, dl[0].bits = 1, dl[0].code = 0;
+    msg::DeliveredBatch db{};
+    db.run_id = run, db.agent_id = static_cast<std::uint16_t>(a + 1);
+    db.sender_id = static_cast<std::uint16_t>(2 - a), db.phase_index = phase;
+    db.tick = kind >= 2 ? 0 : tick, db.budget = 99;  // no budget is 99 bits
+    sd::Borrow(db.lanes, dl);
+    delivered[a].Write(db);
+    std::vector<msg::ActionLane> al(1);
+    al[0].lane = 0, al[0].action = 9;  // actions are 0..4
+    msg::ActionBatch ab{};
+    ab.run_id = run, ab.agent_id = static_cast<std::uint16_t>(a + 1), ab.phase_index = phase;
+    ab.tick = kind >= 2 ? 0 : tick;
+    sd::Borrow(ab.lanes, al);
+    actions[a].Write(ab);
+    sent += 4;
+    waitset.Wait(DDS_MSECS(5));
+  }
+  std::printf("intruder: wrote %llu bad samples\n", static_cast<unsigned long long>(sent));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"saic_dds_peer: one side of a multi-process DDS test"};
-  app.add_option("--role", o.role, "writer|reader|codebook-writer|codebook-reader|probe")
+  app.add_option("--role", o.role, "writer|reader|codebook-writer|codebook-reader|probe|intruder")
       ->required()
-      ->check(CLI::IsMember({"writer", "reader", "codebook-writer", "codebook-reader", "probe"}));
+      ->check(CLI::IsMember(
+          {"writer", "reader", "codebook-writer", "codebook-reader", "probe", "intruder"}));
   app.add_option("--domain", o.domain, "DDS domain id (tests use 10..200)")
       ->required()
       ->check(CLI::Range(0, 230));
@@ -481,6 +557,8 @@ int main(int argc, char** argv) {
       rc = RunCodebookReader(o);
     else if (o.role == "probe")
       rc = RunProbe(o);
+    else if (o.role == "intruder")
+      rc = RunIntruder(o);
     std::printf("saic_dds_peer %s: %s\n", o.role.c_str(), rc == 0 ? "ok" : "FAILED");
     return rc;
   } catch (const std::exception& e) {

@@ -6,6 +6,8 @@
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
 #   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
+#   intruder:    a foreign participant writes bad samples all along: dropped, counted, shown in
+#                saic-ctl status; the result is saic-lab's;
 #   late:        agent 2 starts after its codebooks were published and gets them (durable);
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
@@ -159,6 +161,31 @@ pipeline)
   grep -q 'phase 0 started' "$workdir/pipeline.log" || fail "no progress shown"
   [[ -s $workdir/pipeline/pipeline.png && -s $workdir/pipeline/lab/fig5.png ]] || fail "no figures"
   echo "pipeline: $(sed -n 3,4p "$workdir/pipeline/table.txt" | tr -s ' ' | tr '\n' ';')"
+  ;;
+intruder)
+  # A participant that is not part of the run writes bad samples of run 1 on every per-step
+  # topic in both agent partitions all along: each reader drops and counts them (logged without
+  # flooding, shown by saic-ctl status) and the run ends exactly as saic-lab's.
+  start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+    --scheme pac --bits 1 --seed 3 --episodes 6000 --domain "$domain" --out "$workdir/dds" \
+    --timeout-s 20
+  start intruder 120 "$build/tests/dds/saic_dds_peer" --role intruder --domain "$domain" --seconds 100
+  await_log "$workdir/dds/agent2.log" 'phase 1 (' || fail "the run did not reach phase 1"
+  sleep 1.5
+  "$build/tools/ctl/saic-ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status"
+  grep -qE 'dropped [0-9]+' "$workdir/status.txt" || fail "no drops in status: $(cat "$workdir/status.txt")"
+  finish run || fail "the run with an intruder failed: $(tail -n 3 "$workdir"/dds/*.log)"
+  "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --scheme pac --bits 1 \
+    --episodes 6000 --seed 3 --out "$workdir/lab" >"$workdir/lab.out" 2>&1 || fail "saic-lab train"
+  for f in qtable_agent1.pb qtable_agent2.pb codebook_agent1.pb codebook_agent2.pb qtable_centralized.pb; do
+    cmp "$workdir/lab/$f" "$workdir/dds/$f" || fail "$f differs from saic-lab's"
+  done
+  for p in environment channel agent1 agent2; do
+    grep -q 'dropped' "$workdir/dds/$p.log" || fail "$p dropped nothing: $(tail -n 3 "$workdir/dds/$p.log")"
+    lines=$(grep -c 'dropped' "$workdir/dds/$p.log")
+    ((lines < 60)) || fail "$p logged $lines drop lines: the log floods"
+  done
+  echo "intruder: $(grep -E 'dropped' "$workdir/status.txt" | awk '{ print $1 }' | tr '\n' ' ')show drops in status; results equal saic-lab's"
   ;;
 pcap)
   command -v tshark >/dev/null || fail "tshark is not installed (tools/setup.sh installs it)"

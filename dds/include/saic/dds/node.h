@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "saic/dds/dds.h"
+#include "saic/dds/validate.h"
 #include "saic/experiment.h"
 
 namespace saic::dds {
@@ -169,8 +170,11 @@ class StatusReporter {
   // While a phase runs: at most about once a second, with the phase, the episodes finished (or
   // begun) and the lockstep steps per second since the last report.
   void Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks);
+  // The detail of the progress reports from now on (e.g. the samples dropped so far).
+  void SetDetail(std::string detail) { detail_ = std::move(detail); }
 
  private:
+  std::string detail_;
   std::chrono::steady_clock::time_point last_{};
   std::uint64_t last_ticks_ = 0;
   std::uint32_t last_phase_ = 0;
@@ -179,6 +183,24 @@ class StatusReporter {
   std::string name_;
   msg::Role role_;
   int agent_id_;
+};
+
+// The samples a process refuses (saic/dds/validate.h): counted by reason, logged without
+// flooding (the first of each reason, then a line per reason at most every 10 s), and shown in
+// the process's status detail ("dropped 12: lane_out_of_range 12"), which `saic-ctl status`
+// prints. Not thread-safe: use it under the lock of the listeners that call it.
+class DropLog {
+ public:
+  DropLog(std::string who, StatusReporter& status) : who_(std::move(who)), status_(status) {}
+  // True when `v` is ok; otherwise counts and logs the drop of `what` and returns false.
+  bool Keep(const Verdict& v, std::string_view what);
+  std::uint64_t total() const { return counter_.total(); }
+  std::string Summary() const { return counter_.Summary(); }
+
+ private:
+  std::string who_;
+  StatusReporter& status_;
+  DropCounter counter_;
 };
 
 // A process the run needs is gone: its status writer lost liveliness (killed, crashed, hung).
