@@ -11,6 +11,8 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   # tests, benchmarks, figures, traffic captures (tshark decodes RTPS)
   libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox tshark clang libclang-rt-14-dev
+  # the multi-host test: network namespaces, loss (nftables) and rate limits (tc)
+  iproute2 nftables
 )
 
 missing=()
