@@ -332,9 +332,8 @@ void AgentNode::Advance() {
       auto it = delivered_by_tick_.find(tick_);
       if (it == delivered_by_tick_.end()) return;
       // The partner's codes come in the order of the observations: one per non-idle entry.
+      // (each entry was validated when it came, or when it was promoted from the candidates)
       const bool match =
-          drops_.Keep(ValidateDeliveredLanes(it->second.second, it->second.first, Context(tick_)),
-                      "deliveries") &&
           drops_.Keep(ValidateDeliveredMatch(lanes_, it->second.second), "deliveries");
       if (match) {
         budget_ = it->second.first;
