@@ -4,6 +4,9 @@
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
 #                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME] [--progress]
+#                       [--dds-config FILE]
+# --dds-config FILE: the Cyclone DDS configuration every process uses (default
+# launch/dds/loopback.xml); it must keep multicast off and name its unicast peers.
 # --skip NAME (environment, channel, agent1, agent2) leaves that process out, to be started by
 # hand (a late joiner); the coordinator waits --timeout-s for it.
 # One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
@@ -12,7 +15,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
-skip="" progress=0
+skip="" progress=0 dds_config="$root/launch/dds/loopback.xml"
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -29,12 +32,14 @@ while (($#)); do
     --eval-episodes) eval_episodes=$2; shift 2 ;;
     --skip) skip=$2; shift 2 ;;                  # e.g. agent2: not started (start it by hand)
     --progress) progress=1; shift ;;             # print the run's progress every few seconds
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    --dds-config) dds_config=$(realpath "$2"); shift 2 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
-export CYCLONEDDS_URI="file://$root/launch/dds/loopback.xml"
+[[ -r $dds_config ]] || { echo "run-local.sh: cannot read DDS configuration $dds_config" >&2; exit 2; }
+export CYCLONEDDS_URI="file://$dds_config"
 common=(--config "$config" --domain "$domain")
 pids=() names=()
 start() {  # start NAME CMD...: one process, its log in $out/NAME.log
