@@ -15,7 +15,7 @@ target_link_libraries(saic_core PUBLIC Eigen3::Eigen)
 saic_set_warnings(saic_core)
 
 # saic_files: configs, codebooks, Q-tables and results as protobuf files.
-add_library(saic_files STATIC src/files.cc)
+add_library(saic_files STATIC src/files.cc src/checkpoint.cc)
 add_library(saic::files ALIAS saic_files)
 target_link_libraries(saic_files PUBLIC saic_core saic_proto)
 saic_set_warnings(saic_files)

@@ -86,6 +86,32 @@ void TabularQ::RefillUcbScale() {
   }
 }
 
+TabularQ::Snapshot TabularQ::snapshot() const {
+  return {t_, q_, n_, inv_sqrt_n_, temperature_, lenient_updates_};
+}
+
+void TabularQ::Restore(const Snapshot& s) {
+  auto same = [](const char* what, std::size_t got, std::size_t want) {
+    if (got != want)
+      throw InputError(std::string("learner state: ") + what + " has " + std::to_string(got) +
+                       " entries, the table " + std::to_string(want));
+  };
+  same("q", s.q.size(), q_.size());
+  same("visit counts", s.n.size(), n_.size());
+  same("1/sqrt(N)", s.inv_sqrt_n.size(), inv_sqrt_n_.size());
+  same("temperatures", s.temperature.size(), temperature_.size());
+  same("lenient updates", s.lenient_updates.size(), lenient_updates_.size());
+  if (s.t < 0) throw InputError("learner state: negative step count");
+  t_ = s.t;
+  q_ = s.q;
+  n_ = s.n;
+  inv_sqrt_n_ = s.inv_sqrt_n;
+  temperature_ = s.temperature;
+  lenient_updates_ = s.lenient_updates;
+  eps_episode_ = -1;  // the caches: recomputed from the state, the same values bit for bit
+  scale_from_ = scale_to_ = 0;
+}
+
 void TabularQ::SetToRowMedian(int x, int a) {
   std::vector<double> row(q_.begin() + static_cast<std::ptrdiff_t>(Index(x, 0)),
                           q_.begin() + static_cast<std::ptrdiff_t>(Index(x, 0) + num_actions_));

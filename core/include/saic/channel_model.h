@@ -50,6 +50,7 @@ class ChannelModel {
   const ChannelParams& params() const { return params_; }
   void set_params(const ChannelParams& params);  // checked; takes effect on the next Carry
   const ChannelStats& stats() const { return stats_; }
+  void set_stats(const ChannelStats& stats) { stats_ = stats; }  // a checkpoint's counters
 
   // Carries one code of width `bits`. rng is used only when an impairment is on.
   // Inline fast path for the ideal channel (no impairment, the code fits the budget); all else,

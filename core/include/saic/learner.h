@@ -93,6 +93,16 @@ class TabularQ {
   // Extracts the deterministic greedy policy once, ties broken by rng (row-major order).
   std::vector<int> GreedyPolicy(Rng& rng) const;
 
+  // Everything that changes while the table learns (a checkpoint); the caches are rebuilt.
+  struct Snapshot {
+    std::int64_t t = 0;
+    std::vector<double> q, n, inv_sqrt_n, temperature;
+    std::vector<std::uint32_t> lenient_updates;
+  };
+  Snapshot snapshot() const;
+  // Throws InputError when the snapshot is of a table of another shape or rule.
+  void Restore(const Snapshot& s);
+
  private:
   std::size_t Index(int x, int a) const {
     return static_cast<std::size_t>(x) * num_actions_ + a;

@@ -62,6 +62,29 @@ struct PhaseRecord {
   std::int64_t truncated_episodes = 0;
 };
 
+// A team member between two steps (a checkpoint): its table, its streams and, per lane, the
+// pending transition (state acted in, action) and the observations already made.
+struct TeamSnapshot {
+  TabularQ::Snapshot learner;
+  std::vector<Rng::State> rng;  // per lane
+  std::vector<int> x, a;
+  std::array<std::vector<int>, 2> x_next;  // by Slot
+};
+
+// Restores the per-lane part of a TeamSnapshot; throws InputError on a lane-count mismatch.
+inline void RestoreLanes(const TeamSnapshot& s, std::vector<Rng>& rng, std::vector<int>& x,
+                         std::vector<int>& a, std::array<std::vector<int>, 2>& x_next) {
+  const std::size_t lanes = rng.size();
+  if (s.rng.size() != lanes || s.x.size() != lanes || s.a.size() != lanes ||
+      s.x_next[0].size() != lanes || s.x_next[1].size() != lanes)
+    throw InputError("team state: " + std::to_string(s.rng.size()) + " lanes, the phase has " +
+                     std::to_string(lanes));
+  for (std::size_t l = 0; l < lanes; ++l) rng[l].set_state(s.rng[l]);
+  x = s.x;
+  a = s.a;
+  x_next = s.x_next;
+}
+
 // One learner over joint states and joint actions.
 class CentralizedTeam {
  public:
@@ -92,6 +115,16 @@ class CentralizedTeam {
 
   TabularQ& learner() { return learner_; }
   const TabularQ& learner() const { return learner_; }
+
+  TeamSnapshot snapshot() const {
+    TeamSnapshot s{learner_.snapshot(), {}, x_, a_, x_next_};
+    for (const Rng& r : rng_) s.rng.push_back(r.state());
+    return s;
+  }
+  void Restore(const TeamSnapshot& s) {
+    RestoreLanes(s, rng_, x_, a_, x_next_);
+    learner_.Restore(s.learner);
+  }
 
  private:
   const Rendezvous& env_;
@@ -144,6 +177,16 @@ class AgentLearner {
   TabularQ& learner() { return learner_; }
   const TabularQ& learner() const { return learner_; }
 
+  TeamSnapshot snapshot() const {
+    TeamSnapshot s{learner_.snapshot(), {}, x_, a_, x_next_};
+    for (const Rng& r : rng_) s.rng.push_back(r.state());
+    return s;
+  }
+  void Restore(const TeamSnapshot& s) {
+    RestoreLanes(s, rng_, x_, a_, x_next_);
+    learner_.Restore(s.learner);
+  }
+
  private:
   int agent_;
   Codebook codebook_;
@@ -168,6 +211,29 @@ class LaneChannel {
   }
   ChannelModel& model() { return model_; }
   const ChannelModel& model() const { return model_; }
+
+  // A checkpoint: the streams (sender-major, then lane) and the counters.
+  struct Snapshot {
+    std::vector<Rng::State> rng;
+    ChannelStats stats;
+  };
+  Snapshot snapshot() const {
+    Snapshot s{{}, model_.stats()};
+    for (const auto& by_sender : rng_)
+      for (const Rng& r : by_sender) s.rng.push_back(r.state());
+    return s;
+  }
+  void Restore(const Snapshot& s) {
+    std::size_t total = 0;
+    for (const auto& by_sender : rng_) total += by_sender.size();
+    if (s.rng.size() != total)
+      throw InputError("channel state: " + std::to_string(s.rng.size()) + " streams, the phase has " +
+                       std::to_string(total));
+    std::size_t k = 0;
+    for (auto& by_sender : rng_)
+      for (Rng& r : by_sender) r.set_state(s.rng[k++]);
+    model_.set_stats(s.stats);
+  }
 
  private:
   ChannelModel model_;
@@ -214,6 +280,8 @@ class DecentralizedTeam {
 
   TabularQ& learner(int i) { return agents_[i].learner(); }
   const TabularQ& learner(int i) const { return agents_[i].learner(); }
+  AgentLearner& agent(int i) { return agents_[i]; }
+  LaneChannel& lane_channel() { return channel_; }
   const Codebook& codebook(int i) const { return agents_[i].codebook(); }
   int received_codes(int i) const { return agents_[i].received_codes(); }
   const ChannelModel& channel() const { return channel_.model(); }
@@ -223,101 +291,177 @@ class DecentralizedTeam {
   std::vector<AgentLearner> agents_;
 };
 
-// The lockstep loop described at the top of this file. A Team provides stuck_steps(),
-// Observe(lane, joint state, episode, slot), Learn(lane, reward, terminal, stuck, slot) and
-// Act(lane, episode, actions); the DDS environment drives the same loop with a team whose
-// calls become samples on the wire.
-template <class Team>
-PhaseRecord RunPhase(const Rendezvous& env, Team& team, const PhaseOptions& opt) {
-  SAIC_CHECK_GE(opt.lanes, 1);
-  SAIC_CHECK_GE(opt.episodes, 1);
-  const int lanes = opt.lanes;
-  PhaseRecord rec;
-  if (opt.record_returns) rec.returns.assign(static_cast<std::size_t>(opt.episodes), 0.0f);
-  for (auto& v : rec.visits) v.assign(static_cast<std::size_t>(env.num_cells()), 0.0);
-  const auto tail_from = static_cast<std::int64_t>(
-      std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
-  const int stuck_limit = team.stuck_steps();
-  const double gamma = env.gamma();
+// One lane of a phase between two ticks.
+struct PhaseLane {
+  JointState s;
+  std::int64_t episode = -1;  // -1: idle
+  double ret = 0.0, discount = 1.0;
+  int still = 0;
+  bool pending = false, terminal = false, stuck = false, truncated = false;
+  double reward = 0.0;
+  std::array<int, kNumAgents> actions{};
+  Rng rng;
+};
 
-  struct Lane {
-    JointState s;
-    std::int64_t episode = -1;  // -1: idle
-    double ret = 0.0, discount = 1.0;
-    int still = 0;
-    bool pending = false, terminal = false, stuck = false, truncated = false;
-    double reward = 0.0;
-    std::array<int, kNumAgents> actions{};
-    Rng rng;
-  };
-  std::vector<Lane> lane(static_cast<std::size_t>(lanes));
+// The loop's own state between two ticks (a checkpoint of the environment's side).
+struct PhaseRunSnapshot {
+  std::int64_t tick = 0;
   std::int64_t started = 0, finished = 0;
   int active = 0;
-  for (int l = 0; l < lanes; ++l) {
-    lane[l].rng = Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
-    if (started < opt.episodes) {
-      lane[l].s = env.Reset(lane[l].rng);
-      lane[l].episode = started++;
-      ++active;
+  std::vector<PhaseLane> lanes;
+  PhaseRecord record;
+};
+
+// The lockstep loop described at the top of this file, one tick per Step(). A Team provides
+// stuck_steps(), Observe(lane, joint state, episode, slot), Learn(lane, reward, terminal,
+// stuck, slot) and Act(lane, episode, actions); the DDS environment drives the same loop with
+// a team whose calls become samples on the wire. Between two Steps the loop's state can be
+// taken (snapshot) and put back (Restore): with the team's own, a checkpoint of the phase.
+template <class Team>
+class PhaseRun {
+ public:
+  PhaseRun(const Rendezvous& env, Team& team, const PhaseOptions& opt)
+      : env_(env), team_(team), opt_(opt), lane_(static_cast<std::size_t>(opt.lanes)) {
+    SAIC_CHECK_GE(opt.lanes, 1);
+    SAIC_CHECK_GE(opt.episodes, 1);
+    if (opt.record_returns) rec_.returns.assign(static_cast<std::size_t>(opt.episodes), 0.0f);
+    for (auto& v : rec_.visits) v.assign(static_cast<std::size_t>(env.num_cells()), 0.0);
+    tail_from_ = static_cast<std::int64_t>(
+        std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
+    stuck_limit_ = team.stuck_steps();
+    for (int l = 0; l < opt.lanes; ++l) {
+      lane_[l].rng = Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
+      if (started_ < opt.episodes) {
+        lane_[l].s = env.Reset(lane_[l].rng);
+        lane_[l].episode = started_++;
+        ++active_;
+      }
     }
   }
-  while (true) {
+
+  // One tick; false when the phase is over (after its last round of pending updates).
+  bool Step() {
+    const int lanes = opt_.lanes;
     // 1. observe (and exchange codes)
     for (int l = 0; l < lanes; ++l)
-      if (lane[l].episode >= 0) team.Observe(l, lane[l].s, lane[l].episode, kCurrent);
+      if (lane_[l].episode >= 0) team_.Observe(l, lane_[l].s, lane_[l].episode, kCurrent);
     // 2. pending updates, in lane order
     for (int l = 0; l < lanes; ++l)
-      if (lane[l].pending) {
-        team.Learn(l, lane[l].reward, lane[l].terminal, lane[l].stuck,
-                   lane[l].truncated ? kFinal : kCurrent);
-        lane[l].pending = false;
+      if (lane_[l].pending) {
+        team_.Learn(l, lane_[l].reward, lane_[l].terminal, lane_[l].stuck,
+                    lane_[l].truncated ? kFinal : kCurrent);
+        lane_[l].pending = false;
       }
-    if (active == 0) break;
+    if (active_ == 0) return false;
     // 3. act, in lane order
     for (int l = 0; l < lanes; ++l)
-      if (lane[l].episode >= 0) team.Act(l, lane[l].episode, lane[l].actions);
+      if (lane_[l].episode >= 0) team_.Act(l, lane_[l].episode, lane_[l].actions);
     // 4. step; finished lanes take the next episode in lane order
+    const double gamma = env_.gamma();
     for (int l = 0; l < lanes; ++l) {
-      Lane& ln = lane[l];
+      PhaseLane& ln = lane_[l];
       if (ln.episode < 0) continue;
-      if (ln.episode >= tail_from)
-        for (int i = 0; i < kNumAgents; ++i) rec.visits[i][ln.s.cell[i]] += 1.0;
+      if (ln.episode >= tail_from_)
+        for (int i = 0; i < kNumAgents; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
       const JointState before = ln.s;
-      const StepResult r = env.Step(ln.s, ln.actions);
-      ++rec.steps;
+      const StepResult r = env_.Step(ln.s, ln.actions);
+      ++rec_.steps;
       ln.ret += ln.discount * r.reward;
       ln.discount *= gamma;
       bool stuck = false;
-      if (stuck_limit > 0 && !r.terminated) {
+      if (stuck_limit_ > 0 && !r.terminated) {
         ln.still = (before.cell == ln.s.cell) ? ln.still + 1 : 0;
-        stuck = ln.still >= stuck_limit;
+        stuck = ln.still >= stuck_limit_;
       }
       ln.pending = true;
       ln.reward = r.reward;
       ln.terminal = r.terminated || stuck;
       ln.stuck = stuck;
       ln.truncated = r.truncated && !stuck;
-      if (ln.truncated) team.Observe(l, ln.s, ln.episode, kFinal);
+      if (ln.truncated) team_.Observe(l, ln.s, ln.episode, kFinal);
       if (r.done() || stuck) {
-        rec.stuck_episodes += stuck;
-        rec.truncated_episodes += r.truncated && !stuck;
-        if (opt.record_returns) rec.returns[ln.episode] = static_cast<float>(ln.ret);
-        ++finished;
-        if (opt.progress && finished % opt.progress_every == 0) opt.progress(finished);
+        rec_.stuck_episodes += stuck;
+        rec_.truncated_episodes += r.truncated && !stuck;
+        if (opt_.record_returns) rec_.returns[ln.episode] = static_cast<float>(ln.ret);
+        ++finished_;
+        if (opt_.progress && finished_ % opt_.progress_every == 0) opt_.progress(finished_);
         ln.ret = 0.0;
         ln.discount = 1.0;
         ln.still = 0;
-        if (started < opt.episodes) {
-          ln.s = env.Reset(ln.rng);
-          ln.episode = started++;
+        if (started_ < opt_.episodes) {
+          ln.s = env_.Reset(ln.rng);
+          ln.episode = started_++;
         } else {
           ln.episode = -1;
-          --active;
+          --active_;
         }
       }
     }
+    ++tick_;
+    return true;
   }
-  return rec;
+
+  std::int64_t tick() const { return tick_; }  // ticks stepped so far
+  const PhaseRecord& record() const { return rec_; }
+  PhaseRecord TakeRecord() { return std::move(rec_); }
+
+  PhaseRunSnapshot snapshot() const { return {tick_, started_, finished_, active_, lane_, rec_}; }
+  // Throws InputError when the snapshot does not fit this phase (lanes, episodes, cells).
+  void Restore(PhaseRunSnapshot s) {
+    const auto lanes = static_cast<std::size_t>(opt_.lanes);
+    if (s.lanes.size() != lanes)
+      throw InputError("phase state: " + std::to_string(s.lanes.size()) + " lanes, the phase has " +
+                       std::to_string(lanes));
+    if (s.started < 0 || s.started > opt_.episodes || s.finished < 0 || s.finished > s.started ||
+        s.active < 0 || s.active > opt_.lanes || s.tick < 0)
+      throw InputError("phase state: counters out of range (started " + std::to_string(s.started) +
+                       ", finished " + std::to_string(s.finished) + ", active " +
+                       std::to_string(s.active) + " of " + std::to_string(opt_.episodes) + ")");
+    // (a checkpoint holds the returns of the episodes begun so far)
+    if (s.record.returns.size() > rec_.returns.size())
+      throw InputError("phase state: returns of " + std::to_string(s.record.returns.size()) +
+                       " episodes, the phase has " + std::to_string(rec_.returns.size()));
+    s.record.returns.resize(rec_.returns.size(), 0.0f);
+    for (int i = 0; i < kNumAgents; ++i)
+      if (s.record.visits[i].size() != rec_.visits[i].size())
+        throw InputError("phase state: visits of " + std::to_string(s.record.visits[i].size()) +
+                         " cells, the grid has " + std::to_string(rec_.visits[i].size()));
+    for (const PhaseLane& ln : s.lanes) {
+      if (ln.episode < -1 || ln.episode >= s.started)
+        throw InputError("phase state: a lane in episode " + std::to_string(ln.episode));
+      for (int i = 0; i < kNumAgents; ++i)
+        if (ln.s.cell[i] < 0 || ln.s.cell[i] >= env_.num_cells() || ln.actions[i] < 0 ||
+            ln.actions[i] >= kNumActions)
+          throw InputError("phase state: a lane's cell or action out of range");
+    }
+    tick_ = s.tick;
+    started_ = s.started;
+    finished_ = s.finished;
+    active_ = s.active;
+    lane_ = std::move(s.lanes);
+    rec_ = std::move(s.record);
+  }
+
+ private:
+  const Rendezvous& env_;
+  Team& team_;
+  PhaseOptions opt_;
+  std::vector<PhaseLane> lane_;
+  PhaseRecord rec_;
+  std::int64_t tail_from_ = 0;
+  int stuck_limit_ = 0;
+  std::int64_t tick_ = 0;
+  std::int64_t started_ = 0, finished_ = 0;
+  int active_ = 0;
+};
+
+// The whole phase.
+template <class Team>
+PhaseRecord RunPhase(const Rendezvous& env, Team& team, const PhaseOptions& opt) {
+  PhaseRun<Team> run(env, team, opt);
+  while (run.Step()) {
+  }
+  return run.TakeRecord();
 }
 
 }  // namespace saic

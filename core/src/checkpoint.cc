@@ -1,0 +1,290 @@
+#include "saic/checkpoint.h"
+
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+
+#include "saic/files.h"
+
+namespace saic {
+namespace {
+
+namespace fs = std::filesystem;
+
+template <class T, class R>
+std::vector<T> Vec(const R& r) {
+  return std::vector<T>(r.begin(), r.end());
+}
+
+template <class R, class V>
+void Put(R* r, const V& v) {
+  r->Reserve(static_cast<int>(v.size()));
+  for (const auto& x : v) r->Add(x);
+}
+
+// "<16 hex digits>-<20 digits>.ckpt" -> (purpose, tick)
+bool ParseName(const std::string& name, std::uint64_t* purpose, std::uint64_t* tick) {
+  unsigned long long p = 0, t = 0;
+  char rest[8] = {};
+  if (name.size() != 16 + 1 + 20 + 5 ||
+      std::sscanf(name.c_str(), "%16llx-%20llu%7s", &p, &t, rest) != 3 ||
+      std::string(rest) != ".ckpt")
+    return false;
+  *purpose = p;
+  *tick = t;
+  return true;
+}
+
+void CheckIdentity(const std::string& path, const std::string& process, const RunIdentity& run,
+                   std::uint32_t format, const std::string& got_process, std::uint64_t run_id,
+                   std::uint64_t seed, const std::string& config) {
+  if (format != kCheckpointFormat)
+    throw InputError(path + ": format version " + std::to_string(format) + ", expected " +
+                     std::to_string(kCheckpointFormat));
+  if (got_process != process)
+    throw InputError(path + ": written by " + got_process + ", not " + process);
+  if (run_id != run.run_id || seed != run.seed || config != run.config)
+    throw InputError(path + ": of run " + std::to_string(run_id) + " (seed " +
+                     std::to_string(seed) + ", config " + config + "), this is run " +
+                     std::to_string(run.run_id) + " (seed " + std::to_string(run.seed) +
+                     ", config " + run.config + "): use another --checkpoint-dir");
+}
+
+}  // namespace
+
+void ToProto(const Rng::State& s, pb::RngState* out) {
+  out->Clear();
+  for (auto w : s) out->add_s(w);
+}
+
+Rng::State FromProto(const pb::RngState& s) {
+  if (s.s_size() != 4) throw InputError("RNG state of " + std::to_string(s.s_size()) + " words, not 4");
+  Rng::State r{};
+  for (int k = 0; k < 4; ++k) r[static_cast<std::size_t>(k)] = s.s(k);
+  if (r[0] == 0 && r[1] == 0 && r[2] == 0 && r[3] == 0)
+    throw InputError("RNG state all zero (xoshiro would stay at zero)");
+  return r;
+}
+
+void ToProto(const TabularQ::Snapshot& s, pb::LearnerState* out) {
+  out->set_t(s.t);
+  Put(out->mutable_q(), s.q);
+  Put(out->mutable_n(), s.n);
+  Put(out->mutable_inv_sqrt_n(), s.inv_sqrt_n);
+  Put(out->mutable_temperature(), s.temperature);
+  Put(out->mutable_lenient_updates(), s.lenient_updates);
+}
+
+TabularQ::Snapshot FromProto(const pb::LearnerState& s) {
+  TabularQ::Snapshot r;
+  r.t = s.t();
+  r.q = Vec<double>(s.q());
+  r.n = Vec<double>(s.n());
+  r.inv_sqrt_n = Vec<double>(s.inv_sqrt_n());
+  r.temperature = Vec<double>(s.temperature());
+  r.lenient_updates = Vec<std::uint32_t>(s.lenient_updates());
+  return r;
+}
+
+void ToProto(const TeamSnapshot& s, pb::TeamState* out) {
+  ToProto(s.learner, out->mutable_learner());
+  for (const auto& r : s.rng) ToProto(r, out->add_rng());
+  Put(out->mutable_x(), s.x);
+  Put(out->mutable_a(), s.a);
+  Put(out->mutable_x_next(), s.x_next[kCurrent]);
+  Put(out->mutable_x_final(), s.x_next[kFinal]);
+}
+
+TeamSnapshot FromProto(const pb::TeamState& s) {
+  TeamSnapshot r;
+  r.learner = FromProto(s.learner());
+  for (const auto& g : s.rng()) r.rng.push_back(FromProto(g));
+  r.x = Vec<int>(s.x());
+  r.a = Vec<int>(s.a());
+  r.x_next[kCurrent] = Vec<int>(s.x_next());
+  r.x_next[kFinal] = Vec<int>(s.x_final());
+  return r;
+}
+
+void ToProto(const LaneChannel::Snapshot& s, pb::ChannelState* out) {
+  for (const auto& r : s.rng) ToProto(r, out->add_rng());
+  out->set_messages(s.stats.messages);
+  out->set_bits(s.stats.bits);
+  out->set_truncated(s.stats.truncated);
+  out->set_erased(s.stats.erased);
+  out->set_flipped_bits(s.stats.flipped_bits);
+}
+
+LaneChannel::Snapshot FromProto(const pb::ChannelState& s) {
+  LaneChannel::Snapshot r;
+  for (const auto& g : s.rng()) r.rng.push_back(FromProto(g));
+  r.stats.messages = s.messages();
+  r.stats.bits = s.bits();
+  r.stats.truncated = s.truncated();
+  r.stats.erased = s.erased();
+  r.stats.flipped_bits = s.flipped_bits();
+  return r;
+}
+
+void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
+  out->set_tick(s.tick);
+  out->set_started(s.started);
+  out->set_finished(s.finished);
+  out->set_active(s.active);
+  for (const PhaseLane& ln : s.lanes) {
+    auto* l = out->add_lanes();
+    Put(l->mutable_cell(), ln.s.cell);
+    l->set_step(ln.s.step);
+    l->set_episode(ln.episode);
+    l->set_ret(ln.ret);
+    l->set_discount(ln.discount);
+    l->set_still(ln.still);
+    l->set_pending(ln.pending);
+    l->set_terminal(ln.terminal);
+    l->set_stuck(ln.stuck);
+    l->set_truncated(ln.truncated);
+    l->set_reward(ln.reward);
+    Put(l->mutable_actions(), ln.actions);
+    ToProto(ln.rng.state(), l->mutable_rng());
+  }
+  // Only the returns of episodes begun so far can be non-zero.
+  const auto begun = std::min<std::size_t>(static_cast<std::size_t>(s.started), s.record.returns.size());
+  out->mutable_returns()->Reserve(static_cast<int>(begun));
+  for (std::size_t e = 0; e < begun; ++e) out->add_returns(s.record.returns[e]);
+  for (const auto& v : s.record.visits) Put(out->mutable_visits(), v);
+  out->set_steps(s.record.steps);
+  out->set_stuck_episodes(s.record.stuck_episodes);
+  out->set_truncated_episodes(s.record.truncated_episodes);
+}
+
+PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
+  PhaseRunSnapshot r;
+  r.tick = s.tick();
+  r.started = s.started();
+  r.finished = s.finished();
+  r.active = s.active();
+  for (const auto& l : s.lanes()) {
+    PhaseLane ln;
+    if (l.cell_size() != kNumAgents || l.actions_size() != kNumAgents)
+      throw InputError("phase state: a lane of " + std::to_string(l.cell_size()) + " agents");
+    for (int i = 0; i < kNumAgents; ++i) {
+      ln.s.cell[static_cast<std::size_t>(i)] = l.cell(i);
+      ln.actions[static_cast<std::size_t>(i)] = l.actions(i);
+    }
+    ln.s.step = l.step();
+    ln.episode = l.episode();
+    ln.ret = l.ret();
+    ln.discount = l.discount();
+    ln.still = l.still();
+    ln.pending = l.pending();
+    ln.terminal = l.terminal();
+    ln.stuck = l.stuck();
+    ln.truncated = l.truncated();
+    ln.reward = l.reward();
+    ln.rng.set_state(FromProto(l.rng()));
+    r.lanes.push_back(ln);
+  }
+  r.record.returns = Vec<float>(s.returns());  // the rest of the phase's are still 0
+  const auto cells = s.visits_size() / kNumAgents;
+  if (s.visits_size() % kNumAgents != 0)
+    throw InputError("phase state: " + std::to_string(s.visits_size()) + " visit counts");
+  for (int i = 0; i < kNumAgents; ++i)
+    r.record.visits[static_cast<std::size_t>(i)].assign(s.visits().begin() + i * cells,
+                                                        s.visits().begin() + (i + 1) * cells);
+  r.record.steps = s.steps();
+  r.record.stuck_episodes = s.stuck_episodes();
+  r.record.truncated_episodes = s.truncated_episodes();
+  return r;
+}
+
+CheckpointStore::CheckpointStore(const std::string& dir, std::string process)
+    : process_(std::move(process)) {
+  if (dir.empty()) return;
+  dir_ = (fs::path(dir) / process_).string();
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw InputError(dir_ + ": cannot create the checkpoint folder: " + ec.message());
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    std::uint64_t purpose = 0, tick = 0;
+    if (e.is_regular_file() && ParseName(e.path().filename().string(), &purpose, &tick))
+      held_[purpose][tick] = e.path().string();
+  }
+}
+
+std::string CheckpointStore::PathOf(std::uint64_t purpose, std::uint64_t tick) const {
+  char name[64];
+  std::snprintf(name, sizeof name, "%016" PRIx64 "-%020" PRIu64 ".ckpt", purpose, tick);
+  return (fs::path(dir_) / name).string();
+}
+
+void CheckpointStore::Write(const RunIdentity& run, pb::Checkpoint c) {
+  if (!enabled()) return;
+  c.set_format_version(kCheckpointFormat);
+  c.set_process(process_);
+  c.set_run_id(run.run_id);
+  c.set_seed(run.seed);
+  c.set_config(run.config);
+  std::string bytes;
+  SAIC_CHECK(c.SerializeToString(&bytes));
+  const std::string path = PathOf(c.purpose(), c.tick());
+  WriteFileAtomically(path, bytes);
+  auto& mine = held_[c.purpose()];
+  mine[c.tick()] = path;
+  std::error_code ec;
+  while (mine.size() > 2) {  // the two newest of this phase stay
+    fs::remove(mine.begin()->second, ec);
+    mine.erase(mine.begin());
+  }
+  for (auto it = held_.begin(); it != held_.end();) {  // an earlier phase's are done with
+    if (it->first == c.purpose()) {
+      ++it;
+      continue;
+    }
+    for (const auto& [tick, file] : it->second) fs::remove(file, ec);
+    it = held_.erase(it);
+  }
+}
+
+std::optional<std::uint64_t> CheckpointStore::Latest(std::uint64_t purpose) const {
+  auto it = held_.find(purpose);
+  if (it == held_.end() || it->second.empty()) return std::nullopt;
+  return it->second.rbegin()->first;
+}
+
+pb::Checkpoint CheckpointStore::Read(const RunIdentity& run, std::uint64_t purpose,
+                                     std::uint64_t tick) const {
+  const std::string path = PathOf(purpose, tick);
+  pb::Checkpoint c;
+  ReadMessage(path, &c);
+  CheckIdentity(path, process_, run, c.format_version(), c.process(), c.run_id(), c.seed(),
+                c.config());
+  if (c.purpose() != purpose || c.tick() != tick)
+    throw InputError(path + ": holds phase " + std::to_string(c.purpose()) + " tick " +
+                     std::to_string(c.tick()) + ", not what its name says");
+  return c;
+}
+
+void CheckpointStore::WriteRun(const RunIdentity& run, pb::RunState s) {
+  if (!enabled()) return;
+  s.set_format_version(kCheckpointFormat);
+  s.set_process(process_);
+  s.set_run_id(run.run_id);
+  s.set_seed(run.seed);
+  s.set_config(run.config);
+  std::string bytes;
+  SAIC_CHECK(s.SerializeToString(&bytes));
+  WriteFileAtomically((fs::path(dir_) / "run.pb").string(), bytes);
+}
+
+std::optional<pb::RunState> CheckpointStore::ReadRun(const RunIdentity& run) const {
+  if (!enabled()) return std::nullopt;
+  const std::string path = (fs::path(dir_) / "run.pb").string();
+  if (!fs::exists(path)) return std::nullopt;
+  pb::RunState s;
+  ReadMessage(path, &s);
+  CheckIdentity(path, process_, run, s.format_version(), s.process(), s.run_id(), s.seed(),
+                s.config());
+  return s;
+}
+
+}  // namespace saic

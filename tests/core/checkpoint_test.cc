@@ -1,0 +1,255 @@
+// Checkpoints: a phase stopped at any tick, its state taken through protobuf bytes and put
+// into fresh objects, ends exactly as the uninterrupted phase (Q-tables, visit counts, returns,
+// channel counters); and the store keeps the two newest checkpoints of a phase and refuses
+// files of another run, a wrong name or a damaged body with an error naming the file.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "saic/checkpoint.h"
+#include "saic/check.h"
+#include "saic/files.h"
+#include "saic/runner.h"
+
+namespace saic {
+namespace {
+
+namespace fs = std::filesystem;
+
+Rendezvous SmallGrid() {
+  EnvironmentParams e;
+  e.grid = 4;
+  e.goal = 5;
+  e.step_cap = 12;  // truncations happen: final observations cross the checkpoint
+  return Rendezvous(e);
+}
+
+PhaseOptions Opt(int lanes) {
+  PhaseOptions o;
+  o.episodes = 1500;
+  o.lanes = lanes;
+  o.seed = 7;
+  o.purpose = 99;
+  return o;
+}
+
+template <class M>
+M RoundTrip(const M& m) {
+  std::string bytes;
+  EXPECT_TRUE(m.SerializeToString(&bytes));
+  M back;
+  EXPECT_TRUE(back.ParseFromString(bytes));
+  return back;
+}
+
+std::array<Codebook, kNumAgents> Codes(const Rendezvous& env) {
+  std::array<Codebook, kNumAgents> c;
+  for (int i = 0; i < kNumAgents; ++i) {
+    c[i].bits = 2;
+    for (int x = 0; x < env.num_cells(); ++x) c[i].code.push_back((x + i) % 4);
+  }
+  return c;
+}
+
+struct DecentralizedCase {
+  LearnerParams learner;
+  ChannelParams channel;
+};
+
+// Runs the whole phase, then again stopped at `cut` and resumed from protobuf bytes.
+void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, std::int64_t cut) {
+  const Rendezvous env = SmallGrid();
+  LearnerParams lp = c.learner;
+  lp.gamma = env.gamma();
+  const PhaseOptions opt = Opt(lanes);
+  DecentralizedTeam whole(env, Codes(env), lp, opt, c.channel);
+  const PhaseRecord want = RunPhase(env, whole, opt);
+
+  pb::PhaseRunState phase;
+  std::array<pb::TeamState, kNumAgents> agents;
+  pb::ChannelState channel;
+  {
+    DecentralizedTeam first(env, Codes(env), lp, opt, c.channel);
+    PhaseRun run(env, first, opt);
+    while (run.tick() < cut && run.Step()) {
+    }
+    ASSERT_EQ(run.tick(), cut) << "the phase ended before the cut";
+    ToProto(run.snapshot(), &phase);
+    for (int i = 0; i < kNumAgents; ++i) ToProto(first.agent(i).snapshot(), &agents[i]);
+    ToProto(first.lane_channel().snapshot(), &channel);
+  }  // everything of the first part is gone
+  DecentralizedTeam second(env, Codes(env), lp, opt, c.channel);
+  for (int i = 0; i < kNumAgents; ++i) second.agent(i).Restore(FromProto(RoundTrip(agents[i])));
+  second.lane_channel().Restore(FromProto(RoundTrip(channel)));
+  PhaseRun run(env, second, opt);
+  run.Restore(FromProto(RoundTrip(phase)));
+  while (run.Step()) {
+  }
+  const PhaseRecord& got = run.record();
+  for (int i = 0; i < kNumAgents; ++i) {
+    EXPECT_EQ(second.learner(i).q_values(), whole.learner(i).q_values()) << "agent " << i;
+    EXPECT_EQ(second.learner(i).visit_counts(), whole.learner(i).visit_counts());
+    EXPECT_EQ(got.visits[i], want.visits[i]);
+  }
+  EXPECT_EQ(got.returns, want.returns);
+  EXPECT_EQ(got.steps, want.steps);
+  EXPECT_EQ(got.truncated_episodes, want.truncated_episodes);
+  EXPECT_GT(want.truncated_episodes, 0);
+  EXPECT_EQ(second.channel().stats().messages, whole.channel().stats().messages);
+  EXPECT_EQ(second.channel().stats().erased, whole.channel().stats().erased);
+  EXPECT_EQ(second.channel().stats().flipped_bits, whole.channel().stats().flipped_bits);
+}
+
+TEST(CheckpointTest, DecentralizedUcbWithAnImpairedChannelResumesExactly) {
+  DecentralizedCase c;
+  c.channel = {.budget = 2, .erasure = 0.1, .flip = 0.05};
+  for (std::int64_t cut : {1, 37, 2000}) ExpectDecentralizedResumesExactly(c, 4, cut);
+  ExpectDecentralizedResumesExactly(c, 1, 555);
+}
+
+TEST(CheckpointTest, EpsilonGreedyLenientAndHystereticResumeExactly) {
+  DecentralizedCase lenient;
+  lenient.learner.exploration = Exploration::kEpsilonGreedy;
+  lenient.learner.update = UpdateRule::kLenient;
+  lenient.channel = {.budget = 1};  // codes truncated
+  ExpectDecentralizedResumesExactly(lenient, 3, 800);
+  DecentralizedCase hysteretic;
+  hysteretic.learner.update = UpdateRule::kHysteretic;
+  hysteretic.learner.stuck_steps = 4;
+  hysteretic.learner.count_init = 0.001;
+  hysteretic.learner.ucb_log_t_plus_one = true;
+  ExpectDecentralizedResumesExactly(hysteretic, 2, 1234);
+}
+
+TEST(CheckpointTest, CentralizedResumesExactly) {
+  const Rendezvous env = SmallGrid();
+  LearnerParams lp;
+  lp.gamma = env.gamma();
+  const PhaseOptions opt = Opt(5);
+  CentralizedTeam whole(env, lp, opt);
+  const PhaseRecord want = RunPhase(env, whole, opt);
+  pb::PhaseRunState phase;
+  pb::TeamState team;
+  {
+    CentralizedTeam first(env, lp, opt);
+    PhaseRun run(env, first, opt);
+    for (int k = 0; k < 700; ++k) ASSERT_TRUE(run.Step());
+    ToProto(run.snapshot(), &phase);
+    ToProto(first.snapshot(), &team);
+  }
+  CentralizedTeam second(env, lp, opt);
+  second.Restore(FromProto(RoundTrip(team)));
+  PhaseRun run(env, second, opt);
+  run.Restore(FromProto(RoundTrip(phase)));
+  while (run.Step()) {
+  }
+  EXPECT_EQ(second.learner().q_values(), whole.learner().q_values());
+  EXPECT_EQ(run.record().returns, want.returns);
+  EXPECT_EQ(run.record().visits, want.visits);
+}
+
+TEST(CheckpointTest, RestoreRefusesAStateOfAnotherShape) {
+  const Rendezvous env = SmallGrid();
+  LearnerParams lp;
+  lp.gamma = env.gamma();
+  CentralizedTeam four(env, lp, Opt(4));
+  CentralizedTeam five(env, lp, Opt(5));
+  EXPECT_THROW(five.Restore(four.snapshot()), InputError);  // lanes
+  TeamSnapshot s = four.snapshot();
+  s.learner.q.pop_back();
+  EXPECT_THROW(four.Restore(s), InputError);  // table size
+  PhaseRun run4(env, four, Opt(4));
+  PhaseRun run5(env, five, Opt(5));
+  EXPECT_THROW(run5.Restore(run4.snapshot()), InputError);
+  PhaseRunSnapshot bad = run4.snapshot();
+  bad.lanes[0].s.cell[1] = 99;
+  EXPECT_THROW(run4.Restore(bad), InputError);
+  pb::RngState zero;
+  for (int k = 0; k < 4; ++k) zero.add_s(0);
+  EXPECT_THROW(FromProto(zero), InputError);
+}
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("saic_ckpt_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  static pb::Checkpoint At(std::uint64_t purpose, std::uint64_t tick) {
+    pb::Checkpoint c;
+    c.set_purpose(purpose);
+    c.set_tick(tick);
+    c.set_evaluation(tick);
+    return c;
+  }
+  fs::path dir_;
+  RunIdentity run_{5, 7, "small"};
+};
+
+TEST_F(StoreTest, KeepsTheTwoNewestOfThePhase) {
+  CheckpointStore store(dir_.string(), "agent1");
+  EXPECT_FALSE(store.Latest(11).has_value());
+  for (std::uint64_t t : {100, 200, 300}) store.Write(run_, At(11, t));
+  EXPECT_EQ(store.Latest(11), 300u);
+  EXPECT_FALSE(fs::exists(store.PathOf(11, 100)));
+  EXPECT_EQ(store.Read(run_, 11, 200).evaluation(), 200u);
+  // A new store over the same folder (a restarted process) finds them.
+  CheckpointStore again(dir_.string(), "agent1");
+  EXPECT_EQ(again.Latest(11), 300u);
+  // The next phase's first checkpoint retires the previous phase's.
+  again.Write(run_, At(12, 50));
+  EXPECT_FALSE(again.Latest(11).has_value());
+  EXPECT_FALSE(fs::exists(again.PathOf(11, 300)));
+  EXPECT_EQ(again.Latest(12), 50u);
+}
+
+TEST_F(StoreTest, RefusesAnotherRunAMissingOrDamagedFile) {
+  CheckpointStore store(dir_.string(), "channel");
+  store.Write(run_, At(3, 10));
+  auto message = [&](auto&& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string other = message([&] { store.Read({6, 7, "small"}, 3, 10); });
+  EXPECT_NE(other.find(store.PathOf(3, 10)), std::string::npos) << other;
+  EXPECT_NE(other.find("of run 5"), std::string::npos) << other;
+  EXPECT_NE(message([&] { store.Read(run_, 3, 20); }).find(store.PathOf(3, 20)), std::string::npos);
+  // Another process's file under this name.
+  CheckpointStore agent(dir_.string(), "agent1");
+  agent.Write(run_, At(3, 10));
+  fs::copy_file(agent.PathOf(3, 10), store.PathOf(3, 10), fs::copy_options::overwrite_existing);
+  EXPECT_NE(message([&] { store.Read(run_, 3, 10); }).find("written by agent1"), std::string::npos);
+  // Truncated: the parse fails and the error names the file.
+  {
+    std::ofstream f(store.PathOf(3, 10), std::ios::binary | std::ios::trunc);
+    f << std::string("\x0a\x05", 2) << "ab";
+  }
+  const std::string damaged = message([&] { store.Read(run_, 3, 10); });
+  EXPECT_NE(damaged.find(store.PathOf(3, 10)), std::string::npos) << damaged;
+  // Run state: absent, then written, then refused for another run.
+  EXPECT_FALSE(store.ReadRun(run_).has_value());
+  pb::RunState rs;
+  rs.set_budget(3);
+  store.WriteRun(run_, rs);
+  EXPECT_EQ(store.ReadRun(run_)->budget(), 3u);
+  EXPECT_THROW(store.ReadRun({5, 8, "small"}), InputError);
+}
+
+TEST_F(StoreTest, DisabledWithoutAFolder) {
+  CheckpointStore off;
+  EXPECT_FALSE(off.enabled());
+  off.Write(run_, At(1, 1));  // nothing happens
+  EXPECT_FALSE(off.Latest(1).has_value());
+  EXPECT_FALSE(off.ReadRun(run_).has_value());
+}
+
+}  // namespace
+}  // namespace saic
