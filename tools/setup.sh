@@ -9,6 +9,9 @@ packages=(
   # libraries (README, "Dependencies")
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
   cyclonedds-dev cyclonedds-tools
+  # DDS Security: the CAs, identities and signed governance/permissions (security/make-identities.sh;
+  # the security plugins themselves come with libddsc0debian, pulled in by cyclonedds-dev)
+  openssl
   # tests, benchmarks, figures, traffic captures (tshark decodes RTPS)
   libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox tshark clang libclang-rt-14-dev
   # the multi-host test: network namespaces, loss (nftables) and rate limits (tc)
