@@ -4,9 +4,11 @@
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
 #                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME] [--progress]
-#                       [--dds-config FILE]
+#                       [--dds-config FILE] [--secure DIR]
 # --dds-config FILE: the Cyclone DDS configuration every process uses (default
 # launch/dds/loopback.xml); it must keep multicast off and name its unicast peers.
+# --secure DIR: DDS Security; DIR is made by security/make-identities.sh and each process uses
+# its own DIR/NAME.xml (identity, permissions, loopback settings; it replaces --dds-config).
 # --skip NAME (environment, channel, agent1, agent2) leaves that process out, to be started by
 # hand (a late joiner); the coordinator waits --timeout-s for it.
 # One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
@@ -15,7 +17,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
-skip="" progress=0 dds_config="$root/launch/dds/loopback.xml"
+skip="" progress=0 dds_config="$root/launch/dds/loopback.xml" secure=""
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -33,11 +35,18 @@ while (($#)); do
     --skip) skip=$2; shift 2 ;;                  # e.g. agent2: not started (start it by hand)
     --progress) progress=1; shift ;;             # print the run's progress every few seconds
     --dds-config) dds_config=$(realpath "$2"); shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    --secure) secure=$(realpath "$2"); shift 2 ;;  # DDS Security: DIR/NAME.xml per process
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
+if [[ -n $secure ]]; then  # saic-ctl (--progress) runs as ctl, each process as itself (start)
+  for n in environment channel agent1 agent2 coordinator ctl; do
+    [[ -r $secure/$n.xml ]] || { echo "run-local.sh: no $secure/$n.xml (security/make-identities.sh DIR)" >&2; exit 2; }
+  done
+  dds_config=$secure/ctl.xml
+fi
 [[ -r $dds_config ]] || { echo "run-local.sh: cannot read DDS configuration $dds_config" >&2; exit 2; }
 export CYCLONEDDS_URI="file://$dds_config"
 common=(--config "$config" --domain "$domain")
@@ -45,7 +54,9 @@ pids=() names=()
 start() {  # start NAME CMD...: one process, its log in $out/NAME.log
   local name=$1; shift
   [[ $name == "$skip" ]] && return 0
-  "$@" >"$out/$name.log" 2>&1 &
+  local uri=$CYCLONEDDS_URI
+  [[ -z $secure ]] || uri="file://$secure/$name.xml"
+  CYCLONEDDS_URI=$uri "$@" >"$out/$name.log" 2>&1 &
   pids+=($!) names+=("$name")
 }
 stop_all() {
