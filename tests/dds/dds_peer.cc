@@ -11,7 +11,14 @@
 //   --role codebook-reader  a late joiner: expects exactly the latest version of each instance
 //                           (--expect latest), or nothing at all (--expect none)
 //   --role intruder         writes samples of run 1 that no genuine process would send on the
-//                           per-step topics of both agent partitions, for --seconds
+//                           per-step topics of both agent partitions, for --seconds; reports
+//                           the writers DDS Security refused and the most readers they matched
+//   --role listen           readers on --topics in agent<--agent> (0: both agents' partitions)
+//                           for --seconds: prints per topic refused or the writers matched and
+//                           the samples received, then a total (the tests of security/)
+//   --role access           creates one endpoint (--access read|write, --topic, partition
+//                           agent<--agent> or the default one with --agent 0): exit 0 when
+//                           allowed, 3 when DDS Security refuses it
 //   --role probe            a participant with the default configuration that checks it really
 //                           is loopback-only: its sockets, the kernel's multicast memberships and
 //                           a packet capture of its own traffic (see multicast_off_test.sh)
@@ -33,6 +40,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "pcap_summary.h"
@@ -56,6 +64,9 @@ struct Options {
   std::string pcap;
   int peers = 1;
   bool decoy = false;
+  std::vector<std::string> topics = {"saic_code", "saic_delivered"};
+  std::string topic = "saic_code";
+  std::string access = "read";
 };
 
 constexpr std::uint64_t kRunId = 7;
@@ -441,30 +452,63 @@ int RunProbe(const Options& o) {
 
 // --- Intruder --------------------------------------------------------------------------------
 
-// A participant that is not part of the run (no DDS Security yet, so it may write anywhere)
-// sends samples on the per-step topics of run 1 that no genuine process would send: a wrong
-// run id, a phase or tick far from any the run is in, a lane, cell, code, budget or action out
-// of range, another agent's id. Every one must be dropped and counted by its readers and the
-// run must end as if it had not been there (system_test.sh intruder).
+// DDS Security's verdict on creating an entity: the error is NOT_ALLOWED_BY_SECURITY (or, for a
+// participant, any failure of its security plugins, which Cyclone reports as a plain error).
+bool RefusedBySecurity(const sd::Error& e) { return e.code() == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY; }
+
+// A participant that is not part of the run sends samples on the per-step topics of run 1 that
+// no genuine process would send: a wrong run id, a phase or tick far from any the run is in, a
+// lane, cell, code, budget or action out of range, another agent's id. Without DDS Security
+// every one must be dropped and counted by its readers and the run must end as if it had not
+// been there (system_test.sh intruder); with it, the intruder's writers are refused or never
+// matched (tests/security/security_test.sh), which this role reports.
 int RunIntruder(const Options& o) {
-  sd::Participant participant(o.domain);
-  auto obs_topic = sd::MakeTopic<msg::ObservationBatch>(participant);
-  auto code_topic = sd::MakeTopic<msg::CodeBatch>(participant);
-  auto delivered_topic = sd::MakeTopic<msg::DeliveredBatch>(participant);
-  auto action_topic = sd::MakeTopic<msg::ActionBatch>(participant);
-  std::vector<std::unique_ptr<sd::Publisher>> pubs;
-  std::vector<sd::Writer<msg::ObservationBatch>> obs;
-  std::vector<sd::Writer<msg::CodeBatch>> codes;
-  std::vector<sd::Writer<msg::DeliveredBatch>> delivered;
-  std::vector<sd::Writer<msg::ActionBatch>> actions;
-  for (int a = 1; a <= 2; ++a) {
-    pubs.push_back(std::make_unique<sd::Publisher>(participant, std::vector{sd::AgentPartition(a)}));
-    obs.emplace_back(*pubs.back(), obs_topic);
-    codes.emplace_back(*pubs.back(), code_topic);
-    delivered.emplace_back(*pubs.back(), delivered_topic);
-    actions.emplace_back(*pubs.back(), action_topic);
+  std::unique_ptr<sd::Participant> participant;
+  try {
+    participant = std::make_unique<sd::Participant>(o.domain);
+  } catch (const sd::Error& e) {
+    std::printf("intruder: participant refused: %s\n", e.what());
+    std::printf("intruder: wrote 0 bad samples, refused writers 8 of 8, at most 0 readers matched\n");
+    return 0;
   }
-  sd::WaitSet waitset(participant);
+  std::vector<std::unique_ptr<sd::Publisher>> pubs;
+  std::unique_ptr<sd::Topic<msg::ObservationBatch>> obs_topic;
+  std::unique_ptr<sd::Topic<msg::CodeBatch>> code_topic;
+  std::unique_ptr<sd::Topic<msg::DeliveredBatch>> delivered_topic;
+  std::unique_ptr<sd::Topic<msg::ActionBatch>> action_topic;
+  std::vector<std::unique_ptr<sd::Writer<msg::ObservationBatch>>> obs(2);
+  std::vector<std::unique_ptr<sd::Writer<msg::CodeBatch>>> codes(2);
+  std::vector<std::unique_ptr<sd::Writer<msg::DeliveredBatch>>> delivered(2);
+  std::vector<std::unique_ptr<sd::Writer<msg::ActionBatch>>> actions(2);
+  int refused = 0;
+  // Creates topic and writer of one kind in partition agent<a + 1>; counts a refusal.
+  auto make = [&]<class T>(std::unique_ptr<sd::Topic<T>>& topic,
+                          std::vector<std::unique_ptr<sd::Writer<T>>>& writers, int a) {
+    try {
+      if (!topic) topic = std::make_unique<sd::Topic<T>>(sd::MakeTopic<T>(*participant));
+      writers[a] = std::make_unique<sd::Writer<T>>(*pubs[a], *topic);
+    } catch (const sd::Error& e) {
+      if (!RefusedBySecurity(e)) throw;
+      ++refused;
+      std::printf("intruder: refused: %s\n", e.what());
+    }
+  };
+  for (int a = 0; a < 2; ++a) {
+    pubs.push_back(
+        std::make_unique<sd::Publisher>(*participant, std::vector{sd::AgentPartition(a + 1)}));
+    make(obs_topic, obs, a);
+    make(code_topic, codes, a);
+    make(delivered_topic, delivered, a);
+    make(action_topic, actions, a);
+  }
+  std::uint32_t most_matched = 0;
+  auto write = [&](auto& writer, const auto& sample) {
+    if (!writer) return 0;
+    most_matched = std::max(most_matched, writer->matched_readers());
+    writer->Write(sample);
+    return 1;
+  };
+  sd::WaitSet waitset(*participant);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.seconds);
   std::uint64_t sent = 0;
   for (std::uint32_t k = 0; !waitset.shutdown() && std::chrono::steady_clock::now() < deadline; ++k) {
@@ -481,14 +525,14 @@ int RunIntruder(const Options& o) {
     ob.run_id = run, ob.agent_id = static_cast<std::uint16_t>(a + 1), ob.phase_index = phase;
     ob.tick = kind >= 2 ? 0 : tick;  // lane/cell out of range at a plausible tick
     sd::Borrow(ob.lanes, ol);
-    obs[a].Write(ob);
+    sent += write(obs[a], ob);
     std::vector<msg::CodeLane> cl(1);
     cl[0].lane = 0, cl[0].bits = 1, cl[0].code = 7;  // 7 does not fit in 1 bit
     msg::CodeBatch cb{};
     cb.run_id = run, cb.agent_id = static_cast<std::uint16_t>(kind == 1 ? 9 : a + 1);
     cb.phase_index = phase, cb.tick = kind >= 2 ? 0 : tick;
     sd::Borrow(cb.lanes, cl);
-    codes[a].Write(cb);
+    sent += write(codes[a], cb);
     std::vector<msg::DeliveredLane> dl(1);
     dl[0].lane = 0, dl[0].bits = 1, dl[0].code = 0;
     msg::DeliveredBatch db{};
@@ -496,18 +540,161 @@ int RunIntruder(const Options& o) {
     db.sender_id = static_cast<std::uint16_t>(2 - a), db.phase_index = phase;
     db.tick = kind >= 2 ? 0 : tick, db.budget = 99;  // no budget is 99 bits
     sd::Borrow(db.lanes, dl);
-    delivered[a].Write(db);
+    sent += write(delivered[a], db);
     std::vector<msg::ActionLane> al(1);
     al[0].lane = 0, al[0].action = 9;  // actions are 0..4
     msg::ActionBatch ab{};
     ab.run_id = run, ab.agent_id = static_cast<std::uint16_t>(a + 1), ab.phase_index = phase;
     ab.tick = kind >= 2 ? 0 : tick;
     sd::Borrow(ab.lanes, al);
-    actions[a].Write(ab);
-    sent += 4;
+    sent += write(actions[a], ab);
     waitset.Wait(DDS_MSECS(5));
   }
-  std::printf("intruder: wrote %llu bad samples\n", static_cast<unsigned long long>(sent));
+  std::printf("intruder: wrote %llu bad samples, refused writers %d of 8, at most %u readers matched\n",
+              static_cast<unsigned long long>(sent), refused, most_matched);
+  return 0;
+}
+
+// --- DDS Security: what an identity may read and create -----------------------------------
+
+// Calls f(std::type_identity<T>{}) for the saic topic named `name`; false when there is none.
+template <class F>
+bool WithTopicType(const std::string& name, F&& f) {
+  auto is = [&]<class T>(std::type_identity<T> t) {
+    if (name != sd::TopicSpec<T>::kName) return false;
+    f(t);
+    return true;
+  };
+  return is(std::type_identity<msg::ObservationBatch>{}) || is(std::type_identity<msg::CodeBatch>{}) ||
+         is(std::type_identity<msg::DeliveredBatch>{}) || is(std::type_identity<msg::ActionBatch>{}) ||
+         is(std::type_identity<msg::StepResultBatch>{}) || is(std::type_identity<msg::PhaseControl>{}) ||
+         is(std::type_identity<msg::Codebook>{}) || is(std::type_identity<msg::ChannelSettings>{}) ||
+         is(std::type_identity<msg::ChannelStats>{}) || is(std::type_identity<msg::ProcessStatus>{}) ||
+         is(std::type_identity<msg::PhaseSummary>{}) || is(std::type_identity<msg::QTable>{});
+}
+
+std::vector<std::string> PartitionsOf(int agent) {
+  if (agent > 0) return {sd::AgentPartition(agent)};
+  return {sd::AgentPartition(1), sd::AgentPartition(2)};
+}
+
+// A reader of one topic that counts what it takes and the writers it matched.
+class Ear {
+ public:
+  virtual ~Ear() = default;
+  virtual std::uint64_t Take() = 0;
+  virtual std::uint32_t Matched() const = 0;
+};
+
+template <class T>
+class TypedEar : public Ear {
+ public:
+  TypedEar(const sd::Participant& p, const sd::Subscriber& s)
+      : topic_(sd::MakeTopic<T>(p)), reader_(s, topic_) {}
+  std::uint64_t Take() override {
+    std::uint64_t n = 0;
+    while (reader_.Take(samples_) > 0)
+      for (std::size_t i = 0; i < samples_.size(); ++i) n += samples_.valid(i);
+    return n;
+  }
+  std::uint32_t Matched() const override { return reader_.matched_writers(); }
+
+ private:
+  sd::Topic<T> topic_;
+  sd::Reader<T> reader_;
+  sd::Samples<T> samples_{16};
+};
+
+int RunListen(const Options& o) {
+  std::printf("listen: topics");
+  for (const auto& t : o.topics) std::printf(" %s", t.c_str());
+  std::printf(" in %s, %.1f s\n", o.agent > 0 ? sd::AgentPartition(o.agent).c_str() : "agent1,agent2",
+              o.seconds);
+  // 1. participant (with whatever identity CYCLONEDDS_URI gives it)
+  std::unique_ptr<sd::Participant> participant;
+  try {
+    participant = std::make_unique<sd::Participant>(o.domain);
+  } catch (const sd::Error& e) {
+    std::printf("listen: participant refused: %s\n", e.what());
+    std::printf("listen: total samples 0, writers matched 0, readers refused %zu of %zu\n",
+                o.topics.size(), o.topics.size());
+    return 0;
+  }
+  // 2. a subscriber in the partitions, 3. one reader per topic (or its refusal)
+  sd::Subscriber subscriber(*participant, PartitionsOf(o.agent));
+  std::vector<std::unique_ptr<Ear>> ears(o.topics.size());
+  std::size_t refused = 0;
+  for (std::size_t k = 0; k < o.topics.size(); ++k) {
+    const bool known = WithTopicType(o.topics[k], [&]<class T>(std::type_identity<T>) {
+      try {
+        ears[k] = std::make_unique<TypedEar<T>>(*participant, subscriber);
+      } catch (const sd::Error& e) {
+        if (!RefusedBySecurity(e)) throw;
+        ++refused;
+        std::printf("listen: %s: refused: %s\n", o.topics[k].c_str(), e.what());
+      }
+    });
+    if (!known) {
+      std::printf("listen: unknown topic %s\n", o.topics[k].c_str());
+      return 2;
+    }
+  }
+  // 4. count for --seconds
+  std::vector<std::uint64_t> samples(ears.size(), 0);
+  std::vector<std::uint32_t> matched(ears.size(), 0);
+  sd::WaitSet waitset(*participant);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.seconds);
+  while (!waitset.shutdown() && std::chrono::steady_clock::now() < deadline) {
+    waitset.Wait(DDS_MSECS(50));
+    for (std::size_t k = 0; k < ears.size(); ++k)
+      if (ears[k]) {
+        samples[k] += ears[k]->Take();
+        matched[k] = std::max(matched[k], ears[k]->Matched());
+      }
+  }
+  std::uint64_t total = 0;
+  std::uint32_t total_matched = 0;
+  for (std::size_t k = 0; k < ears.size(); ++k) {
+    if (!ears[k]) continue;
+    std::printf("listen: %s: %llu samples, at most %u writers matched\n", o.topics[k].c_str(),
+                static_cast<unsigned long long>(samples[k]), matched[k]);
+    total += samples[k];
+    total_matched += matched[k];
+  }
+  std::printf("listen: total samples %llu, writers matched %u, readers refused %zu of %zu\n",
+              static_cast<unsigned long long>(total), total_matched, refused, o.topics.size());
+  return 0;
+}
+
+int RunAccess(const Options& o) {
+  const bool write = o.access == "write";
+  const std::string where = o.agent > 0 ? "partition " + sd::AgentPartition(o.agent) : "the default partition";
+  const std::vector<std::string> partitions =
+      o.agent > 0 ? std::vector{sd::AgentPartition(o.agent)} : std::vector<std::string>{};
+  try {
+    // 1. participant, 2. topic, 3. publisher or subscriber, 4. the writer or reader
+    sd::Participant participant(o.domain);
+    const bool known = WithTopicType(o.topic, [&]<class T>(std::type_identity<T>) {
+      auto topic = sd::MakeTopic<T>(participant);
+      if (write) {
+        sd::Publisher publisher(participant, partitions);
+        sd::Writer<T> writer(publisher, topic);
+      } else {
+        sd::Subscriber subscriber(participant, partitions);
+        sd::Reader<T> reader(subscriber, topic);
+      }
+    });
+    if (!known) {
+      std::printf("access: unknown topic %s\n", o.topic.c_str());
+      return 2;
+    }
+  } catch (const sd::Error& e) {
+    if (!RefusedBySecurity(e)) throw;
+    std::printf("access: %s %s in %s: refused (%s)\n", o.access.c_str(), o.topic.c_str(),
+                where.c_str(), e.what());
+    return 3;
+  }
+  std::printf("access: %s %s in %s: allowed\n", o.access.c_str(), o.topic.c_str(), where.c_str());
   return 0;
 }
 
@@ -516,10 +703,11 @@ int RunIntruder(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"saic_dds_peer: one side of a multi-process DDS test"};
-  app.add_option("--role", o.role, "writer|reader|codebook-writer|codebook-reader|probe|intruder")
+  app.add_option("--role", o.role,
+                 "writer|reader|codebook-writer|codebook-reader|probe|intruder|listen|access")
       ->required()
-      ->check(CLI::IsMember(
-          {"writer", "reader", "codebook-writer", "codebook-reader", "probe", "intruder"}));
+      ->check(CLI::IsMember({"writer", "reader", "codebook-writer", "codebook-reader", "probe",
+                             "intruder", "listen", "access"}));
   app.add_option("--domain", o.domain, "DDS domain id (tests use 10..200)")
       ->required()
       ->check(CLI::Range(0, 230));
@@ -527,7 +715,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   app.add_option("--lanes", o.lanes, "lanes per sample")
       ->check(CLI::Range(1, saic::msg::kMaxLaneEntries));
-  app.add_option("--agent", o.agent, "agent id (partition agent<id>)")->check(CLI::Range(1, 64));
+  app.add_option("--agent", o.agent,
+                 "agent id (partition agent<id>); listen, access: 0 for both agents' partitions "
+                 "(listen) or the default partition (access)")
+      ->check(CLI::Range(0, 64));
   app.add_option("--versions", o.versions, "codebook versions to publish")
       ->check(CLI::Range(1, 1000));
   app.add_option("--seconds", o.seconds, "how long to wait at most");
@@ -539,7 +730,14 @@ int main(int argc, char** argv) {
   app.add_flag("--decoy", o.decoy,
                "probe: also bind a UDP socket to 127.0.0.1 on the multicast discovery port (no "
                "traffic), so the socket check must fail: the test's negative control");
+  app.add_option("--topics", o.topics, "listen: the topics to read")->delimiter(',');
+  app.add_option("--topic", o.topic, "access: the topic");
+  app.add_option("--access", o.access, "access: read|write")->check(CLI::IsMember({"read", "write"}));
   CLI11_PARSE(app, argc, argv);
+  if (o.agent == 0 && o.role != "listen" && o.role != "access") {
+    std::printf("saic_dds_peer: --agent 0 is for the listen and access roles\n");
+    return 2;
+  }
 
   std::printf("saic_dds_peer: role %s, domain %d, samples %d, lanes %d, agent %d, pid %d\n",
               o.role.c_str(), o.domain, o.samples, o.lanes, o.agent, static_cast<int>(getpid()));
@@ -559,7 +757,12 @@ int main(int argc, char** argv) {
       rc = RunProbe(o);
     else if (o.role == "intruder")
       rc = RunIntruder(o);
-    std::printf("saic_dds_peer %s: %s\n", o.role.c_str(), rc == 0 ? "ok" : "FAILED");
+    else if (o.role == "listen")
+      rc = RunListen(o);
+    else if (o.role == "access")
+      rc = RunAccess(o);
+    std::printf("saic_dds_peer %s: %s\n", o.role.c_str(),
+                rc == 0 ? "ok" : rc == 3 ? "refused" : "FAILED");
     return rc;
   } catch (const std::exception& e) {
     std::printf("saic_dds_peer %s: error: %s\n", o.role.c_str(), e.what());
