@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <utility>
+
 #include <filesystem>
 #include <map>
 
@@ -28,7 +30,8 @@ AgentNode::AgentNode(const AgentOptions& options)
       actions_(publisher_, action_topic_),
       qtables_(publisher_, qtable_topic_),
       status_(participant_, "agent" + std::to_string(options.id), saic_msg_ROLE_AGENT, options.id),
-      drops_("agent " + std::to_string(options.id), status_) {
+      drops_("agent " + std::to_string(options.id), status_),
+      store_(options.checkpoint_dir, "agent" + std::to_string(options.id)) {
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
@@ -62,24 +65,40 @@ int AgentNode::Run() {
   };
   observations_->Listen(mutex_, guarded(&AgentNode::OnObservations));
   delivered_->Listen(mutex_, guarded(&AgentNode::OnDelivered));
+  phases_->Listen(mutex_, guarded(&AgentNode::OnControl));
   status_.Report(saic_msg_STATE_READY);
   while (true) {
     Phase next;
-    bool got = false;
-    phases_->Pump(
-        [&](const msg::PhaseControl& c) {
-          if (got || (have_phase_ && c.phase_index <= current_index_)) return;
-          next = FromWire(c);
-          got = true;
-        },
-        [&] { return got; }, std::chrono::hours(24), "phase control");
+    {
+      std::unique_lock lock(mutex_);
+      AwaitListeners(
+          lock, changed_, [&] { return next_.has_value() || failure_ != nullptr; },
+          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); });
+      if (failure_) std::rethrow_exception(failure_);
+      next = *next_;
+      next_.reset();
+    }
+    if (next.kind != saic_msg_PHASE_DONE) LoadRunState(next);
+    status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
     if (next.kind == saic_msg_PHASE_DONE) {
       spdlog::info("agent {}: the coordinator says done", options_.id);
       return 0;
     }
-    if (next.kind == saic_msg_PHASE_CENTRALIZED) {
-      // The coordinator acts for both agents: this phase's observations are dropped as they
-      // come, a later phase's kept.
+    const bool first = std::exchange(first_control_, false);
+    if (first && next.first_tick > 0 && !next.hold()) {
+      // Restarted into a resumed phase: its checkpoint may be gone already; the coordinator
+      // noticed the restart and holds the run, naming the checkpoint to resume from.
+      std::lock_guard lock(mutex_);
+      have_phase_ = true;
+      current_index_ = next.index;
+      current_run_ = next.run_id;
+      spdlog::info("agent {}: control {} resumes tick {}; waiting for the hold", options_.id,
+                   next.index, next.first_tick);
+      continue;
+    }
+    if (next.kind == saic_msg_PHASE_CENTRALIZED || next.hold()) {
+      // The coordinator acts for both agents (or holds the run): this phase's observations
+      // are dropped as they come, a later phase's kept.
       std::lock_guard lock(mutex_);
       have_phase_ = true;
       current_index_ = next.index;
@@ -88,11 +107,91 @@ int AgentNode::Run() {
       early_.erase(early_.begin(), early_.upper_bound(past));
       early_delivered_.erase(early_delivered_.begin(), early_delivered_.upper_bound(past));
       CountEarly();
-      spdlog::info("agent {}: phase {} is centralized; waiting", options_.id, next.index);
+      if (next.hold()) {
+        spdlog::info("agent {}: hold (control {})", options_.id, next.index);
+        status_.Report(saic_msg_STATE_READY, "holding");
+      } else {
+        spdlog::info("agent {}: phase {} is centralized; waiting", options_.id, next.index);
+      }
       continue;
     }
     RunActive(next);
   }
+}
+
+void AgentNode::OnControl(const msg::PhaseControl& c) {
+  PhaseControlContext ctx;
+  ctx.have_phase = have_phase_;
+  ctx.last_phase = current_index_;
+  if (next_ && (!have_phase_ || next_->index > current_index_))
+    ctx.last_phase = next_->index, ctx.have_phase = true;
+  if (!drops_.Keep(ValidatePhaseControl(c, ctx), "phase control")) return;
+  next_ = FromWire(c);
+  changed_.notify_all();
+}
+
+void AgentNode::LoadRunState(const Phase& phase) {
+  if (run_state_loaded_ || !store_.enabled()) return;
+  run_state_loaded_ = true;
+  const auto rs = store_.ReadRun(Identity(phase));
+  if (!rs) return;
+  const int cells = experiment_->env().num_cells();
+  for (const auto& p : rs->policies()) {
+    Policy pol;
+    pol.codebook.bits = static_cast<int>(p.bits());
+    pol.codebook.code.assign(p.code().begin(), p.code().end());
+    pol.received_codes = static_cast<int>(p.received_codes());
+    pol.action.assign(p.action().begin(), p.action().end());
+    Validate(pol.codebook, experiment_->env());
+    if (pol.received_codes < 1 || pol.received_codes > (1 << 16) ||
+        pol.action.size() != static_cast<std::size_t>(cells) * static_cast<std::size_t>(pol.received_codes))
+      throw InputError(options_.checkpoint_dir + ": agent " + std::to_string(options_.id) +
+                       "'s run state: a policy of B = " + std::to_string(p.bits()) + " with " +
+                       std::to_string(pol.action.size()) + " actions");
+    for (int a : pol.action)
+      if (a < 0 || a >= kNumActions) throw InputError("agent run state: action out of range");
+    policies_[pol.codebook.bits] = std::move(pol);
+  }
+  spdlog::info("agent {}: run state: {} trained policies", options_.id, policies_.size());
+}
+
+void AgentNode::SaveRunState(const Phase& phase) {
+  pb::RunState rs;
+  for (const auto& [bits, pol] : policies_) {
+    auto* p = rs.add_policies();
+    p->set_bits(static_cast<unsigned>(bits));
+    for (int c : pol.codebook.code) p->add_code(static_cast<unsigned>(c));
+    p->set_received_codes(static_cast<unsigned>(pol.received_codes));
+    for (int a : pol.action) p->add_action(static_cast<unsigned>(a));
+  }
+  store_.WriteRun(Identity(phase), std::move(rs));
+}
+
+void AgentNode::Checkpoint(std::uint64_t step) {
+  pb::Checkpoint c;
+  c.set_purpose(phase_.purpose);
+  c.set_tick(step);
+  c.set_lanes(phase_.lanes);
+  c.set_episodes(phase_.episodes);
+  if (evaluation_) c.set_evaluation(static_cast<std::uint64_t>(budget_));
+  else ToProto(learner_->snapshot(), c.mutable_team());
+  store_.Write(Identity(phase_), std::move(c));
+  status_.SetCheckpoint(phase_.index, phase_.purpose, step);
+}
+
+void AgentNode::Resume(const Phase& phase) {
+  const pb::Checkpoint c = store_.Read(Identity(phase), phase.purpose, phase.first_tick);
+  const std::string path = store_.PathOf(phase.purpose, phase.first_tick);
+  if (evaluation_) {
+    if (!c.has_evaluation() || c.evaluation() > 30)
+      throw InputError(path + ": not an agent's greedy-execution checkpoint");
+    budget_ = static_cast<int>(c.evaluation());
+    in_use_ = LargestTrainedAtMost(budget_);
+  } else {
+    if (!c.has_team()) throw InputError(path + ": not an agent's learning checkpoint");
+    learner_->Restore(FromProto(c.team()));
+  }
+  spdlog::info("agent {}: phase {} resumed at tick {}", options_.id, phase.index, phase.first_tick);
 }
 
 Codebook AgentNode::AwaitCodebook(const Phase& phase) {
@@ -163,6 +262,7 @@ void AgentNode::RunActive(const Phase& phase) {
     spdlog::info("agent {}: phase {} ({} B = {})", options_.id, phase.index,
                  SchemeName(phase.scheme), own.bits);
   }
+  if (phase.first_tick > 0) Resume(phase);
   tick_ = 0;
   codes_sent_ = expect_codes_ = done_ = false;
   obs_by_tick_.clear();
@@ -199,12 +299,17 @@ void AgentNode::RunActive(const Phase& phase) {
   } deactivate{*this};
   Advance();
   AwaitListeners(
-      lock, changed_, [&] { return done_ || failure_ != nullptr; }, [&] { return tick_; },
-      options_.timeout, [&] {
+      lock, changed_, [&] { return done_ || failure_ != nullptr || next_.has_value(); },
+      [&] { return tick_; }, StepTimeout(phase, options_.timeout), [&] {
         return (codes_sent_ ? "partner's codes of tick " : "observations of tick ") +
                std::to_string(tick_);
       });
   if (failure_) std::rethrow_exception(failure_);
+  if (!done_ && next_) {
+    spdlog::info("agent {}: phase {} stopped at tick {} for control {}", options_.id, phase.index,
+                 tick_, next_->index);
+    return;
+  }
   spdlog::info("agent {}: phase {}{} done after {} ticks", options_.id, phase.index,
                evaluation ? " (evaluation)" : "", tick_);
 }
@@ -317,6 +422,8 @@ void AgentNode::Advance() {
       if (it == obs_by_tick_.end()) return;
       lanes_ = std::move(it->second);
       obs_by_tick_.erase(it);
+      if (store_.enabled() && phase_.CheckpointDue(phase_.first_tick + tick_))
+        Checkpoint(phase_.first_tick + tick_);
       if (evaluation_) {  // switch within one step: the width follows the last budget delivered
         const int want = LargestTrainedAtMost(budget_);
         if (want != in_use_) {
@@ -410,6 +517,7 @@ void AgentNode::FinishLearningStep(const std::vector<msg::DeliveredLane>& partne
                                 kRoleExtract + static_cast<std::uint64_t>(options_.id - 1), 0);
       pol.action = learner.learner().GreedyPolicy(extract);
       policies_[own_.bits] = std::move(pol);
+      SaveRunState(phase_);  // before the coordinator can hear of it
     }
     WriteQTable();
   }

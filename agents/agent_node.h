@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -25,6 +26,7 @@ struct AgentOptions {
   int domain = 0;
   std::string config;
   std::string out;  // where the Q-table files go
+  std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
   std::chrono::milliseconds timeout{30000};
 };
 
@@ -42,6 +44,12 @@ class AgentNode {
   void RunActive(const Phase& phase);
   void OnObservations(const msg::ObservationBatch& b);
   void OnDelivered(const msg::DeliveredBatch& b);
+  // The phase control listener: keeps the newest control after the one taken.
+  void OnControl(const msg::PhaseControl& c);
+  void Checkpoint(std::uint64_t step);  // the state at the start of the phase's step `step`
+  void Resume(const Phase& phase);      // the state of the checkpoint of phase.first_tick
+  void SaveRunState(const Phase& phase);  // the trained policies
+  void LoadRunState(const Phase& phase);
   // As many steps as the samples at hand allow: observations of the tick -> codes out; the
   // partner's codes back -> learn and act (or act greedily) -> actions out.
   void Advance();
@@ -79,6 +87,9 @@ class AgentNode {
   Writer<msg::QTable> qtables_;  // each learning phase's table, for the coordinator
   StatusReporter status_;
   DropLog drops_;  // under mutex_ (the listeners)
+  CheckpointStore store_;
+  bool run_state_loaded_ = false;
+  bool first_control_ = true;  // none taken yet by this process
   std::unique_ptr<Inbox<msg::Codebook>> codebooks_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   std::map<std::pair<Scheme, int>, std::pair<std::uint32_t, Codebook>> held_;  // (scheme, B) -> (version, codebook)
@@ -88,6 +99,7 @@ class AgentNode {
   std::condition_variable changed_;  // the active phase ended or failed
   std::exception_ptr failure_;       // what a listener threw
   bool have_phase_ = false;
+  std::optional<Phase> next_;        // a newer phase control: the phase under way stops for it
   std::uint32_t current_index_ = 0;  // the last phase control taken
   std::uint64_t current_run_ = 0;    // its run
   // The active phase.

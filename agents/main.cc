@@ -1,5 +1,5 @@
 // saic-agent --id I: one agent as a DDS process.
-//   saic-agent --id I --config F --out DIR [--domain D] [--timeout-s 30]
+//   saic-agent --id I --config F --out DIR [--domain D] [--timeout-s 30] [--checkpoint-dir DIR]
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
       ->check(CLI::ExistingFile);
   app.add_option("--out", o.out, "folder for the agent's Q-table files")->required();
+  app.add_option("--checkpoint-dir", o.checkpoint_dir,
+                 "folder for checkpoints (its agent<i>/ part), to resume after a restart");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <utility>
+
 #include "saic/dds/sequence.h"
 #include "saic/files.h"
 
@@ -17,7 +19,8 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       settings_topic_(MakeTopic<msg::ChannelSettings>(participant_)),
       stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
       status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0),
-      drops_("channel", status_) {
+      drops_("channel", status_),
+      store_(options.checkpoint_dir, "channel") {
   settings_inbox_ = std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
   std::vector<std::string> all;
@@ -67,8 +70,21 @@ void ChannelNode::Carry(const msg::CodeBatch& batch) {
 void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
                              std::uint32_t phase_index, std::uint64_t tick,
                              std::span<const msg::CodeLane> lanes) {
-  // New settings take effect at a step boundary: before the first code of a later step.
-  if (!carried_any_ || tick > last_tick_) ApplyPendingSettings(tick);
+  if (!carried_any_ || tick > last_tick_) {  // a step begins
+    const std::uint64_t step = phase_.first_tick + tick;
+    if (store_.enabled() && phase_.CheckpointDue(step)) {
+      pb::Checkpoint c;
+      c.set_purpose(phase_.purpose);
+      c.set_tick(step);
+      c.set_lanes(phase_.lanes);
+      c.set_episodes(phase_.episodes);
+      ToProto(channel_->snapshot(), c.mutable_channel());
+      store_.Write(Identity(phase_), std::move(c));
+      status_.SetCheckpoint(phase_.index, phase_.purpose, step);
+    }
+    // New settings take effect at a step boundary: before the first code of a later step.
+    ApplyPendingSettings(tick);
+  }
   carried_any_ = true;
   last_tick_ = tick;
   const int sender = agent_id - 1;
@@ -123,6 +139,7 @@ void ChannelNode::ApplyPendingSettings(std::uint64_t tick) {
   channel_->model().set_params(PhaseParams());
   spdlog::info("channel: settings version {} from step {}: budget {} bits, erasure {}, flip {}",
                applied_version_, tick, settings_.budget, settings_.erasure, settings_.flip);
+  SaveRunState();
   PublishStats(true);
 }
 
@@ -161,6 +178,74 @@ void ChannelNode::PublishStats(bool force) {
   last_publish_ = now;
 }
 
+void ChannelNode::SaveRunState() {
+  if (!store_.enabled() || !have_phase_) return;
+  pb::RunState rs;
+  rs.set_settings_version(applied_version_);
+  rs.set_budget(settings_.budget);
+  rs.set_erasure(settings_.erasure);
+  rs.set_flip(settings_.flip);
+  store_.WriteRun(Identity(phase_), std::move(rs));
+}
+
+void ChannelNode::TakeControl(const Phase& next) {
+  if (!run_state_loaded_ && store_.enabled()) {  // settings applied before a restart
+    run_state_loaded_ = true;
+    if (const auto rs = store_.ReadRun(Identity(next)); rs && rs->settings_version() > 0) {
+      ChannelParams probe;
+      probe.budget = static_cast<int>(rs->budget());
+      probe.erasure = rs->erasure();
+      probe.flip = rs->flip();
+      Validate(probe);
+      if (rs->settings_version() > std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) {
+        settings_.run_id = next.run_id;
+        settings_.version = rs->settings_version();
+        settings_.budget = static_cast<std::uint16_t>(rs->budget());
+        settings_.erasure = rs->erasure();
+        settings_.flip = rs->flip();
+        settings_pending_ = true;
+        spdlog::info("channel: settings version {} from before the restart", settings_.version);
+      }
+    }
+  }
+  phase_ = next;
+  have_phase_ = true;
+  status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
+  // The run's totals go on with a finished phase's counts (a phase stopped and resumed counts
+  // from its checkpoint again).
+  if (channel_ && next.purpose != model_purpose_) totals_ += channel_->model().stats();
+  channel_.reset();
+  carried_any_ = false;
+  if (next.hold()) {
+    spdlog::info("channel: hold (control {})", next.index);
+    status_.Report(saic_msg_STATE_READY, "holding");
+    stash_.clear();
+    return;
+  }
+  const ChannelParams cp = PhaseParams();
+  channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_.cic_tail_fraction));
+  model_purpose_ = phase_.purpose;
+  // (the centralized phase's codes do not pass the channel: nothing of it to resume)
+  if (phase_.first_tick > 0 && phase_.kind != saic_msg_PHASE_CENTRALIZED) {
+    const pb::Checkpoint c = store_.Read(Identity(phase_), phase_.purpose, phase_.first_tick);
+    if (!c.has_channel())
+      throw InputError(store_.PathOf(phase_.purpose, phase_.first_tick) + ": not a channel checkpoint");
+    channel_->Restore(FromProto(c.channel()));
+    spdlog::info("channel: phase {} resumed at tick {}", phase_.index, phase_.first_tick);
+  }
+  if (settings_pending_) ApplyPendingSettings(0);
+  spdlog::info("channel: phase {}, budget {} bits", phase_.index, cp.budget);
+  // Codes that arrived before their phase control, in arrival order.
+  std::vector<Stashed> later;
+  for (Stashed& st : stash_) {
+    if (st.phase_index == phase_.index && st.run_id == phase_.run_id)
+      CarryLanes(st.run_id, st.agent_id, st.phase_index, st.tick, st.lanes);
+    else if (st.phase_index > phase_.index)
+      later.push_back(std::move(st));
+  }
+  stash_ = std::move(later);
+}
+
 int ChannelNode::Run() {
   const auto timeout = std::chrono::seconds(30);
   AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");
@@ -193,28 +278,28 @@ int ChannelNode::Run() {
       settings_pending_ = true;
     });
     phases_->Drain([&](const msg::PhaseControl& c) {
-      if (have_phase_ && c.phase_index <= phase_.index) return;
-      phase_ = FromWire(c);
-      have_phase_ = true;
-      if (phase_.kind == saic_msg_PHASE_DONE) {
+      PhaseControlContext ctx;
+      ctx.have_phase = have_phase_;
+      ctx.last_phase = phase_.index;
+      if (!drops_.Keep(ValidatePhaseControl(c, ctx), "phase control")) return;
+      const Phase next = FromWire(c);
+      if (next.kind == saic_msg_PHASE_DONE) {
+        phase_ = next;
+        have_phase_ = true;
         done = true;
         return;
       }
-      if (channel_) totals_ += channel_->model().stats();  // the run's totals go on
-      const ChannelParams cp = PhaseParams();
-      channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_.cic_tail_fraction));
-      carried_any_ = false;
-      if (settings_pending_) ApplyPendingSettings(0);
-      spdlog::info("channel: phase {}, budget {} bits", phase_.index, cp.budget);
-      // Codes that arrived before their phase control, in arrival order.
-      std::vector<Stashed> later;
-      for (Stashed& st : stash_) {
-        if (st.phase_index == phase_.index && st.run_id == phase_.run_id)
-          CarryLanes(st.run_id, st.agent_id, st.phase_index, st.tick, st.lanes);
-        else if (st.phase_index > phase_.index)
-          later.push_back(std::move(st));
+      if (std::exchange(first_control_, false) && next.first_tick > 0 && !next.hold()) {
+        // Restarted into a resumed phase: its checkpoint may be gone already; the coordinator
+        // noticed the restart and holds the run, naming the checkpoint to resume from.
+        phase_ = next;
+        phase_.kind = saic_msg_PHASE_NONE;
+        have_phase_ = true;
+        spdlog::info("channel: control {} resumes tick {}; waiting for the hold", next.index,
+                     next.first_tick);
+        return;
       }
-      stash_ = std::move(later);
+      TakeControl(next);
     });
     if (done) break;
     PublishStats(false);  // about once a second, whatever the phase

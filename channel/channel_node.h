@@ -19,6 +19,7 @@ namespace saic::dds {
 struct ChannelOptions {
   int domain = 0;
   std::string config;
+  std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
 };
 
 class ChannelNode {
@@ -64,6 +65,12 @@ class ChannelNode {
   void ApplyPendingSettings(std::uint64_t tick);
   ChannelParams PhaseParams() const;
   void PublishStats(bool force);
+  void TakeControl(const Phase& next);  // a new phase, a resumed one, or a hold
+  void SaveRunState();                  // the settings applied (they outlive a restart)
+  CheckpointStore store_;
+  bool run_state_loaded_ = false;
+  bool first_control_ = true;  // none taken yet by this process
+  std::uint64_t model_purpose_ = 0;  // the phase channel_ carries
   std::unique_ptr<Inbox<msg::ChannelSettings>> settings_inbox_;
   std::unique_ptr<Writer<msg::ChannelStats>> stats_;
   bool have_settings_ = false;       // saic-ctl set something: it overrides the phase's budget

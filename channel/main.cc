@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
       ->check(CLI::ExistingFile);
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
+  app.add_option("--checkpoint-dir", o.checkpoint_dir,
+                 "folder for checkpoints (its channel/ part), to resume after a restart");
   CLI11_PARSE(app, argc, argv);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   spdlog::info("saic-channel: config {}, domain {}", o.config, o.domain);

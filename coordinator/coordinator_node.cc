@@ -7,7 +7,9 @@
 #include <exception>
 #include <mutex>
 #include <filesystem>
+#include <limits>
 #include <map>
+#include <thread>
 
 #include "saic/dds/sequence.h"
 #include "saic/files.h"
@@ -41,7 +43,10 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
       phases_(participant_, phase_topic_),
       waitset_(participant_),
-      watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}, options.grace) {
+      watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}, options.grace),
+      store_(options.checkpoint_dir, "coordinator") {
+  // (the config name as the phase controls carry it: at most 63 characters)
+  identity_ = {options_.run_id, options_.seed, options_.config.substr(0, sizeof(msg::PhaseControl{}.config) - 1)};
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
@@ -61,7 +66,6 @@ Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
                                 const std::string& name, std::int64_t episodes) {
   Phase p;
   p.run_id = options_.run_id;
-  p.index = next_index_++;
   p.kind = kind;
   p.scheme = scheme;
   p.bits = bits;
@@ -69,13 +73,121 @@ Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
   p.lanes = params_.lanes;
   p.seed = options_.seed;
   p.purpose = HashName(name);
+  p.config = identity_.config;
   return p;
+}
+
+const pb::RunState::DonePhase* CoordinatorNode::Done(std::uint64_t purpose) const {
+  for (const auto& d : run_state_.done())
+    if (d.purpose() == purpose) return &d;
+  return nullptr;
+}
+
+pb::RunState::DonePhase& CoordinatorNode::MarkDone(std::uint64_t purpose) {
+  auto* d = run_state_.add_done();
+  d->set_purpose(purpose);
+  return *d;
+}
+
+void CoordinatorNode::SaveRunState() {
+  run_state_.set_next_index(next_index_);
+  store_.WriteRun(identity_, run_state_);
+}
+
+void CoordinatorNode::Resumably(const Phase& phase, const std::function<void(const Phase&)>& body) {
+  std::uint64_t first_tick = 0;
+  bool hold = must_hold_;
+  while (true) {
+    try {
+      if (hold) first_tick = Hold(phase);
+      hold = must_hold_ = false;
+      Phase p = phase;
+      p.index = next_index_++;
+      p.first_tick = first_tick;
+      p.checkpoint_every = store_.enabled() ? options_.checkpoint_every : 0;
+      SaveRunState();  // before the control goes out: a restarted coordinator counts on
+      body(p);
+      return;
+    } catch (const PeerLost& e) {
+      if (!store_.enabled()) throw;
+      ++resumes_;
+      spdlog::warn("coordinator: {}; holding the run to resume it", e.what());
+      for (const char* name : {"environment", "channel", "agent1", "agent2"})
+        watchdog_.AwaitBack(name, options_.restart_wait);
+      hold = true;
+    }
+  }
+}
+
+std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
+  Phase h = phase;
+  h.kind = saic_msg_PHASE_NONE;
+  h.index = next_index_++;
+  h.first_tick = 0;
+  h.checkpoint_every = options_.checkpoint_every;
+  SaveRunState();
+  phases_.Write(ToWire(h, options_.config));
+  const std::vector<std::string> all = {"environment", "channel", "agent1", "agent2"};
+  const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
+  while (true) {
+    watchdog_.Check();
+    bool taken = true;
+    for (const auto& n : all) {
+      const msg::ProcessStatus* st = watchdog_.Latest(n);
+      taken = taken && st != nullptr && st->control_index >= h.index;
+    }
+    if (taken) break;
+    if (std::chrono::steady_clock::now() > deadline)
+      throw Timeout("hold " + std::to_string(h.index) + ": not taken by every process within " +
+                    std::to_string(options_.timeout.count()) + " ms");
+    if (ShutdownSignal::requested()) throw Interrupted("interrupted while holding the run");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  // The phase's processes: the newest checkpoint of each; the oldest of them all hold.
+  const bool central = phase.kind == saic_msg_PHASE_CENTRALIZED;
+  std::vector<std::string> in = central ? std::vector<std::string>{"environment"} : all;
+  std::uint64_t tick = std::numeric_limits<std::uint64_t>::max();
+  std::string held;
+  for (const auto& n : in) {
+    const msg::ProcessStatus* st = watchdog_.Latest(n);
+    const std::uint64_t t =
+        st->has_checkpoint && st->checkpoint_purpose == phase.purpose ? st->checkpoint_tick : 0;
+    tick = std::min(tick, t);
+    held += " " + n + " " + std::to_string(t);
+  }
+  if (central) {
+    const std::uint64_t t = store_.Latest(phase.purpose).value_or(0);
+    tick = std::min(tick, t);
+    held += " coordinator " + std::to_string(t);
+  }
+  spdlog::info("coordinator: hold {}: newest checkpoints{}; the phase resumes from tick {}", h.index,
+               held, tick);
+  return tick;
+}
+
+CentralizedRun CoordinatorNode::CentralFrom(const Phase& phase, std::vector<double> q,
+                                            std::vector<double> visits, PhaseRecord rec) const {
+  const Rendezvous& env = experiment_->env();
+  CentralizedRun run;
+  run.record = std::move(rec);
+  TabularQ table(env.num_joint_states(), kNumJointActions, experiment_->params().centralized,
+                 phase.episodes);
+  table.set_q_values(q);
+  run.q = std::move(q);
+  run.visits = std::move(visits);
+  Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract, 0);
+  run.policy.joint_action = table.GreedyPolicy(extract);
+  run.objective = Evaluate(env, run.policy);
+  return run;
 }
 
 void CoordinatorNode::StartPhase(const Phase& phase) {
   phases_.Write(ToWire(phase, options_.config));
-  spdlog::info("coordinator: phase {} started ({} episodes, {} lanes)", phase.index,
-               phase.episodes, phase.lanes);
+  spdlog::info("coordinator: phase {} started ({}{}, {} episodes, {} lanes{})", phase.index,
+               PhaseKindName(phase.kind),
+               phase.bits > 0 ? " B = " + std::to_string(phase.bits) : std::string(),
+               phase.episodes, phase.lanes,
+               phase.first_tick > 0 ? ", from tick " + std::to_string(phase.first_tick) : std::string());
 }
 
 PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
@@ -115,9 +227,47 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
 }
 
 CentralizedRun CoordinatorNode::RunCentralized() {
-  const Phase phase = NewPhase(saic_msg_PHASE_CENTRALIZED, Scheme::kCentralized, 0, "centralized");
+  const Phase def = NewPhase(saic_msg_PHASE_CENTRALIZED, Scheme::kCentralized, 0, "centralized");
+  if (const auto* d = Done(def.purpose); d && d->tables_size() == 1) {
+    PhaseRecord rec;
+    const int cells = experiment_->env().num_cells();
+    if (d->visits_size() != kNumAgents * cells)
+      throw InputError(options_.checkpoint_dir + ": the run state's centralized phase has " +
+                       std::to_string(d->visits_size()) + " visit counts");
+    for (int i = 0; i < kNumAgents; ++i)
+      rec.visits[i].assign(d->visits().begin() + i * cells, d->visits().begin() + (i + 1) * cells);
+    rec.steps = d->steps();
+    const auto& t = d->tables(0);
+    const auto size = static_cast<std::size_t>(experiment_->env().num_joint_states()) * kNumJointActions;
+    if (static_cast<std::size_t>(t.q_size()) != size || static_cast<std::size_t>(t.visits_size()) != size)
+      throw InputError(options_.checkpoint_dir + ": the run state's centralized table has " +
+                       std::to_string(t.q_size()) + " values, expected " + std::to_string(size));
+    spdlog::info("coordinator: the centralized phase is done (run state)");
+    return CentralFrom(def, {t.q().begin(), t.q().end()}, {t.visits().begin(), t.visits().end()}, rec);
+  }
+  CentralizedRun result;
+  Resumably(def, [&](const Phase& phase) { result = RunCentralized(phase); });
+  auto& d = MarkDone(def.purpose);
+  auto* t = d.add_tables();
+  for (double v : result.q) t->add_q(v);
+  for (double v : result.visits) t->add_visits(v);
+  for (const auto& v : result.record.visits)
+    for (double x : v) d.add_visits(x);
+  d.set_steps(result.record.steps);
+  SaveRunState();
+  return result;
+}
+
+CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
   const PhaseOptions opt = Options(phase, experiment_->params().empirical_tail_fraction);
   CentralizedTeam team(experiment_->env(), experiment_->params().centralized, opt);
+  if (phase.first_tick > 0) {
+    const pb::Checkpoint c = store_.Read(Identity(phase), phase.purpose, phase.first_tick);
+    if (!c.has_team())
+      throw InputError(store_.PathOf(phase.purpose, phase.first_tick) + ": not a learner checkpoint");
+    team.Restore(FromProto(c.team()));
+    spdlog::info("coordinator: phase {} resumed at tick {}", phase.index, phase.first_tick);
+  }
   for (const auto& w : actions_) AwaitReaders(*w, 1, options_.timeout, "environment reading actions");
   // The steps run in the observations' listener, on Cyclone's receive thread, as the second
   // agent's batch of a tick arrives; this thread waits for the end (or a dead peer).
@@ -130,6 +280,15 @@ CentralizedRun CoordinatorNode::RunCentralized() {
   std::map<std::uint64_t, std::array<bool, kNumAgents>> have;
   std::array<std::vector<msg::ActionLane>, kNumAgents> out;
   auto step = [&](const std::array<std::vector<msg::ObservationLane>, kNumAgents>& lanes) {
+    if (store_.enabled() && phase.CheckpointDue(phase.first_tick + tick)) {
+      pb::Checkpoint c;
+      c.set_purpose(phase.purpose);
+      c.set_tick(phase.first_tick + tick);
+      c.set_lanes(phase.lanes);
+      c.set_episodes(phase.episodes);
+      ToProto(team.snapshot(), c.mutable_team());
+      store_.Write(Identity(phase), std::move(c));
+    }
     if (Verdict v = ValidateJointObservations(lanes[0], lanes[1]); !v.ok())
       throw InputError("the agents' observations of tick " + std::to_string(tick) +
                        " differ: " + v.text);
@@ -212,32 +371,86 @@ CentralizedRun CoordinatorNode::RunCentralized() {
     std::unique_lock lock(mutex);
     AwaitListeners(
         lock, changed, [&] { return done || failure != nullptr; }, [&] { return tick; },
-        options_.timeout, [&] { return "observations of tick " + std::to_string(tick); },
+        StepTimeout(phase, options_.timeout),
+        [&] { return "observations of tick " + std::to_string(tick); },
         [&] { watchdog_.Check(); });
     if (failure) std::rethrow_exception(failure);
     if (drops.total() > 0) spdlog::info("coordinator: phase {} dropped {}", phase.index, drops.Summary());
   }
-  CentralizedRun run;
-  run.record = AwaitPhaseEnd(phase);
-  run.q = team.learner().q_values();
-  run.visits = team.learner().visit_counts();
-  Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract, 0);
-  run.policy.joint_action = team.learner().GreedyPolicy(extract);
-  run.objective = Evaluate(experiment_->env(), run.policy);
-  return run;
+  PhaseRecord rec = AwaitPhaseEnd(phase);
+  return CentralFrom(phase, team.learner().q_values(), team.learner().visit_counts(), std::move(rec));
 }
 
 DecentralizedRun CoordinatorNode::RunDecentralized(
     const std::array<Codebook, kNumAgents>& codebooks, int width) {
   const Scheme scheme = options_.scheme;
   const int bits = UsesBits(scheme) ? width : 0;
-  const Phase phase = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, width));
+  const Phase def = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, width));
+  if (const auto* d = Done(def.purpose)) {
+    spdlog::info("coordinator: {} is done (run state)", PhaseName(scheme, width));
+    return DecentralizedFrom(def, codebooks, *d, bits);
+  }
   PublishCodebooks(codebooks, bits);  // 1. the codebooks (late joiners get the latest)
-  StartPhase(phase);  // 2. phase 2
-  const PhaseRecord rec = AwaitPhaseEnd(phase);
-  DecentralizedRun run = CollectTables(phase, codebooks, bits);  // 3. tables, policies, J
-  run.record.visits = rec.visits;
-  run.record.steps = rec.steps;
+  DecentralizedRun run;
+  Resumably(def, [&](const Phase& phase) {
+    StartPhase(phase);  // 2. phase 2
+    const PhaseRecord rec = AwaitPhaseEnd(phase);
+    run = CollectTables(phase, codebooks, bits);  // 3. tables, policies, J
+    run.record.visits = rec.visits;
+    run.record.steps = rec.steps;
+  });
+  RecordTables(MarkDone(def.purpose), run);
+  SaveRunState();
+  return run;
+}
+
+void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done, const DecentralizedRun& run) const {
+  for (int i = 0; i < kNumAgents; ++i) {
+    auto* t = done.add_tables();
+    t->set_agent(static_cast<unsigned>(i + 1));
+    t->set_received_codes(static_cast<unsigned>(run.received_codes[i]));
+    for (double v : run.q[i]) t->add_q(v);
+    for (double v : run.visits[i]) t->add_visits(v);
+  }
+  for (const auto& v : run.record.visits)
+    for (double x : v) done.add_visits(x);
+  done.set_steps(run.record.steps);
+}
+
+DecentralizedRun CoordinatorNode::DecentralizedFrom(const Phase& phase,
+                                                    const std::array<Codebook, kNumAgents>& codebooks,
+                                                    const pb::RunState::DonePhase& done,
+                                                    int budget) const {
+  const Rendezvous& env = experiment_->env();
+  const int cells = env.num_cells();
+  auto bad = [&](const std::string& what) {
+    return InputError(options_.checkpoint_dir + ": the run state's phase " + std::to_string(phase.purpose) +
+                      ": " + what);
+  };
+  if (done.tables_size() != kNumAgents) throw bad(std::to_string(done.tables_size()) + " tables");
+  if (done.visits_size() != kNumAgents * cells) throw bad(std::to_string(done.visits_size()) + " visits");
+  DecentralizedRun run;
+  run.codebooks = codebooks;
+  for (int i = 0; i < kNumAgents; ++i) {
+    const auto& t = done.tables(i);
+    const int received = ReceivedCodes(codebooks[1 - i], budget);
+    const auto size = static_cast<std::size_t>(cells) * received * kNumActions;
+    if (t.agent() != static_cast<unsigned>(i + 1) || t.received_codes() != static_cast<unsigned>(received) ||
+        static_cast<std::size_t>(t.q_size()) != size || static_cast<std::size_t>(t.visits_size()) != size)
+      throw bad("agent " + std::to_string(t.agent()) + "'s table of " + std::to_string(t.q_size()) +
+                " values, " + std::to_string(t.received_codes()) + " received codes");
+    TabularQ table(cells * received, kNumActions, experiment_->params().decentralized, phase.episodes);
+    table.set_q_values({t.q().begin(), t.q().end()});
+    run.q[i] = table.q_values();
+    run.visits[i] = {t.visits().begin(), t.visits().end()};
+    run.received_codes[i] = received;
+    Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
+    run.policy.codebook[i] = codebooks[i];
+    run.policy.action[i] = table.GreedyPolicy(extract);
+    run.record.visits[i].assign(done.visits().begin() + i * cells, done.visits().begin() + (i + 1) * cells);
+  }
+  run.record.steps = done.steps();
+  run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
   return run;
 }
 
@@ -261,14 +474,23 @@ void CoordinatorNode::PublishCodebooks(const std::array<Codebook, kNumAgents>& c
 }
 
 DecentralizedRun CoordinatorNode::RunFullInformation() {
-  const Phase phase = NewPhase(saic_msg_PHASE_FULL_INFORMATION, Scheme::kFullInformation, 0,
-                               "full_information");
+  const Phase def = NewPhase(saic_msg_PHASE_FULL_INFORMATION, Scheme::kFullInformation, 0,
+                             "full_information");
   const Codebook full = FullInformationCodebook(experiment_->env());
-  StartPhase(phase);
-  const PhaseRecord rec = AwaitPhaseEnd(phase);
-  DecentralizedRun run = CollectTables(phase, {full, full}, 30);  // a perfect channel
-  run.record.visits = rec.visits;
-  run.record.steps = rec.steps;
+  if (const auto* d = Done(def.purpose)) {
+    spdlog::info("coordinator: the full-information phase is done (run state)");
+    return DecentralizedFrom(def, {full, full}, *d, 30);
+  }
+  DecentralizedRun run;
+  Resumably(def, [&](const Phase& phase) {
+    StartPhase(phase);
+    const PhaseRecord rec = AwaitPhaseEnd(phase);
+    run = CollectTables(phase, {full, full}, 30);  // a perfect channel
+    run.record.visits = rec.visits;
+    run.record.steps = rec.steps;
+  });
+  RecordTables(MarkDone(def.purpose), run);
+  SaveRunState();
   return run;
 }
 
@@ -321,6 +543,13 @@ int CoordinatorNode::Run() {
   const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
   fs::create_directories(options_.out);
+  if (auto rs = store_.ReadRun(identity_)) {  // restarted: the finished phases stay finished
+    run_state_ = std::move(*rs);
+    next_index_ = run_state_.next_index();
+    must_hold_ = true;
+    spdlog::info("coordinator: resuming run {} from its run state: {} phases done, next control {}",
+                 options_.run_id, run_state_.done_size(), next_index_);
+  }
   const bool needs_central = scheme == Scheme::kCentralized ||
                              ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
                               params_.q_source == QSource::kLearned);
@@ -404,18 +633,26 @@ int CoordinatorNode::Run() {
     for (int b : options_.rate_set) top = std::max(top, b);
     const Phase eval = NewPhase(saic_msg_PHASE_EVALUATION, scheme, top, "evaluation",
                                 options_.eval_episodes);
-    StartPhase(eval);
-    AwaitPhaseEnd(eval);
+    if (!Done(eval.purpose)) {
+      Resumably(eval, [&](const Phase& phase) {
+        StartPhase(phase);
+        AwaitPhaseEnd(phase);
+      });
+      MarkDone(eval.purpose);
+      SaveRunState();
+    }
   }
   // Tell everyone to stop, and make sure they heard it.
   Phase done;
   done.run_id = options_.run_id;
   done.index = next_index_++;
+  SaveRunState();
   done.kind = saic_msg_PHASE_DONE;
   done.scheme = scheme;
   phases_.Write(ToWire(done, options_.config));
   phases_.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
-  spdlog::info("coordinator: done in {:.1f} s", result.seconds());
+  spdlog::info("coordinator: done in {:.1f} s{}", result.seconds(),
+               resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string());
   return 0;
 }
 

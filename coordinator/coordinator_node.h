@@ -14,6 +14,7 @@
 // does, evaluates them exactly and writes result.{pb,json}.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <set>
 #include <string>
@@ -40,17 +41,49 @@ struct CoordinatorOptions {
   std::int64_t eval_episodes = 20000;
   std::chrono::milliseconds timeout{30000};
   // A process whose status lost liveliness may come back within this (a network cut of a few
-  // seconds); after it the coordinator names it and ends the run.
+  // seconds); after it the coordinator names it and ends the run (or, resumable, waits).
   std::chrono::milliseconds grace{5000};
+  // Resumable runs: every process checkpoints into its part of this folder (each process is
+  // given the folder; across hosts, each its own) every checkpoint_every lockstep steps.
+  std::string checkpoint_dir;
+  std::uint64_t checkpoint_every = 2000;
+  // How long a lost process may take to come back (restarted) before the run is abandoned.
+  std::chrono::milliseconds restart_wait{120000};
 };
 
+// Resuming. With --checkpoint-dir every phase control asks for checkpoints every
+// checkpoint_every steps. When a process dies (its status lost liveliness) or comes back as a
+// new incarnation (restarted), the coordinator waits for it, then holds the run: a PHASE_NONE
+// control that every process takes, stopping what it did and reporting the newest checkpoint
+// it holds of the phase under way. The oldest of those (everyone holds it: see
+// saic/checkpoint.h) is where the phase resumes, under a new control with first_tick = it.
+// The coordinator's own run state (the next control index, the finished phases' results) is
+// written before each control goes out; a restarted coordinator skips the finished phases and
+// holds before the first unfinished one. Because every stream, table and counter is in the
+// checkpoints, the resumed run's result is identical to the uninterrupted one.
 class CoordinatorNode {
  public:
   explicit CoordinatorNode(const CoordinatorOptions& options);
   int Run();
+  int resumes() const { return resumes_; }
 
  private:
+  // Runs `body` with a new control of `phase` (index, first tick and checkpoint interval
+  // filled in) and, resumable, again from the common checkpoint after each lost process.
+  void Resumably(const Phase& phase, const std::function<void(const Phase&)>& body);
+  std::uint64_t Hold(const Phase& phase);  // returns the tick the phase resumes from
+  void SaveRunState();
+  const pb::RunState::DonePhase* Done(std::uint64_t purpose) const;
+  pb::RunState::DonePhase& MarkDone(std::uint64_t purpose);
+  CentralizedRun CentralFrom(const Phase& phase, std::vector<double> q, std::vector<double> visits,
+                             PhaseRecord rec) const;
+  DecentralizedRun DecentralizedFrom(const Phase& phase,
+                                     const std::array<Codebook, kNumAgents>& codebooks,
+                                     const pb::RunState::DonePhase& done, int budget) const;
+  void RecordTables(pb::RunState::DonePhase& done, const DecentralizedRun& run) const;
+
   CentralizedRun RunCentralized();
+  CentralizedRun RunCentralized(const Phase& phase);  // one control of it
   // CIC's phase 1: the agents learn with the full-information code over a perfect channel.
   DecentralizedRun RunFullInformation();
   void StartPhase(const Phase& phase);
@@ -63,6 +96,7 @@ class CoordinatorNode {
   // objective of the pair.
   DecentralizedRun CollectTables(const Phase& phase,
                                  const std::array<Codebook, kNumAgents>& codebooks, int budget);
+  // A phase of the run (its index comes when it starts).
   Phase NewPhase(msg::PhaseKind kind, Scheme scheme, int bits, const std::string& name,
                  std::int64_t episodes = 0);
 
@@ -89,6 +123,11 @@ class CoordinatorNode {
   std::unique_ptr<Inbox<msg::QTable>> qtables_;  // both agent partitions
   std::uint32_t next_index_ = 0;
   std::set<int> published_;  // the widths whose codebooks are out
+  CheckpointStore store_;    // its own: the run state, the centralized learner's checkpoints
+  RunIdentity identity_;
+  pb::RunState run_state_;
+  bool must_hold_ = false;   // restarted: hold before the first unfinished phase
+  int resumes_ = 0;
 };
 
 }  // namespace saic::dds

@@ -1,6 +1,7 @@
 // saic-coordinator: one experiment over DDS (phase 1 centralized, codebooks, phase 2).
 //   saic-coordinator --config F --scheme S --bits B --seed S --out DIR [--episodes K]
 //                    [--lanes L] [--domain D] [--run R] [--timeout-s 30] [--grace-s 5]
+//                    [--checkpoint-dir DIR [--checkpoint-every 2000] [--restart-wait-s 120]]
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -35,7 +36,17 @@ int main(int argc, char** argv) {
   app.add_option("--grace-s", grace_s, "how long a process whose status lost liveliness may take "
                                        "to come back (a network cut) before the run is abandoned")
       ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--checkpoint-dir", o.checkpoint_dir,
+                 "resumable run: checkpoints (its coordinator/ part) and the run state go here; "
+                 "a lost process is waited for and the run resumed from the common checkpoint");
+  app.add_option("--checkpoint-every", o.checkpoint_every, "checkpoint interval, lockstep steps")
+      ->check(CLI::Range(static_cast<std::uint64_t>(1), static_cast<std::uint64_t>(1) << 40));
+  double restart_wait_s = 120.0;
+  app.add_option("--restart-wait-s", restart_wait_s,
+                 "resumable run: how long a lost process may take to come back")
+      ->check(CLI::Range(0.0, 86400.0));
   CLI11_PARSE(app, argc, argv);
+  o.restart_wait = std::chrono::milliseconds(static_cast<long>(restart_wait_s * 1000));
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);
   o.grace = std::chrono::milliseconds(static_cast<long>(grace_s * 1000));

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <utility>
+
 #include <filesystem>
 #include <sstream>
 
@@ -19,19 +21,56 @@ class EnvironmentNode::WireTeam {
       : node_(node), phase_(phase), stuck_steps_(stuck_steps),
         lanes_(static_cast<std::size_t>(phase.lanes)) {}
 
+  // At a tick boundary: the final observations not sent yet, the episode each lane acted in,
+  // the episodes' end ticks (the rest of the state is PhaseRun's).
+  void Save(pb::PhaseRunState* s) const {
+    for (std::size_t l = 0; l < lanes_.size(); ++l) {
+      auto* out = s->mutable_lanes(static_cast<int>(l));
+      out->set_acted_episode(lanes_[l].episode);
+      for (const Entry& e : lanes_[l].entries) {  // at a boundary: at most the final one
+        out->set_has_final(true);
+        out->clear_final_cell();
+        for (int c : e.s.cell) out->add_final_cell(c);
+        out->set_final_step(e.s.step);
+        out->set_final_episode(e.episode);
+      }
+    }
+    for (auto t : end_tick_) s->add_end_ticks(t);
+  }
+  void Restore(const pb::PhaseRunState& s, std::uint64_t first_tick) {
+    if (s.lanes_size() != static_cast<int>(lanes_.size()))
+      throw InputError("environment checkpoint: " + std::to_string(s.lanes_size()) + " lanes");
+    for (std::size_t l = 0; l < lanes_.size(); ++l) {
+      const auto& in = s.lanes(static_cast<int>(l));
+      lanes_[l].episode = in.acted_episode();
+      lanes_[l].entries.clear();
+      if (!in.has_final()) continue;
+      if (in.final_cell_size() != kNumAgents)
+        throw InputError("environment checkpoint: a final observation of " +
+                         std::to_string(in.final_cell_size()) + " agents");
+      Entry e{};
+      for (int i = 0; i < kNumAgents; ++i) e.s.cell[static_cast<std::size_t>(i)] = in.final_cell(i);
+      e.s.step = in.final_step();
+      e.episode = in.final_episode();
+      e.slot = kFinal;
+      lanes_[l].entries.push_back(e);
+    }
+    end_tick_.assign(s.end_ticks().begin(), s.end_ticks().end());
+    base_ = first_tick;
+  }
+
   int stuck_steps() const { return stuck_steps_; }
 
   void Observe(int lane, const JointState& s, std::int64_t episode, Slot slot) {
     exchanged_ = false;
     lanes_[lane].entries.push_back({s, episode, slot});
-    if (slot == kCurrent) lanes_[lane].episode = episode;
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     LaneState& ln = lanes_[lane];
     if (terminal || stuck || slot == kFinal) {  // the episode ended with the last exchange
       const auto e = static_cast<std::size_t>(ln.episode);
       if (end_tick_.size() <= e) end_tick_.resize(e + 1, 0);
-      end_tick_[e] = tick_ - 1;
+      end_tick_[e] = base_ + tick_ - 1;
     }
     ln.pending = true;
     ln.reward = reward;
@@ -39,9 +78,10 @@ class EnvironmentNode::WireTeam {
     ln.stuck = stuck;
     ln.truncated = slot == kFinal;
   }
-  void Act(int lane, std::int64_t /*episode*/, std::array<int, kNumAgents>& actions) {
+  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
     if (!exchanged_) Exchange();
     actions = lanes_[lane].actions;
+    lanes_[lane].episode = episode;  // its outcome's update comes next tick
   }
   // After RunPhase: the last pending updates travel in a batch with no observation to act on.
   void Flush() {
@@ -49,8 +89,8 @@ class EnvironmentNode::WireTeam {
     for (const auto& ln : lanes_) any = any || ln.pending;
     if (any) Exchange();
   }
-  std::uint64_t ticks() const { return tick_; }
-  // The step (tick) in which each episode ended.
+  std::uint64_t ticks() const { return tick_; }  // this control's ticks (from first_tick)
+  // The step (tick of the phase) in which each episode ended.
   const std::vector<std::uint64_t>& end_ticks() const { return end_tick_; }
 
  private:
@@ -119,13 +159,14 @@ class EnvironmentNode::WireTeam {
       std::unique_lock lock(node_.mutex_);
       auto ready = [&] {
         auto it = node_.actions_by_tick_.find(tick_);
-        return node_.action_failure_ ||
+        return node_.action_failure_ || node_.next_ ||
                (it != node_.actions_by_tick_.end() && it->second.count == kNumAgents);
       };
       AwaitListeners(lock, node_.actions_changed_, ready, [] { return std::uint64_t{0}; },
-                     node_.options_.timeout,
+                     StepTimeout(phase_, node_.options_.timeout),
                      [&] { return "actions of tick " + std::to_string(tick_); });
       if (node_.action_failure_) std::rethrow_exception(node_.action_failure_);
+      if (node_.next_) throw Superseded{node_.next_->index};
       auto it = node_.actions_by_tick_.find(tick_);
       got = std::move(it->second.lanes);
       node_.actions_by_tick_.erase(node_.actions_by_tick_.begin(), std::next(it));
@@ -151,7 +192,8 @@ class EnvironmentNode::WireTeam {
   Phase phase_;
   int stuck_steps_;
   std::vector<LaneState> lanes_;
-  std::uint64_t tick_ = 0;
+  std::uint64_t tick_ = 0;   // this control's
+  std::uint64_t base_ = 0;   // the phase's tick this control started at
   bool exchanged_ = false;
   std::vector<std::uint64_t> end_tick_;
 };
@@ -169,7 +211,8 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       results_(participant_, result_topic_),
       summaries_(participant_, summary_topic_),
       status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0),
-      drops_("environment", status_) {
+      drops_("environment", status_),
+      store_(options.checkpoint_dir, "environment") {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
@@ -200,25 +243,56 @@ int EnvironmentNode::Run() {
       actions_changed_.notify_all();
     }
   });
+  phases_->Listen(mutex_, [this](const msg::PhaseControl& c) { OnControl(c); });
   status_.Report(saic_msg_STATE_READY);
   while (true) {
     Phase next;
-    bool got = false;
-    phases_->Pump(
-        [&](const msg::PhaseControl& c) {
-          if (have_phase_ && c.phase_index <= last_phase_) return;
-          next = FromWire(c);
-          got = true;
-        },
-        [&] { return got; }, std::chrono::hours(24), "phase control");
-    have_phase_ = true;
-    last_phase_ = next.index;
+    {
+      std::unique_lock lock(mutex_);
+      AwaitListeners(
+          lock, actions_changed_, [&] { return next_.has_value() || action_failure_ != nullptr; },
+          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); });
+      if (action_failure_) std::rethrow_exception(action_failure_);
+      next = *next_;
+      next_.reset();
+      have_phase_ = true;
+      last_phase_ = next.index;
+    }
+    status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
+    if (next.hold()) first_control_ = false;
     if (next.kind == saic_msg_PHASE_DONE) {
       spdlog::info("environment: the coordinator says done");
       return 0;
     }
-    RunOnePhase(next);
+    if (next.hold()) {
+      spdlog::info("environment: hold (control {})", next.index);
+      status_.Report(saic_msg_STATE_READY, "holding");
+      continue;
+    }
+    if (std::exchange(first_control_, false) && next.first_tick > 0) {
+      // Restarted into a resumed phase: its checkpoint may be gone already; the coordinator
+      // noticed the restart and holds the run, naming the checkpoint to resume from.
+      spdlog::info("environment: control {} resumes tick {}; waiting for the hold", next.index,
+                   next.first_tick);
+      continue;
+    }
+    first_control_ = false;
+    try {
+      RunOnePhase(next);
+    } catch (const Superseded& s) {
+      spdlog::info("environment: phase {} stopped for control {}", next.index, s.by);
+    }
   }
+}
+
+void EnvironmentNode::OnControl(const msg::PhaseControl& c) {
+  PhaseControlContext ctx;
+  ctx.have_phase = have_phase_;
+  ctx.last_phase = last_phase_;
+  if (next_ && next_->index > last_phase_) ctx.last_phase = next_->index, ctx.have_phase = true;
+  if (!drops_.Keep(ValidatePhaseControl(c, ctx), "phase control")) return;
+  next_ = FromWire(c);
+  actions_changed_.notify_all();
 }
 
 void EnvironmentNode::OnActions(const msg::ActionBatch& a) {
@@ -271,8 +345,34 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
     }
   } deactivate{*this};
   WireTeam team(*this, phase, PhaseLearner(p, phase.kind).stuck_steps);
+  PhaseRun run(experiment_->env(), team, opt);
+  if (phase.first_tick > 0) {  // resumed: the state at the start of first_tick
+    const pb::Checkpoint c = store_.Read(Identity(phase), phase.purpose, phase.first_tick);
+    const std::string path = store_.PathOf(phase.purpose, phase.first_tick);
+    if (!c.has_environment()) throw InputError(path + ": not an environment checkpoint");
+    run.Restore(FromProto(c.environment()));
+    team.Restore(c.environment(), phase.first_tick);
+    if (static_cast<std::uint64_t>(run.tick()) != phase.first_tick)
+      throw InputError(path + ": holds tick " + std::to_string(run.tick()));
+    spdlog::info("environment: phase {} resumed at tick {}", phase.index, phase.first_tick);
+  }
   const auto start = std::chrono::steady_clock::now();
-  const PhaseRecord rec = RunPhase(experiment_->env(), team, opt);
+  while (true) {
+    const auto step = static_cast<std::uint64_t>(run.tick());
+    if (store_.enabled() && phase.CheckpointDue(step)) {
+      pb::Checkpoint c;
+      c.set_purpose(phase.purpose);
+      c.set_tick(step);
+      c.set_lanes(phase.lanes);
+      c.set_episodes(phase.episodes);
+      ToProto(run.snapshot(), c.mutable_environment());
+      team.Save(c.mutable_environment());
+      store_.Write(Identity(phase), std::move(c));
+      status_.SetCheckpoint(phase.index, phase.purpose, step);
+    }
+    if (!run.Step()) break;
+  }
+  const PhaseRecord rec = run.TakeRecord();
   team.Flush();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct EnvironmentOptions {
   std::string config;
   std::chrono::milliseconds timeout{30000};
   std::string out;  // if set: evaluation_returns.csv of every greedy-execution phase goes here
+  std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
 };
 
 class EnvironmentNode {
@@ -36,6 +38,8 @@ class EnvironmentNode {
   // The actions listener (Cyclone's receive thread, mutex_ held): collects each tick's actions
   // of every agent and wakes the stepping thread once all are there.
   void OnActions(const msg::ActionBatch& a);
+  // The phase control listener (mutex_ held): keeps the newest control after the one taken.
+  void OnControl(const msg::PhaseControl& c);
 
   EnvironmentOptions options_;
   ExperimentParams params_;
@@ -53,9 +57,9 @@ class EnvironmentNode {
   Writer<msg::StepResultBatch> results_;
   Writer<msg::PhaseSummary> summaries_;
   StatusReporter status_;
-  DropLog drops_;  // under mutex_ (the actions listener)
-  std::uint32_t last_phase_ = 0;
-  bool have_phase_ = false;
+  DropLog drops_;  // under mutex_ (the listeners)
+  CheckpointStore store_;
+  bool first_control_ = true;  // none taken yet by this process
 
   // Shared with the actions listener, under mutex_.
   struct Pending {
@@ -73,7 +77,10 @@ class EnvironmentNode {
   std::int64_t phase_episodes_ = 0;
   std::uint64_t tick_ = 0;  // the tick whose actions are awaited
   std::map<std::uint64_t, Pending> actions_by_tick_;
-  // Last: its listener stops before the state above goes.
+  std::uint32_t last_phase_ = 0;   // the last phase control taken
+  bool have_phase_ = false;
+  std::optional<Phase> next_;      // a newer control: the phase under way stops for it
+  // Last: their listeners stop before the state above goes.
   std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
 };
 

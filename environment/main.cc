@@ -1,5 +1,5 @@
 // saic-environment: the rendezvous task as a DDS process.
-//   saic-environment --config F [--domain D] [--timeout-s 30]
+//   saic-environment --config F [--domain D] [--timeout-s 30] [--out DIR] [--checkpoint-dir DIR]
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--out", o.out, "folder for evaluation_returns.csv (greedy execution)");
+  app.add_option("--checkpoint-dir", o.checkpoint_dir,
+                 "folder for checkpoints (its environment/ part), to resume after a restart");
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));
   CLI11_PARSE(app, argc, argv);

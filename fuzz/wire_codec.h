@@ -254,6 +254,8 @@ void Fields(IO& io, msg::PhaseControl& c) {
   io.Raw(c.seed);
   io.Raw(c.purpose);
   io.Chars(c.config);
+  io.Raw(c.first_tick);
+  io.Raw(c.checkpoint_every);
 }
 template <class IO>
 void Fields(IO& io, msg::ChannelSettings& s) {
@@ -297,6 +299,11 @@ void Fields(IO& io, msg::ProcessStatus& s) {
   io.Raw(s.steps_per_s);
   io.Enum(s.state);
   io.Chars(s.detail);
+  io.Raw(s.incarnation);
+  io.Raw(s.control_index);
+  io.Raw(s.has_checkpoint);
+  io.Raw(s.checkpoint_purpose);
+  io.Raw(s.checkpoint_tick);
 }
 
 // PhaseSummary and QTable carry unbounded sequences: the fuzz input gives them at most

@@ -5,6 +5,11 @@
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
 #                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME] [--progress]
 #                       [--dds-config FILE] [--secure DIR]
+#                       [--checkpoint-dir DIR [--checkpoint-every N] [--restart]]
+# --checkpoint-dir DIR: a resumable run; every process checkpoints into DIR/<its name>/ every N
+# lockstep steps (default 2000), and a process that dies and is started again (by hand, or by
+# --restart, which starts any process that exits with an error or a signal again, at most
+# --max-restarts times) resumes the run with the others; the result is the same.
 # --dds-config FILE: the Cyclone DDS configuration every process uses (default
 # launch/dds/loopback.xml); it must keep multicast off and name its unicast peers.
 # --secure DIR: DDS Security; DIR is made by security/make-identities.sh and each process uses
@@ -18,6 +23,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
 skip="" progress=0 dds_config="$root/launch/dds/loopback.xml" secure=""
+checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -36,7 +42,11 @@ while (($#)); do
     --progress) progress=1; shift ;;             # print the run's progress every few seconds
     --dds-config) dds_config=$(realpath "$2"); shift 2 ;;
     --secure) secure=$(realpath "$2"); shift 2 ;;  # DDS Security: DIR/NAME.xml per process
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --checkpoint-dir) mkdir -p "$2"; checkpoint_dir=$(realpath "$2"); shift 2 ;;
+    --checkpoint-every) checkpoint_every=$2; shift 2 ;;
+    --restart) restart=1; shift ;;
+    --max-restarts) max_restarts=$2; shift 2 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -49,14 +59,28 @@ if [[ -n $secure ]]; then  # saic-ctl (--progress) runs as ctl, each process as 
 fi
 [[ -r $dds_config ]] || { echo "run-local.sh: cannot read DDS configuration $dds_config" >&2; exit 2; }
 export CYCLONEDDS_URI="file://$dds_config"
+if ((restart)) && [[ -z $checkpoint_dir ]]; then
+  echo "run-local.sh: --restart needs --checkpoint-dir" >&2; exit 2
+fi
 common=(--config "$config" --domain "$domain")
+[[ -n $checkpoint_dir ]] && common+=(--checkpoint-dir "$checkpoint_dir")
 pids=() names=()
+declare -A cmds=()
+restarts=0
+launch() {  # launch NAME: (re)starts the process, its log appended to $out/NAME.log
+  local name=$1
+  local uri=$CYCLONEDDS_URI
+  [[ -z $secure ]] || uri="file://$secure/$name.xml"
+  local -a cmd
+  eval "cmd=(${cmds[$name]})"
+  CYCLONEDDS_URI=$uri "${cmd[@]}" >>"$out/$name.log" 2>&1 &
+}
 start() {  # start NAME CMD...: one process, its log in $out/NAME.log
   local name=$1; shift
   [[ $name == "$skip" ]] && return 0
-  local uri=$CYCLONEDDS_URI
-  [[ -z $secure ]] || uri="file://$secure/$name.xml"
-  CYCLONEDDS_URI=$uri "$@" >"$out/$name.log" 2>&1 &
+  cmds[$name]=$(printf '%q ' "$@")
+  : >"$out/$name.log"
+  launch "$name"
   pids+=($!) names+=("$name")
 }
 stop_all() {
@@ -78,6 +102,7 @@ coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" -
 # shellcheck disable=SC2206
 [[ -n $rate_set ]] && coord+=(--rate-set $rate_set)
 [[ -n $eval_episodes ]] && coord+=(--eval-episodes "$eval_episodes")
+[[ -n $checkpoint_every ]] && coord+=(--checkpoint-every "$checkpoint_every")
 start coordinator "${coord[@]}"
 coordinator_pid=${pids[-1]}
 echo "run-local.sh: domain $domain, logs in $out (${names[*]})"
@@ -104,6 +129,14 @@ while ((${#pids[@]})); do
     pid=${pids[$k]}
     if ! kill -0 "$pid" 2>/dev/null; then
       rc=0; wait "$pid" || rc=$?
+      if ((rc != 0 && restart && restarts < max_restarts)); then
+        restarts=$((restarts + 1))
+        echo "run-local.sh: ${names[$k]} exited ($rc); starting it again (restart $restarts)" >&2
+        launch "${names[$k]}"
+        pids[k]=$!
+        [[ ${names[$k]} == coordinator ]] && coordinator_pid=$!
+        continue
+      fi
       if ((rc != 0)); then
         echo "run-local.sh: ${names[$k]} failed (exit $rc); see $out/${names[$k]}.log" >&2
         status=1

@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <random>
 #include <set>
+#include <thread>
 
 #include "saic/check.h"
 
@@ -28,6 +30,12 @@ Scheme FromWire(msg::Scheme s) {
   return static_cast<Scheme>(v);
 }
 
+const char* PhaseKindName(int kind) {
+  static const char* names[] = {"none", "centralized", "full_information", "decentralized",
+                                "evaluation", "done"};
+  return kind >= 0 && kind < 6 ? names[kind] : "?";
+}
+
 Phase FromWire(const msg::PhaseControl& c) {
   Phase p;
   p.run_id = c.run_id;
@@ -39,6 +47,12 @@ Phase FromWire(const msg::PhaseControl& c) {
   p.lanes = c.lanes;
   p.seed = c.seed;
   p.purpose = c.purpose;
+  p.first_tick = c.first_tick;
+  p.checkpoint_every = c.checkpoint_every;
+  p.config.assign(c.config, strnlen(c.config, sizeof c.config));
+  if (p.first_tick > 0 && (p.checkpoint_every == 0 || p.first_tick % p.checkpoint_every != 0))
+    throw InputError("phase control " + std::to_string(p.index) + ": first tick " +
+                     std::to_string(p.first_tick) + " is not a checkpoint");
   if (p.kind != saic_msg_PHASE_DONE && (p.episodes < 1 || p.lanes < 1 || p.lanes > msg::kMaxLanes))
     throw InputError("phase control " + std::to_string(p.index) + ": episodes " +
                      std::to_string(p.episodes) + ", lanes " + std::to_string(p.lanes) +
@@ -57,6 +71,8 @@ msg::PhaseControl ToWire(const Phase& p, const std::string& config_name) {
   c.lanes = static_cast<std::uint16_t>(p.lanes);
   c.seed = p.seed;
   c.purpose = p.purpose;
+  c.first_tick = p.first_tick;
+  c.checkpoint_every = p.checkpoint_every;
   std::strncpy(c.config, config_name.c_str(), sizeof c.config - 1);
   return c;
 }
@@ -110,18 +126,35 @@ const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind
 
 StatusReporter::StatusReporter(const Participant& participant, std::string name, msg::Role role,
                                int agent_id)
-    : topic_(MakeTopic<msg::ProcessStatus>(participant)),
+    : incarnation_(std::random_device{}() * 0x100000000ULL + std::random_device{}() + 1),
+      topic_(MakeTopic<msg::ProcessStatus>(participant)),
       writer_(participant, topic_),
       name_(std::move(name)),
       role_(role),
       agent_id_(agent_id) {}
 
-void StatusReporter::Report(msg::ProcessState state, const std::string& detail) {
-  msg::ProcessStatus st{};
+void StatusReporter::Fill(msg::ProcessStatus& st) const {
   std::strncpy(st.name, name_.c_str(), sizeof st.name - 1);
   st.role = role_;
   st.agent_id = static_cast<std::uint16_t>(agent_id_);
   st.pid = static_cast<std::uint32_t>(::getpid());
+  st.incarnation = incarnation_;
+  st.control_index = control_index_;
+  st.has_checkpoint = checkpoint_tick_.has_value();
+  st.checkpoint_purpose = checkpoint_purpose_;
+  st.checkpoint_tick = checkpoint_tick_.value_or(0);
+}
+
+void StatusReporter::SetCheckpoint(std::uint32_t control_index, std::uint64_t purpose,
+                                   std::optional<std::uint64_t> tick) {
+  control_index_ = control_index;
+  checkpoint_purpose_ = purpose;
+  checkpoint_tick_ = tick;
+}
+
+void StatusReporter::Report(msg::ProcessState state, const std::string& detail) {
+  msg::ProcessStatus st{};
+  Fill(st);
   st.state = state;
   std::strncpy(st.detail, detail.c_str(), sizeof st.detail - 1);
   writer_.Write(st);
@@ -135,7 +168,7 @@ Watchdog::Watchdog(const Participant& participant, std::vector<std::string> name
       names_(std::move(names)),
       grace_(grace) {}
 
-void Watchdog::Check() {
+void Watchdog::Take() {
   const auto now = std::chrono::steady_clock::now();
   while (reader_.Take(samples_) > 0)
     for (std::size_t i = 0; i < samples_.size(); ++i) {
@@ -144,6 +177,17 @@ void Watchdog::Check() {
       const auto state = samples_.info(i).instance_state;
       if (state == DDS_IST_ALIVE) {
         if (lost_.erase(name) > 0) spdlog::info("{} is back (its status is alive again)", name);
+        if (!samples_.info(i).valid_data) continue;
+        const msg::ProcessStatus& st = samples_[i];
+        if (!ValidateProcessStatus(st, {}).ok()) continue;
+        auto& known = incarnation_[name];
+        if (known != 0 && st.incarnation != known) {
+          spdlog::warn("{} restarted (incarnation {:x}, was {:x})", name, st.incarnation, known);
+          if (std::find(restarted_.begin(), restarted_.end(), name) == restarted_.end())
+            restarted_.push_back(name);
+        }
+        known = st.incarnation;
+        latest_[name] = st;
         continue;
       }
       if (lost_.count(name) == 0) {
@@ -152,11 +196,38 @@ void Watchdog::Check() {
         lost_[name] = {now, state == DDS_IST_NOT_ALIVE_DISPOSED};
       }
     }
+}
+
+void Watchdog::Check() {
+  Take();
+  if (!restarted_.empty()) {
+    const std::string name = restarted_.front();
+    restarted_.erase(restarted_.begin());
+    throw PeerRestarted(name + " restarted (a new incarnation: its state is its checkpoints')");
+  }
+  const auto now = std::chrono::steady_clock::now();
   for (const auto& [name, lost] : lost_)
     if (now - lost.since >= grace_)
       throw PeerLost(name + " is gone (its status lost liveliness" +
                      (lost.disposed ? ", disposed" : "") + ", not back within " +
                      std::to_string(grace_.count()) + " ms)");
+}
+
+void Watchdog::AwaitBack(const std::string& name, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    Take();
+    if (lost_.count(name) == 0 && latest_.count(name) > 0) return;
+    if (std::chrono::steady_clock::now() >= until)
+      throw Timeout(name + " did not come back within " + std::to_string(timeout.count()) + " ms");
+    if (ShutdownSignal::requested()) throw Interrupted("interrupted while waiting for " + name);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+const msg::ProcessStatus* Watchdog::Latest(const std::string& name) const {
+  auto it = latest_.find(name);
+  return it == latest_.end() ? nullptr : &it->second;
 }
 
 void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks) {
@@ -165,10 +236,7 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
   if (now - last_ < std::chrono::seconds(1)) return;
   const double dt = std::chrono::duration<double>(now - last_).count();
   msg::ProcessStatus st{};
-  std::strncpy(st.name, name_.c_str(), sizeof st.name - 1);
-  st.role = role_;
-  st.agent_id = static_cast<std::uint16_t>(agent_id_);
-  st.pid = static_cast<std::uint32_t>(::getpid());
+  Fill(st);
   st.run_id = phase.run_id;
   st.phase_index = phase.index;
   st.kind = phase.kind;

@@ -436,6 +436,9 @@ Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlConte
     return Fail(Reason::kLaneOutOfRange, "lanes ", c.lanes, " is outside 1..", ctx.max_lanes);
   if (static_cast<int>(c.bits) > ctx.max_bits)
     return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{c.bits}, " is outside 0..", ctx.max_bits);
+  if (c.first_tick > 0 && (c.checkpoint_every == 0 || c.first_tick % c.checkpoint_every != 0))
+    return Fail(Reason::kBadValue, "first tick ", c.first_tick,
+                " is not a checkpoint (every ", c.checkpoint_every, " ticks)");
   return {};
 }
 

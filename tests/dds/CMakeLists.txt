@@ -52,3 +52,10 @@ foreach(k RANGE 8)
                    ${PROJECT_BINARY_DIR} ${domain} ${case})
   set_tests_properties(dds_system_${name} PROPERTIES TIMEOUT 240 LABELS dds)
 endforeach()
+
+# Chaos (issue 4): >= 20 seeded kill -9s of every process during a resumable run; the result
+# equals saic-lab's and the uninterrupted run's (domain 160).
+add_test(NAME dds_system_chaos
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 160 20 1)
+set_tests_properties(dds_system_chaos PROPERTIES TIMEOUT 600 LABELS dds)

@@ -27,11 +27,7 @@ using namespace saic::dds;
 namespace msg = saic::msg;
 using Ms = std::chrono::milliseconds;
 
-const char* KindName(int k) {
-  static const char* names[] = {"none", "centralized", "full_information", "decentralized",
-                                "evaluation", "done"};
-  return k >= 0 && k < 6 ? names[k] : "?";
-}
+const char* KindName(int k) { return saic::dds::PhaseKindName(k); }
 const char* StateName(int s) {
   static const char* names[] = {"starting", "ready", "running", "stopping", "done", "failed"};
   return s >= 0 && s < 6 ? names[s] : "?";

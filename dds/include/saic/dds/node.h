@@ -13,6 +13,7 @@
 #include <exception>
 #include <functional>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -20,6 +21,7 @@
 
 #include "saic/dds/dds.h"
 #include "saic/dds/validate.h"
+#include "saic/checkpoint.h"
 #include "saic/experiment.h"
 
 namespace saic::dds {
@@ -172,9 +174,19 @@ class StatusReporter {
   void Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks);
   // The detail of the progress reports from now on (e.g. the samples dropped so far).
   void SetDetail(std::string detail) { detail_ = std::move(detail); }
+  // What every report from now on says of the process's place in the run: the last phase
+  // control taken and the newest checkpoint held of the phase `purpose` (tick: none held).
+  void SetCheckpoint(std::uint32_t control_index, std::uint64_t purpose,
+                     std::optional<std::uint64_t> tick);
+  std::uint64_t incarnation() const { return incarnation_; }
 
  private:
+  void Fill(msg::ProcessStatus& st) const;
   std::string detail_;
+  std::uint64_t incarnation_;
+  std::uint32_t control_index_ = 0;
+  std::uint64_t checkpoint_purpose_ = 0;
+  std::optional<std::uint64_t> checkpoint_tick_;
   std::chrono::steady_clock::time_point last_{};
   std::uint64_t last_ticks_ = 0;
   std::uint32_t last_phase_ = 0;
@@ -214,13 +226,28 @@ class PeerLost : public std::runtime_error {
 // disposed its status) for `grace`; a status sample of that process meanwhile (it came back,
 // e.g. after a network cut) clears it. So a killed process is named about lease + grace after
 // its death.
+//
+// A process that comes back as a new incarnation (restarted: its state is its checkpoints') is
+// reported by Check() as PeerRestarted, once. The newest status of each watched process is
+// kept (Latest).
+class PeerRestarted : public PeerLost {
+ public:
+  using PeerLost::PeerLost;
+};
+
 class Watchdog {
  public:
   Watchdog(const Participant& participant, std::vector<std::string> names,
            std::chrono::milliseconds grace = std::chrono::seconds(5));
   void Check();
+  // Waits until `name`'s status is alive again (throws Timeout after `timeout`).
+  void AwaitBack(const std::string& name, std::chrono::milliseconds timeout);
+  // The newest status sample of a watched process, if any came from its current incarnation.
+  const msg::ProcessStatus* Latest(const std::string& name) const;
+  bool Alive(const std::string& name) const { return lost_.count(name) == 0; }
 
  private:
+  void Take();
   struct Lost {
     std::chrono::steady_clock::time_point since;
     bool disposed = false;
@@ -231,6 +258,9 @@ class Watchdog {
   std::vector<std::string> names_;
   std::chrono::milliseconds grace_;
   std::map<std::string, Lost> lost_;
+  std::map<std::string, msg::ProcessStatus> latest_;
+  std::map<std::string, std::uint64_t> incarnation_;
+  std::vector<std::string> restarted_;
 };
 
 // Waits until every named process reported READY (or later states); throws Timeout naming the
@@ -249,8 +279,32 @@ struct Phase {
   int lanes = 1;
   std::uint64_t seed = 0;
   std::uint64_t purpose = 0;
+  std::uint64_t first_tick = 0;        // resumed from the checkpoints of this step (0: fresh)
+  std::uint64_t checkpoint_every = 0;  // checkpoint interval in steps (0: none)
+  std::string config;                  // the experiment config's name
+  bool hold() const { return kind == saic_msg_PHASE_NONE; }
+  // A checkpoint is due at the start of phase step `step` (steps counted from the phase's
+  // beginning, first_tick + the control's tick): a multiple of the interval, after the start.
+  bool CheckpointDue(std::uint64_t step) const {
+    return checkpoint_every > 0 && step > first_tick && step % checkpoint_every == 0;
+  }
 };
 Phase FromWire(const msg::PhaseControl& c);
+// "none", "centralized", "full_information", "decentralized", "evaluation", "done" ("?").
+const char* PhaseKindName(int kind);
+
+// Whose checkpoints fit a phase.
+inline RunIdentity Identity(const Phase& p) { return {p.run_id, p.seed, p.config}; }
+// How long a process waits for a silent peer within a phase: a resumable phase (one with
+// checkpoints) outwaits a peer's restart, since the coordinator holds and resumes the run.
+inline std::chrono::milliseconds StepTimeout(const Phase& p, std::chrono::milliseconds timeout) {
+  return p.checkpoint_every > 0 ? std::max<std::chrono::milliseconds>(timeout, std::chrono::minutes(10))
+                                : timeout;
+}
+// A newer phase control arrived while a phase ran (a hold, a resume, or the end).
+struct Superseded {
+  std::uint32_t by = 0;
+};
 msg::PhaseControl ToWire(const Phase& p, const std::string& config_name);
 
 // PhaseOptions of a phase (records kept; no progress callback).

@@ -159,7 +159,8 @@ struct PhaseControlContext {
   int max_lanes = msg::kMaxLanes;
 };
 // Known kind and scheme, run_id != 0, a newer phase; unless PHASE_DONE: episodes >= 1, lanes
-// in 1..max_lanes, bits <= max_bits; config NUL-terminated.
+// in 1..max_lanes, bits <= max_bits, first_tick 0 or a multiple of checkpoint_every; config
+// NUL-terminated.
 Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlContext& ctx);
 
 struct CodebookContext {
