@@ -74,7 +74,8 @@ int AgentNode::Run() {
         },
         [&] { return got; }, std::chrono::hours(24), "phase control");
     if (next.kind == saic_msg_PHASE_DONE) {
-      spdlog::info("agent {}: the coordinator says done", options_.id);
+      spdlog::info("agent {}: the coordinator says done; DDS {}", options_.id,
+                   Describe(SumWriterStatistics(participant_)));
       return 0;
     }
     if (next.kind == saic_msg_PHASE_CENTRALIZED) {

@@ -222,7 +222,8 @@ int ChannelNode::Run() {
     for (dds_attach_t t : waitset.Wait(DDS_MSECS(200)))
       if (t == WaitSet::kShutdown) throw Interrupted("interrupted");
   }
-  spdlog::info("channel: the coordinator says done");
+  spdlog::info("channel: the coordinator says done; DDS {}",
+               Describe(SumWriterStatistics(participant_)));
   return 0;
 }
 

@@ -415,7 +415,8 @@ int CoordinatorNode::Run() {
   done.scheme = scheme;
   phases_.Write(ToWire(done, options_.config));
   phases_.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
-  spdlog::info("coordinator: done in {:.1f} s", result.seconds());
+  spdlog::info("coordinator: done in {:.1f} s; DDS {}", result.seconds(),
+               Describe(SumWriterStatistics(participant_)));
   return 0;
 }
 

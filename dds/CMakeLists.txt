@@ -26,6 +26,7 @@ add_library(saic_dds STATIC
   src/entity.cc
   src/error.cc
   src/qos.cc
+  src/statistics.cc
   src/validate.cc
   src/waitset.cc
   ${CMAKE_CURRENT_BINARY_DIR}/loopback_config.cc)

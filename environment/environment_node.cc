@@ -214,7 +214,8 @@ int EnvironmentNode::Run() {
     have_phase_ = true;
     last_phase_ = next.index;
     if (next.kind == saic_msg_PHASE_DONE) {
-      spdlog::info("environment: the coordinator says done");
+      spdlog::info("environment: the coordinator says done; DDS {}",
+                   Describe(SumWriterStatistics(participant_)));
       return 0;
     }
     RunOnePhase(next);
