@@ -1,7 +1,7 @@
 # Tests of the DDS layer: gtest unit tests of saic::dds, and multi-process tests on loopback
 # (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
 # so that ctest -j never lets two of them hear each other:
-#   111 exchange, 112 late joiner, 113 multicast off, 121..130 the unit tests.
+#   111 exchange, 112 late joiner, 113 multicast off, 121..130 the unit tests, 155 loss.
 include(GoogleTest)
 
 add_executable(saic_dds_layer_test dds_layer_test.cc)
@@ -52,3 +52,11 @@ foreach(k RANGE 8)
                    ${PROJECT_BINARY_DIR} ${domain} ${case})
   set_tests_properties(dds_system_${name} PROPERTIES TIMEOUT 240 LABELS dds)
 endforeach()
+
+# 10 % packet loss on loopback (Cyclone's XmitLossiness, tests/dds/lossy.xml): the five
+# processes' result is byte-identical to saic-lab's, and every process retransmitted. Domain 155.
+add_test(NAME dds_loss10
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loss_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 155)
+set_tests_properties(dds_loss10 PROPERTIES TIMEOUT 150 LABELS dds)
+
