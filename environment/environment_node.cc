@@ -17,7 +17,12 @@ class EnvironmentNode::WireTeam {
  public:
   WireTeam(EnvironmentNode& node, const Phase& phase, int stuck_steps)
       : node_(node), phase_(phase), stuck_steps_(stuck_steps),
-        lanes_(static_cast<std::size_t>(phase.lanes)) {}
+        lanes_(static_cast<std::size_t>(phase.lanes)) {
+    // Only greedy execution writes them (evaluation_returns.csv); taken at the start, as
+    // RunPhase's returns, so that a long phase's memory does not grow while it runs.
+    if (phase.kind == saic_msg_PHASE_EVALUATION)
+      end_tick_.assign(static_cast<std::size_t>(phase.episodes), 0);
+  }
 
   int stuck_steps() const { return stuck_steps_; }
 
@@ -29,9 +34,8 @@ class EnvironmentNode::WireTeam {
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     LaneState& ln = lanes_[lane];
     if (terminal || stuck || slot == kFinal) {  // the episode ended with the last exchange
-      const auto e = static_cast<std::size_t>(ln.episode);
-      if (end_tick_.size() <= e) end_tick_.resize(e + 1, 0);
-      end_tick_[e] = tick_ - 1;
+      if (const auto e = static_cast<std::size_t>(ln.episode); e < end_tick_.size())
+        end_tick_[e] = tick_ - 1;
     }
     ln.pending = true;
     ln.reward = reward;
@@ -50,7 +54,7 @@ class EnvironmentNode::WireTeam {
     if (any) Exchange();
   }
   std::uint64_t ticks() const { return tick_; }
-  // The step (tick) in which each episode ended.
+  // The step (tick) in which each episode ended (greedy execution only; empty otherwise).
   const std::vector<std::uint64_t>& end_ticks() const { return end_tick_; }
 
  private:
