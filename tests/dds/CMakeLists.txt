@@ -1,7 +1,8 @@
 # Tests of the DDS layer: gtest unit tests of saic::dds, and multi-process tests on loopback
 # (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
 # so that ctest -j never lets two of them hear each other:
-#   111 exchange, 112 late joiner, 113 multicast off, 121..130 the unit tests, 155 loss.
+#   111 exchange, 112 late joiner, 113 multicast off, 121..130 the unit tests, 155 loss,
+#   156 soak (short).
 include(GoogleTest)
 
 add_executable(saic_dds_layer_test dds_layer_test.cc)
@@ -60,3 +61,11 @@ add_test(NAME dds_loss10
                  ${PROJECT_BINARY_DIR} 155)
 set_tests_properties(dds_loss10 PROPERTIES TIMEOUT 150 LABELS dds)
 
+# The soak's short version (bench/soak.sh; the 10-minute one is docs/soak.md): 80 s at 64
+# lanes, a sample every 5 s; after a 30 s warm-up no process's RSS may move more than 5 % from
+# its median. The rate is reported, not checked (other work on the machine moves it). Domain 156.
+add_test(NAME dds_soak_short
+         COMMAND bash ${PROJECT_SOURCE_DIR}/bench/soak.sh --seconds 80 --interval-s 5
+                 --warmup-s 30 --no-rate-check --domain 156 --build ${PROJECT_BINARY_DIR}
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/soak_short)
+set_tests_properties(dds_soak_short PROPERTIES TIMEOUT 200 LABELS dds)
