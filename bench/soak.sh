@@ -6,9 +6,10 @@
 # series is its largest deviation from its own median, in %; RSS beyond --rss-bound (any
 # process) fails the soak, and so does the environment's rate beyond --rate-bound unless
 # --no-rate-check (the short CI version: on a shared machine the rate moves with other work).
+# --no-status samples RSS only: no saic-ctl participant joins the domain every interval.
 #   bench/soak.sh [--minutes 10 | --seconds S] [--out DIR (results/soak)] [--build DIR]
 #                 [--domain 157] [--lanes 64] [--interval-s 10] [--warmup-s 60]
-#                 [--rss-bound 5] [--rate-bound 5] [--no-rate-check] [--png FILE]
+#                 [--rss-bound 5] [--rate-bound 5] [--no-rate-check] [--no-status] [--png FILE]
 # The phase is given more episodes than it can finish in the time (codebooks from Q*, so there
 # is no centralized phase before it); the run is stopped when the time is up, and a process
 # that fails meanwhile fails the soak. Writes DIR/soak.csv (one row per sample), DIR/summary.txt
@@ -17,7 +18,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 duration_s=600 out="$root/results/soak" build="${SAIC_BUILD_DIR:-$root/build}" domain=157
-lanes=64 interval_s=10 warmup_s=60 rss_bound=5 rate_bound=5 check_rate=1 png=""
+lanes=64 interval_s=10 warmup_s=60 rss_bound=5 rate_bound=5 check_rate=1 sample_status=1 png=""
 while (($#)); do
   case $1 in
     --minutes) duration_s=$(($2 * 60)); shift 2 ;;
@@ -31,8 +32,9 @@ while (($#)); do
     --rss-bound) rss_bound=$2; shift 2 ;;
     --rate-bound) rate_bound=$2; shift 2 ;;
     --no-rate-check) check_rate=0; shift ;;
+    --no-status) sample_status=0 check_rate=0; shift ;;  # RSS only, no saic-ctl participant
     --png) png=$2; shift 2 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "soak.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -131,7 +133,10 @@ while true; do
     [[ -n $rss ]] || { echo "soak.sh: $n (pid ${pid[$n]}) is gone at t = $t s"; tail -n 3 "$out/run/$n.log"; exit 1; }
     row+=",$rss"
   done
-  "$ctl" --domain "$domain" status --seconds 1.5 >"$out/run/status.txt" 2>/dev/null || true
+  : >"$out/run/status.txt"
+  if ((sample_status)); then
+    "$ctl" --domain "$domain" status --seconds 1.5 >"$out/run/status.txt" 2>/dev/null || true
+  fi
   for n in "${names[@]}"; do
     rate=$(awk -v n="$n" '$1 == n && $5 == "running" { print $9 }' "$out/run/status.txt")
     row+=",${rate:-}"
@@ -204,7 +209,8 @@ fail=0
     "environment: $(drift 7 | awk -v L="$lanes" '{ printf "median %.0f lockstep steps/s = %.0f lane-steps/s", $1, $1 * L }');" \
     "last episode $(tail -1 "$csv" | awk -F, '{ print $(NF - 1) }') of $episodes"
   echo "bounds: RSS +-$rss_bound % (every process); rate +-$rate_bound % (environment$( ((check_rate)) || echo ', not checked'))"
-} | tee "$out/summary.txt"
+} >"$out/summary.txt"  # a group, not a pipeline: `fail` is set in this shell
+cat "$out/summary.txt"
 
 # The figure: RSS per process (top) and steps/s (bottom) against time, warm-up shaded.
 if ((duration_s % 60 == 0)); then span="$((duration_s / 60)) min"; else span="$duration_s s"; fi
@@ -212,7 +218,7 @@ gnuplot <<GP
 set terminal pngcairo size 1000,720 font "sans,11"
 set output "$png"
 set datafile separator ","
-set multiplot layout 2,1 title "soak: $lanes lanes, $span, a sample every $interval_s s (warm-up shaded)"
+set multiplot layout $((sample_status ? 2 : 1)),1 title "soak: $lanes lanes, $span, a sample every $interval_s s (warm-up shaded)"
 set grid
 set key outside right
 set lmargin 10
@@ -223,6 +229,7 @@ set yrange [0:*]
 plot for [i=2:6] "$csv" using 1:(column(i) / 1024) with linespoints lw 2 pt (i + 3) ps 0.8 \
      title columnhead(i)[8:]
 set xlabel "time since the phase started (s)"
+$( ((sample_status)) || echo 'unset multiplot; exit')
 set ylabel "lockstep steps/s (x $lanes = lane-steps/s)"
 plot for [i=7:10] "$csv" using 1:(column(i)) with linespoints lw 2 pt (i - 2) ps 0.8 \
      title columnhead(i)[13:]
