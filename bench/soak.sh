@@ -206,8 +206,9 @@ fail=0
   done
   echo
   echo "$(awk -F, -v w="$warmup_s" 'NR > 1 && $1 >= w { n++ } END { print n }' "$csv") samples after the warm-up;" \
-    "environment: $(drift 7 | awk -v L="$lanes" '{ printf "median %.0f lockstep steps/s = %.0f lane-steps/s", $1, $1 * L }');" \
-    "last episode $(tail -1 "$csv" | awk -F, '{ print $(NF - 1) }') of $episodes"
+    "environment: $(drift 7 | awk -v L="$lanes" '$1 == "-" { printf "rate not sampled"; next }
+                                    { printf "median %.0f lockstep steps/s = %.0f lane-steps/s", $1, $1 * L }');" \
+    "last episode $(tail -1 "$csv" | awk -F, '{ print ($(NF - 1) == "") ? "?" : $(NF - 1) }') of $episodes"
   echo "bounds: RSS +-$rss_bound % (every process); rate +-$rate_bound % (environment$( ((check_rate)) || echo ', not checked'))"
 } >"$out/summary.txt"  # a group, not a pipeline: `fail` is set in this shell
 cat "$out/summary.txt"
