@@ -81,7 +81,8 @@ int AgentNode::Run() {
     if (next.kind != saic_msg_PHASE_DONE) LoadRunState(next);
     status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
     if (next.kind == saic_msg_PHASE_DONE) {
-      spdlog::info("agent {}: the coordinator says done", options_.id);
+      spdlog::info("agent {}: the coordinator says done; DDS {}", options_.id,
+                   Describe(SumWriterStatistics(participant_)));
       return 0;
     }
     const bool first = std::exchange(first_control_, false);

@@ -651,8 +651,9 @@ int CoordinatorNode::Run() {
   done.scheme = scheme;
   phases_.Write(ToWire(done, options_.config));
   phases_.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
-  spdlog::info("coordinator: done in {:.1f} s{}", result.seconds(),
-               resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string());
+  spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", result.seconds(),
+               resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string(),
+               Describe(SumWriterStatistics(participant_)));
   return 0;
 }
 

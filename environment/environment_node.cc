@@ -19,7 +19,12 @@ class EnvironmentNode::WireTeam {
  public:
   WireTeam(EnvironmentNode& node, const Phase& phase, int stuck_steps)
       : node_(node), phase_(phase), stuck_steps_(stuck_steps),
-        lanes_(static_cast<std::size_t>(phase.lanes)) {}
+        lanes_(static_cast<std::size_t>(phase.lanes)) {
+    // Only greedy execution writes them (evaluation_returns.csv); taken at the start, as
+    // RunPhase's returns, so that a long phase's memory does not grow while it runs.
+    if (phase.kind == saic_msg_PHASE_EVALUATION)
+      end_tick_.assign(static_cast<std::size_t>(phase.episodes), 0);
+  }
 
   // At a tick boundary: the final observations not sent yet, the episode each lane acted in,
   // the episodes' end ticks (the rest of the state is PhaseRun's).
@@ -55,6 +60,9 @@ class EnvironmentNode::WireTeam {
       e.slot = kFinal;
       lanes_[l].entries.push_back(e);
     }
+    if (static_cast<std::size_t>(s.end_ticks_size()) != end_tick_.size())
+      throw InputError("environment checkpoint: end ticks of " + std::to_string(s.end_ticks_size()) +
+                       " episodes, the phase keeps " + std::to_string(end_tick_.size()));
     end_tick_.assign(s.end_ticks().begin(), s.end_ticks().end());
     base_ = first_tick;
   }
@@ -68,9 +76,8 @@ class EnvironmentNode::WireTeam {
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     LaneState& ln = lanes_[lane];
     if (terminal || stuck || slot == kFinal) {  // the episode ended with the last exchange
-      const auto e = static_cast<std::size_t>(ln.episode);
-      if (end_tick_.size() <= e) end_tick_.resize(e + 1, 0);
-      end_tick_[e] = base_ + tick_ - 1;
+      if (const auto e = static_cast<std::size_t>(ln.episode); e < end_tick_.size())
+        end_tick_[e] = base_ + tick_ - 1;
     }
     ln.pending = true;
     ln.reward = reward;
@@ -90,7 +97,8 @@ class EnvironmentNode::WireTeam {
     if (any) Exchange();
   }
   std::uint64_t ticks() const { return tick_; }  // this control's ticks (from first_tick)
-  // The step (tick of the phase) in which each episode ended.
+  // The step (tick of the phase) in which each episode ended (greedy execution only; empty
+  // otherwise).
   const std::vector<std::uint64_t>& end_ticks() const { return end_tick_; }
 
  private:
@@ -261,7 +269,8 @@ int EnvironmentNode::Run() {
     status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
     if (next.hold()) first_control_ = false;
     if (next.kind == saic_msg_PHASE_DONE) {
-      spdlog::info("environment: the coordinator says done");
+      spdlog::info("environment: the coordinator says done; DDS {}",
+                   Describe(SumWriterStatistics(participant_)));
       return 0;
     }
     if (next.hold()) {
