@@ -70,7 +70,6 @@ void ToProto(const TabularQ::Snapshot& s, pb::LearnerState* out) {
   out->set_t(s.t);
   Put(out->mutable_q(), s.q);
   Put(out->mutable_n(), s.n);
-  Put(out->mutable_inv_sqrt_n(), s.inv_sqrt_n);
   Put(out->mutable_temperature(), s.temperature);
   Put(out->mutable_lenient_updates(), s.lenient_updates);
 }
@@ -80,7 +79,6 @@ TabularQ::Snapshot FromProto(const pb::LearnerState& s) {
   r.t = s.t();
   r.q = Vec<double>(s.q());
   r.n = Vec<double>(s.n());
-  r.inv_sqrt_n = Vec<double>(s.inv_sqrt_n());
   r.temperature = Vec<double>(s.temperature());
   r.lenient_updates = Vec<std::uint32_t>(s.lenient_updates());
   return r;

@@ -87,7 +87,8 @@ void TabularQ::RefillUcbScale() {
 }
 
 TabularQ::Snapshot TabularQ::snapshot() const {
-  return {t_, q_, n_, inv_sqrt_n_, temperature_, lenient_updates_};
+  // (UCB's 1/sqrt(N) is not kept: it is recomputed from N, the same values bit for bit)
+  return {t_, q_, n_, temperature_, lenient_updates_};
 }
 
 void TabularQ::Restore(const Snapshot& s) {
@@ -98,14 +99,13 @@ void TabularQ::Restore(const Snapshot& s) {
   };
   same("q", s.q.size(), q_.size());
   same("visit counts", s.n.size(), n_.size());
-  same("1/sqrt(N)", s.inv_sqrt_n.size(), inv_sqrt_n_.size());
   same("temperatures", s.temperature.size(), temperature_.size());
   same("lenient updates", s.lenient_updates.size(), lenient_updates_.size());
   if (s.t < 0) throw InputError("learner state: negative step count");
   t_ = s.t;
   q_ = s.q;
   n_ = s.n;
-  inv_sqrt_n_ = s.inv_sqrt_n;
+  for (std::size_t i = 0; i < inv_sqrt_n_.size(); ++i) inv_sqrt_n_[i] = 1.0 / std::sqrt(n_[i]);
   temperature_ = s.temperature;
   lenient_updates_ = s.lenient_updates;
   eps_episode_ = -1;  // the caches: recomputed from the state, the same values bit for bit

@@ -93,10 +93,11 @@ class TabularQ {
   // Extracts the deterministic greedy policy once, ties broken by rng (row-major order).
   std::vector<int> GreedyPolicy(Rng& rng) const;
 
-  // Everything that changes while the table learns (a checkpoint); the caches are rebuilt.
+  // Everything that changes while the table learns (a checkpoint); the caches (and UCB's
+  // 1/sqrt(N), a function of N) are rebuilt.
   struct Snapshot {
     std::int64_t t = 0;
-    std::vector<double> q, n, inv_sqrt_n, temperature;
+    std::vector<double> q, n, temperature;
     std::vector<std::uint32_t> lenient_updates;
   };
   Snapshot snapshot() const;
