@@ -241,13 +241,17 @@ int main(int argc, char** argv) {
                    Ms(static_cast<long>(status_s * 1000)), "status");
       } catch (const Timeout&) {
       }
-      std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s  %s\n", "process", "role", "agent",
-                  "pid", "state", "phase", "kind", "episode", "steps/s", "detail");
-      for (const auto& [name, s] : latest)
-        std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f  %s\n", name.c_str(),
+      std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s  %s\n", "process", "role",
+                  "agent", "pid", "state", "phase", "kind", "episode", "steps/s", "checkpoint",
+                  "detail");
+      for (const auto& [name, s] : latest) {
+        // The newest checkpoint held of the phase (a resumable run), by its step.
+        const std::string ckpt = s.has_checkpoint ? std::to_string(s.checkpoint_tick) : "-";
+        std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f %10s  %s\n", name.c_str(),
                     RoleName(s.role), s.agent_id, s.pid, StateName(s.state), s.phase_index,
                     KindName(s.kind), static_cast<unsigned long long>(s.episode), s.steps_per_s,
-                    s.detail);
+                    ckpt.c_str(), s.detail);
+      }
       if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
       return latest.empty() ? 1 : 0;
     }
