@@ -18,8 +18,11 @@ training { episodes: 40000 lanes: 4 }
 centralized { alpha: 1.0 }
 decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 CFG
+# SAIC with the rate set {1, 2}: phase 1 (centralized), phase 2 for B = 1 and B = 2
+# (decentralized), greedy execution; the files compared are the B = 2 run's.
 run=(bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/chaos.pbtxt"
-     --scheme saic --bits 2 --seed 3 --domain "$domain" --timeout-s 20 --checkpoint-every 500)
+     --scheme saic --bits 2 --rate-set "1 2" --eval-episodes 20000 --seed 3 --domain "$domain"
+     --timeout-s 20 --checkpoint-every 500)
 
 # The uninterrupted run (checkpoints on, nobody killed): its time is the reference.
 t0=$(date +%s.%N)
@@ -41,6 +44,12 @@ pattern() {  # the process's command line
     coordinator) echo "saic-coordinator .*--domain $domain " ;;
   esac
 }
+log=$workdir/chaos/coordinator.log
+# Controls started so far (the coordinator's log is appended to across its restarts), and the
+# kind of the last one.
+starts() { grep -c 'started (' "$log" 2>/dev/null || true; }
+kind_now() { grep -o 'started ([a-z_]*' "$log" 2>/dev/null | tail -1 | sed 's/.*(//'; }
+alive() { kill -0 "${pid[chaos]}" 2>/dev/null; }
 RANDOM=$seed
 # Every process once, in a random order, then random choices.
 order=("${names[@]}")
@@ -48,19 +57,23 @@ for ((i = ${#order[@]} - 1; i > 0; i--)); do
   j=$((RANDOM % (i + 1))) t=${order[i]}
   order[i]=${order[j]} order[j]=$t
 done
-# Then random choices, until KILLS kills and both phases (centralized, decentralized) were hit
-# (at most 2 KILLS).
-while ((${#order[@]} < 2 * kills)); do order+=("${names[RANDOM % 5]}"); done
-sleep 2  # the run under way
+while ((${#order[@]} < kills)); do order+=("${names[RANDOM % 5]}"); done
+# The first 40 % of the kills in the centralized phase (phase 1), the rest once the
+# decentralized phases have begun. After each kill the script waits for the run to resume
+# (a new control started) and then lets it run 0.6 to 1.6 s, more than a checkpoint interval:
+# the run moves on between kills, however slow the machine.
+first_part=$((kills * 2 / 5))
+for _ in $(seq 1 300); do (($(starts) > 0)) && break; alive || break; sleep 0.1; done
 done_kills=0
 declare -A hit=() in_phase=()
 for victim in "${order[@]}"; do
-  ((done_kills >= kills && ${in_phase[centralized]:-0} > 0 && ${in_phase[decentralized]:-0} > 0)) &&
-    break
-  # A random moment: 0.3 to 1.8 s after the last kill.
-  sleep "$(printf '0.%03d' $((RANDOM % 1000)))"
-  sleep "$(printf '0.%03d' $((300 + RANDOM % 500)))"
-  kill -0 "${pid[chaos]}" 2>/dev/null || break
+  sleep "$(printf '0.%03d' $((600 + RANDOM % 400)))"
+  sleep "$(printf '0.%03d' $((RANDOM % 600)))"
+  if ((done_kills == first_part)); then  # on to the decentralized phases
+    for _ in $(seq 1 3000); do [[ $(kind_now) == centralized ]] || break; alive || break; sleep 0.1; done
+    sleep 0.5
+  fi
+  alive || break
   victim_pid=""
   for _ in $(seq 1 50); do  # it may be starting again after the previous kill
     victim_pid=$(pgrep -f "$(pattern "$victim")" | head -1 || true)
@@ -68,14 +81,17 @@ for victim in "${order[@]}"; do
     sleep 0.1
   done
   [[ -n $victim_pid ]] || fail "$victim is not running (after $done_kills kills)"
-  phase=$(grep -o 'phase [0-9]* started ([a-z_]*' "$workdir/chaos/coordinator.log" | tail -1 || true)
+  kind=$(kind_now)
+  before=$(starts)
   kill -KILL "$victim_pid" 2>/dev/null || continue
   done_kills=$((done_kills + 1))
   hit[$victim]=$((${hit[$victim]:-0} + 1))
-  kind=${phase##*(}
   in_phase[$kind]=$((${in_phase[$kind]:-0} + 1))
-  printf 'kill %2d: %-11s at %5.1f s (coordinator: %s)\n' "$done_kills" "$victim" \
-    "$(echo "$(date +%s.%N) - $t0" | bc)" "$phase"
+  printf 'kill %2d: %-11s at %5.1f s, in the %s phase\n' "$done_kills" "$victim" \
+    "$(echo "$(date +%s.%N) - $t0" | bc)" "$kind"
+  # Resumed: a control started after the kill (or the run is over).
+  for _ in $(seq 1 600); do (($(starts) > before)) && break; alive || break; sleep 0.1; done
+  alive && (($(starts) <= before)) && fail "no control started within 60 s of kill $done_kills"
 done
 finish chaos >"$workdir/chaos.out" || fail "the chaos run failed: $(tail -n 20 "$workdir/chaos.out")"
 chaos_s=$(echo "$(date +%s.%N) - $t0" | bc)
@@ -104,8 +120,9 @@ resumes=$(grep -c 'the phase resumes from tick' "$workdir/chaos/coordinator.log"
 restarted=$(grep -c 'starting it again' "$workdir/chaos.out" || true)
 echo "chaos: $done_kills kills survived (environment ${hit[environment]:-0}, channel" \
   "${hit[channel]:-0}, agent1 ${hit[agent1]:-0}, agent2 ${hit[agent2]:-0}, coordinator" \
-  "${hit[coordinator]:-0}; in the centralized phase ${in_phase[centralized]}, in the" \
-  "decentralized ${in_phase[decentralized]}), $restarted restarts, $resumes holds and resumptions"
+  "${hit[coordinator]:-0}; in the centralized phase ${in_phase[centralized]:-0}, the" \
+  "decentralized ${in_phase[decentralized]:-0}, greedy execution ${in_phase[evaluation]:-0})," \
+  "$restarted restarts, $resumes holds and resumptions"
 printf 'chaos: %.1f s with the kills, %.1f s uninterrupted: %.1f s lost (%.2f s per kill)\n' \
   "$chaos_s" "$calm_s" "$(echo "$chaos_s - $calm_s" | bc)" "$(echo "($chaos_s - $calm_s) / $done_kills" | bc -l)"
 echo "chaos: $files Q-table and codebook files identical to saic-lab train's and to the" \
