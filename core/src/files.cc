@@ -82,8 +82,9 @@ class Locator {
   const gp::TextFormat::ParseInfoTree* tree_;
 };
 
-std::string Num(double v) {
+std::string Num(double v, int precision = 6) {
   std::ostringstream os;
+  os.precision(precision);
   os << v;
   return os.str();
 }
@@ -292,6 +293,69 @@ pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, 
   t.set_grid(static_cast<unsigned>(env.grid()));
   t.set_goal(static_cast<unsigned>(env.goal() + 1));
   return t;
+}
+
+int QTableShape::num_states(const Rendezvous& env) const {
+  return layout == "joint" ? env.num_joint_states() : env.num_cells() * received_codes;
+}
+
+int QTableShape::num_actions() const { return layout == "joint" ? kNumJointActions : kNumActions; }
+
+QTableData QTableFromProto(const pb::QTable& m, const Rendezvous& env, const QTableShape& want,
+                           const std::string& path) {
+  auto fail = [&](const std::string& what) { throw InputError(path + ": " + what); };
+  if (m.format_version() != kFormatVersion)
+    fail("Q-table format version " + std::to_string(m.format_version()) + " is not supported");
+  if (m.state_layout() != "joint" && m.state_layout() != "own_code")
+    fail("state_layout '" + m.state_layout() + "' is neither joint nor own_code");
+  if (m.state_layout() != want.layout)
+    fail("a " + m.state_layout() + " table, the run needs a " + want.layout + " one");
+  if (static_cast<int>(m.grid()) != env.grid() || static_cast<int>(m.goal()) != env.goal() + 1)
+    fail("the table is for a " + std::to_string(m.grid()) + "x" + std::to_string(m.grid()) +
+         " grid with goal " + std::to_string(m.goal()) + ", the run has " +
+         std::to_string(env.grid()) + "x" + std::to_string(env.grid()) + " with goal " +
+         std::to_string(env.goal() + 1));
+  if (m.received_codes() != static_cast<unsigned>(want.received_codes))
+    fail("received_codes " + std::to_string(m.received_codes()) + ", the run's codebooks give " +
+         std::to_string(want.received_codes));
+  const int states = want.num_states(env), actions = want.num_actions();
+  if (m.num_states() != static_cast<unsigned>(states) || m.num_actions() != static_cast<unsigned>(actions))
+    fail(std::to_string(m.num_states()) + " states x " + std::to_string(m.num_actions()) +
+         " actions, the run needs " + std::to_string(states) + " x " + std::to_string(actions));
+  const auto size = static_cast<std::size_t>(states) * static_cast<std::size_t>(actions);
+  if (static_cast<std::size_t>(m.q_size()) != size || static_cast<std::size_t>(m.visits_size()) != size)
+    fail(std::to_string(m.q_size()) + " q values and " + std::to_string(m.visits_size()) +
+         " visit counts, " + std::to_string(states) + " x " + std::to_string(actions) + " needs " +
+         std::to_string(size) + " of each");
+  CheckTableValues(path, m.q(), m.visits());
+  return {{m.q().begin(), m.q().end()}, {m.visits().begin(), m.visits().end()}};
+}
+
+void CheckResult(const pb::Result& r, const std::string& path) {
+  auto fail = [&](const std::string& what) { throw InputError(path + ": " + what); };
+  auto Num12 = [](double v) { return Num(v, 12); };
+  if (r.format_version() != kFormatVersion)
+    fail("result format version " + std::to_string(r.format_version()) + " is not supported");
+  const auto scheme = ParseScheme(r.scheme());
+  if (!scheme) fail("unknown scheme '" + r.scheme() + "'");
+  if (UsesBits(*scheme) ? r.bits() < 1 || r.bits() > 16 : r.bits() != 0)
+    fail("bits " + std::to_string(r.bits()) + " for scheme " + r.scheme() +
+         (UsesBits(*scheme) ? " (1..16)" : " (0: its policy does not depend on B)"));
+  if (r.episodes() < 1) fail("episodes " + std::to_string(r.episodes()) + " must be >= 1");
+  if (r.lanes() < 1 || r.lanes() > 4096) fail("lanes " + std::to_string(r.lanes()) + " is outside 1..4096");
+  if (!(std::isfinite(r.optimum()) && r.optimum() > 0.0)) fail("optimum " + Num12(r.optimum()) + " is not a finite J* > 0");
+  if (!std::isfinite(r.objective())) fail("objective " + Num12(r.objective()) + " is not finite");
+  // No policy beats the optimum (both are exact; 1e-9 of slack for the solver's rounding).
+  if (r.objective() > r.optimum() * (1.0 + 1e-9))
+    fail("objective " + Num12(r.objective()) + " exceeds the optimum " + Num12(r.optimum()));
+  if (!(std::abs(r.normalized() - r.objective() / r.optimum()) <= 1e-12))
+    fail("normalized " + Num12(r.normalized()) + " is not objective / optimum = " +
+         Num12(r.objective() / r.optimum()));
+  if (!std::isfinite(r.closed_form_optimum())) fail("closed_form_optimum is not finite");
+  if (!std::isfinite(r.training_return()) || !std::isfinite(r.training_normalized()))
+    fail("the training return is not finite");
+  if (r.steps() < 0) fail("steps " + std::to_string(r.steps()) + " must be >= 0");
+  if (!(std::isfinite(r.seconds()) && r.seconds() >= 0.0)) fail("seconds " + Num12(r.seconds()) + " must be >= 0");
 }
 
 std::string ReadFile(const std::string& path) {

@@ -7,6 +7,7 @@
 // nothing is written half (write to a temporary file in the same folder, then rename).
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include "artifacts.pb.h"
@@ -41,6 +42,34 @@ pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, 
                        const std::vector<double>& q, const std::vector<double>& visits,
                        const Rendezvous& env);
 
+// What a run expects of a Q-table file: "joint" (the centralized learner: N^4 joint states,
+// 25 joint actions, received_codes 0) or "own_code" (a decentralized one: N^2 * received_codes
+// states, 5 actions).
+struct QTableShape {
+  std::string layout;
+  int received_codes = 0;
+  int num_states(const Rendezvous& env) const;
+  int num_actions() const;
+};
+struct QTableData {
+  std::vector<double> q, visits;  // q[state * num_actions + action]
+};
+// Checks the format version, the layout and received codes against `want`, the grid and goal,
+// num_states and num_actions against the grid, the sizes of q and visits, finite q and finite
+// non-negative visits; throws InputError naming `path`.
+QTableData QTableFromProto(const pb::QTable& msg, const Rendezvous& env, const QTableShape& want,
+                           const std::string& path);
+// A table's values: every q finite, every visit count finite and >= 0. Throws InputError
+// "<what>: ..." naming the first bad entry.
+template <class Q, class V>
+void CheckTableValues(const std::string& what, const Q& q, const V& visits);
+
+// Checks a result file on its own: format version, a known scheme, bits (0 for the schemes
+// whose policy does not depend on B, else 1..16), episodes >= 1, lanes 1..4096, a finite
+// positive optimum, a finite objective not above it, normalized = objective / optimum, finite
+// training figures, steps and seconds >= 0; throws InputError naming `path`.
+void CheckResult(const pb::Result& msg, const std::string& path);
+
 // Atomic writes: `path` appears complete or not at all.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
 // Writes base + ".pb" (binary) and base + ".json" (proto3 JSON mapping).
@@ -49,5 +78,23 @@ void WriteJson(const std::string& path, const google::protobuf::Message& msg);
 // Reads a binary message; throws InputError naming the file if it cannot be parsed.
 void ReadMessage(const std::string& path, google::protobuf::Message* msg);
 std::string ReadFile(const std::string& path);
+
+template <class Q, class V>
+void CheckTableValues(const std::string& what, const Q& q, const V& visits) {
+  std::size_t k = 0;
+  for (double v : q) {
+    if (!std::isfinite(v))
+      throw InputError(what + ": q[" + std::to_string(k) + "] is " + std::to_string(v) +
+                       ", not a finite number");
+    ++k;
+  }
+  k = 0;
+  for (double v : visits) {
+    if (!(std::isfinite(v) && v >= 0.0))
+      throw InputError(what + ": visit count " + std::to_string(k) + " is " + std::to_string(v) +
+                       ", not a finite count >= 0");
+    ++k;
+  }
+}
 
 }  // namespace saic
