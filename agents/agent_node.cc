@@ -133,23 +133,15 @@ void AgentNode::OnControl(const msg::PhaseControl& c) {
 void AgentNode::LoadRunState(const Phase& phase) {
   if (run_state_loaded_ || !store_.enabled()) return;
   run_state_loaded_ = true;
-  const auto rs = store_.ReadRun(Identity(phase));
+  const auto rs = store_.ReadRun(Identity(phase),
+                                 [&](const pb::RunState& s) { CheckRunState(s, experiment_->env()); });
   if (!rs) return;
-  const int cells = experiment_->env().num_cells();
-  for (const auto& p : rs->policies()) {
+  for (const auto& p : rs->policies()) {  // (checked)
     Policy pol;
     pol.codebook.bits = static_cast<int>(p.bits());
     pol.codebook.code.assign(p.code().begin(), p.code().end());
     pol.received_codes = static_cast<int>(p.received_codes());
     pol.action.assign(p.action().begin(), p.action().end());
-    Validate(pol.codebook, experiment_->env());
-    if (pol.received_codes < 1 || pol.received_codes > (1 << 16) ||
-        pol.action.size() != static_cast<std::size_t>(cells) * static_cast<std::size_t>(pol.received_codes))
-      throw InputError(options_.checkpoint_dir + ": agent " + std::to_string(options_.id) +
-                       "'s run state: a policy of B = " + std::to_string(p.bits()) + " with " +
-                       std::to_string(pol.action.size()) + " actions");
-    for (int a : pol.action)
-      if (a < 0 || a >= kNumActions) throw InputError("agent run state: action out of range");
     policies_[pol.codebook.bits] = std::move(pol);
   }
   spdlog::info("agent {}: run state: {} trained policies", options_.id, policies_.size());
@@ -180,17 +172,18 @@ void AgentNode::Checkpoint(std::uint64_t step) {
 }
 
 void AgentNode::Resume(const Phase& phase) {
-  const pb::Checkpoint c = store_.Read(Identity(phase), phase.purpose, phase.first_tick);
-  const std::string path = store_.PathOf(phase.purpose, phase.first_tick);
-  if (evaluation_) {
-    if (!c.has_evaluation() || c.evaluation() > 30)
-      throw InputError(path + ": not an agent's greedy-execution checkpoint");
-    budget_ = static_cast<int>(c.evaluation());
-    in_use_ = LargestTrainedAtMost(budget_);
-  } else {
-    if (!c.has_team()) throw InputError(path + ": not an agent's learning checkpoint");
-    learner_->Restore(FromProto(c.team()));
-  }
+  store_.Resume(Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
+                [&](const pb::Checkpoint& c) {
+                  if (evaluation_) {
+                    if (!c.has_evaluation() || c.evaluation() > 30)
+                      throw InputError("not an agent's greedy-execution checkpoint");
+                    budget_ = static_cast<int>(c.evaluation());
+                    in_use_ = LargestTrainedAtMost(budget_);
+                  } else {
+                    if (!c.has_team()) throw InputError("not an agent's learning checkpoint");
+                    learner_->Restore(FromProto(c.team()));
+                  }
+                });
   spdlog::info("agent {}: phase {} resumed at tick {}", options_.id, phase.index, phase.first_tick);
 }
 

@@ -191,12 +191,9 @@ void ChannelNode::SaveRunState() {
 void ChannelNode::TakeControl(const Phase& next) {
   if (!run_state_loaded_ && store_.enabled()) {  // settings applied before a restart
     run_state_loaded_ = true;
-    if (const auto rs = store_.ReadRun(Identity(next)); rs && rs->settings_version() > 0) {
-      ChannelParams probe;
-      probe.budget = static_cast<int>(rs->budget());
-      probe.erasure = rs->erasure();
-      probe.flip = rs->flip();
-      Validate(probe);
+    const auto rs = store_.ReadRun(Identity(next),
+                                   [&](const pb::RunState& s) { CheckRunState(s, Rendezvous(params_.environment)); });
+    if (rs && rs->settings_version() > 0) {
       if (rs->settings_version() > std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) {
         settings_.run_id = next.run_id;
         settings_.version = rs->settings_version();
@@ -227,10 +224,11 @@ void ChannelNode::TakeControl(const Phase& next) {
   model_purpose_ = phase_.purpose;
   // (the centralized phase's codes do not pass the channel: nothing of it to resume)
   if (phase_.first_tick > 0 && phase_.kind != saic_msg_PHASE_CENTRALIZED) {
-    const pb::Checkpoint c = store_.Read(Identity(phase_), phase_.purpose, phase_.first_tick);
-    if (!c.has_channel())
-      throw InputError(store_.PathOf(phase_.purpose, phase_.first_tick) + ": not a channel checkpoint");
-    channel_->Restore(FromProto(c.channel()));
+    store_.Resume(Identity(phase_), phase_.purpose, phase_.first_tick, phase_.lanes, phase_.episodes,
+                  [&](const pb::Checkpoint& c) {
+                    if (!c.has_channel()) throw InputError("not a channel checkpoint");
+                    channel_->Restore(FromProto(c.channel()));
+                  });
     spdlog::info("channel: phase {} resumed at tick {}", phase_.index, phase_.first_tick);
   }
   if (settings_pending_) ApplyPendingSettings(0);

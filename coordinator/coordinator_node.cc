@@ -232,16 +232,19 @@ CentralizedRun CoordinatorNode::RunCentralized() {
     PhaseRecord rec;
     const int cells = experiment_->env().num_cells();
     if (d->visits_size() != kNumAgents * cells)
-      throw InputError(options_.checkpoint_dir + ": the run state's centralized phase has " +
+      throw InputError(store_.RunPath() + ": the run state's centralized phase has " +
                        std::to_string(d->visits_size()) + " visit counts");
+    CheckTableValues(store_.RunPath() + ": the run state's centralized phase", std::vector<double>{},
+                     d->visits());
     for (int i = 0; i < kNumAgents; ++i)
       rec.visits[i].assign(d->visits().begin() + i * cells, d->visits().begin() + (i + 1) * cells);
     rec.steps = d->steps();
     const auto& t = d->tables(0);
     const auto size = static_cast<std::size_t>(experiment_->env().num_joint_states()) * kNumJointActions;
     if (static_cast<std::size_t>(t.q_size()) != size || static_cast<std::size_t>(t.visits_size()) != size)
-      throw InputError(options_.checkpoint_dir + ": the run state's centralized table has " +
+      throw InputError(store_.RunPath() + ": the run state's centralized table has " +
                        std::to_string(t.q_size()) + " values, expected " + std::to_string(size));
+    CheckTableValues(store_.RunPath() + ": the run state's centralized table", t.q(), t.visits());
     spdlog::info("coordinator: the centralized phase is done (run state)");
     return CentralFrom(def, {t.q().begin(), t.q().end()}, {t.visits().begin(), t.visits().end()}, rec);
   }
@@ -262,10 +265,11 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
   const PhaseOptions opt = Options(phase, experiment_->params().empirical_tail_fraction);
   CentralizedTeam team(experiment_->env(), experiment_->params().centralized, opt);
   if (phase.first_tick > 0) {
-    const pb::Checkpoint c = store_.Read(Identity(phase), phase.purpose, phase.first_tick);
-    if (!c.has_team())
-      throw InputError(store_.PathOf(phase.purpose, phase.first_tick) + ": not a learner checkpoint");
-    team.Restore(FromProto(c.team()));
+    store_.Resume(Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
+                  [&](const pb::Checkpoint& c) {
+                    if (!c.has_team()) throw InputError("not a learner checkpoint");
+                    team.Restore(FromProto(c.team()));
+                  });
     spdlog::info("coordinator: phase {} resumed at tick {}", phase.index, phase.first_tick);
   }
   for (const auto& w : actions_) AwaitReaders(*w, 1, options_.timeout, "environment reading actions");
@@ -424,11 +428,13 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(const Phase& phase,
   const Rendezvous& env = experiment_->env();
   const int cells = env.num_cells();
   auto bad = [&](const std::string& what) {
-    return InputError(options_.checkpoint_dir + ": the run state's phase " + std::to_string(phase.purpose) +
+    return InputError(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose) +
                       ": " + what);
   };
   if (done.tables_size() != kNumAgents) throw bad(std::to_string(done.tables_size()) + " tables");
   if (done.visits_size() != kNumAgents * cells) throw bad(std::to_string(done.visits_size()) + " visits");
+  CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose),
+                   std::vector<double>{}, done.visits());
   DecentralizedRun run;
   run.codebooks = codebooks;
   for (int i = 0; i < kNumAgents; ++i) {
@@ -439,6 +445,9 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(const Phase& phase,
         static_cast<std::size_t>(t.q_size()) != size || static_cast<std::size_t>(t.visits_size()) != size)
       throw bad("agent " + std::to_string(t.agent()) + "'s table of " + std::to_string(t.q_size()) +
                 " values, " + std::to_string(t.received_codes()) + " received codes");
+    CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose) +
+                         ": agent " + std::to_string(i + 1) + "'s table",
+                     t.q(), t.visits());
     TabularQ table(cells * received, kNumActions, experiment_->params().decentralized, phase.episodes);
     table.set_q_values({t.q().begin(), t.q().end()});
     run.q[i] = table.q_values();
@@ -543,7 +552,7 @@ int CoordinatorNode::Run() {
   const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
   fs::create_directories(options_.out);
-  if (auto rs = store_.ReadRun(identity_)) {  // restarted: the finished phases stay finished
+  if (auto rs = store_.ReadRun(identity_, [&](const pb::RunState& s) { CheckRunState(s, env); })) {  // restarted: the finished phases stay finished
     run_state_ = std::move(*rs);
     next_index_ = run_state_.next_index();
     must_hold_ = true;

@@ -37,11 +37,22 @@ class EnvironmentNode::WireTeam {
     }
     for (auto t : end_tick_) s->add_end_ticks(t);
   }
-  void Restore(const pb::PhaseRunState& s, std::uint64_t first_tick) {
+  // (after PhaseRun::Restore, which checked the rest of `s`)
+  void Restore(const pb::PhaseRunState& s, std::uint64_t first_tick, const Rendezvous& env) {
     if (s.lanes_size() != static_cast<int>(lanes_.size()))
       throw InputError("environment checkpoint: " + std::to_string(s.lanes_size()) + " lanes");
+    if (s.end_ticks_size() > s.started())
+      throw InputError("environment checkpoint: end ticks of " + std::to_string(s.end_ticks_size()) +
+                       " episodes, " + std::to_string(s.started()) + " begun");
+    for (auto t : s.end_ticks())
+      if (t >= first_tick)
+        throw InputError("environment checkpoint: an episode ended in tick " + std::to_string(t) +
+                         ", not before tick " + std::to_string(first_tick));
     for (std::size_t l = 0; l < lanes_.size(); ++l) {
       const auto& in = s.lanes(static_cast<int>(l));
+      if (in.acted_episode() < 0 || in.acted_episode() >= s.started())
+        throw InputError("environment checkpoint: lane " + std::to_string(l) + " acted in episode " +
+                         std::to_string(in.acted_episode()));
       lanes_[l].episode = in.acted_episode();
       lanes_[l].entries.clear();
       if (!in.has_final()) continue;
@@ -49,7 +60,16 @@ class EnvironmentNode::WireTeam {
         throw InputError("environment checkpoint: a final observation of " +
                          std::to_string(in.final_cell_size()) + " agents");
       Entry e{};
-      for (int i = 0; i < kNumAgents; ++i) e.s.cell[static_cast<std::size_t>(i)] = in.final_cell(i);
+      for (int i = 0; i < kNumAgents; ++i) {
+        if (in.final_cell(i) < 0 || in.final_cell(i) >= env.num_cells())
+          throw InputError("environment checkpoint: lane " + std::to_string(l) + "'s final cell " +
+                           std::to_string(in.final_cell(i)) + " is off the grid");
+        e.s.cell[static_cast<std::size_t>(i)] = in.final_cell(i);
+      }
+      if (in.final_step() < 0 || in.final_episode() < 0 || in.final_episode() >= s.started())
+        throw InputError("environment checkpoint: lane " + std::to_string(l) +
+                         "'s final observation of step " + std::to_string(in.final_step()) +
+                         ", episode " + std::to_string(in.final_episode()));
       e.s.step = in.final_step();
       e.episode = in.final_episode();
       e.slot = kFinal;
@@ -347,13 +367,16 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   WireTeam team(*this, phase, PhaseLearner(p, phase.kind).stuck_steps);
   PhaseRun run(experiment_->env(), team, opt);
   if (phase.first_tick > 0) {  // resumed: the state at the start of first_tick
-    const pb::Checkpoint c = store_.Read(Identity(phase), phase.purpose, phase.first_tick);
-    const std::string path = store_.PathOf(phase.purpose, phase.first_tick);
-    if (!c.has_environment()) throw InputError(path + ": not an environment checkpoint");
-    run.Restore(FromProto(c.environment()));
-    team.Restore(c.environment(), phase.first_tick);
-    if (static_cast<std::uint64_t>(run.tick()) != phase.first_tick)
-      throw InputError(path + ": holds tick " + std::to_string(run.tick()));
+    store_.Resume(Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
+                  [&](const pb::Checkpoint& c) {
+                    if (!c.has_environment()) throw InputError("not an environment checkpoint");
+                    if (c.environment().tick() < 0 ||
+                        static_cast<std::uint64_t>(c.environment().tick()) != phase.first_tick)
+                      throw InputError("holds the phase state of tick " +
+                                       std::to_string(c.environment().tick()));
+                    run.Restore(FromProto(c.environment()));
+                    team.Restore(c.environment(), phase.first_tick, experiment_->env());
+                  });
     spdlog::info("environment: phase {} resumed at tick {}", phase.index, phase.first_tick);
   }
   const auto start = std::chrono::steady_clock::now();

@@ -3,6 +3,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 
 #include "saic/files.h"
 
@@ -51,6 +52,58 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
 }
 
 }  // namespace
+
+void InFile(const std::string& path, const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (what.rfind(path + ":", 0) == 0) throw;
+    throw InputError(path + ": " + what);
+  }
+}
+
+void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
+  std::set<unsigned> widths;
+  for (const auto& p : s.policies()) {
+    const std::string of = "the policy of B = " + std::to_string(p.bits());
+    Codebook cb;
+    cb.bits = static_cast<int>(std::min(p.bits(), 1000u));
+    for (unsigned c : p.code()) cb.code.push_back(static_cast<int>(std::min(c, 1u << 20)));
+    InFile(of, [&] { Validate(cb, env); });
+    if (p.received_codes() < 1 || p.received_codes() > (1u << 16))
+      throw InputError(of + ": " + std::to_string(p.received_codes()) + " received codes");
+    const auto size = static_cast<std::size_t>(env.num_cells()) * p.received_codes();
+    if (static_cast<std::size_t>(p.action_size()) != size)
+      throw InputError(of + ": " + std::to_string(p.action_size()) + " actions, " +
+                       std::to_string(env.num_cells()) + " cells x " +
+                       std::to_string(p.received_codes()) + " codes need " + std::to_string(size));
+    for (int k = 0; k < p.action_size(); ++k)
+      if (p.action(k) >= static_cast<unsigned>(kNumActions))
+        throw InputError(of + ": action " + std::to_string(p.action(k)) + " at " +
+                         std::to_string(k) + " is outside 0.." + std::to_string(kNumActions - 1));
+    if (!widths.insert(p.bits()).second) throw InputError("two policies of B = " + std::to_string(p.bits()));
+  }
+  if (s.settings_version() > 0) {
+    ChannelParams probe;
+    probe.budget = static_cast<int>(std::min(s.budget(), 1000u));
+    probe.erasure = s.erasure();
+    probe.flip = s.flip();
+    InFile("the channel settings", [&] { Validate(probe); });
+  }
+  std::set<std::uint64_t> done;
+  for (const auto& d : s.done()) {
+    const std::string of = "the finished phase " + std::to_string(d.purpose());
+    if (!done.insert(d.purpose()).second) throw InputError(of + " is listed twice");
+    if (d.steps() < 0) throw InputError(of + ": " + std::to_string(d.steps()) + " steps");
+    CheckTableValues(of, std::vector<double>{}, d.visits());
+    for (const auto& t : d.tables()) {
+      if (t.agent() > static_cast<unsigned>(kNumAgents))
+        throw InputError(of + ": a table of agent " + std::to_string(t.agent()));
+      CheckTableValues(of + ": agent " + std::to_string(t.agent()) + "'s table", t.q(), t.visits());
+    }
+  }
+}
 
 void ToProto(const Rng::State& s, pb::RngState* out) {
   out->Clear();
@@ -166,7 +219,9 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
   for (const auto& l : s.lanes()) {
     PhaseLane ln;
     if (l.cell_size() != kNumAgents || l.actions_size() != kNumAgents)
-      throw InputError("phase state: a lane of " + std::to_string(l.cell_size()) + " agents");
+      throw InputError("phase state: a lane of " + std::to_string(l.cell_size()) + " cells and " +
+                       std::to_string(l.actions_size()) + " actions (" + std::to_string(kNumAgents) +
+                       " agents)");
     for (int i = 0; i < kNumAgents; ++i) {
       ln.s.cell[static_cast<std::size_t>(i)] = l.cell(i);
       ln.actions[static_cast<std::size_t>(i)] = l.actions(i);
@@ -264,6 +319,20 @@ pb::Checkpoint CheckpointStore::Read(const RunIdentity& run, std::uint64_t purpo
   return c;
 }
 
+void CheckpointStore::Resume(const RunIdentity& run, std::uint64_t purpose, std::uint64_t tick,
+                             int lanes, std::int64_t episodes,
+                             const std::function<void(const pb::Checkpoint&)>& restore) const {
+  const pb::Checkpoint c = Read(run, purpose, tick);
+  const std::string path = PathOf(purpose, tick);
+  if (c.lanes() != lanes || c.episodes() != episodes)
+    throw InputError(path + ": a checkpoint of " + std::to_string(c.lanes()) + " lanes and " +
+                     std::to_string(c.episodes()) + " episodes, the phase has " +
+                     std::to_string(lanes) + " and " + std::to_string(episodes));
+  InFile(path, [&] { restore(c); });
+}
+
+std::string CheckpointStore::RunPath() const { return (fs::path(dir_) / "run.pb").string(); }
+
 void CheckpointStore::WriteRun(const RunIdentity& run, pb::RunState s) {
   if (!enabled()) return;
   s.set_format_version(kCheckpointFormat);
@@ -273,17 +342,24 @@ void CheckpointStore::WriteRun(const RunIdentity& run, pb::RunState s) {
   s.set_config(run.config);
   std::string bytes;
   SAIC_CHECK(s.SerializeToString(&bytes));
-  WriteFileAtomically((fs::path(dir_) / "run.pb").string(), bytes);
+  WriteFileAtomically(RunPath(), bytes);
 }
 
 std::optional<pb::RunState> CheckpointStore::ReadRun(const RunIdentity& run) const {
   if (!enabled()) return std::nullopt;
-  const std::string path = (fs::path(dir_) / "run.pb").string();
+  const std::string path = RunPath();
   if (!fs::exists(path)) return std::nullopt;
   pb::RunState s;
   ReadMessage(path, &s);
   CheckIdentity(path, process_, run, s.format_version(), s.process(), s.run_id(), s.seed(),
                 s.config());
+  return s;
+}
+
+std::optional<pb::RunState> CheckpointStore::ReadRun(
+    const RunIdentity& run, const std::function<void(const pb::RunState&)>& use) const {
+  auto s = ReadRun(run);
+  if (s) InFile(RunPath(), [&] { use(*s); });
   return s;
 }
 

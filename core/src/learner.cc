@@ -101,7 +101,26 @@ void TabularQ::Restore(const Snapshot& s) {
   same("1/sqrt(N)", s.inv_sqrt_n.size(), inv_sqrt_n_.size());
   same("temperatures", s.temperature.size(), temperature_.size());
   same("lenient updates", s.lenient_updates.size(), lenient_updates_.size());
-  if (s.t < 0) throw InputError("learner state: negative step count");
+  if (s.t < 0) throw InputError("learner state: step count " + std::to_string(s.t) + " is negative");
+  auto bad = [](const char* what, std::size_t k, double v, const char* rule) {
+    throw InputError(std::string("learner state: ") + what + "[" + std::to_string(k) + "] is " +
+                     std::to_string(v) + ", " + rule);
+  };
+  for (std::size_t k = 0; k < s.q.size(); ++k)
+    if (!std::isfinite(s.q[k])) bad("q", k, s.q[k], "not a finite number");
+  for (std::size_t k = 0; k < s.n.size(); ++k)
+    if (!(std::isfinite(s.n[k]) && s.n[k] >= params_.count_init))
+      bad("visit count", k, s.n[k], "not a finite count >= count_init");
+  // UCB keeps 1/sqrt(N) beside N: it must be exactly what Update computes from N.
+  for (std::size_t k = 0; k < s.inv_sqrt_n.size(); ++k)
+    if (!(s.inv_sqrt_n[k] == 1.0 / std::sqrt(s.n[k])))
+      bad("1/sqrt(N)", k, s.inv_sqrt_n[k], "not 1/sqrt of its visit count");
+  for (std::size_t k = 0; k < s.temperature.size(); ++k)
+    if (!(s.temperature[k] >= 0.0 && s.temperature[k] <= params_.lenient_t_max))
+      bad("temperature", k, s.temperature[k], "outside [0, lenient_t_max]");
+  for (std::size_t k = 0; k < s.lenient_updates.size(); ++k)
+    if (s.lenient_updates[k] > leniency_table_.size())
+      bad("lenient updates", k, s.lenient_updates[k], "more than the leniency table has");
   t_ = s.t;
   q_ = s.q;
   n_ = s.n;

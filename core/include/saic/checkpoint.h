@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -31,6 +32,18 @@ void ToProto(const LaneChannel::Snapshot& s, pb::ChannelState* out);
 LaneChannel::Snapshot FromProto(const pb::ChannelState& s);
 void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out);
 PhaseRunSnapshot FromProto(const pb::PhaseRunState& s);  // shapes are checked by Restore
+
+// Runs `f`; an InputError from it comes out as one line "<path>: <what>" (the path once), so a
+// value that the conversions or a Restore refuse names the file it came from.
+void InFile(const std::string& path, const std::function<void()>& f);
+
+// A run state's contents, whichever process wrote it: an agent's policies (each codebook valid
+// for the task, 1..2^16 received codes, an action in 0..4 for every (cell, code), one policy per
+// B), the channel's settings (when it applied any: budget 1..30, probabilities in [0,1]), the
+// coordinator's finished phases (distinct, tables of agent 0..2 with finite q and finite
+// visit counts >= 0). The shapes of the coordinator's tables are checked where the run's
+// codebooks are known. Throws InputError.
+void CheckRunState(const pb::RunState& s, const Rendezvous& env);
 
 // The identity of a run: a checkpoint or run state of another run is refused.
 struct RunIdentity {
@@ -56,11 +69,20 @@ class CheckpointStore {
   // The checkpoint of (purpose, tick); throws InputError naming the file if it is missing,
   // unreadable, of another format, process, run, phase or tick.
   pb::Checkpoint Read(const RunIdentity& run, std::uint64_t purpose, std::uint64_t tick) const;
+  // Read, then checked against the phase (its lanes and episodes) and handed to `restore` (the
+  // FromProto conversions and the objects' Restore): every refusal, of the file or of a value
+  // in it, is one InputError naming the file.
+  void Resume(const RunIdentity& run, std::uint64_t purpose, std::uint64_t tick, int lanes,
+              std::int64_t episodes, const std::function<void(const pb::Checkpoint&)>& restore) const;
   void WriteRun(const RunIdentity& run, pb::RunState s);
   // The run state, if there is one of this run (one of another run is an error: a store
   // belongs to one run).
   std::optional<pb::RunState> ReadRun(const RunIdentity& run) const;
+  // The same, with `use` run on it (a refusal of a value in it names the file).
+  std::optional<pb::RunState> ReadRun(const RunIdentity& run,
+                                      const std::function<void(const pb::RunState&)>& use) const;
   std::string PathOf(std::uint64_t purpose, std::uint64_t tick) const;
+  std::string RunPath() const;
 
  private:
   std::string dir_;

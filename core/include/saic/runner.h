@@ -71,14 +71,26 @@ struct TeamSnapshot {
   std::array<std::vector<int>, 2> x_next;  // by Slot
 };
 
-// Restores the per-lane part of a TeamSnapshot; throws InputError on a lane-count mismatch.
-inline void RestoreLanes(const TeamSnapshot& s, std::vector<Rng>& rng, std::vector<int>& x,
-                         std::vector<int>& a, std::array<std::vector<int>, 2>& x_next) {
+// Restores the per-lane part of a TeamSnapshot of a learner over `states` x `actions`; throws
+// InputError on a lane-count mismatch or a state or action out of range.
+inline void RestoreLanes(const TeamSnapshot& s, int states, int actions, std::vector<Rng>& rng,
+                         std::vector<int>& x, std::vector<int>& a,
+                         std::array<std::vector<int>, 2>& x_next) {
   const std::size_t lanes = rng.size();
   if (s.rng.size() != lanes || s.x.size() != lanes || s.a.size() != lanes ||
       s.x_next[0].size() != lanes || s.x_next[1].size() != lanes)
     throw InputError("team state: " + std::to_string(s.rng.size()) + " lanes, the phase has " +
                      std::to_string(lanes));
+  auto in = [&](const char* what, const std::vector<int>& v, int n) {
+    for (std::size_t l = 0; l < lanes; ++l)
+      if (v[l] < 0 || v[l] >= n)
+        throw InputError("team state: lane " + std::to_string(l) + "'s " + what + " " +
+                         std::to_string(v[l]) + " is outside 0.." + std::to_string(n - 1));
+  };
+  in("state", s.x, states);
+  in("action", s.a, actions);
+  in("next state", s.x_next[0], states);
+  in("final state", s.x_next[1], states);
   for (std::size_t l = 0; l < lanes; ++l) rng[l].set_state(s.rng[l]);
   x = s.x;
   a = s.a;
@@ -122,7 +134,7 @@ class CentralizedTeam {
     return s;
   }
   void Restore(const TeamSnapshot& s) {
-    RestoreLanes(s, rng_, x_, a_, x_next_);
+    RestoreLanes(s, learner_.num_states(), learner_.num_actions(), rng_, x_, a_, x_next_);
     learner_.Restore(s.learner);
   }
 
@@ -183,7 +195,7 @@ class AgentLearner {
     return s;
   }
   void Restore(const TeamSnapshot& s) {
-    RestoreLanes(s, rng_, x_, a_, x_next_);
+    RestoreLanes(s, learner_.num_states(), learner_.num_actions(), rng_, x_, a_, x_next_);
     learner_.Restore(s.learner);
   }
 
@@ -229,6 +241,13 @@ class LaneChannel {
     if (s.rng.size() != total)
       throw InputError("channel state: " + std::to_string(s.rng.size()) + " streams, the phase has " +
                        std::to_string(total));
+    const ChannelStats& c = s.stats;
+    if (c.truncated > c.messages || c.erased > c.messages || c.messages < c.bits / 30 + (c.bits % 30 != 0) ||
+        c.flipped_bits > c.bits)
+      throw InputError("channel state: inconsistent counters (" + std::to_string(c.messages) +
+                       " messages, " + std::to_string(c.bits) + " bits, " +
+                       std::to_string(c.truncated) + " truncated, " + std::to_string(c.erased) +
+                       " erased, " + std::to_string(c.flipped_bits) + " flipped bits)");
     std::size_t k = 0;
     for (auto& by_sender : rng_)
       for (Rng& r : by_sender) r.set_state(s.rng[k++]);
@@ -426,14 +445,58 @@ class PhaseRun {
       if (s.record.visits[i].size() != rec_.visits[i].size())
         throw InputError("phase state: visits of " + std::to_string(s.record.visits[i].size()) +
                          " cells, the grid has " + std::to_string(rec_.visits[i].size()));
-    for (const PhaseLane& ln : s.lanes) {
+    if (s.record.steps < 0 || s.record.stuck_episodes < 0 || s.record.truncated_episodes < 0 ||
+        s.record.stuck_episodes + s.record.truncated_episodes > s.finished ||
+        s.record.steps / opt_.lanes > s.tick ||
+        (s.record.steps / opt_.lanes == s.tick && s.record.steps % opt_.lanes != 0))
+      throw InputError("phase state: counters out of range (" + std::to_string(s.record.steps) +
+                       " steps in " + std::to_string(s.tick) + " ticks, " +
+                       std::to_string(s.record.stuck_episodes) + " stuck and " +
+                       std::to_string(s.record.truncated_episodes) + " truncated of " +
+                       std::to_string(s.finished) + " finished episodes)");
+    for (std::size_t e = 0; e < s.record.returns.size(); ++e)
+      if (!std::isfinite(s.record.returns[e]))
+        throw InputError("phase state: the return of episode " + std::to_string(e) + " is not finite");
+    for (int i = 0; i < kNumAgents; ++i)
+      for (double v : s.record.visits[i])
+        if (!(std::isfinite(v) && v >= 0.0))
+          throw InputError("phase state: a visit count of agent " + std::to_string(i + 1) + " is " +
+                           std::to_string(v));
+    int busy = 0;
+    std::vector<std::int64_t> episodes;
+    const int cap = env_.params().step_cap;
+    for (std::size_t l = 0; l < s.lanes.size(); ++l) {
+      const PhaseLane& ln = s.lanes[l];
+      const std::string lane = "phase state: lane " + std::to_string(l) + ": ";
       if (ln.episode < -1 || ln.episode >= s.started)
-        throw InputError("phase state: a lane in episode " + std::to_string(ln.episode));
+        throw InputError(lane + "episode " + std::to_string(ln.episode) + " is outside -1.." +
+                         std::to_string(s.started - 1) + " (the episodes begun)");
+      if (ln.episode >= 0) {
+        ++busy;
+        episodes.push_back(ln.episode);
+      }
       for (int i = 0; i < kNumAgents; ++i)
         if (ln.s.cell[i] < 0 || ln.s.cell[i] >= env_.num_cells() || ln.actions[i] < 0 ||
             ln.actions[i] >= kNumActions)
-          throw InputError("phase state: a lane's cell or action out of range");
+          throw InputError(lane + "cell " + std::to_string(ln.s.cell[i]) + " or action " +
+                           std::to_string(ln.actions[i]) + " of agent " + std::to_string(i + 1) +
+                           " out of range");
+      if (ln.s.step < 0 || (cap > 0 && ln.s.step > cap) || ln.still < 0 ||
+          ln.still > std::max(stuck_limit_ - 1, 0))
+        throw InputError(lane + "step " + std::to_string(ln.s.step) + " or still count " +
+                         std::to_string(ln.still) + " out of range");
+      if (!std::isfinite(ln.ret) || !std::isfinite(ln.reward) ||
+          !(ln.discount >= 0.0 && ln.discount <= 1.0))
+        throw InputError(lane + "return, reward or discount out of range");
     }
+    std::sort(episodes.begin(), episodes.end());
+    if (std::adjacent_find(episodes.begin(), episodes.end()) != episodes.end())
+      throw InputError("phase state: two lanes in one episode");
+    // Every episode begun and not finished is in a lane.
+    if (busy != s.active || s.started - s.finished != s.active)
+      throw InputError("phase state: " + std::to_string(busy) + " busy lanes, active " +
+                       std::to_string(s.active) + ", " + std::to_string(s.started) + " begun and " +
+                       std::to_string(s.finished) + " finished episodes");
     tick_ = s.tick;
     started_ = s.started;
     finished_ = s.finished;
