@@ -1,5 +1,5 @@
 # saic-lab: the paper's experiments in-process (no DDS), exactly evaluated.
-add_library(saic_lab_lib STATIC lab.cc plot.cc)
+add_library(saic_lab_lib STATIC lab.cc evaluate.cc plot.cc)
 target_include_directories(saic_lab_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(saic_lab_lib PUBLIC saic::core saic::files spdlog::spdlog Threads::Threads)
 saic_set_warnings(saic_lab_lib)

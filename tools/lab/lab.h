@@ -1,7 +1,9 @@
 // saic-lab's commands, over the core: the paper's experiments in one process.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,6 +69,15 @@ struct ImpairmentsOptions {
   bool quiet = false;
 };
 
+struct EvaluateOptions {
+  std::string dir;  // a run's --out folder: codebook_agent<i>.pb, qtable_*.pb, result.pb
+  std::array<std::string, 2> codebook, qtable;  // explicit files (instead of those in dir)
+  std::string qtable_centralized, result;
+  std::string scheme;  // default: the result's
+  int bits = 0;        // default: the result's
+  std::optional<std::uint64_t> seed;  // default: the result's
+};
+
 // Each returns the process exit code.
 int Optimum(const ExperimentParams& params);
 int Train(const Common& common, const TrainOptions& opt);
@@ -75,6 +86,9 @@ int Curves(const Common& common, const CurvesOptions& opt);
 int Map(const Common& common, const MapOptions& opt);
 int Ceilings(const Common& common, const CeilingsOptions& opt);
 int Impairments(const Common& common, const ImpairmentsOptions& opt);
+// 0: evaluated (and equal to result.pb's objective when that is of the same scheme, B and
+// seed); 1: it differs; bad files raise InputError.
+int Evaluate(const Common& common, const EvaluateOptions& opt);
 
 // "1-6" or "2" or "1,3,5" -> the list; throws InputError.
 std::vector<int> ParseBits(const std::string& text);

@@ -8,6 +8,9 @@
 //   saic-lab ceilings --config F --bits 1-2 [--schemes saic,cic,pac] --out DIR
 //   saic-lab impairments --config F [--bits 2] [--seeds 3] [--erasure 0,0.1] [--flip 0,0.05]
 //                        [--train-impaired] --out DIR              -> impairments.png
+//   saic-lab evaluate --config F --codebooks DIR [--scheme S --bits B --seed S]
+//                     [--codebook-1 F --codebook-2 F --qtable-1 F --qtable-2 F]
+//                     [--qtable-centralized F] [--result F]   exact J of a run's files
 // Results go to stdout; logs and progress to stderr.
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -170,6 +173,26 @@ int main(int argc, char** argv) {
   impairments->add_option("--out", imp_opt.out, "output folder")->required();
   impairments->add_flag("--quiet", imp_opt.quiet, "no progress display");
 
+  // evaluate
+  auto* evaluate = app.add_subcommand(
+      "evaluate", "exact J of the greedy policy in a run's files (saic-lab train or DDS --out)");
+  Overrides eval_o;
+  AddCommon(evaluate, eval_o, false);
+  saic::lab::EvaluateOptions eval_opt;
+  std::uint64_t eval_seed = 0;
+  evaluate->add_option("--codebooks", eval_opt.dir,
+                       "the run's folder: codebook_agent<i>.pb, qtable_*.pb, result.pb");
+  evaluate->add_option("--codebook-1", eval_opt.codebook[0], "agent 1's codebook file");
+  evaluate->add_option("--codebook-2", eval_opt.codebook[1], "agent 2's codebook file");
+  evaluate->add_option("--qtable-1", eval_opt.qtable[0], "agent 1's Q-table file");
+  evaluate->add_option("--qtable-2", eval_opt.qtable[1], "agent 2's Q-table file");
+  evaluate->add_option("--qtable-centralized", eval_opt.qtable_centralized,
+                       "the centralized Q-table file (scheme centralized)");
+  evaluate->add_option("--result", eval_opt.result, "the run's result file (default: DIR/result.pb)");
+  evaluate->add_option("--scheme", eval_opt.scheme, "default: the result's");
+  evaluate->add_option("--bits", eval_opt.bits, "B (default: the result's)")->check(CLI::Range(1, 16));
+  auto* eval_seed_opt = evaluate->add_option("--seed", eval_seed, "the run's seed (default: the result's)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -208,6 +231,10 @@ int main(int argc, char** argv) {
       imp_opt.erasure = saic::lab::ParseProbabilities(imp_erasure, "--erasure");
       imp_opt.flip = saic::lab::ParseProbabilities(imp_flip, "--flip");
       return saic::lab::Impairments(Resolve(imp_o), imp_opt);
+    }
+    if (*evaluate) {
+      if (*eval_seed_opt) eval_opt.seed = eval_seed;
+      return saic::lab::Evaluate(Resolve(eval_o), eval_opt);
     }
     if (*curves) return saic::lab::Curves(Resolve(curves_o), curves_opt);
     if (*map) {

@@ -1,0 +1,148 @@
+// saic-lab evaluate: the exact J of the greedy policy a run's files hold, rebuilt as the trainer
+// builds it (experiment.cc, coordinator_node.cc): TabularQ::GreedyPolicy of each Q-table with ties
+// drawn from Rng::Stream(seed, purpose of the phase, kRoleExtract + agent, 0), the phase's tie
+// rule from the config. The scheme, B and seed come from result.pb unless given. It writes
+// nothing.
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+
+#include "lab.h"
+#include "saic/check.h"
+#include "saic/files.h"
+
+namespace saic::lab {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The explicit file, else `name` in the run folder, else none.
+std::string FileOf(const EvaluateOptions& opt, const std::string& given, const std::string& name) {
+  if (!given.empty()) return given;
+  if (opt.dir.empty()) return "";
+  return (fs::path(opt.dir) / name).string();
+}
+
+std::string Need(const std::string& path, const std::string& what) {
+  if (path.empty()) throw InputError("evaluate: no " + what + " (give --codebooks DIR or the file)");
+  return path;
+}
+
+// A codebook file of the run: the scheme, the agent and B it must have.
+Codebook ReadCodebook(const std::string& path, const Rendezvous& env, const std::string& scheme,
+                      int agent, int bits) {
+  pb::Codebook m;
+  ReadMessage(path, &m);
+  const Codebook cb = CodebookFromProto(m, env, path);
+  if (m.scheme() != scheme || m.agent() != static_cast<unsigned>(agent) || cb.bits != bits)
+    throw InputError(path + ": the codebook of agent " + std::to_string(m.agent()) + ", scheme '" +
+                     m.scheme() + "', B = " + std::to_string(cb.bits) + "; evaluating agent " +
+                     std::to_string(agent) + " of " + scheme + " at B = " + std::to_string(bits));
+  return cb;
+}
+
+// A Q-table file of the run, checked against the shape the run's codebooks give.
+std::vector<double> ReadTable(const std::string& path, const Rendezvous& env,
+                              const std::string& scheme, std::vector<unsigned> agents,
+                              const QTableShape& shape) {
+  pb::QTable m;
+  ReadMessage(path, &m);
+  QTableData t = QTableFromProto(m, env, shape, path);
+  if (m.scheme() != scheme || std::vector<unsigned>(m.agents().begin(), m.agents().end()) != agents)
+    throw InputError(path + ": a table of scheme '" + m.scheme() + "' for " +
+                     std::to_string(m.agents_size()) + " agent(s) " +
+                     (m.agents_size() > 0 ? std::to_string(m.agents(0)) : std::string("-")) +
+                     "; evaluating " + scheme + " for agent " + std::to_string(agents.front()) +
+                     (agents.size() > 1 ? " and " + std::to_string(agents.back()) : ""));
+  return std::move(t.q);
+}
+
+}  // namespace
+
+int Evaluate(const Common& common, const EvaluateOptions& opt) {
+  const std::string result_path = FileOf(opt, opt.result, "result.pb");
+  std::optional<pb::Result> result;
+  if (!result_path.empty() && (!opt.result.empty() || fs::exists(result_path))) {
+    pb::Result r;
+    ReadMessage(result_path, &r);
+    CheckResult(r, result_path);
+    result = r;
+  }
+  const std::string scheme_name = !opt.scheme.empty() ? opt.scheme : result ? result->scheme() : "";
+  if (scheme_name.empty()) throw InputError("evaluate: no --scheme and no result.pb to take it from");
+  const auto scheme = ParseScheme(scheme_name);
+  if (!scheme) throw InputError("--scheme: unknown scheme '" + scheme_name + "'");
+  int bits = opt.bits > 0 ? opt.bits : result ? static_cast<int>(result->bits()) : 0;
+  if (!UsesBits(*scheme)) bits = 0;
+  else if (bits < 1) throw InputError("evaluate: --bits is needed for " + scheme_name);
+  if (!opt.seed && !result) throw InputError("evaluate: no --seed and no result.pb to take it from");
+  const std::uint64_t seed = opt.seed ? *opt.seed : result->seed();
+
+  ExperimentParams params = common.params;
+  params.bits = params.budget = std::max(bits, 1);  // in the lab B = C
+  const Experiment ex(params);
+  const Rendezvous& env = ex.env();
+  if (result && !(std::abs(result->optimum() - ex.optimum()) <= 1e-12 * ex.optimum()))
+    throw InputError(result_path + ": J* " + std::to_string(result->optimum()) + ", the config's task has J* " +
+                     std::to_string(ex.optimum()) + ": the run had another grid, goal, rewards or gamma");
+  const int n = env.num_cells();
+  double objective = 0.0;
+  if (*scheme == Scheme::kCentralized) {
+    const std::string path = Need(FileOf(opt, opt.qtable_centralized, "qtable_centralized.pb"),
+                                  "centralized Q-table");
+    TabularQ table(n * n, kNumJointActions, ex.params().centralized, params.episodes);
+    table.set_q_values(ReadTable(path, env, "centralized", {1, 2}, {"joint", 0}));
+    Rng extract = Rng::Stream(seed, HashName("centralized"), kRoleExtract, 0);
+    objective = saic::Evaluate(env, JointPolicy{table.GreedyPolicy(extract)});
+  } else {
+    const bool full = *scheme == Scheme::kFullInformation;
+    const std::string phase = full ? "full_information" : PhaseName(*scheme, bits);
+    const int budget = ex.PhaseChannel(phase).budget;
+    DecentralizedPolicy policy;
+    for (int i = 0; i < kNumAgents; ++i) {
+      const std::string id = std::to_string(i + 1);
+      policy.codebook[i] =
+          full ? FullInformationCodebook(env)
+               : ReadCodebook(Need(FileOf(opt, opt.codebook[i], "codebook_agent" + id + ".pb"),
+                                   "codebook of agent " + id),
+                              env, scheme_name, i + 1, bits);
+    }
+    for (int i = 0; i < kNumAgents; ++i) {
+      const std::string id = std::to_string(i + 1);
+      const int received = ReceivedCodes(policy.codebook[1 - i], budget);
+      const std::string path =
+          Need(FileOf(opt, opt.qtable[i], "qtable_agent" + id + ".pb"), "Q-table of agent " + id);
+      TabularQ table(n * received, kNumActions, full ? ex.params().full_information : ex.params().decentralized,
+                     params.episodes);
+      table.set_q_values(ReadTable(path, env, scheme_name, {static_cast<unsigned>(i + 1)},
+                                   {"own_code", received}));
+      Rng extract = Rng::Stream(seed, HashName(phase), kRoleExtract + static_cast<std::uint64_t>(i), 0);
+      policy.action[i] = table.GreedyPolicy(extract);
+    }
+    objective = saic::Evaluate(env, ToJointPolicy(env, policy));
+  }
+  std::printf("scheme %s bits %d seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
+              scheme_name.c_str(), bits, static_cast<unsigned long long>(seed), objective,
+              objective / ex.optimum(), ex.optimum());
+  if (!result) return 0;
+  if (result->scheme() != scheme_name || static_cast<int>(result->bits()) != bits || result->seed() != seed) {
+    std::printf("%s: of scheme %s bits %u seed %llu, not compared\n", result_path.c_str(),
+                result->scheme().c_str(), result->bits(),
+                static_cast<unsigned long long>(result->seed()));
+    return 0;
+  }
+  // The same tables, streams and evaluation as the trainer's: the same double, bit for bit.
+  if (objective == result->objective()) {
+    std::printf("%s: objective %.9f, the same\n", result_path.c_str(), result->objective());
+    return 0;
+  }
+  std::printf("%s: objective %.17g, evaluated %.17g: they differ (another config's tie rule, or "
+              "the files of different runs)\n",
+              result_path.c_str(), result->objective(), objective);
+  return 1;
+}
+
+}  // namespace saic::lab
