@@ -3,6 +3,7 @@
 # no recovery); each target here links libFuzzer's main. One target per parser:
 #   saic_fuzz_config                the text-format config parser (ParseConfig)
 #   saic_fuzz_{codebook,qtable,result}_file   the protobuf file readers (ReadMessage, ...)
+#   saic_fuzz_{checkpoint,run_state}_file     the checkpoint readers (CheckpointStore, Restore)
 #   saic_fuzz_wire_<topic>          the wire-sample validator of each topic type
 # Seed corpora: fuzz/corpus/<name>/, <name> being the target's name without saic_fuzz_.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -27,6 +28,13 @@ foreach(kind Codebook QTable Result)
   target_compile_definitions(saic_fuzz_${name}_file PRIVATE SAIC_FILE_KIND=${kind})
 endforeach()
 
+foreach(kind Checkpoint RunState)
+  string(REGEX REPLACE "([a-z])([A-Z])" "\\1_\\2" name ${kind})
+  string(TOLOWER ${name} name)
+  saic_add_fuzzer(${name}_file checkpoint_fuzz.cc saic::files)
+  target_compile_definitions(saic_fuzz_${name}_file PRIVATE SAIC_CHECKPOINT_KIND=${kind})
+endforeach()
+
 if(SAIC_BUILD_DDS)
   set(topics observations codes delivered actions step_results phase_control codebook
              channel_settings channel_stats process_status phase_summary qtable)
@@ -40,7 +48,7 @@ if(SAIC_BUILD_DDS)
   # Writes the wire seeds in wire_codec.h's format: saic_fuzz_seeds fuzz/corpus
   add_executable(saic_fuzz_seeds make_seeds.cc)
   target_include_directories(saic_fuzz_seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(saic_fuzz_seeds PRIVATE saic::dds)
+  target_link_libraries(saic_fuzz_seeds PRIVATE saic::dds saic::files)
   saic_set_warnings(saic_fuzz_seeds)
 endif()
 

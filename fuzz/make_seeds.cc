@@ -1,7 +1,9 @@
 // Writes the seed corpora of the wire fuzzers (fuzz/corpus/wire_*/) in wire_codec.h's byte
 // format: for every topic type, samples as the processes write them (a 4x4 run, 4 lanes,
 // K = 100, run 42, phase 2, tick 7, read by agent 1, as in tests/dds/validate_test.cc) and a few
-// that a reader must reject. Run: saic_fuzz_seeds fuzz/corpus
+// that a reader must reject; and the checkpoint seeds (fuzz/corpus/checkpoint_file/,
+// run_state_file/): the checkpoints of every process of checkpoint_case.h's phase and run
+// states of each kind. Run: saic_fuzz_seeds fuzz/corpus
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "checkpoint_case.h"
 #include "saic/dds/sequence.h"
 #include "wire_codec.h"
 
@@ -189,10 +192,14 @@ void PhaseControl() {
   p.seed = 1;
   p.purpose = 0x9e3779b97f4a7c15ull;
   std::strcpy(p.config, "best");
+  p.checkpoint_every = 20000;
   ContextBytes c = Ctx();
   c.flags = 1;  // a phase was accepted before: phase 2
   c.lanes = 4095;
   Save("phase_control", "decentralized", c, p);
+  p.phase_index = 4;  // the same phase handed out again after a restart, from a checkpoint
+  p.first_tick = 60000;
+  Save("phase_control", "resumed", c, p);
   msg::PhaseControl done{};
   done.run_id = 42;
   done.phase_index = 9;
@@ -267,6 +274,11 @@ void ProcessStatus() {
   s.episode = 1234;
   s.steps_per_s = 4580.0;
   s.state = saic_msg_STATE_RUNNING;
+  s.incarnation = 0x5eed5eed12345678ull;
+  s.control_index = 2;
+  s.has_checkpoint = true;
+  s.checkpoint_purpose = 0x9e3779b97f4a7c15ull;
+  s.checkpoint_tick = 20000;
   Save("process_status", "agent1", Ctx(), s);
   msg::ProcessStatus f{};
   std::strcpy(f.name, "environment");
@@ -317,6 +329,68 @@ void QTable() {
   Save("qtable", "pac_agent2", c, t);
 }
 
+void SaveMessage(const std::string& kind, const std::string& name,
+                 const google::protobuf::Message& m) {
+  const fs::path dir = out_root / kind;
+  fs::create_directories(dir);
+  std::string bytes;
+  m.SerializeToString(&bytes);
+  std::ofstream out(dir / name, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+void Checkpoints() {
+  for (auto& [who, c] : CaseCheckpoints()) {
+    c.set_format_version(kCheckpointFormat);
+    c.set_process(who);
+    c.set_run_id(kRun.run_id);
+    c.set_seed(kRun.seed);
+    c.set_config(kRun.config);
+    SaveMessage("checkpoint_file", who + ".ckpt", c);
+  }
+  const Rendezvous env = CaseEnv();
+  auto stamped = [] {
+    pb::RunState s;
+    s.set_format_version(kCheckpointFormat);
+    s.set_process("agent1");  // the fuzzer reads as agent1; CheckRunState checks every part
+    s.set_run_id(kRun.run_id);
+    s.set_seed(kRun.seed);
+    s.set_config(kRun.config);
+    return s;
+  };
+  pb::RunState agent = stamped();
+  for (int bits : {1, 2}) {
+    auto* p = agent.add_policies();
+    p->set_bits(static_cast<unsigned>(bits));
+    for (int x = 0; x < env.num_cells(); ++x) p->add_code(static_cast<unsigned>(x % (1 << bits)));
+    p->set_received_codes(1u << bits);
+    for (int k = 0; k < env.num_cells() << bits; ++k) p->add_action(static_cast<unsigned>(k % 5));
+  }
+  SaveMessage("run_state_file", "agent.pb", agent);
+  pb::RunState channel = stamped();
+  channel.set_settings_version(3);
+  channel.set_budget(1);
+  channel.set_erasure(0.25);
+  channel.set_flip(0.1);
+  SaveMessage("run_state_file", "channel.pb", channel);
+  pb::RunState coordinator = stamped();
+  coordinator.set_next_index(4);
+  auto* d = coordinator.add_done();
+  d->set_purpose(kPurpose);
+  d->set_steps(1234);
+  for (int k = 0; k < 2 * env.num_cells(); ++k) d->add_visits(static_cast<double>(k % 5));
+  for (unsigned agent_id : {1u, 2u}) {
+    auto* t = d->add_tables();
+    t->set_agent(agent_id);
+    t->set_received_codes(2);
+    for (int k = 0; k < env.num_cells() * 2 * 5; ++k) {
+      t->add_q(10.0 * std::pow(0.9, k % 6));
+      t->add_visits(static_cast<double>(k % 13));
+    }
+  }
+  SaveMessage("run_state_file", "coordinator.pb", coordinator);
+}
+
 }  // namespace
 }  // namespace saic::fuzz
 
@@ -339,5 +413,6 @@ int main(int argc, char** argv) {
   ProcessStatus();
   PhaseSummary();
   QTable();
+  Checkpoints();
   return 0;
 }
