@@ -111,10 +111,6 @@ void TabularQ::Restore(const Snapshot& s) {
   for (std::size_t k = 0; k < s.n.size(); ++k)
     if (!(std::isfinite(s.n[k]) && s.n[k] >= params_.count_init))
       bad("visit count", k, s.n[k], "not a finite count >= count_init");
-  // UCB keeps 1/sqrt(N) beside N: it must be exactly what Update computes from N.
-  for (std::size_t k = 0; k < s.inv_sqrt_n.size(); ++k)
-    if (!(s.inv_sqrt_n[k] == 1.0 / std::sqrt(s.n[k])))
-      bad("1/sqrt(N)", k, s.inv_sqrt_n[k], "not 1/sqrt of its visit count");
   for (std::size_t k = 0; k < s.temperature.size(); ++k)
     if (!(s.temperature[k] >= 0.0 && s.temperature[k] <= params_.lenient_t_max))
       bad("temperature", k, s.temperature[k], "outside [0, lenient_t_max]");

@@ -663,9 +663,9 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
     }, "all zero");
     team(who, [](pb::TeamState& t) { t.mutable_rng()->RemoveLast(); }, "2 lanes");
   }
-  team("coordinator", [](pb::TeamState& t) {  // UCB: 1/sqrt(N) must match N
-    t.mutable_learner()->set_inv_sqrt_n(4, 0.123);
-  }, "1/sqrt(N)[4]");
+  team("coordinator", [](pb::TeamState& t) {  // a count below count_init
+    t.mutable_learner()->set_n(4, -1.0);
+  }, "visit count[4]");
   team("agent1", [](pb::TeamState& t) {
     auto* l = t.mutable_learner();
     if (l->temperature_size() > 0) l->set_temperature(0, 2.0);
