@@ -18,7 +18,21 @@
 #   SAIC_CONFIG=best.pbtxt)  SAIC_SCHEME (pac)  SAIC_BITS (1)  SAIC_SEED (1)  SAIC_DOMAIN (7)
 #   SAIC_TIMEOUT_S (30)  SAIC_COORDINATOR_ARGS (more coordinator flags, e.g.
 #   "--lanes 16 --episodes 20000" or "--rate-set 1 2 --eval-episodes 100000")
-#   SAIC_RESTART (no)  SAIC_USER (0:0, the owner of the files written to SAIC_OUT)
+#   SAIC_CHECKPOINT (./checkpoint, the host folder mounted as /checkpoint)
+#   SAIC_CHECKPOINT_EVERY (2000 lockstep steps)  SAIC_RESTART_WAIT_S (120)
+#   SAIC_RESTART (on-failure:5)  SAIC_USER (0:0, the owner of the files written to SAIC_OUT)
+# Resumable: every process checkpoints into SAIC_CHECKPOINT/<its name>/ (saic-entry passes
+# --checkpoint-dir /checkpoint). A container that dies (kill -9, OOM, crash) is started again
+# by its restart policy, its process rejoins from its folder, the coordinator holds the run and
+# resumes it from the common checkpoint: the result is the same as without the crash. A process
+# that succeeded removes its folder (the next run starts afresh); after a failed run the folders
+# stay and the same settings resume it (remove SAIC_CHECKPOINT for a fresh run).
+# `up --exit-code-from coordinator` stops every container as soon as one exits, restart policy
+# or not: it suits a run that nobody kills. A run that rides out crashes (docker/README.md):
+#   docker compose -p saic -f docker/compose.yaml up -d
+#   docker/wait.sh -p saic          # until the coordinator has exited for good; its exit code
+# or `up --exit-code-from coordinator coordinator` (attached to the coordinator only: the other
+# four may die and come back; the coordinator's own death still ends `up`).
 # DDS: docker/dds.xml (mounted over the image's copy): multicast off, unicast peers by service
 # name, only on the network below, which is internal (Docker forwards nothing out of it).
 x-saic: &saic
@@ -28,14 +42,15 @@ x-saic: &saic
   networks: [dds]
   volumes:
     - ${SAIC_OUT:-./out}:/out
+    - ${SAIC_CHECKPOINT:-./checkpoint}:/checkpoint
     - ${SAIC_CONFIG_DIR:-./configs}:/config:ro
     - ./dds.xml:/etc/saic/dds.xml:ro
-  # A process that fails is restarted with SAIC_RESTART=on-failure (or on-failure:3), but it
-  # starts over: resuming a run on restart needs the checkpoints of issue 4, which do not exist
-  # yet. Until then a restarted process cannot rejoin the run it left (it starts from scratch,
-  # and the coordinator gives up on the old one after the 2 s lease + --grace-s), so the
-  # default is no restart.
-  restart: ${SAIC_RESTART:-no}
+  # A container whose process dies (exit code != 0: 137 after kill -9) is started again, at
+  # most 5 times (Docker backs off from 0.1 s, doubling, while it keeps failing within 10 s);
+  # it rejoins the run from its checkpoint folder. A process that fails for a real reason (bad
+  # input, exit 2; a peer lost for good, exit 3) is restarted too, and fails again: the bound
+  # ends it. `docker stop` / `compose stop` / `down` never restart. SAIC_RESTART=no: no restart.
+  restart: ${SAIC_RESTART:-on-failure:5}
   stop_grace_period: 5s
   # Docker's DNS (127.0.0.11) answers for the services; a name it does not know (a peer not
   # started yet) it forwards upstream, by default to the host's resolver, even from an internal
@@ -48,34 +63,35 @@ x-saic: &saic
 services:
   environment:
     <<: *saic
-    environment: {SAIC_LOG: /out/environment.log, SAIC_HOLD_FOR: coordinator}
+    environment: {SAIC_LOG: /out/environment.log, SAIC_HOLD_FOR: coordinator, SAIC_CHECKPOINT_DIR: /checkpoint}
     command: >-
       saic-environment --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
       --out /out --timeout-s ${SAIC_TIMEOUT_S:-30}
   channel:
     <<: *saic
-    environment: {SAIC_LOG: /out/channel.log, SAIC_HOLD_FOR: coordinator}
+    environment: {SAIC_LOG: /out/channel.log, SAIC_HOLD_FOR: coordinator, SAIC_CHECKPOINT_DIR: /checkpoint}
     command: saic-channel --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
   agent-1:
     <<: *saic
-    environment: {SAIC_LOG: /out/agent1.log, SAIC_HOLD_FOR: coordinator}
+    environment: {SAIC_LOG: /out/agent1.log, SAIC_HOLD_FOR: coordinator, SAIC_CHECKPOINT_DIR: /checkpoint}
     command: >-
       saic-agent --id 1 --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
       --out /out --timeout-s ${SAIC_TIMEOUT_S:-30}
   agent-2:
     <<: *saic
-    environment: {SAIC_LOG: /out/agent2.log, SAIC_HOLD_FOR: coordinator}
+    environment: {SAIC_LOG: /out/agent2.log, SAIC_HOLD_FOR: coordinator, SAIC_CHECKPOINT_DIR: /checkpoint}
     command: >-
       saic-agent --id 2 --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
       --out /out --timeout-s ${SAIC_TIMEOUT_S:-30}
   coordinator:
     <<: *saic
-    environment: {SAIC_LOG: /out/coordinator.log}
+    environment: {SAIC_LOG: /out/coordinator.log, SAIC_CHECKPOINT_DIR: /checkpoint}
     depends_on: [environment, channel, agent-1, agent-2]
     command: >-
       saic-coordinator --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
       --scheme ${SAIC_SCHEME:-pac} --bits ${SAIC_BITS:-1} --seed ${SAIC_SEED:-1} --out /out
-      --timeout-s ${SAIC_TIMEOUT_S:-30} ${SAIC_COORDINATOR_ARGS:-}
+      --timeout-s ${SAIC_TIMEOUT_S:-30} --checkpoint-every ${SAIC_CHECKPOINT_EVERY:-2000}
+      --restart-wait-s ${SAIC_RESTART_WAIT_S:-120} ${SAIC_COORDINATOR_ARGS:-}
   # saic-ctl against the running experiment, e.g.
   #   docker compose -f docker/compose.yaml run --rm ctl channel set --bits 1
   #   docker compose -f docker/compose.yaml run --rm ctl status

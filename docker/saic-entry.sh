@@ -15,6 +15,12 @@
 #    `up --exit-code-from coordinator` stops the rest as soon as one container exits, which
 #    could otherwise interrupt the coordinator between its result and its last acknowledgement.
 #    A failed CMD exits at once.
+# 4. With SAIC_CHECKPOINT_DIR=DIR (docker/compose.yaml: /checkpoint, a folder mounted from the
+#    host), a saic process (saic-environment, saic-channel, saic-agent, saic-coordinator) gets
+#    --checkpoint-dir DIR: it writes DIR/<its name>/ (environment, channel, agent1, agent2,
+#    coordinator) and, started again after a crash or a kill (the container's restart policy),
+#    rejoins the run from there. Once CMD succeeded (the run is over) its folder is removed, so
+#    that the next run starts afresh; after a failure it stays, and the same command resumes.
 set -u
 # resolves NAME: one lookup, at most 1 s (Docker's DNS takes up to 20 s to say that a name does
 # not exist on an internal network), in the background so that a trapped signal is not held up.
@@ -32,7 +38,38 @@ for p in $peers; do
   done
 done
 (($#)) || set -- /bin/bash
-[[ -n ${SAIC_LOG:-} || -n ${SAIC_HOLD_FOR:-} ]] || exec "$@"
+# checkpoint_name CMD [ARG...]: the folder a saic process checkpoints into (its name), or nothing.
+checkpoint_name() {
+  local prog=${1##*/}
+  shift
+  case $prog in
+    saic-environment | saic-channel | saic-coordinator) echo "${prog#saic-}" ;;
+    saic-agent)
+      while (($#)); do
+        case $1 in
+          --id) echo "agent${2:-}"; return ;;
+          --id=*) echo "agent${1#--id=}"; return ;;
+        esac
+        shift
+      done ;;
+  esac
+}
+checkpoint=""
+if [[ -n ${SAIC_CHECKPOINT_DIR:-} ]]; then
+  name=$(checkpoint_name "$@")
+  if [[ -n $name ]]; then
+    mkdir -p "$SAIC_CHECKPOINT_DIR" || exit 73
+    checkpoint=$SAIC_CHECKPOINT_DIR/$name
+    set -- "$@" --checkpoint-dir "$SAIC_CHECKPOINT_DIR"
+    if [[ -d $checkpoint ]]; then
+      echo "saic-entry: $checkpoint exists: $name rejoins the run it left" |
+        tee -a "${SAIC_LOG:-/dev/null}" >&2
+    fi
+  fi
+fi
+# forget_checkpoint: the run is over for CMD (it succeeded): its checkpoint folder goes.
+forget_checkpoint() { [[ -z $checkpoint ]] || rm -rf "$checkpoint"; }
+[[ -n ${SAIC_LOG:-} || -n ${SAIC_HOLD_FOR:-} || -n $checkpoint ]] || exec "$@"
 
 fifo=$(mktemp -u /tmp/saic-entry.XXXXXX)
 mkfifo "$fifo"
@@ -49,6 +86,7 @@ wait "$pid" || rc=$?
 while kill -0 "$pid" 2>/dev/null; do rc=0; wait "$pid" || rc=$?; done
 wait "$tee_pid" 2>/dev/null
 rm -f "$fifo"
+((rc != 0)) || forget_checkpoint
 hold() {
   [[ -n ${SAIC_HOLD_FOR:-} ]] && ((rc == 0)) || return 0
   local until=$((SECONDS + ${SAIC_HOLD_S:-15}))
