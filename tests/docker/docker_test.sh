@@ -14,6 +14,12 @@
 #   disconnect:  `docker network disconnect` of agent 1 for SAIC_DISCONNECT_S seconds (3) in the
 #                decentralized phase, then `connect` with the address it had: the run stalls,
 #                recovers, ends with exit code 0, and its result still equals saic-lab train's.
+#   kill:        a resumable run (the compose file's checkpoints and restart policy) in which
+#                the coordinator's container is killed (SIGKILL) in the centralized phase and
+#                agent 1's in the decentralized phase (SAIC_KILL_VICTIMS): Docker starts each
+#                again, the run resumes from the common checkpoint and ends with exit code 0;
+#                its result equals saic-lab train's and the uninterrupted run's, which is timed
+#                beside it for the time lost per kill.
 # Exit 77 (skipped) where Docker or Compose cannot be used.
 root=$1 build=$2 case_name=$3
 source "$(dirname "$0")/lib.sh"
@@ -243,6 +249,115 @@ CFG
   "$lab" train --config "$workdir/config/exact.pbtxt" --out "$workdir/lab" --scheme pac --bits 1 \
     --seed 3 --lanes 4 --episodes "$episodes" >"$workdir/lab.log" 2>&1 || fail "saic-lab train: $(tail -n 3 "$workdir/lab.log")"
   compare_with_lab "$workdir/out" "$workdir/lab" "$workdir/lab.log"
+  ;;
+
+kill)
+  build_image
+  episodes=${SAIC_KILL_EPISODES:-20000}
+  # victims: SERVICE:PHASE, killed 2 s into that phase (the coordinator's "phase N started (KIND").
+  victims=${SAIC_KILL_VICTIMS:-coordinator:centralized agent-1:decentralized}
+  # Learned Q (a centralized phase, then the decentralized one), as tests/dds/chaos_test.sh.
+  cat >"$workdir/config/kill.pbtxt" <<'CFG'
+format_version: 1
+name: "kill"
+environment { grid: 4 goal: 6 }
+training { episodes: 40000 lanes: 4 }
+centralized { alpha: 1.0 }
+decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
+CFG
+  export SAIC_CONFIG=kill.pbtxt SAIC_SCHEME=pac SAIC_BITS=1 SAIC_SEED=3 SAIC_TIMEOUT_S=30
+  export SAIC_CHECKPOINT_EVERY=${SAIC_KILL_CHECKPOINT_EVERY:-500} SAIC_RESTART_WAIT_S=60
+  export SAIC_COORDINATOR_ARGS="--lanes 4 --episodes $episodes"
+  # run_resumable NAME: `up -d` with NAME's output and checkpoint folders, then docker/wait.sh in
+  # the background (its pid in wait_pid); t_up is when `up` began.
+  run_resumable() {
+    export SAIC_OUT=$workdir/$1 SAIC_CHECKPOINT=$workdir/$1_checkpoint
+    mkdir -p "$SAIC_OUT" "$SAIC_CHECKPOINT"
+    t_up=$(now)
+    compose up -d >"$workdir/$1_up.log" 2>&1 || fail "compose up -d ($1): $(cat "$workdir/$1_up.log")"
+    "$root/docker/wait.sh" -p "$project" --timeout-s 240 >"$workdir/$1_wait.log" 2>&1 &
+    wait_pid=$!
+    bg_pids+=("$wait_pid")
+  }
+  # finish_resumable NAME: waits for docker/wait.sh; fails unless the coordinator ended with 0.
+  finish_resumable() {
+    local rc=0
+    wait "$wait_pid" || rc=$?
+    run_s=$(secs "$t_up")
+    ((rc == 0)) || fail "the $1 run ended with the coordinator's exit code $rc after $run_s s: $(cat "$workdir/$1_wait.log")"
+    [[ -z $(ls -A "$SAIC_CHECKPOINT") ]] ||
+      fail "checkpoint folders left after the $1 run: $(ls "$SAIC_CHECKPOINT")"
+  }
+
+  # The uninterrupted run (checkpoints on, nobody killed): the reference for the time.
+  run_resumable calm
+  finish_resumable calm
+  calm_s=$run_s
+  for s in environment channel agent-1 agent-2 coordinator; do
+    r=$(restarts "$s")
+    ((r == 0)) || fail "$s was restarted $r times in the uninterrupted run"
+  done
+  echo "uninterrupted resumable run: exit code 0 in $calm_s s"
+  compose down -t 2 >/dev/null 2>&1 || fail "compose down after the uninterrupted run"
+
+  # The run with the kills. SIGKILL to the container's init (PID 1 of the container, from the
+  # host): the container dies as in a crash or the kernel's OOM kill, exit code 137, and its
+  # restart policy starts it again. (`docker kill` would not do: Docker takes it for a manual
+  # stop and does not restart the container.)
+  run_resumable killed
+  kills=0
+  for v in $victims; do
+    service=${v%%:*} kind=${v#*:}
+    await_log "$SAIC_OUT/coordinator.log" "phase [0-9]* started ($kind" 120 ||
+      fail "no $kind phase to kill $service in: $(tail -n 3 "$SAIC_OUT/coordinator.log")"
+    sleep 2
+    c=$(container "$service")
+    before=$(restarts "$service")
+    resumed_before=$(grep -c 'the phase resumes from tick' "$SAIC_OUT/coordinator.log" || true)
+    pid=$(docker inspect -f '{{.State.Pid}}' "$c")
+    ((pid > 0)) || fail "$service is not running"
+    t_kill=$(now) since=$(date +%s.%N)
+    kill -KILL "$pid"
+    kills=$((kills + 1))
+    back=""
+    for _ in $(seq 1 300); do
+      if [[ $(restarts "$service") -gt $before && $(docker inspect -f '{{.State.Status}}' "$c") == running ]]; then
+        back=$(secs "$t_kill")
+        break
+      fi
+      sleep 0.1
+    done
+    [[ -n $back ]] || fail "$service was not started again within 30 s: $(docker inspect -f '{{.State.Status}} {{.State.ExitCode}}' "$c")"
+    until (($(grep -c 'the phase resumes from tick' "$SAIC_OUT/coordinator.log" || true) > resumed_before)); do
+      kill -0 "$wait_pid" 2>/dev/null || fail "the run ended before it resumed after the kill of $service: $(cat "$workdir/killed_wait.log")"
+      (($(awk -v a="$t_kill" -v b="$(now)" 'BEGIN { print int((b - a) / 1e9) }') < 120)) ||
+        fail "the run did not resume within 120 s of the kill of $service"
+      sleep 0.1
+    done
+    resumed=$(secs "$t_kill")
+    # The exit code of the killed incarnation (the container's state is the new one's by now).
+    died=$(docker events --since "$since" --until "$(date +%s.%N)" --filter "container=$c" \
+             --filter event=die --format '{{index .Actor.Attributes "exitCode"}}' | head -1)
+    [[ $died == 137 ]] || fail "$service's container died with exit code '${died:-?}', not 137 (SIGKILL)"
+    echo "kill $kills: $service (SIGKILL to its container, $kind phase): exit code $died, restarted by Docker, running again after $back s; the run resumed $resumed s after the kill: $(grep -o 'hold [0-9]*: newest checkpoints.*' "$SAIC_OUT/coordinator.log" | tail -1)"
+  done
+  finish_resumable killed
+  killed_s=$run_s
+  echo "--- the coordinator from the first kill on"
+  awk '/restarted|lost|hold|resum|done in/' "$SAIC_OUT/coordinator.log" | sed 's/^/coordinator: /'
+  cat "$workdir/killed_wait.log"
+  for s in environment channel agent-1 agent-2 coordinator; do
+    r=$(restarts "$s") want=0
+    [[ " $victims " == *" $s:"* ]] && want=$(grep -o " $s:" <<<" $victims" | wc -l)
+    ((r == want)) || fail "$s was restarted $r times, expected $want"
+  done
+  check_build_unchanged
+  "$lab" train --config "$workdir/config/kill.pbtxt" --out "$workdir/lab" --scheme pac --bits 1 \
+    --seed 3 --lanes 4 --episodes "$episodes" >"$workdir/lab.log" 2>&1 || fail "saic-lab train: $(tail -n 3 "$workdir/lab.log")"
+  compare_with_lab "$workdir/calm" "$workdir/lab" "$workdir/lab.log" >/dev/null
+  compare_with_lab "$workdir/killed" "$workdir/lab" "$workdir/lab.log"
+  awk -v k="$killed_s" -v c="$calm_s" -v n="$kills" 'BEGIN {
+    printf "kill: %.1f s with %d kills, %.1f s uninterrupted: %.1f s lost (%.1f s per kill)\n", k, n, c, k - c, (k - c) / n }'
   ;;
 
 *)

@@ -24,20 +24,25 @@ else
   skip "neither 'docker compose' nor 'docker-compose' works"
 fi
 
+# The tests' Compose projects are PREFIX<8 hex digits>, PREFIX from SAIC_DOCKER_PREFIX (default
+# saict; lower-case letters and digits), so that several users of one engine (or CI) keep apart.
+prefix=${SAIC_DOCKER_PREFIX:-saict}
+[[ $prefix =~ ^[a-z][a-z0-9]{0,19}$ ]] || fail "SAIC_DOCKER_PREFIX '$prefix': lower-case letters and digits"
+
 # What a test killed without its cleanup (ctest's timeout kills hard) left behind: the stopped
-# containers and networks of earlier test projects (saict<8 hex digits>) none of whose
+# containers and networks of earlier test projects (PREFIX<8 hex digits>) none of whose
 # containers still runs.
 sweep_stale() {
   local p ids
   for p in $(docker ps -a --filter 'label=com.docker.compose.project' \
-               --format '{{.Label "com.docker.compose.project"}}' | grep -E '^saict[0-9a-f]{8}$' | sort -u); do
+               --format '{{.Label "com.docker.compose.project"}}' | grep -E "^${prefix}[0-9a-f]{8}\$" | sort -u); do
     [[ -z $(docker ps -q --filter "label=com.docker.compose.project=$p") ]] || continue
     ids=$(docker ps -aq --filter "label=com.docker.compose.project=$p")
     [[ -z $ids ]] || docker rm -f $ids >/dev/null 2>&1 || true
     docker network rm "${p}_dds" >/dev/null 2>&1 || true
     echo "removed what an earlier test left: project $p"
   done
-  for p in $(docker network ls --format '{{.Name}}' | grep -E '^saict[0-9a-f]{8}_dds$'); do
+  for p in $(docker network ls --format '{{.Name}}' | grep -E "^${prefix}[0-9a-f]{8}_dds\$"); do
     [[ -n $(docker network inspect -f '{{range .Containers}}x{{end}}' "$p" 2>/dev/null) ]] ||
       docker network rm "$p" >/dev/null 2>&1 || true
   done
@@ -45,11 +50,11 @@ sweep_stale() {
 sweep_stale
 
 workdir=$(mktemp -d "${TMPDIR:-/tmp}/saic-docker-test.XXXXXX")
-mkdir -p "$workdir/out" "$workdir/config"
+mkdir -p "$workdir/out" "$workdir/config" "$workdir/checkpoint"
 # One Compose project per test run: its own network and containers (names stay short).
-project=saict$(od -An -N4 -tx4 /dev/urandom | tr -d ' ')
+project=$prefix$(od -An -N4 -tx4 /dev/urandom | tr -d ' ')
 compose_file=$root/docker/compose.yaml
-export SAIC_OUT=$workdir/out SAIC_CONFIG_DIR=$workdir/config
+export SAIC_OUT=$workdir/out SAIC_CONFIG_DIR=$workdir/config SAIC_CHECKPOINT=$workdir/checkpoint
 
 compose() { "${compose_cmd[@]}" -p "$project" -f "$compose_file" "$@"; }
 
@@ -61,7 +66,7 @@ cleanup() {
   if [[ -n ${project:-} ]]; then
     # Print what the processes said when something failed, then remove everything of the project.
     if ((rc != 0 && rc != 77)); then
-      for f in "$workdir"/out/*.log; do [[ -f $f ]] && { echo "--- $(basename "$f")"; tail -n 15 "$f"; }; done
+      for f in "${SAIC_OUT:-$workdir/out}"/*.log; do [[ -f $f ]] && { echo "--- $(basename "$f")"; tail -n 15 "$f"; }; done
     fi
     timeout 60 "${compose_cmd[@]}" -p "$project" -f "$compose_file" --profile tools \
       down -v --remove-orphans -t 2 >/dev/null 2>&1 ||
@@ -71,14 +76,19 @@ cleanup() {
     docker network rm "${project}_dds" >/dev/null 2>&1 || true
   fi
   for p in "${bg_pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  rm -rf "$workdir"
+  if [[ -n ${SAIC_DOCKER_KEEP:-} ]] && ((rc != 0 && rc != 77)); then
+    echo "the test's folder is kept (SAIC_DOCKER_KEEP): $workdir"
+  else
+    rm -rf "$workdir"
+  fi
   exit "$rc"
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
-# The image of this build, tagged saic:ctest (docker/build-image.sh: base cached, seconds).
-image=saic:ctest
+# The image of this build, tagged saic:ctest or SAIC_DOCKER_TEST_IMAGE (docker/build-image.sh:
+# base cached, seconds).
+image=${SAIC_DOCKER_TEST_IMAGE:-saic:ctest}
 build_image() {
   local t
   t=$(now)
