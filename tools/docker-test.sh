@@ -6,6 +6,10 @@
 # The first run builds the Debian base image by debootstrap (a few minutes, from Debian's
 # mirror); later runs find it cached (/var/cache/saic-docker) and take about a minute in all.
 # Each test skips (exit 77) where `docker info` fails. Needs root (debootstrap, docker).
+# The tests' Compose projects are named SAIC_DOCKER_PREFIX<8 hex digits>; unless the caller set
+# SAIC_DOCKER_PREFIX, this run picks a prefix of its own (saicd<4 hex digits>) and, when it
+# ends (failed, interrupted or not), removes every container and network of its projects that
+# a test left behind (ctest's timeout kills a test without its cleanup).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${SAIC_BUILD_DIR:-$root/build}
@@ -17,8 +21,21 @@ else
   cmake -S "$root" -B "$build" -DSAIC_DOCKER_TESTS=ON >/dev/null
 fi
 cd "$build"
+export SAIC_DOCKER_PREFIX=${SAIC_DOCKER_PREFIX:-saicd$(od -An -N2 -tx2 /dev/urandom | tr -d ' ')}
+# sweep: the containers and networks of this run's projects.
+sweep() {
+  local ids nets
+  command -v docker >/dev/null && timeout 20 docker info >/dev/null 2>&1 || return 0
+  ids=$(docker ps -a --filter label=com.docker.compose.project --format '{{.ID}} {{.Label "com.docker.compose.project"}}' |
+    awk -v re="^${SAIC_DOCKER_PREFIX}[0-9a-f]{8}\$" '$2 ~ re { print $1 }')
+  [[ -z $ids ]] || { docker rm -f $ids >/dev/null 2>&1 || true; echo "docker-test: removed $(wc -w <<<"$ids") containers left behind"; }
+  nets=$(docker network ls --format '{{.Name}}' | grep -E "^${SAIC_DOCKER_PREFIX}[0-9a-f]{8}_" || true)
+  [[ -z $nets ]] || { docker network rm $nets >/dev/null 2>&1 || true; echo "docker-test: removed networks left behind: $nets"; }
+}
+trap sweep EXIT
+trap 'exit 130' INT TERM
 start=$(date +%s)
 rc=0
 ctest -L docker --output-on-failure "$@" || rc=$?
-echo "docker-test: $(( $(date +%s) - start )) s"
+echo "docker-test: $(( $(date +%s) - start )) s (projects ${SAIC_DOCKER_PREFIX}*)"
 exit "$rc"
