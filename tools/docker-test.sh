@@ -26,8 +26,8 @@ export SAIC_DOCKER_PREFIX=${SAIC_DOCKER_PREFIX:-saicd$(od -An -N2 -tx2 /dev/uran
 sweep() {
   local ids nets
   command -v docker >/dev/null && timeout 20 docker info >/dev/null 2>&1 || return 0
-  ids=$(docker ps -a --filter label=com.docker.compose.project --format '{{.ID}} {{.Label "com.docker.compose.project"}}' |
-    awk -v re="^${SAIC_DOCKER_PREFIX}[0-9a-f]{8}\$" '$2 ~ re { print $1 }')
+  ids=$(docker ps -a --filter label=com.docker.compose.project --format '{{.Label "com.docker.compose.project"}} {{.ID}}' |
+    grep -E "^${SAIC_DOCKER_PREFIX}[0-9a-f]{8} " | cut -d' ' -f2 || true)
   [[ -z $ids ]] || { docker rm -f $ids >/dev/null 2>&1 || true; echo "docker-test: removed $(wc -w <<<"$ids") containers left behind"; }
   nets=$(docker network ls --format '{{.Name}}' | grep -E "^${SAIC_DOCKER_PREFIX}[0-9a-f]{8}_" || true)
   [[ -z $nets ]] || { docker network rm $nets >/dev/null 2>&1 || true; echo "docker-test: removed networks left behind: $nets"; }
