@@ -305,23 +305,30 @@ CFG
   # restart policy starts it again. (`docker kill` would not do: Docker takes it for a manual
   # stop and does not restart the container.)
   run_resumable killed
+  # The containers, looked up once (a restart keeps the container; docker-compose is slow to ask
+  # under load, and the decentralized phase lasts only some 15 s).
+  declare -A cid=()
+  for s in environment channel agent-1 agent-2 coordinator; do cid[$s]=$(container "$s"); done
   kills=0
   for v in $victims; do
     service=${v%%:*} kind=${v#*:}
     await_log "$SAIC_OUT/coordinator.log" "phase [0-9]* started ($kind" 120 ||
       fail "no $kind phase to kill $service in: $(tail -n 3 "$SAIC_OUT/coordinator.log")"
+    phase=$(grep -o "phase [0-9]* started ($kind" "$SAIC_OUT/coordinator.log" | tail -1 | grep -o '[0-9]*')
     sleep 2
-    c=$(container "$service")
-    before=$(restarts "$service")
+    c=${cid[$service]}
+    before=$(docker inspect -f '{{.RestartCount}}' "$c")
     resumed_before=$(grep -c 'the phase resumes from tick' "$SAIC_OUT/coordinator.log" || true)
     pid=$(docker inspect -f '{{.State.Pid}}' "$c")
     ((pid > 0)) || fail "$service is not running"
+    ! grep -q "phase $phase done" "$SAIC_OUT/coordinator.log" ||
+      fail "phase $phase ($kind) ended before $service could be killed: a longer run (SAIC_KILL_EPISODES)"
     t_kill=$(now) since=$(date +%s.%N)
     kill -KILL "$pid"
     kills=$((kills + 1))
     back=""
     for _ in $(seq 1 300); do
-      if [[ $(restarts "$service") -gt $before && $(docker inspect -f '{{.State.Status}}' "$c") == running ]]; then
+      if [[ $(docker inspect -f '{{.RestartCount}} {{.State.Status}}' "$c") == "$((before + 1)) running" ]]; then
         back=$(secs "$t_kill")
         break
       fi
