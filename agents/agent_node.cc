@@ -73,7 +73,8 @@ int AgentNode::Run() {
       std::unique_lock lock(mutex_);
       AwaitListeners(
           lock, changed_, [&] { return next_.has_value() || failure_ != nullptr; },
-          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); });
+          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); },
+          [this] { status_.Refresh(); });
       if (failure_) std::rethrow_exception(failure_);
       next = *next_;
       next_.reset();
@@ -294,10 +295,12 @@ void AgentNode::RunActive(const Phase& phase) {
   Advance();
   AwaitListeners(
       lock, changed_, [&] { return done_ || failure_ != nullptr || next_.has_value(); },
-      [&] { return tick_; }, StepTimeout(phase, options_.timeout), [&] {
+      [&] { return tick_; }, StepTimeout(phase, options_.timeout),
+      [&] {
         return (codes_sent_ ? "partner's codes of tick " : "observations of tick ") +
                std::to_string(tick_);
-      });
+      },
+      [this] { status_.Refresh(); });
   if (failure_) std::rethrow_exception(failure_);
   if (!done_ && next_) {
     spdlog::info("agent {}: phase {} stopped at tick {} for control {}", options_.id, phase.index,

@@ -301,6 +301,7 @@ int ChannelNode::Run() {
     });
     if (done) break;
     PublishStats(false);  // about once a second, whatever the phase
+    status_.Refresh();    // (a hold, between phases: still there)
     lock.unlock();
     for (dds_attach_t t : waitset.Wait(DDS_MSECS(200)))
       if (t == WaitSet::kShutdown) throw Interrupted("interrupted");

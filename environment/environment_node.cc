@@ -192,7 +192,8 @@ class EnvironmentNode::WireTeam {
       };
       AwaitListeners(lock, node_.actions_changed_, ready, [] { return std::uint64_t{0}; },
                      StepTimeout(phase_, node_.options_.timeout),
-                     [&] { return "actions of tick " + std::to_string(tick_); });
+                     [&] { return "actions of tick " + std::to_string(tick_); },
+                     [&] { node_.status_.Refresh(); });
       if (node_.action_failure_) std::rethrow_exception(node_.action_failure_);
       if (node_.next_) throw Superseded{node_.next_->index};
       auto it = node_.actions_by_tick_.find(tick_);
@@ -279,7 +280,8 @@ int EnvironmentNode::Run() {
       std::unique_lock lock(mutex_);
       AwaitListeners(
           lock, actions_changed_, [&] { return next_.has_value() || action_failure_ != nullptr; },
-          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); });
+          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); },
+          [this] { status_.Refresh(); });
       if (action_failure_) std::rethrow_exception(action_failure_);
       next = *next_;
       next_.reset();

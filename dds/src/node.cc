@@ -145,19 +145,36 @@ void StatusReporter::Fill(msg::ProcessStatus& st) const {
   st.checkpoint_tick = checkpoint_tick_.value_or(0);
 }
 
+void StatusReporter::Send(const msg::ProcessStatus& st) {
+  writer_.Write(st);
+  sent_ = st;
+  have_sent_ = true;
+  sent_at_ = std::chrono::steady_clock::now();
+}
+
+void StatusReporter::Refresh() {
+  std::lock_guard lock(mutex_);
+  if (!have_sent_ || std::chrono::steady_clock::now() - sent_at_ < std::chrono::seconds(1)) return;
+  msg::ProcessStatus st = sent_;
+  Fill(st);  // the checkpoint fields as they are now
+  Send(st);
+}
+
 void StatusReporter::SetCheckpoint(std::uint32_t control_index, std::uint64_t purpose,
                                    std::optional<std::uint64_t> tick) {
+  std::lock_guard lock(mutex_);
   control_index_ = control_index;
   checkpoint_purpose_ = purpose;
   checkpoint_tick_ = tick;
 }
 
 void StatusReporter::Report(msg::ProcessState state, const std::string& detail) {
+  std::lock_guard lock(mutex_);
   msg::ProcessStatus st{};
   Fill(st);
   st.state = state;
   std::strncpy(st.detail, detail.c_str(), sizeof st.detail - 1);
-  writer_.Write(st);
+  Send(st);
 }
 
 Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names,
@@ -231,6 +248,7 @@ const msg::ProcessStatus* Watchdog::Latest(const std::string& name) const {
 }
 
 void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks) {
+  std::lock_guard lock(mutex_);
   const auto now = std::chrono::steady_clock::now();
   if (phase.index != last_phase_) last_ticks_ = 0, last_phase_ = phase.index;
   if (now - last_ < std::chrono::seconds(1)) return;
@@ -246,7 +264,7 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
                        : 0.0;
   st.state = saic_msg_STATE_RUNNING;
   std::strncpy(st.detail, detail_.c_str(), sizeof st.detail - 1);
-  writer_.Write(st);
+  Send(st);
   last_ = now;
   last_ticks_ = ticks;
 }

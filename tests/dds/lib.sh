@@ -15,7 +15,7 @@ cleanup() {
     for _ in 1 2 3 4 5 6 7 8 9 10; do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$p" 2>/dev/null || true
   done
-  rm -rf "$workdir"
+  [[ -n ${SAIC_KEEP_WORKDIR:-} ]] && echo "kept $workdir" || rm -rf "$workdir"
   exit "$rc"
 }
 trap cleanup EXIT

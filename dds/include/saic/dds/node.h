@@ -173,15 +173,27 @@ class StatusReporter {
   // begun) and the lockstep steps per second since the last report.
   void Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks);
   // The detail of the progress reports from now on (e.g. the samples dropped so far).
-  void SetDetail(std::string detail) { detail_ = std::move(detail); }
+  void SetDetail(std::string detail) {
+    std::lock_guard lock(mutex_);
+    detail_ = std::move(detail);
+  }
   // What every report from now on says of the process's place in the run: the last phase
   // control taken and the newest checkpoint held of the phase `purpose` (tick: none held).
   void SetCheckpoint(std::uint32_t control_index, std::uint64_t purpose,
                      std::optional<std::uint64_t> tick);
   std::uint64_t incarnation() const { return incarnation_; }
+  // Writes the last report again if none went out for a second: a process that waits (between
+  // phases, in a hold) keeps telling it is there, so a watcher that saw its liveliness lapse
+  // (a lease missed on a loaded machine) sees it back. Thread-safe, as are the others.
+  void Refresh();
 
  private:
   void Fill(msg::ProcessStatus& st) const;
+  void Send(const msg::ProcessStatus& st);  // under mutex_
+  std::mutex mutex_;
+  msg::ProcessStatus sent_{};
+  bool have_sent_ = false;
+  std::chrono::steady_clock::time_point sent_at_{};
   std::string detail_;
   std::uint64_t incarnation_;
   std::uint32_t control_index_ = 0;
