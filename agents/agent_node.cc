@@ -162,11 +162,7 @@ void AgentNode::SaveRunState(const Phase& phase) {
 }
 
 void AgentNode::Checkpoint(std::uint64_t step) {
-  pb::Checkpoint c;
-  c.set_purpose(phase_.purpose);
-  c.set_tick(step);
-  c.set_lanes(phase_.lanes);
-  c.set_episodes(phase_.episodes);
+  pb::Checkpoint c = CheckpointOf(phase_, step);
   if (evaluation_) c.set_evaluation(static_cast<std::uint64_t>(budget_));
   else ToProto(learner_->snapshot(), c.mutable_team());
   store_.Write(Identity(phase_), std::move(c));

@@ -73,11 +73,7 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
   if (!carried_any_ || tick > last_tick_) {  // a step begins
     const std::uint64_t step = phase_.first_tick + tick;
     if (store_.enabled() && phase_.CheckpointDue(step)) {
-      pb::Checkpoint c;
-      c.set_purpose(phase_.purpose);
-      c.set_tick(step);
-      c.set_lanes(phase_.lanes);
-      c.set_episodes(phase_.episodes);
+      pb::Checkpoint c = CheckpointOf(phase_, step);
       ToProto(channel_->snapshot(), c.mutable_channel());
       store_.Write(Identity(phase_), std::move(c));
       status_.SetCheckpoint(phase_.index, phase_.purpose, step);

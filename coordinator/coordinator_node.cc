@@ -285,11 +285,7 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
   std::array<std::vector<msg::ActionLane>, kNumAgents> out;
   auto step = [&](const std::array<std::vector<msg::ObservationLane>, kNumAgents>& lanes) {
     if (store_.enabled() && phase.CheckpointDue(phase.first_tick + tick)) {
-      pb::Checkpoint c;
-      c.set_purpose(phase.purpose);
-      c.set_tick(phase.first_tick + tick);
-      c.set_lanes(phase.lanes);
-      c.set_episodes(phase.episodes);
+      pb::Checkpoint c = CheckpointOf(phase, phase.first_tick + tick);
       ToProto(team.snapshot(), c.mutable_team());
       store_.Write(Identity(phase), std::move(c));
     }

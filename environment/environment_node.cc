@@ -394,11 +394,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   while (true) {
     const auto step = static_cast<std::uint64_t>(run.tick());
     if (store_.enabled() && phase.CheckpointDue(step)) {
-      pb::Checkpoint c;
-      c.set_purpose(phase.purpose);
-      c.set_tick(step);
-      c.set_lanes(phase.lanes);
-      c.set_episodes(phase.episodes);
+      pb::Checkpoint c = CheckpointOf(phase, step);
       ToProto(run.snapshot(), c.mutable_environment());
       team.Save(c.mutable_environment());
       store_.Write(Identity(phase), std::move(c));

@@ -71,6 +71,15 @@ struct TeamSnapshot {
   std::array<std::vector<int>, 2> x_next;  // by Slot
 };
 
+// A team member's snapshot from its parts.
+inline TeamSnapshot SnapshotOf(const TabularQ& learner, const std::vector<Rng>& rng,
+                               const std::vector<int>& x, const std::vector<int>& a,
+                               const std::array<std::vector<int>, 2>& x_next) {
+  TeamSnapshot s{learner.snapshot(), {}, x, a, x_next};
+  for (const Rng& r : rng) s.rng.push_back(r.state());
+  return s;
+}
+
 // Restores the per-lane part of a TeamSnapshot of a learner over `states` x `actions`; throws
 // InputError on a lane-count mismatch or a state or action out of range.
 inline void RestoreLanes(const TeamSnapshot& s, int states, int actions, std::vector<Rng>& rng,
@@ -128,11 +137,7 @@ class CentralizedTeam {
   TabularQ& learner() { return learner_; }
   const TabularQ& learner() const { return learner_; }
 
-  TeamSnapshot snapshot() const {
-    TeamSnapshot s{learner_.snapshot(), {}, x_, a_, x_next_};
-    for (const Rng& r : rng_) s.rng.push_back(r.state());
-    return s;
-  }
+  TeamSnapshot snapshot() const { return SnapshotOf(learner_, rng_, x_, a_, x_next_); }
   void Restore(const TeamSnapshot& s) {
     RestoreLanes(s, learner_.num_states(), learner_.num_actions(), rng_, x_, a_, x_next_);
     learner_.Restore(s.learner);
@@ -189,11 +194,7 @@ class AgentLearner {
   TabularQ& learner() { return learner_; }
   const TabularQ& learner() const { return learner_; }
 
-  TeamSnapshot snapshot() const {
-    TeamSnapshot s{learner_.snapshot(), {}, x_, a_, x_next_};
-    for (const Rng& r : rng_) s.rng.push_back(r.state());
-    return s;
-  }
+  TeamSnapshot snapshot() const { return SnapshotOf(learner_, rng_, x_, a_, x_next_); }
   void Restore(const TeamSnapshot& s) {
     RestoreLanes(s, learner_.num_states(), learner_.num_actions(), rng_, x_, a_, x_next_);
     learner_.Restore(s.learner);

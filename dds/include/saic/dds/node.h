@@ -307,6 +307,15 @@ const char* PhaseKindName(int kind);
 
 // Whose checkpoints fit a phase.
 inline RunIdentity Identity(const Phase& p) { return {p.run_id, p.seed, p.config}; }
+// A checkpoint of the phase at the start of its step `step`, its state still to be filled in.
+inline pb::Checkpoint CheckpointOf(const Phase& p, std::uint64_t step) {
+  pb::Checkpoint c;
+  c.set_purpose(p.purpose);
+  c.set_tick(step);
+  c.set_lanes(p.lanes);
+  c.set_episodes(p.episodes);
+  return c;
+}
 // How long a process waits for a silent peer within a phase: a resumable phase (one with
 // checkpoints) outwaits a peer's restart, since the coordinator holds and resumes the run.
 inline std::chrono::milliseconds StepTimeout(const Phase& p, std::chrono::milliseconds timeout) {
