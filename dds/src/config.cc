@@ -10,11 +10,12 @@ bool UsesEnvironmentConfig() {
 }
 
 std::string EffectiveConfig(std::string_view extra) {
-  std::string config;
+  std::string config(kProjectDefaults);
+  config += ",";
   if (UsesEnvironmentConfig())
-    config = std::getenv("CYCLONEDDS_URI");
+    config += std::getenv("CYCLONEDDS_URI");
   else
-    config = LoopbackConfig();
+    config += LoopbackConfig();
   // Cyclone reads a comma-separated list of files and XML fragments.
   if (!extra.empty()) {
     config += ",";

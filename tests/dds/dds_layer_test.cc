@@ -31,6 +31,7 @@ constexpr dds_domainid_t kDomainRoundTrip = 127;
 constexpr dds_domainid_t kDomainSignal = 128;
 constexpr dds_domainid_t kDomainBadConfig = 129;
 constexpr dds_domainid_t kDomainWaitSet = 130;
+constexpr dds_domainid_t kDomainSizing = 153;
 
 // Runs f, expects an sd::Error, returns it.
 template <class F>
@@ -199,10 +200,11 @@ TEST(DdsConfig, EmbeddedConfigIsTheFileInTheTree) {
 TEST(DdsConfig, WithoutEnvironmentTheEmbeddedConfigThenTheGuard) {
   ScopedEnv env("CYCLONEDDS_URI", nullptr);
   EXPECT_FALSE(sd::UsesEnvironmentConfig());
+  const std::string first = std::string(sd::kProjectDefaults) + ",";
   EXPECT_EQ(sd::EffectiveConfig(),
-            std::string(sd::LoopbackConfig()) + "," + std::string(sd::kMulticastGuard));
-  EXPECT_EQ(sd::EffectiveConfig("<X/>"),
-            std::string(sd::LoopbackConfig()) + ",<X/>," + std::string(sd::kMulticastGuard));
+            first + std::string(sd::LoopbackConfig()) + "," + std::string(sd::kMulticastGuard));
+  EXPECT_EQ(sd::EffectiveConfig("<X/>"), first + std::string(sd::LoopbackConfig()) + ",<X/>," +
+                                             std::string(sd::kMulticastGuard));
 }
 
 TEST(DdsConfig, EmptyEnvironmentCountsAsUnset) {
@@ -213,7 +215,45 @@ TEST(DdsConfig, EmptyEnvironmentCountsAsUnset) {
 TEST(DdsConfig, EnvironmentReplacesTheBaseButNotTheGuard) {
   ScopedEnv env("CYCLONEDDS_URI", "file:///somewhere/ns.xml");
   EXPECT_TRUE(sd::UsesEnvironmentConfig());
-  EXPECT_EQ(sd::EffectiveConfig(), "file:///somewhere/ns.xml," + std::string(sd::kMulticastGuard));
+  EXPECT_EQ(sd::EffectiveConfig(), std::string(sd::kProjectDefaults) +
+                                       ",file:///somewhere/ns.xml," +
+                                       std::string(sd::kMulticastGuard));
+}
+
+// What Cyclone really uses: its config trace lists every setting with the value it took.
+std::string ReceiveBufferSizeOfADomain(const std::string& trace_file) {
+  std::remove(trace_file.c_str());
+  {
+    sd::Participant p(kDomainSizing,
+                      {.extra_config = "<CycloneDDS><Domain Id=\"any\"><Tracing><Category>config"
+                                       "</Category><OutputFile>" +
+                                       trace_file + "</OutputFile></Tracing></Domain></CycloneDDS>"});
+  }
+  std::ifstream in(trace_file);
+  std::string line;
+  const std::string key = "Domain/Sizing/ReceiveBufferSize/#text: ";
+  while (std::getline(in, line))
+    if (auto at = line.find(key); at != std::string::npos) {
+      const std::string value = line.substr(at + key.size());
+      return value.substr(0, value.find(" {"));
+    }
+  return "not in the trace";
+}
+
+TEST(DdsConfig, TheProjectsReceiveBufferSizeAppliesAndAConfigMayOverrideIt) {
+  const std::string trace = testing::TempDir() + "saic_sizing_trace.log";
+  {
+    ScopedEnv env("CYCLONEDDS_URI", nullptr);
+    EXPECT_EQ(ReceiveBufferSizeOfADomain(trace), "256 KiB");
+  }
+  {  // a base configuration that says otherwise wins (it comes after the project's defaults)
+    const std::string uri = "file://" + std::string(sd::LoopbackConfigPath()) +
+                            ",<CycloneDDS><Domain Id=\"any\"><Sizing><ReceiveBufferSize>512KiB"
+                            "</ReceiveBufferSize></Sizing></Domain></CycloneDDS>";
+    ScopedEnv env("CYCLONEDDS_URI", uri.c_str());
+    EXPECT_EQ(ReceiveBufferSizeOfADomain(trace), "512 KiB");
+  }
+  std::remove(trace.c_str());
 }
 
 // --- QoS recipes and partitions ------------------------------------------------------------
