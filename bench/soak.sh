@@ -2,23 +2,27 @@
 # Soak (issue 4 section 5): one long decentralized phase of the five processes over DDS on
 # loopback (launch/run-local.sh, 64 lanes, 8x8), sampled every --interval-s: each process's RSS
 # (VmRSS in /proc/PID/status) and its lockstep steps/s (saic-ctl status, the rate of the
-# process's last progress report, about a 1 s window). After the warm-up, the drift of each
-# series is its largest deviation from its own median, in %; RSS beyond --rss-bound (any
-# process) fails the soak, and so does the environment's rate beyond --rate-bound unless
-# --no-rate-check (the short CI version: on a shared machine the rate moves with other work).
+# process's last progress report, about a 1 s window). The environment also logs its own rate
+# over each --interval-s window (saic-environment --progress-s): those windows, back to back,
+# are the rate that is checked. After the warm-up, the drift of each series is its largest
+# deviation from its own median, in %; RSS beyond --rss-bound (any process) fails the soak, and
+# so does the environment's windowed rate beyond --rate-bound unless --no-rate-check (the short
+# CI version: on a shared machine the rate moves with other work).
 # --no-status samples RSS only: no saic-ctl participant joins the domain every interval.
 #   bench/soak.sh [--minutes 10 | --seconds S] [--out DIR (results/soak)] [--build DIR]
 #                 [--domain 157] [--lanes 64] [--interval-s 10] [--warmup-s 60]
 #                 [--rss-bound 5] [--rate-bound 5] [--no-rate-check] [--no-status] [--png FILE]
+#                 [--dds-config FILE (launch/dds/loopback.xml)]
 # The phase is given more episodes than it can finish in the time (codebooks from Q*, so there
 # is no centralized phase before it); the run is stopped when the time is up, and a process
 # that fails meanwhile fails the soak. Writes DIR/soak.csv (one row per sample), DIR/summary.txt
-# (the table it prints), DIR/soak.png (gnuplot: RSS per process and steps/s over time) and the
+# (the table it prints), DIR/rate.csv (the environment's windows), DIR/soak.png (gnuplot: RSS per process and steps/s over time) and the
 # processes' logs in DIR/run.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 duration_s=600 out="$root/results/soak" build="${SAIC_BUILD_DIR:-$root/build}" domain=157
 lanes=64 interval_s=10 warmup_s=60 rss_bound=5 rate_bound=5 check_rate=1 sample_status=1 png=""
+dds_config=$root/launch/dds/loopback.xml
 while (($#)); do
   case $1 in
     --minutes) duration_s=$(($2 * 60)); shift 2 ;;
@@ -34,6 +38,7 @@ while (($#)); do
     --no-rate-check) check_rate=0; shift ;;
     --no-status) sample_status=0 check_rate=0; shift ;;  # RSS only, no saic-ctl participant
     --png) png=$2; shift 2 ;;
+    --dds-config) dds_config=$(realpath "$2"); shift 2 ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "soak.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -86,8 +91,8 @@ trap 'exit 130' INT TERM
 load_start=$(uptime)
 # run-local.sh stops every process when it gets SIGTERM; `timeout` is the backstop.
 timeout --kill-after=5 $((duration_s + 120)) bash "$root/launch/run-local.sh" --build "$build" \
-  --config "$out/run/soak.pbtxt" --scheme pac --bits 1 --seed 1 --domain "$domain" \
-  --out "$out/run" --timeout-s 60 >"$out/run/run-local.log" 2>&1 &
+  --dds-config "$dds_config" --config "$out/run/soak.pbtxt" --scheme pac --bits 1 --seed 1 --domain "$domain" \
+  --out "$out/run" --timeout-s 60 --progress-s "$interval_s" >"$out/run/run-local.log" 2>&1 &
 run_pid=$!
 # t = 0 when the environment starts the phase.
 for _ in $(seq 1 300); do
@@ -157,9 +162,9 @@ run_pid=""
 # Drift after the warm-up: per column, the median m of the samples with t >= warm-up, and the
 # largest |x - m| / m; also the change from the first to the last of those samples.
 # The trend is the least-squares slope, as % of the median per 10 minutes (reported only).
-drift() {  # drift COLUMN -> "median maxdev% first last n trend%"
-  local col=$1 pairs
-  pairs=$(awk -F, -v c="$col" -v w="$warmup_s" 'NR > 1 && $1 >= w && $c != "" { print $1, $c }' "$csv")
+drift() {  # drift COLUMN [CSV] -> "median maxdev% first last n trend%"
+  local col=$1 file=${2:-$csv} pairs
+  pairs=$(awk -F, -v c="$col" -v w="$warmup_s" 'NR > 1 && $1 >= w && $c != "" { print $1, $c }' "$file")
   [[ -n $pairs ]] || { echo "- - - - 0 -"; return; }
   local median
   median=$(cut -d' ' -f2 <<<"$pairs" | sort -g |
@@ -170,6 +175,18 @@ drift() {  # drift COLUMN -> "median maxdev% first last n trend%"
                       END { den = n * stt - st * st; slope = (den > 0) ? (n * stx - st * sx) / den : 0
                             printf "%s %.2f %s %s %d %.2f\n", m, max, first, last, n, slope * 600 / m * 100 }' <<<"$pairs"
 }
+# The environment's log: a line per window, "... N ticks/s over the last W s", stamped by spdlog
+# ([YYYY-MM-DD HH:MM:SS.mmm]); t is the end of the window, from the line that starts the phase.
+rate_csv="$out/rate.csv"
+echo "t_s,ticks_per_s,window_s" >"$rate_csv"
+awk '
+  function secs(line,  a) { split(substr(line, 13, 12), a, ":"); return a[1] * 3600 + a[2] * 60 + a[3] }
+  /environment: phase 0 \(/ && !z { z = secs($0); have = 1; next }
+  have && /ticks\/s over the last/ {
+    t = secs($0) - z; if (t < 0) t += 86400
+    match($0, /[0-9.]+ ticks\/s over the last [0-9.]+ s/)
+    split(substr($0, RSTART, RLENGTH), f, " ")
+    printf "%.1f,%s,%s\n", t, f[1], f[6] }' "$out/run/environment.log" >>"$rate_csv"
 fail=0
 {
   echo "soak: $duration_s s, $lanes lanes, one decentralized phase (pac B = 1, 8x8, goal 1, epsilon 1), sampled every $interval_s s; drift = max |x - median| / median over the samples after the $warmup_s s warm-up; trend = least-squares slope x 10 min / median (reported, not checked)"
@@ -190,15 +207,7 @@ fail=0
     else
       rate_txt=$(printf '%.0f' "$sm") sd_txt=$(printf '%.1f%%' "$sd")
       rate_ok=$(awk -v d="$sd" -v b="$rate_bound" 'BEGIN { print ((d <= b) ? "ok" : "over") }')
-      if [[ $n == environment ]]; then
-        if ((check_rate)); then
-          [[ $rate_ok == ok ]] || fail=1
-        else
-          rate_ok="$rate_ok (not checked)"
-        fi
-      else
-        rate_ok="$rate_ok (reported)"
-      fi
+      rate_ok="$rate_ok (reported)"  # the check is on the windows below
     fi
     printf '%-12s %8.1f %8.1f %8.1f %6.2f%% %10s%% %5s   %8s %7s  %s\n' "$n" "$(awk -v x="$rm" 'BEGIN { print x / 1024 }')" \
       "$(awk -v x="$rf" 'BEGIN { print x / 1024 }')" "$(awk -v x="$rl" 'BEGIN { print x / 1024 }')" \
@@ -209,7 +218,17 @@ fail=0
     "environment: $(drift 7 | awk -v L="$lanes" '$1 == "-" { printf "rate not sampled"; next }
                                     { printf "median %.0f lockstep steps/s = %.0f lane-steps/s", $1, $1 * L }');" \
     "last episode $(tail -1 "$csv" | awk -F, '{ print ($(NF - 1) == "") ? "?" : $(NF - 1) }') of $episodes"
-  echo "bounds: RSS +-$rss_bound % (every process); rate +-$rate_bound % (environment$( ((check_rate)) || echo ', not checked'))"
+  read -r wm wd wf wl wn wt < <(drift 2 "$rate_csv")
+  if [[ $wm == - ]]; then
+    echo "environment's own windows: none logged after the warm-up"
+    ((check_rate)) && fail=1
+  else
+    w_ok=$(awk -v d="$wd" -v b="$rate_bound" 'BEGIN { print ((d <= b) ? "ok" : "FAIL") }')
+    if ((check_rate)); then [[ $w_ok == ok ]] || fail=1; else w_ok="$w_ok (not checked)"; fi
+    printf 'environment, its own %s s windows back to back: median %.0f ticks/s (%.0f lane-steps/s), first %.0f, last %.0f, drift %.2f%%, trend %.2f%%/10min over %d windows: %s\n' \
+      "$interval_s" "$wm" "$(awk -v x="$wm" -v L="$lanes" 'BEGIN { print x * L }')" "$wf" "$wl" "$wd" "$wt" "$wn" "$w_ok"
+  fi
+  echo "bounds: RSS +-$rss_bound % (every process); rate +-$rate_bound % (the environment's windows$( ((check_rate)) || echo ', not checked'))"
 } >"$out/summary.txt"  # a group, not a pipeline: `fail` is set in this shell
 cat "$out/summary.txt"
 
@@ -232,8 +251,9 @@ plot for [i=2:6] "$csv" using 1:(column(i) / 1024) with linespoints lw 2 pt (i +
 set xlabel "time since the phase started (s)"
 $( ((sample_status)) || echo 'unset multiplot; exit')
 set ylabel "lockstep steps/s (x $lanes = lane-steps/s)"
-plot for [i=7:10] "$csv" using 1:(column(i)) with linespoints lw 2 pt (i - 2) ps 0.8 \
-     title columnhead(i)[13:]
+plot for [i=7:10] "$csv" using 1:(column(i)) with points pt (i - 2) ps 0.8 \
+     title columnhead(i)[13:]." (1 s sample)", \
+     "$rate_csv" using 1:2 with lines lw 3 lc rgb "black" title "environment ($interval_s s windows)"
 unset multiplot
 GP
 echo "soak.sh: $csv, $out/summary.txt, $png"

@@ -391,6 +391,8 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
     spdlog::info("environment: phase {} resumed at tick {}", phase.index, phase.first_tick);
   }
   const auto start = std::chrono::steady_clock::now();
+  auto logged_at = start;
+  auto logged_tick = run.tick();
   while (true) {
     const auto step = static_cast<std::uint64_t>(run.tick());
     if (store_.enabled() && phase.CheckpointDue(step)) {
@@ -401,6 +403,20 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       status_.SetCheckpoint(phase.index, phase.purpose, step);
     }
     if (!run.Step()) break;
+    if (options_.progress.count() > 0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - logged_at >= options_.progress) {
+        const double window = std::chrono::duration<double>(now - logged_at).count();
+        spdlog::info("environment: phase {} tick {}, {} of {} episodes finished ({:.1f} %), "
+                     "{:.0f} ticks/s over the last {:.2f} s",
+                     phase.index, run.tick(), run.finished(), phase.episodes,
+                     100.0 * static_cast<double>(run.finished()) /
+                         static_cast<double>(phase.episodes),
+                     static_cast<double>(run.tick() - logged_tick) / window, window);
+        logged_at = now;
+        logged_tick = run.tick();
+      }
+    }
   }
   const PhaseRecord rec = run.TakeRecord();
   team.Flush();

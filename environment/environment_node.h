@@ -24,6 +24,9 @@ struct EnvironmentOptions {
   std::chrono::milliseconds timeout{30000};
   std::string out;  // if set: evaluation_returns.csv of every greedy-execution phase goes here
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
+  // A progress line in the log this often during a phase (zero: none): the tick, the episodes
+  // finished and the rate over exactly that window (bench/soak.sh reads it).
+  std::chrono::milliseconds progress{10000};
 };
 
 class EnvironmentNode {

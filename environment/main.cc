@@ -1,5 +1,6 @@
 // saic-environment: the rendezvous task as a DDS process.
 //   saic-environment --config F [--domain D] [--timeout-s 30] [--out DIR] [--checkpoint-dir DIR]
+//                    [--progress-s 10]
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -19,9 +20,15 @@ int main(int argc, char** argv) {
                  "folder for checkpoints (its environment/ part), to resume after a restart");
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));
+  double progress_s = 10.0;
+  app.add_option("--progress-s", progress_s,
+                 "log the phase's progress and rate this often (0: never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 86400.0));
   CLI11_PARSE(app, argc, argv);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);
+  o.progress = std::chrono::milliseconds(static_cast<std::int64_t>(progress_s * 1000.0));
   spdlog::info("saic-environment: config {}, domain {}", o.config, o.domain);
   try {
     saic::dds::EnvironmentNode node(o);

@@ -6,6 +6,7 @@
 #                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME] [--progress]
 #                       [--dds-config FILE] [--secure DIR]
 #                       [--checkpoint-dir DIR [--checkpoint-every N] [--restart]]
+#                       [--progress-s S]
 # --checkpoint-dir DIR: a resumable run; every process checkpoints into DIR/<its name>/ every N
 # lockstep steps (default 2000), and a process that dies and is started again (by hand, or by
 # --restart, which starts any process that exits with an error or a signal again, at most
@@ -16,14 +17,15 @@
 # its own DIR/NAME.xml (identity, permissions, loopback settings; it replaces --dds-config).
 # --skip NAME (environment, channel, agent1, agent2) leaves that process out, to be started by
 # hand (a late joiner); the coordinator waits --timeout-s for it.
-# One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
+# --progress-s S: the environment logs the phase's progress and rate every S s (default 10; 0:
+# never). One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
 # process failed. Results: DIR/result.json and the Q-table and codebook files, as saic-lab's.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
 skip="" progress=0 dds_config="$root/launch/dds/loopback.xml" secure=""
-checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100
+checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100 progress_s=""
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -46,7 +48,8 @@ while (($#)); do
     --checkpoint-every) checkpoint_every=$2; shift 2 ;;
     --restart) restart=1; shift ;;
     --max-restarts) max_restarts=$2; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    --progress-s) progress_s=$2; shift 2 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -90,8 +93,9 @@ stop_all() {
 }
 trap 'echo "run-local.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 
-start environment "$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s" \
-  --out "$out"
+env_cmd=("$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s" --out "$out")
+[[ -n $progress_s ]] && env_cmd+=(--progress-s "$progress_s")
+start environment "${env_cmd[@]}"
 start channel "$build/channel/saic-channel" "${common[@]}"
 start agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
 start agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$out" --timeout-s "$timeout_s"

@@ -422,6 +422,7 @@ class PhaseRun {
   }
 
   std::int64_t tick() const { return tick_; }  // ticks stepped so far
+  std::int64_t finished() const { return finished_; }  // episodes finished so far
   const PhaseRecord& record() const { return rec_; }
   PhaseRecord TakeRecord() { return std::move(rec_); }
 
