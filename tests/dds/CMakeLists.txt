@@ -1,7 +1,7 @@
 # Tests of the DDS layer: gtest unit tests of saic::dds, and multi-process tests on loopback
 # (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
 # so that ctest -j never lets two of them hear each other:
-#   111 exchange, 112 late joiner, 113 multicast off, 121..130 the unit tests, 155 loss,
+#   111 exchange, 112 late joiner, 113 multicast off, 119..129 the unit tests, 155 loss,
 #   156 soak (short).
 include(GoogleTest)
 

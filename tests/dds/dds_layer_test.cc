@@ -30,8 +30,8 @@ constexpr dds_domainid_t kDomainPartitions = 126;
 constexpr dds_domainid_t kDomainRoundTrip = 127;
 constexpr dds_domainid_t kDomainSignal = 128;
 constexpr dds_domainid_t kDomainBadConfig = 129;
-constexpr dds_domainid_t kDomainWaitSet = 130;
-constexpr dds_domainid_t kDomainSizing = 153;
+constexpr dds_domainid_t kDomainWaitSet = 119;  // not 130: the intruder system test has it
+constexpr dds_domainid_t kDomainSizing = 120;
 
 // Runs f, expects an sd::Error, returns it.
 template <class F>
