@@ -224,7 +224,7 @@ fail=0
     ((check_rate)) && fail=1
   else
     w_ok=$(awk -v d="$wd" -v b="$rate_bound" 'BEGIN { print ((d <= b) ? "ok" : "FAIL") }')
-    if ((check_rate)); then [[ $w_ok == ok ]] || fail=1; else w_ok="$w_ok (not checked)"; fi
+    if ((check_rate)); then [[ $w_ok == ok ]] || fail=1; else w_ok="${w_ok/FAIL/over} (not checked)"; fi
     printf 'environment, its own %s s windows back to back: median %.0f ticks/s (%.0f lane-steps/s), first %.0f, last %.0f, drift %.2f%%, trend %.2f%%/10min over %d windows: %s\n' \
       "$interval_s" "$wm" "$(awk -v x="$wm" -v L="$lanes" 'BEGIN { print x * L }')" "$wf" "$wl" "$wd" "$wt" "$wn" "$w_ok"
   fi

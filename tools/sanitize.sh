@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
 # Builds saic with AddressSanitizer and UndefinedBehaviorSanitizer (-DSAIC_SANITIZE=ON, GCC)
 # into ${SAIC_ASAN_DIR:-build-asan} and runs ctest there. Extra arguments go to ctest, e.g.
-# `tools/sanitize.sh -E dds` (skip the DDS tests) or `tools/sanitize.sh -R validate`.
+# `tools/sanitize.sh -LE docker -E dds_soak_short` (CI: all but the container tests, whose
+# images hold the Release build, and the soak, whose RSS bound means nothing under ASan) or
+# `tools/sanitize.sh -R validate`. The multi-process DDS tests run the five processes built
+# with the sanitizers.
 #
 # Any sanitizer report fails the test it happens in: ASan aborts by default, UBSan is made to
-# abort too (halt_on_error), and leaks count (detect_leaks). The ctest output is kept in
-# build-asan/sanitize.log; the last lines list every report found in it.
+# abort too (halt_on_error), and leaks count (detect_leaks). Every process writes its reports
+# to build-asan/sanitizer-reports/ (log_path: the DDS processes' own output goes to their logs,
+# not to ctest's), and the script fails if any report is there, whatever ctest says; it prints
+# the start of each. The ctest output is kept in build-asan/sanitize.log.
 #
 # No -Werror here: GCC's manual advises against combining it with sanitizers (they raise false
 # positives, -Wmaybe-uninitialized above all); tools/test.sh is where warnings are errors.
@@ -21,17 +26,29 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSAIC_BUILD_TESTS=ON -DSAIC_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+reports_dir=$build/sanitizer-reports
+rm -rf "$reports_dir"
+mkdir -p "$reports_dir"
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:log_path=$reports_dir/asan}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:log_path=$reports_dir/ubsan}
 log=$build/sanitize.log
 status=0
 # pipefail: the pipeline fails when ctest does.
 (cd "$build" && ctest --output-on-failure -j "$jobs" "$@") 2>&1 | tee "$log" || status=$?
 end=$(date +%s)
-reports=$(grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|runtime error:' "$log" || true)
+# Reports: in the files (log_path) and, where a caller's own options sent them there, in the log.
+shopt -s nullglob
+files=("$reports_dir"/*)
+in_log=$(grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|runtime error:' "$log" || true)
+reports=$((${#files[@]} + in_log))
 if ((reports > 0)); then
   echo "sanitize: $reports sanitizer report(s):"
+  for f in "${files[@]}"; do
+    echo "--- $f"
+    grep -E 'ERROR: (AddressSanitizer|LeakSanitizer)|runtime error:|^    #[0-5] ' "$f" | head -n 12
+  done
   grep -E 'ERROR: (AddressSanitizer|LeakSanitizer)|runtime error:|^    #[0-3] ' "$log" | head -n 40
+  ((status != 0)) || status=1
 fi
 echo "sanitize: build $((built - start)) s, tests $((end - built)) s, $reports report(s), exit $status"
 exit "$status"

@@ -14,14 +14,6 @@
 root=$1 build=$2 domain=$3 case_name=$4
 source "$(dirname "$0")/lib.sh"
 
-# await_log FILE PATTERN: waits up to 10 s for PATTERN to appear in FILE.
-await_log() {
-  for _ in $(seq 1 100); do
-    grep -q "$2" "$1" 2>/dev/null && return 0
-    sleep 0.1
-  done
-  return 1
-}
 
 cat >"$workdir/small.pbtxt" <<'CFG'
 format_version: 1

@@ -34,13 +34,6 @@ bash "$root/security/make-identities.sh" "$ids" >"$workdir/ids.log" || fail "mak
 as() { local who=$1; shift; CYCLONEDDS_URI="file://$ids/$who.xml" "$@"; }  # as NAME CMD...
 uri() { echo "CYCLONEDDS_URI=file://$ids/$1.xml"; }  # for start: start X S env "$(uri NAME)" CMD
 
-await_log() {  # await_log FILE PATTERN: up to 20 s
-  for _ in $(seq 1 200); do
-    grep -q "$2" "$1" 2>/dev/null && return 0
-    sleep 0.1
-  done
-  return 1
-}
 
 cat >"$workdir/small.pbtxt" <<'CFG'
 format_version: 1
