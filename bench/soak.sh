@@ -16,8 +16,8 @@
 # The phase is given more episodes than it can finish in the time (codebooks from Q*, so there
 # is no centralized phase before it); the run is stopped when the time is up, and a process
 # that fails meanwhile fails the soak. Writes DIR/soak.csv (one row per sample), DIR/summary.txt
-# (the table it prints), DIR/rate.csv (the environment's windows), DIR/soak.png (gnuplot: RSS per process and steps/s over time) and the
-# processes' logs in DIR/run.
+# (the table it prints), DIR/rate.csv (the environment's windows), DIR/soak.png (gnuplot: RSS
+# per process and steps/s over time) and the processes' logs in DIR/run.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 duration_s=600 out="$root/results/soak" build="${SAIC_BUILD_DIR:-$root/build}" domain=157
