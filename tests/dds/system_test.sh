@@ -162,10 +162,15 @@ intruder)
     --scheme pac --bits 1 --seed 3 --episodes 6000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 20
   start intruder 120 "$build/tests/dds/saic_dds_peer" --role intruder --domain "$domain" --seconds 100
-  await_log "$workdir/dds/agent2.log" 'phase 1 (' || fail "the run did not reach phase 1"
-  sleep 1.5
-  "$build/tools/ctl/saic-ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status"
-  grep -qE 'dropped [0-9]+' "$workdir/status.txt" || fail "no drops in status: $(cat "$workdir/status.txt")"
+  # Status while phase 0 runs (4-5 s here): polled, since the run may end at any moment.
+  await_log "$workdir/dds/environment.log" 'phase 0 (' || fail "the run did not reach phase 0"
+  seen=
+  for _ in $(seq 1 30); do
+    "$build/tools/ctl/saic-ctl" --domain "$domain" status --seconds 1 >"$workdir/status.txt" 2>&1 || true
+    grep -qE 'dropped [0-9]+' "$workdir/status.txt" && { seen=1; break; }
+    kill -0 "${pid[run]}" 2>/dev/null || break
+  done
+  [[ -n $seen ]] || fail "no drops in status while the run was on: $(cat "$workdir/status.txt")"
   finish run || fail "the run with an intruder failed: $(tail -n 3 "$workdir"/dds/*.log)"
   "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --scheme pac --bits 1 \
     --episodes 6000 --seed 3 --out "$workdir/lab" >"$workdir/lab.out" 2>&1 || fail "saic-lab train"
