@@ -364,7 +364,11 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
   {
     // This phase's reader only: in the agents' phases the coordinator reads no observations
     // (a reader would double the environment's observation packets: no multicast here).
-    Inbox<msg::ObservationBatch> observations(participant_, *subscriber_, obs_topic_);
+    // Tagged with the phase: the environment waits for this reader, not for a reader count
+    // (a killed coordinator's reader stays matched for a lease, see CentralObservationsTag).
+    Qos qos = Qos::Of(obs_topic_.handle());
+    qos.UserData(CentralObservationsTag(phase.index));
+    Inbox<msg::ObservationBatch> observations(participant_, *subscriber_, obs_topic_, qos);
     AwaitWriters(observations.reader(), kNumAgents, options_.timeout, "environment's observations");
     observations.Listen(mutex, consume);
     StartPhase(phase);

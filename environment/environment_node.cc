@@ -350,9 +350,20 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   const ExperimentParams& p = experiment_->params();
   // Every agent partition: its agent and, in the centralized phase, the coordinator.
   const std::uint32_t readers = phase.kind == saic_msg_PHASE_CENTRALIZED ? 2 : 1;
-  for (int i = 0; i < kNumAgents; ++i)
-    AwaitReaders(*obs_writers_[i], readers, options_.timeout,
-                 "reader of agent " + std::to_string(i + 1) + "'s observations");
+  for (int i = 0; i < kNumAgents; ++i) {
+    const std::string whose = "agent " + std::to_string(i + 1) + "'s observations";
+    AwaitReaders(*obs_writers_[i], readers, options_.timeout, "reader of " + whose);
+    // The count alone may count a killed coordinator's reader (matched until its lease ends):
+    // the first step waits for the reader this phase's coordinator made for it, or no one would
+    // ever answer that step (reliable, volatile: nothing is sent again to a reader matched late).
+    if (phase.kind == saic_msg_PHASE_CENTRALIZED &&
+        !obs_writers_[i]->WaitForTaggedReader(
+            CentralObservationsTag(phase.index),
+            std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count()))
+      throw Timeout("the coordinator's reader of " + whose + " for phase " +
+                    std::to_string(phase.index) + " did not match within " +
+                    std::to_string(options_.timeout.count()) + " ms");
+  }
   spdlog::info("environment: phase {} ({} episodes, {} lanes)", phase.index, phase.episodes,
                phase.lanes);
   const double tail = phase.kind == saic_msg_PHASE_CENTRALIZED ? p.empirical_tail_fraction

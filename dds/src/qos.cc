@@ -110,6 +110,10 @@ Qos& Qos::Deadline(dds_duration_t period) {
   dds_qset_deadline(qos_, period);
   return *this;
 }
+Qos& Qos::UserData(const std::string& data) {
+  dds_qset_userdata(qos_, data.data(), data.size());
+  return *this;
+}
 Qos& Qos::Partition(const std::vector<std::string>& partitions) {
   std::vector<const char*> names;
   names.reserve(partitions.size());
@@ -150,6 +154,15 @@ std::vector<std::string> Qos::partitions() const {
     dds_free(names[i]);
   }
   dds_free(names);
+  return out;
+}
+std::string Qos::user_data() const { return UserDataOf(qos_); }
+std::string Qos::UserDataOf(const dds_qos_t* qos) {
+  void* value = nullptr;
+  size_t size = 0;
+  if (qos == nullptr || !dds_qget_userdata(qos, &value, &size)) return {};
+  std::string out(static_cast<const char*>(value), size);
+  dds_free(value);
   return out;
 }
 

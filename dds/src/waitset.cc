@@ -194,10 +194,34 @@ std::uint32_t MatchedWriters(const Entity& reader) {
   return s.current_count;
 }
 
-bool WaitForStatus(const Entity& entity, std::uint32_t status,
-                   bool (*done)(const Entity&, std::uint32_t), std::uint32_t arg,
+std::vector<std::string> MatchedReaderUserData(const Entity& writer) {
+  std::vector<dds_instance_handle_t> handles(8);
+  while (true) {
+    const dds_return_t n =
+        Check(dds_get_matched_subscriptions(writer.handle(), handles.data(), handles.size()),
+              "dds_get_matched_subscriptions", writer.description());
+    // n is the number matched, which may exceed the room given: then ask again with more.
+    if (static_cast<std::size_t>(n) <= handles.size()) {
+      handles.resize(static_cast<std::size_t>(n));
+      break;
+    }
+    handles.resize(static_cast<std::size_t>(n));
+  }
+  std::vector<std::string> out;
+  out.reserve(handles.size());
+  for (dds_instance_handle_t h : handles) {
+    // Null when the reader went away since the list was made.
+    dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer.handle(), h);
+    if (e == nullptr) continue;
+    out.push_back(Qos::UserDataOf(e->qos));
+    dds_builtintopic_free_endpoint(e);
+  }
+  return out;
+}
+
+bool WaitForStatus(const Entity& entity, std::uint32_t status, const std::function<bool()>& done,
                    dds_duration_t timeout) {
-  if (done(entity, arg)) return true;
+  if (done()) return true;
   const dds_entity_t participant =
       Check(dds_get_participant(entity.handle()), "dds_get_participant", entity.description());
   // A private waitset on the entity's status condition (enabled for `status` only, so that
@@ -226,7 +250,7 @@ bool WaitForStatus(const Entity& entity, std::uint32_t status,
   Check(dds_waitset_attach(local.ws, local.guard, 1), "dds_waitset_attach", entity.description());
   ShutdownSignal::Register(local.guard);
   const dds_time_t deadline = timeout == DDS_INFINITY ? DDS_NEVER : dds_time() + timeout;
-  while (!done(entity, arg)) {
+  while (!done()) {
     if (ShutdownSignal::requested() || dds_time() >= deadline) return false;
     Check(dds_waitset_wait_until(local.ws, nullptr, 0, deadline), "dds_waitset_wait_until",
           entity.description());

@@ -1,12 +1,15 @@
 # Tests of the DDS layer: gtest unit tests of saic::dds, and multi-process tests on loopback
 # (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
 # so that ctest -j never lets two of them hear each other:
-#   111 exchange, 112 late joiner, 113 multicast off, 119..129 the unit tests, 155 loss,
+#   111 exchange, 112 late joiner, 113 multicast off, 118..129 the unit tests, 155 loss,
 #   156 soak (short).
 include(GoogleTest)
 
 add_executable(saic_dds_layer_test dds_layer_test.cc)
 target_link_libraries(saic_dds_layer_test PRIVATE saic::dds GTest::gtest_main)
+# The peer plays a process that is killed (DdsMatch).
+target_compile_definitions(saic_dds_layer_test PRIVATE SAIC_DDS_PEER="$<TARGET_FILE:saic_dds_peer>")
+add_dependencies(saic_dds_layer_test saic_dds_peer)
 saic_set_warnings(saic_dds_layer_test)
 gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 60 LABELS dds

@@ -4,12 +4,19 @@
 // Each test that creates a participant uses a domain of its own (ctest runs them in parallel).
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "pcap_summary.h"
@@ -32,6 +39,7 @@ constexpr dds_domainid_t kDomainSignal = 128;
 constexpr dds_domainid_t kDomainBadConfig = 129;
 constexpr dds_domainid_t kDomainWaitSet = 119;  // not 130: the intruder system test has it
 constexpr dds_domainid_t kDomainSizing = 120;
+constexpr dds_domainid_t kDomainMatch = 118;
 
 // Runs f, expects an sd::Error, returns it.
 template <class F>
@@ -374,6 +382,45 @@ TEST(DdsRoundTrip, TakeAndLoanSeeWhatWasWritten) {
   }
   sd::Samples<msg::DeliveredBatch> none(4);
   EXPECT_EQ(other.Take(none), 0u) << "a reader in partition agent1 got agent2's traffic";
+}
+
+// --- which readers are matched ------------------------------------------------------------
+
+// Why the environment waits for a tagged reader, not a count (CentralObservationsTag): a killed
+// process's reader stays matched until its participant's lease runs out, so a count can be
+// reached while the reader meant is not there yet. The reader here is a saic_dds_peer's, killed
+// with SIGKILL (no goodbye on the wire).
+TEST(DdsMatch, AKilledProcesssReaderStaysMatchedAndATagTellsReadersApart) {
+  ScopedEnv env("CYCLONEDDS_URI", nullptr);
+  sd::Participant participant(kDomainMatch);
+  auto topic = sd::MakeTopic<msg::ObservationBatch>(participant);
+  sd::Publisher publisher(participant, {sd::AgentPartition(1)});
+  sd::Writer<msg::ObservationBatch> writer(publisher, topic);
+
+  const std::string domain = std::to_string(kDomainMatch);
+  const char* argv[] = {SAIC_DDS_PEER, "--role",  "listen", "--domain", domain.c_str(), "--topics",
+                        "saic_observation", "--agent", "1", "--seconds", "60", nullptr};
+  pid_t child = 0;
+  ASSERT_EQ(posix_spawn(&child, SAIC_DDS_PEER, nullptr, nullptr, const_cast<char**>(argv), environ), 0);
+  const bool matched = writer.WaitForReaders(1, DDS_SECS(20));
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(matched) << "the peer's reader never matched";
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  EXPECT_EQ(writer.matched_readers(), 1u) << "the killed process's reader is still counted";
+  EXPECT_FALSE(writer.WaitForTaggedReader("phase 7", DDS_MSECS(200)));
+
+  sd::Subscriber subscriber(participant, {sd::AgentPartition(1)});
+  sd::Qos qos = sd::Qos::Of(topic.handle());
+  qos.UserData("phase 7");
+  sd::Reader<msg::ObservationBatch> tagged(subscriber, topic, qos);
+  EXPECT_EQ(sd::Qos::Of(tagged.handle()).user_data(), "phase 7");
+  EXPECT_TRUE(writer.WaitForTaggedReader("phase 7", DDS_SECS(5)));
+  EXPECT_FALSE(writer.WaitForTaggedReader("phase 8", DDS_MSECS(200)));
+  std::vector<std::string> tags = sd::detail::MatchedReaderUserData(writer);
+  std::sort(tags.begin(), tags.end());
+  EXPECT_EQ(tags, (std::vector<std::string>{"", "phase 7"}));  // the dead one has no tag
 }
 
 // --- shutdown signal -----------------------------------------------------------------------

@@ -322,6 +322,12 @@ inline std::chrono::milliseconds StepTimeout(const Phase& p, std::chrono::millis
   return p.checkpoint_every > 0 ? std::max<std::chrono::milliseconds>(timeout, std::chrono::minutes(10))
                                 : timeout;
 }
+// The USER_DATA of the coordinator's observations reader of the centralized phase `index`
+// (a new reader per phase control): the environment writes the phase's first step only once
+// its writer in every agent partition matched that very reader (Writer::WaitForTaggedReader).
+inline std::string CentralObservationsTag(std::uint32_t index) {
+  return "saic coordinator observations, phase " + std::to_string(index);
+}
 // A newer phase control arrived while a phase ran (a hold, a resume, or the end).
 struct Superseded {
   std::uint32_t by = 0;

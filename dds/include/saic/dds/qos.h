@@ -66,6 +66,9 @@ class Qos {
   Qos& Liveliness(dds_liveliness_kind_t kind, dds_duration_t lease);
   Qos& Deadline(dds_duration_t period);
   Qos& Partition(const std::vector<std::string>& partitions);
+  // USER_DATA: opaque bytes that discovery hands to every matched peer (the endpoint's tag, see
+  // Writer::WaitForTaggedReader).
+  Qos& UserData(const std::string& data);
 
   // --- getters (for tests and saic-ctl) ------------------------------------------------------
   bool reliable() const;
@@ -73,6 +76,8 @@ class Qos {
   dds_history_kind_t history_kind() const;
   std::int32_t history_depth() const;
   std::vector<std::string> partitions() const;
+  std::string user_data() const;  // empty when unset
+  static std::string UserDataOf(const dds_qos_t* qos);  // a discovered endpoint's, say
 
   const dds_qos_t* get() const { return qos_; }
 

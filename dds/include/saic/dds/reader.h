@@ -122,8 +122,7 @@ class Reader : public Entity {
   bool WaitForWriters(std::uint32_t n, dds_duration_t timeout) const {
     return detail::WaitForStatus(
         *this, DDS_SUBSCRIPTION_MATCHED_STATUS,
-        [](const Entity& e, std::uint32_t k) { return detail::MatchedWriters(e) >= k; }, n,
-        timeout);
+        [this, n] { return detail::MatchedWriters(*this) >= n; }, timeout);
   }
   // Liveliness of the matched writers (alive_count drops when a writer's process dies).
   dds_liveliness_changed_status_t liveliness() const {

@@ -5,7 +5,9 @@
 #include <dds/dds.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "saic/dds/entity.h"
 #include "saic/dds/error.h"
@@ -16,12 +18,14 @@ namespace saic::dds {
 
 namespace detail {
 // Blocks until `done()` holds, `timeout` passes or a shutdown signal arrives (waitset.h);
-// `status` is the communication status that can change `done()`'s answer.
-bool WaitForStatus(const Entity& entity, std::uint32_t status,
-                   bool (*done)(const Entity&, std::uint32_t), std::uint32_t arg,
+// `status` is the communication status that can change `done()`'s answer, and `done` must read
+// it (dds_get_*_status), which resets the status condition the wait is on.
+bool WaitForStatus(const Entity& entity, std::uint32_t status, const std::function<bool()>& done,
                    dds_duration_t timeout);
 std::uint32_t MatchedReaders(const Entity& writer);
 std::uint32_t MatchedWriters(const Entity& reader);
+// The USER_DATA of every reader matched with `writer` now (empty strings for untagged ones).
+std::vector<std::string> MatchedReaderUserData(const Entity& writer);
 }  // namespace detail
 
 template <DdsType T>
@@ -44,7 +48,21 @@ class Writer : public Entity {
   bool WaitForReaders(std::uint32_t n, dds_duration_t timeout) const {
     return detail::WaitForStatus(
         *this, DDS_PUBLICATION_MATCHED_STATUS,
-        [](const Entity& e, std::uint32_t k) { return detail::MatchedReaders(e) >= k; }, n,
+        [this, n] { return detail::MatchedReaders(*this) >= n; }, timeout);
+  }
+  // Waits until a reader whose USER_DATA is `tag` is matched; false on timeout or shutdown.
+  // Unlike a count, this tells one particular reader from the others: a killed process's reader
+  // stays matched until its participant's lease (10 s) runs out, so a count may already be
+  // reached while the reader meant (its restarted successor's) is still being discovered.
+  bool WaitForTaggedReader(const std::string& tag, dds_duration_t timeout) const {
+    return detail::WaitForStatus(
+        *this, DDS_PUBLICATION_MATCHED_STATUS,
+        [this, &tag] {
+          (void)detail::MatchedReaders(*this);  // resets the status condition
+          for (const auto& d : detail::MatchedReaderUserData(*this))
+            if (d == tag) return true;
+          return false;
+        },
         timeout);
   }
   // Waits until every matched reliable reader acknowledged everything written; false on timeout.
