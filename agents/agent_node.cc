@@ -86,16 +86,11 @@ int AgentNode::Run() {
                    Describe(SumWriterStatistics(participant_)));
       return 0;
     }
-    const bool first = std::exchange(first_control_, false);
-    if (first && next.first_tick > 0 && !next.hold()) {
-      // Restarted into a resumed phase: its checkpoint may be gone already; the coordinator
-      // noticed the restart and holds the run, naming the checkpoint to resume from.
-      std::lock_guard lock(mutex_);
+    if (SkipsResumeAfterRestart(first_control_, next, "agent " + std::to_string(options_.id))) {
+      std::lock_guard lock(mutex_);  // known, not run
       have_phase_ = true;
       current_index_ = next.index;
       current_run_ = next.run_id;
-      spdlog::info("agent {}: control {} resumes tick {}; waiting for the hold", options_.id,
-                   next.index, next.first_tick);
       continue;
     }
     if (next.kind == saic_msg_PHASE_CENTRALIZED || next.hold()) {

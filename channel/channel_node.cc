@@ -283,14 +283,10 @@ int ChannelNode::Run() {
         done = true;
         return;
       }
-      if (std::exchange(first_control_, false) && next.first_tick > 0 && !next.hold()) {
-        // Restarted into a resumed phase: its checkpoint may be gone already; the coordinator
-        // noticed the restart and holds the run, naming the checkpoint to resume from.
-        phase_ = next;
+      if (SkipsResumeAfterRestart(first_control_, next, "channel")) {
+        phase_ = next;  // known, not run
         phase_.kind = saic_msg_PHASE_NONE;
         have_phase_ = true;
-        spdlog::info("channel: control {} resumes tick {}; waiting for the hold", next.index,
-                     next.first_tick);
         return;
       }
       TakeControl(next);

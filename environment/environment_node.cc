@@ -289,25 +289,17 @@ int EnvironmentNode::Run() {
       last_phase_ = next.index;
     }
     status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
-    if (next.hold()) first_control_ = false;
     if (next.kind == saic_msg_PHASE_DONE) {
       spdlog::info("environment: the coordinator says done; DDS {}",
                    Describe(SumWriterStatistics(participant_)));
       return 0;
     }
+    if (SkipsResumeAfterRestart(first_control_, next, "environment")) continue;
     if (next.hold()) {
       spdlog::info("environment: hold (control {})", next.index);
       status_.Report(saic_msg_STATE_READY, "holding");
       continue;
     }
-    if (std::exchange(first_control_, false) && next.first_tick > 0) {
-      // Restarted into a resumed phase: its checkpoint may be gone already; the coordinator
-      // noticed the restart and holds the run, naming the checkpoint to resume from.
-      spdlog::info("environment: control {} resumes tick {}; waiting for the hold", next.index,
-                   next.first_tick);
-      continue;
-    }
-    first_control_ = false;
     try {
       RunOnePhase(next);
     } catch (const Superseded& s) {

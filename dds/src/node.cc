@@ -302,4 +302,11 @@ void AwaitReady(const Participant& participant, const std::vector<std::string>& 
   }
 }
 
+bool SkipsResumeAfterRestart(bool& first, const Phase& next, const std::string& who) {
+  if (!std::exchange(first, false) || next.first_tick == 0 || next.hold()) return false;
+  spdlog::info("{}: control {} resumes tick {}; waiting for the hold", who, next.index,
+               next.first_tick);
+  return true;
+}
+
 }  // namespace saic::dds

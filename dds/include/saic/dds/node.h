@@ -328,6 +328,12 @@ inline std::chrono::milliseconds StepTimeout(const Phase& p, std::chrono::millis
 inline std::string CentralObservationsTag(std::uint32_t index) {
   return "saic coordinator observations, phase " + std::to_string(index);
 }
+// Whether a process skips `next`, the control it takes: its first control (`first`, cleared
+// by every call), when it resumes a phase from a checkpoint (first_tick > 0) and is no hold. A
+// process that gets such a control first was restarted into that phase; the checkpoint named
+// may be gone already, and the coordinator, which noticed the restart, holds the run and then
+// names the checkpoint to resume from. Logs the skip, naming `who`.
+bool SkipsResumeAfterRestart(bool& first, const Phase& next, const std::string& who);
 // A newer phase control arrived while a phase ran (a hold, a resume, or the end).
 struct Superseded {
   std::uint32_t by = 0;
