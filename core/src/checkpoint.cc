@@ -36,19 +36,34 @@ bool ParseName(const std::string& name, std::uint64_t* purpose, std::uint64_t* t
   return true;
 }
 
+// A checkpoint's or run state's header (pb::Checkpoint and pb::RunState share its fields).
+template <class Message>
 void CheckIdentity(const std::string& path, const std::string& process, const RunIdentity& run,
-                   std::uint32_t format, const std::string& got_process, std::uint64_t run_id,
-                   std::uint64_t seed, const std::string& config) {
-  if (format != kCheckpointFormat)
-    throw InputError(path + ": format version " + std::to_string(format) + ", expected " +
-                     std::to_string(kCheckpointFormat));
-  if (got_process != process)
-    throw InputError(path + ": written by " + got_process + ", not " + process);
-  if (run_id != run.run_id || seed != run.seed || config != run.config)
-    throw InputError(path + ": of run " + std::to_string(run_id) + " (seed " +
-                     std::to_string(seed) + ", config " + config + "), this is run " +
+                   const Message& m) {
+  if (m.format_version() != kCheckpointFormat)
+    throw InputError(path + ": format version " + std::to_string(m.format_version()) +
+                     ", expected " + std::to_string(kCheckpointFormat));
+  if (m.process() != process)
+    throw InputError(path + ": written by " + m.process() + ", not " + process);
+  if (m.run_id() != run.run_id || m.seed() != run.seed || m.config() != run.config)
+    throw InputError(path + ": of run " + std::to_string(m.run_id()) + " (seed " +
+                     std::to_string(m.seed()) + ", config " + m.config() + "), this is run " +
                      std::to_string(run.run_id) + " (seed " + std::to_string(run.seed) +
                      ", config " + run.config + "): use another --checkpoint-dir");
+}
+
+// Fills in that header and writes the message to `path` atomically.
+template <class Message>
+void WriteStamped(const std::string& path, const std::string& process, const RunIdentity& run,
+                  Message& m) {
+  m.set_format_version(kCheckpointFormat);
+  m.set_process(process);
+  m.set_run_id(run.run_id);
+  m.set_seed(run.seed);
+  m.set_config(run.config);
+  std::string bytes;
+  SAIC_CHECK(m.SerializeToString(&bytes));
+  WriteFileAtomically(path, bytes);
 }
 
 }  // namespace
@@ -272,15 +287,8 @@ std::string CheckpointStore::PathOf(std::uint64_t purpose, std::uint64_t tick) c
 
 void CheckpointStore::Write(const RunIdentity& run, pb::Checkpoint c) {
   if (!enabled()) return;
-  c.set_format_version(kCheckpointFormat);
-  c.set_process(process_);
-  c.set_run_id(run.run_id);
-  c.set_seed(run.seed);
-  c.set_config(run.config);
-  std::string bytes;
-  SAIC_CHECK(c.SerializeToString(&bytes));
   const std::string path = PathOf(c.purpose(), c.tick());
-  WriteFileAtomically(path, bytes);
+  WriteStamped(path, process_, run, c);
   auto& mine = held_[c.purpose()];
   mine[c.tick()] = path;
   std::error_code ec;
@@ -309,8 +317,7 @@ pb::Checkpoint CheckpointStore::Read(const RunIdentity& run, std::uint64_t purpo
   const std::string path = PathOf(purpose, tick);
   pb::Checkpoint c;
   ReadMessage(path, &c);
-  CheckIdentity(path, process_, run, c.format_version(), c.process(), c.run_id(), c.seed(),
-                c.config());
+  CheckIdentity(path, process_, run, c);
   if (c.purpose() != purpose || c.tick() != tick)
     throw InputError(path + ": holds phase " + std::to_string(c.purpose()) + " tick " +
                      std::to_string(c.tick()) + ", not what its name says");
@@ -333,14 +340,7 @@ std::string CheckpointStore::RunPath() const { return (fs::path(dir_) / "run.pb"
 
 void CheckpointStore::WriteRun(const RunIdentity& run, pb::RunState s) {
   if (!enabled()) return;
-  s.set_format_version(kCheckpointFormat);
-  s.set_process(process_);
-  s.set_run_id(run.run_id);
-  s.set_seed(run.seed);
-  s.set_config(run.config);
-  std::string bytes;
-  SAIC_CHECK(s.SerializeToString(&bytes));
-  WriteFileAtomically(RunPath(), bytes);
+  WriteStamped(RunPath(), process_, run, s);
 }
 
 std::optional<pb::RunState> CheckpointStore::ReadRun(const RunIdentity& run) const {
@@ -349,8 +349,7 @@ std::optional<pb::RunState> CheckpointStore::ReadRun(const RunIdentity& run) con
   if (!fs::exists(path)) return std::nullopt;
   pb::RunState s;
   ReadMessage(path, &s);
-  CheckIdentity(path, process_, run, s.format_version(), s.process(), s.run_id(), s.seed(),
-                s.config());
+  CheckIdentity(path, process_, run, s);
   return s;
 }
 
