@@ -3,6 +3,7 @@
 # The tests exercise the default configuration: CYCLONEDDS_URI is unset, so every saic
 # participant uses the embedded launch/dds/loopback.xml (loopback only, no multicast).
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/../common.sh"
 unset CYCLONEDDS_URI
 
 children=()
@@ -41,18 +42,3 @@ finish() {
   return "$rc"
 }
 
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
-
-# await_log FILE PATTERN [SECONDS]: waits until PATTERN appears in FILE, at most SECONDS
-# (default 60: generous, for the sanitizer build; a healthy run takes a few seconds).
-await_log() {
-  local _
-  for _ in $(seq 1 $((${3:-60} * 10))); do
-    grep -q "$2" "$1" 2>/dev/null && return 0
-    sleep 0.1
-  done
-  return 1
-}

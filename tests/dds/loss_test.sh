@@ -12,14 +12,7 @@ root=$1 build=$2 domain=$3 episodes=${4:-1000}
 here=$(cd "$(dirname "$0")" && pwd)
 source "$here/lib.sh"
 
-cat >"$workdir/small.pbtxt" <<'CFG'
-format_version: 1
-name: "small"
-environment { grid: 4 goal: 6 }
-training { episodes: 1500 lanes: 4 }
-centralized { alpha: 1.0 }
-decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
-CFG
+cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
 
 "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --scheme pac --bits 1 \
   --episodes "$episodes" --seed 3 --out "$workdir/lab" >"$workdir/lab.out" 2>&1 ||

@@ -15,14 +15,7 @@ root=$1 build=$2 domain=$3 case_name=$4
 source "$(dirname "$0")/lib.sh"
 
 
-cat >"$workdir/small.pbtxt" <<'CFG'
-format_version: 1
-name: "small"
-environment { grid: 4 goal: 6 }
-training { episodes: 1500 lanes: 4 }
-centralized { alpha: 1.0 }
-decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
-CFG
+cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
 
 case "$case_name" in
 equivalence)

@@ -24,14 +24,7 @@
 root=$1 build=$2 case_name=$3
 source "$(dirname "$0")/lib.sh"
 
-cat >"$workdir/config/small.pbtxt" <<'CFG'
-format_version: 1
-name: "small"
-environment { grid: 4 goal: 6 }
-training { episodes: 1500 lanes: 4 }
-centralized { alpha: 1.0 }
-decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
-CFG
+cp "$root/tests/data/small.pbtxt" "$workdir/config/small.pbtxt"
 lab=$build/tools/lab/saic-lab
 
 # run_lab OUT ARGS...: the in-process reference run, on the host.

@@ -2,14 +2,11 @@
 # or Compose cannot be used; gives every test its own Compose project (so its own network and
 # containers) and a work folder, and removes both on exit, whatever happened.
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/../common.sh"
 
 skip() {
   echo "SKIP: $*"
   exit 77
-}
-fail() {
-  echo "FAIL: $*"
-  exit 1
 }
 now() { date +%s%N; }
 secs() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", (b - a) / 1e9 }'; }
@@ -113,14 +110,6 @@ check_build_unchanged() {
 # container SERVICE: the id of the service's container.
 container() { compose ps -q "$1"; }
 
-# await_log FILE PATTERN SECONDS: waits for PATTERN in FILE.
-await_log() {
-  local end=$((SECONDS + $3))
-  until grep -q "$2" "$1" 2>/dev/null; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
 
 # exit_code SERVICE: the exit code of the service's (stopped) container.
 exit_code() { docker inspect -f '{{.State.ExitCode}}' "$(container "$1")"; }

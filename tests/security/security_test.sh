@@ -35,14 +35,7 @@ as() { local who=$1; shift; CYCLONEDDS_URI="file://$ids/$who.xml" "$@"; }  # as 
 uri() { echo "CYCLONEDDS_URI=file://$ids/$1.xml"; }  # for start: start X S env "$(uri NAME)" CMD
 
 
-cat >"$workdir/small.pbtxt" <<'CFG'
-format_version: 1
-name: "small"
-environment { grid: 4 goal: 6 }
-training { episodes: 1500 lanes: 4 }
-centralized { alpha: 1.0 }
-decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
-CFG
+cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
 
 # same_files A B: every Q-table and codebook saic-lab wrote in A is byte-identical in B.
 same_files() {
