@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
 # Builds saic with AddressSanitizer and UndefinedBehaviorSanitizer (-DSAIC_SANITIZE=ON, GCC)
 # into ${SAIC_ASAN_DIR:-build-asan} and runs ctest there. Extra arguments go to ctest, e.g.
-# `tools/sanitize.sh -LE docker -E 'dds_soak_short|dds_system_chaos'` (CI: all but the
-# container tests, whose images hold the Release build, the soak, whose RSS bound means nothing
-# under ASan, and for now the chaos test, which once stalled under ASan) or
+# `tools/sanitize.sh -LE docker -E dds_soak_short` (CI: all but the container tests, whose
+# images hold the Release build, and the soak, whose RSS bound means nothing under ASan) or
 # `tools/sanitize.sh -R validate`. The multi-process DDS tests run the five processes built
 # with the sanitizers.
 #
