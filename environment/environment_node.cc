@@ -338,6 +338,24 @@ void EnvironmentNode::OnActions(const msg::ActionBatch& a) {
   if (++p.count == kNumAgents) actions_changed_.notify_all();
 }
 
+void EnvironmentNode::AwaitCoordinatorReader(int agent, const Phase& phase,
+                                             const std::string& whose) {
+  const std::string tag = CentralObservationsTag(phase.index);
+  const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
+  // In slices, so that a newer control (the coordinator died again and holds) ends the wait.
+  while (!obs_writers_[agent]->WaitForTaggedReader(tag, DDS_MSECS(200))) {
+    {
+      std::lock_guard lock(mutex_);
+      if (next_) throw Superseded{next_->index};
+    }
+    if (ShutdownSignal::requested()) throw Interrupted("interrupted while waiting for " + tag);
+    if (std::chrono::steady_clock::now() >= deadline)
+      throw Timeout("the coordinator's reader of " + whose + " for phase " +
+                    std::to_string(phase.index) + " did not match within " +
+                    std::to_string(options_.timeout.count()) + " ms");
+  }
+}
+
 void EnvironmentNode::RunOnePhase(const Phase& phase) {
   const ExperimentParams& p = experiment_->params();
   // Every agent partition: its agent and, in the centralized phase, the coordinator.
@@ -348,13 +366,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
     // The count alone may count a killed coordinator's reader (matched until its lease ends):
     // the first step waits for the reader this phase's coordinator made for it, or no one would
     // ever answer that step (reliable, volatile: nothing is sent again to a reader matched late).
-    if (phase.kind == saic_msg_PHASE_CENTRALIZED &&
-        !obs_writers_[i]->WaitForTaggedReader(
-            CentralObservationsTag(phase.index),
-            std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count()))
-      throw Timeout("the coordinator's reader of " + whose + " for phase " +
-                    std::to_string(phase.index) + " did not match within " +
-                    std::to_string(options_.timeout.count()) + " ms");
+    if (phase.kind == saic_msg_PHASE_CENTRALIZED) AwaitCoordinatorReader(i, phase, whose);
   }
   spdlog::info("environment: phase {} ({} episodes, {} lanes)", phase.index, phase.episodes,
                phase.lanes);

@@ -38,6 +38,10 @@ class EnvironmentNode {
  private:
   class WireTeam;
   void RunOnePhase(const Phase& phase);
+  // Waits for the coordinator's observations reader of the centralized `phase` in agent
+  // partition `agent` (0-based; CentralObservationsTag); throws Superseded when a newer
+  // control comes meanwhile, Timeout after options_.timeout.
+  void AwaitCoordinatorReader(int agent, const Phase& phase, const std::string& whose);
   // The actions listener (Cyclone's receive thread, mutex_ held): collects each tick's actions
   // of every agent and wakes the stepping thread once all are there.
   void OnActions(const msg::ActionBatch& a);
