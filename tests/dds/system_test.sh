@@ -156,7 +156,7 @@ intruder)
     --timeout-s 20
   start intruder 120 "$build/tests/dds/saic_dds_peer" --role intruder --domain "$domain" --seconds 100
   # Status while phase 0 runs (4-5 s here): polled, since the run may end at any moment.
-  await_log "$workdir/dds/environment.log" 'phase 0 (' || fail "the run did not reach phase 0"
+  await_log "$workdir/dds/environment.log" 'phase 0 (' 120 "${pid[run]}" || fail "the run did not reach phase 0"
   seen=
   for _ in $(seq 1 30); do
     "$build/tools/ctl/saic-ctl" --domain "$domain" status --seconds 1 >"$workdir/status.txt" 2>&1 || true

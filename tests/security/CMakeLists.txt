@@ -9,5 +9,5 @@ foreach(k RANGE 2)
   add_test(NAME dds_security_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security_test.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR} ${domain} ${case})
-  set_tests_properties(dds_security_${case} PROPERTIES TIMEOUT 240 LABELS dds SKIP_RETURN_CODE 77)
+  set_tests_properties(dds_security_${case} PROPERTIES TIMEOUT 480 LABELS dds SKIP_RETURN_CODE 77)
 endforeach()

@@ -76,7 +76,7 @@ equivalence)
   start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
     --scheme pac --bits 1 --seed 3 --episodes 500000 --domain "$domain" --out "$workdir/long" \
     --timeout-s 30 --secure "$ids"
-  await_log "$workdir/long/agent2.log" 'phase 0 is centralized' || fail "the run did not start: $(tail -n 3 "$workdir"/long/*.log)"
+  await_log "$workdir/long/agent2.log" 'phase 0 is centralized' 120 "${pid[run]}" || fail "the run did not start: $(tail -n 3 "$workdir"/long/*.log)"
   as ctl "$ctl" --domain "$domain" status >"$workdir/status.txt" 2>&1 || fail "secure status: $(cat "$workdir/status.txt")"
   for p in environment channel agent1 agent2; do
     grep -qE "^$p +.* (ready|running) " "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
@@ -125,13 +125,15 @@ XML
 
   # Run A: the intruders write all along. (Listeners come in run B: a plain listener would
   # legitimately hear the plain intruder, and the forged one the forged intruder.)
-  start run 150 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+  start run 300 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
     --scheme pac --bits 1 --seed 3 --episodes 6000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 30 --secure "$ids"
   start intruder_plain 150 "$peer" --role intruder --domain "$domain" --seconds 100
   start intruder_cert 150 env "$(uri intruder)" "$peer" --role intruder --domain "$domain" --seconds 100
   start intruder_forged 150 env "$(uri forged)" "$peer" --role intruder --domain "$domain" --seconds 100
-  await_log "$workdir/dds/agent2.log" 'phase 1 (' || fail "the run did not reach phase 1: $(tail -n 3 "$workdir"/dds/*.log)"
+  # As long as the run may take: under ASan, beside other tests, phase 0 took over 60 s.
+  await_log "$workdir/dds/agent2.log" 'phase 1 (' 300 "${pid[run]}" ||
+    fail "the run did not reach phase 1: $(tail -n 3 "$workdir"/dds/*.log)"
   as ctl "$ctl" --domain "$domain" status >"$workdir/status.txt" 2>&1 || fail "status: $(cat "$workdir/status.txt")"
   finish run >/dev/null || fail "the secure run with intruders failed: $(tail -n 3 "$workdir"/dds/*.log)"
   for who in plain cert forged; do kill -TERM "${pid[intruder_$who]}" 2>/dev/null || true; done
@@ -161,11 +163,12 @@ XML
 
   # Run B: listeners on the agents' traffic during phase 1 (the agents talk through the
   # channel), 3 s each, side by side.
-  start run 150 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+  start run 300 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
     --scheme pac --bits 1 --seed 3 --episodes 6000 --domain "$domain" --out "$workdir/dds_b" \
     --timeout-s 30 --secure "$ids"
   topics=saic_code,saic_delivered,saic_observation,saic_action
-  await_log "$workdir/dds_b/agent2.log" 'phase 1 (' || fail "run B did not reach phase 1: $(tail -n 3 "$workdir"/dds_b/*.log)"
+  await_log "$workdir/dds_b/agent2.log" 'phase 1 (' 300 "${pid[run]}" ||
+    fail "run B did not reach phase 1: $(tail -n 3 "$workdir"/dds_b/*.log)"
   start listen_plain 30 "$peer" --role listen --domain "$domain" --agent 0 --topics $topics --seconds 3
   start listen_cert 30 env "$(uri intruder)" "$peer" --role listen --domain "$domain" --agent 0 --topics $topics --seconds 3
   start listen_forged 30 env "$(uri forged)" "$peer" --role listen --domain "$domain" --agent 0 --topics $topics --seconds 3
