@@ -14,7 +14,6 @@
 root=$1 build=$2 domain=$3 case_name=$4
 source "$(dirname "$0")/lib.sh"
 
-
 cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
 
 case "$case_name" in
