@@ -2,10 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include <utility>
-
 #include <filesystem>
 #include <map>
+#include <utility>
 
 #include "saic/dds/sequence.h"
 #include "saic/files.h"
@@ -34,8 +33,10 @@ AgentNode::AgentNode(const AgentOptions& options)
       store_(options.checkpoint_dir, "agent" + std::to_string(options.id)) {
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
-  observations_ = std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
-  delivered_ = std::make_unique<Inbox<msg::DeliveredBatch>>(participant_, subscriber_, delivered_topic_);
+  observations_ =
+      std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
+  delivered_ =
+      std::make_unique<Inbox<msg::DeliveredBatch>>(participant_, subscriber_, delivered_topic_);
 }
 
 AgentNode::~AgentNode() {
@@ -73,8 +74,8 @@ int AgentNode::Run() {
       std::unique_lock lock(mutex_);
       AwaitListeners(
           lock, changed_, [&] { return next_.has_value() || failure_ != nullptr; },
-          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); },
-          [this] { status_.Refresh(); });
+          [] { return std::uint64_t{0}; }, std::chrono::hours(24),
+          [] { return std::string("phase control"); }, [this] { status_.Refresh(); });
       if (failure_) std::rethrow_exception(failure_);
       next = *next_;
       next_.reset();
@@ -130,8 +131,8 @@ void AgentNode::OnControl(const msg::PhaseControl& c) {
 void AgentNode::LoadRunState(const Phase& phase) {
   if (run_state_loaded_ || !store_.enabled()) return;
   run_state_loaded_ = true;
-  const auto rs = store_.ReadRun(Identity(phase),
-                                 [&](const pb::RunState& s) { CheckRunState(s, experiment_->env()); });
+  const auto rs = store_.ReadRun(
+      Identity(phase), [&](const pb::RunState& s) { CheckRunState(s, experiment_->env()); });
   if (!rs) return;
   for (const auto& p : rs->policies()) {  // (checked)
     Policy pol;
@@ -158,8 +159,10 @@ void AgentNode::SaveRunState(const Phase& phase) {
 
 void AgentNode::Checkpoint(std::uint64_t step) {
   pb::Checkpoint c = CheckpointOf(phase_, step);
-  if (evaluation_) c.set_evaluation(static_cast<std::uint64_t>(budget_));
-  else ToProto(learner_->snapshot(), c.mutable_team());
+  if (evaluation_)
+    c.set_evaluation(static_cast<std::uint64_t>(budget_));
+  else
+    ToProto(learner_->snapshot(), c.mutable_team());
   store_.Write(Identity(phase_), std::move(c));
   status_.SetCheckpoint(phase_.index, phase_.purpose, step);
 }
@@ -197,8 +200,8 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
         for (auto code : View(m.codes)) c.code.push_back(code);
         try {
           if (m.grid != env.grid() || m.goal != env.goal() + 1)
-            throw InputError("made for a " + std::to_string(m.grid) + "x" +
-                             std::to_string(m.grid) + " grid with goal " + std::to_string(m.goal));
+            throw InputError("made for a " + std::to_string(m.grid) + "x" + std::to_string(m.grid) +
+                             " grid with goal " + std::to_string(m.goal));
           Validate(c, env);
         } catch (const InputError& e) {
           spdlog::warn("agent {}: dropped a bad codebook (B = {}): {}", options_.id, m.bits,
@@ -223,7 +226,8 @@ void AgentNode::RunActive(const Phase& phase) {
     received = ReceivedCodes(own, phase.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : phase.bits);
   }
   AwaitReaders(codes_, 1, options_.timeout, "channel reading agent " + std::to_string(options_.id));
-  AwaitReaders(actions_, 1, options_.timeout, "environment reading agent " + std::to_string(options_.id));
+  AwaitReaders(actions_, 1, options_.timeout,
+               "environment reading agent " + std::to_string(options_.id));
   std::unique_lock lock(mutex_);
   if (failure_) std::rethrow_exception(failure_);
   have_phase_ = true;
@@ -361,13 +365,13 @@ void AgentNode::OnObservations(const msg::ObservationBatch& b) {
     return;
   }
   if (have_phase_ && b.phase_index <= current_index_) return;  // a phase we do not act in
-  auto v = View(b.lanes);  // its phase control is on the way
+  auto v = View(b.lanes);                                      // its phase control is on the way
   if (!drops_.Keep(ValidateObservations(b, EarlyContext(b.run_id, b.phase_index)),
                    "early observations"))
     return;
   auto& candidates = early_[{b.phase_index, b.tick, b.run_id}];
-  if (const Verdict room = EarlyRoom(candidates); !drops_.Keep(room, "early observations") &&
-                                                     room.reason == Reason::kTooLong)
+  if (const Verdict room = EarlyRoom(candidates);
+      !drops_.Keep(room, "early observations") && room.reason == Reason::kTooLong)
     return;  // (an evicted oldest candidate is a drop too, and the new one is kept)
   candidates.emplace_back(v.begin(), v.end());
   ++early_count_;
@@ -392,12 +396,11 @@ void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
   if (have_phase_ && b.phase_index <= current_index_) return;  // a phase we do not act in
   // The partner started a phase whose control has not reached us yet (or we are still
   // setting it up): kept for it.
-  if (!drops_.Keep(ValidateDelivered(b, EarlyContext(b.run_id, b.phase_index)),
-                   "early deliveries"))
+  if (!drops_.Keep(ValidateDelivered(b, EarlyContext(b.run_id, b.phase_index)), "early deliveries"))
     return;
   auto& candidates = early_delivered_[{b.phase_index, b.tick, b.run_id}];
-  if (const Verdict room = EarlyRoom(candidates); !drops_.Keep(room, "early deliveries") &&
-                                                     room.reason == Reason::kTooLong)
+  if (const Verdict room = EarlyRoom(candidates);
+      !drops_.Keep(room, "early deliveries") && room.reason == Reason::kTooLong)
     return;  // (an evicted oldest candidate is a drop too, and the new one is kept)
   candidates.emplace_back(b.budget, std::vector<msg::DeliveredLane>(v.begin(), v.end()));
   ++early_count_;
@@ -415,7 +418,8 @@ void AgentNode::Advance() {
       if (evaluation_) {  // switch within one step: the width follows the last budget delivered
         const int want = LargestTrainedAtMost(budget_);
         if (want != in_use_) {
-          spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick_, budget_);
+          spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick_,
+                       budget_);
           in_use_ = want;
         }
       }
@@ -437,8 +441,10 @@ void AgentNode::Advance() {
       delivered_by_tick_.erase(it);
       if (!match) return;  // wait for deliveries that fit
     }
-    if (evaluation_) FinishEvaluationStep(partner);
-    else FinishLearningStep(partner);
+    if (evaluation_)
+      FinishEvaluationStep(partner);
+    else
+      FinishLearningStep(partner);
     codes_sent_ = false;
     ++tick_;
     if (!lanes_.empty()) status_.Progress(phase_, lanes_.back().episode, tick_);
@@ -516,10 +522,11 @@ void AgentNode::WriteQTable() {
   const Rendezvous& env = experiment_->env();
   std::filesystem::create_directories(options_.out);
   const auto& q = learner_->learner();
-  const Scheme scheme = phase_.kind == saic_msg_PHASE_FULL_INFORMATION ? Scheme::kFullInformation
-                                                                       : phase_.scheme;
+  const Scheme scheme =
+      phase_.kind == saic_msg_PHASE_FULL_INFORMATION ? Scheme::kFullInformation : phase_.scheme;
   WriteMessage(
-      (std::filesystem::path(options_.out) / ("qtable_agent" + std::to_string(options_.id))).string(),
+      (std::filesystem::path(options_.out) / ("qtable_agent" + std::to_string(options_.id)))
+          .string(),
       QTableProto(SchemeName(scheme), {static_cast<unsigned>(options_.id)}, q.num_states(),
                   kNumActions, "own_code", received_, q.q_values(), q.visit_counts(), env));
   std::vector<double> values = q.q_values(), visits = q.visit_counts();

@@ -25,7 +25,7 @@ struct AgentOptions {
   int id = 1;  // 1-based
   int domain = 0;
   std::string config;
-  std::string out;  // where the Q-table files go
+  std::string out;             // where the Q-table files go
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
   std::chrono::milliseconds timeout{30000};
 };
@@ -46,8 +46,8 @@ class AgentNode {
   void OnDelivered(const msg::DeliveredBatch& b);
   // The phase control listener: keeps the newest control after the one taken.
   void OnControl(const msg::PhaseControl& c);
-  void Checkpoint(std::uint64_t step);  // the state at the start of the phase's step `step`
-  void Resume(const Phase& phase);      // the state of the checkpoint of phase.first_tick
+  void Checkpoint(std::uint64_t step);    // the state at the start of the phase's step `step`
+  void Resume(const Phase& phase);        // the state of the checkpoint of phase.first_tick
   void SaveRunState(const Phase& phase);  // the trained policies
   void LoadRunState(const Phase& phase);
   // As many steps as the samples at hand allow: observations of the tick -> codes out; the
@@ -57,7 +57,7 @@ class AgentNode {
   void FinishLearningStep(const std::vector<msg::DeliveredLane>& partner);
   void FinishEvaluationStep(const std::vector<msg::DeliveredLane>& partner);
   void SendActions();
-  void WriteQTable();  // the file in --out and the sample on saic_qtable
+  void WriteQTable();                             // the file in --out and the sample on saic_qtable
   StepContext Context(std::uint64_t tick) const;  // what the active phase's samples must fit
   // A later phase's, before its control: the run's next phase, ticks 0 and 1.
   StepContext EarlyContext(std::uint64_t run_id, std::uint32_t phase_index) const;
@@ -92,7 +92,8 @@ class AgentNode {
   bool first_control_ = true;  // none taken yet by this process
   std::unique_ptr<Inbox<msg::Codebook>> codebooks_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
-  std::map<std::pair<Scheme, int>, std::pair<std::uint32_t, Codebook>> held_;  // (scheme, B) -> (version, codebook)
+  std::map<std::pair<Scheme, int>, std::pair<std::uint32_t, Codebook>>
+      held_;  // (scheme, B) -> (version, codebook)
 
   // Everything below is shared with the listeners and guarded by mutex_.
   std::mutex mutex_;

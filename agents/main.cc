@@ -1,7 +1,8 @@
 // saic-agent --id I: one agent as a DDS process.
 //   saic-agent --id I --config F --out DIR [--domain D] [--timeout-s 30] [--checkpoint-dir DIR]
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 
 #include "agent_node.h"
 
@@ -10,8 +11,11 @@ int main(int argc, char** argv) {
   CLI::App app{"saic-agent: one agent over DDS"};
   saic::dds::AgentOptions o;
   int timeout_s = 30;
-  app.add_option("--id", o.id, "agent id (1-based)")->required()->check(CLI::Range(1, saic::kNumAgents));
-  app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
+  app.add_option("--id", o.id, "agent id (1-based)")
+      ->required()
+      ->check(CLI::Range(1, saic::kNumAgents));
+  app.add_option("--config", o.config, "experiment config (the coordinator's)")
+      ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--out", o.out, "folder for the agent's Q-table files")->required();
   app.add_option("--checkpoint-dir", o.checkpoint_dir,

@@ -42,8 +42,8 @@ void BM_ValueIteration(benchmark::State& state) {
     saic::ValueIterationResult r = saic::ValueIteration(env);
     benchmark::DoNotOptimize(r.optimum);
     iterations = r.iterations;
-    backups += static_cast<std::int64_t>(r.iterations) * env.num_joint_states() *
-               saic::kNumJointActions;
+    backups +=
+        static_cast<std::int64_t>(r.iterations) * env.num_joint_states() * saic::kNumJointActions;
   }
   state.SetItemsProcessed(backups);
   state.counters["calls/s"] =
@@ -91,11 +91,7 @@ void BM_EvaluateTrajectory(benchmark::State& state) {
   }
   CountCalls(state, Env().num_joint_states());
 }
-BENCHMARK(BM_EvaluateTrajectory)
-    ->ArgName("optimal")
-    ->Arg(0)
-    ->Arg(1)
-    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EvaluateTrajectory)->ArgName("optimal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // 64 distinct random values, uniform weights, k = 4 (the worst case of the exact DP: no ties).
 void BM_KMedian(benchmark::State& state) {

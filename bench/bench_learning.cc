@@ -249,8 +249,7 @@ BENCHMARK_CAPTURE(BM_Decentralized, egreedy, Rule::kEpsilonGreedy, false)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Decentralized, hysteretic, Rule::kHysteretic, false)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Decentralized, lenient, Rule::kLenient, false)
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Decentralized, lenient, Rule::kLenient, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Decentralized, nocomm, Rule::kEpsilonGreedy, true)
     ->Unit(benchmark::kMillisecond);
 

@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", seconds, "how long to sample")->check(CLI::Range(1.0, 86400.0));
   app.add_option("--window-s", window_s, "report window")->check(CLI::Range(0.5, 3600.0));
   app.add_option("--every-ms", every_ms, "one unit this often")->check(CLI::Range(1, 10000));
-  app.add_option("--unit-us", unit_us, "a unit's length at calibration")->check(CLI::Range(10, 100000));
+  app.add_option("--unit-us", unit_us, "a unit's length at calibration")
+      ->check(CLI::Range(10, 100000));
   app.add_option("--out", out, "CSV file (default: standard output)");
   app.add_option("--memory-kb", memory_kb,
                  "units chase pointers through a buffer this large (0: registers only)")
@@ -86,7 +87,9 @@ int main(int argc, char** argv) {
       std::swap(ring[i], ring[r % i]);
     }
   }
-  auto unit = [&](std::uint64_t n, std::uint64_t x) { return ring.empty() ? Work(n, x) : Chase(n, ring, x); };
+  auto unit = [&](std::uint64_t n, std::uint64_t x) {
+    return ring.empty() ? Work(n, x) : Chase(n, ring, x);
+  };
   // Calibration: the rounds that take --unit-us, from the fastest of 20 tries.
   std::uint64_t sink = 1, rounds = 1000;
   double best = 1e300;
@@ -95,7 +98,8 @@ int main(int argc, char** argv) {
     sink = unit(rounds, sink);
     best = std::min(best, Micros(Clock::now() - t0));
   }
-  rounds = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(static_cast<double>(rounds) * unit_us / std::max(best, 1e-3)));
+  rounds = std::max<std::uint64_t>(
+      1, static_cast<std::uint64_t>(static_cast<double>(rounds) * unit_us / std::max(best, 1e-3)));
   std::fprintf(f, "# cpu_probe: %llu %s per unit (about %d us), one unit every %d ms\n",
                static_cast<unsigned long long>(rounds),
                ring.empty() ? "hash rounds" : "pointer-chase steps", unit_us, every_ms);
@@ -103,8 +107,10 @@ int main(int argc, char** argv) {
   std::fflush(f);
 
   const auto start = Clock::now();
-  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  const auto window = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(window_s));
+  const auto end =
+      start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  const auto window =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(window_s));
   auto window_end = start + window;
   auto next = start;
   std::vector<double> units;
@@ -123,9 +129,11 @@ int main(int argc, char** argv) {
     if (Clock::now() >= window_end) {
       std::vector<double> sorted = units;
       std::sort(sorted.begin(), sorted.end());
-      const double mean = std::accumulate(units.begin(), units.end(), 0.0) / static_cast<double>(units.size());
-      std::fprintf(f, "%.1f,%zu,%.1f,%.1f,%.1f,%d\n", std::chrono::duration<double>(window_end - start).count(),
-                   units.size(), mean, sorted[sorted.size() / 2], late_sum / static_cast<double>(units.size()), late_n);
+      const double mean =
+          std::accumulate(units.begin(), units.end(), 0.0) / static_cast<double>(units.size());
+      std::fprintf(f, "%.1f,%zu,%.1f,%.1f,%.1f,%d\n",
+                   std::chrono::duration<double>(window_end - start).count(), units.size(), mean,
+                   sorted[sorted.size() / 2], late_sum / static_cast<double>(units.size()), late_n);
       late_sum = 0;
       late_n = 0;
       std::fflush(f);

@@ -21,12 +21,14 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0),
       drops_("channel", status_),
       store_(options.checkpoint_dir, "channel") {
-  settings_inbox_ = std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
+  settings_inbox_ =
+      std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
-    publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
+    publishers_.push_back(
+        std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
     delivered_.push_back(
         std::make_unique<Writer<msg::DeliveredBatch>>(*publishers_.back(), delivered_topic_));
   }
@@ -187,10 +189,12 @@ void ChannelNode::SaveRunState() {
 void ChannelNode::TakeControl(const Phase& next) {
   if (!run_state_loaded_ && store_.enabled()) {  // settings applied before a restart
     run_state_loaded_ = true;
-    const auto rs = store_.ReadRun(Identity(next),
-                                   [&](const pb::RunState& s) { CheckRunState(s, Rendezvous(params_.environment)); });
+    const auto rs = store_.ReadRun(Identity(next), [&](const pb::RunState& s) {
+      CheckRunState(s, Rendezvous(params_.environment));
+    });
     if (rs && rs->settings_version() > 0) {
-      if (rs->settings_version() > std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) {
+      if (rs->settings_version() >
+          std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) {
         settings_.run_id = next.run_id;
         settings_.version = rs->settings_version();
         settings_.budget = static_cast<std::uint16_t>(rs->budget());
@@ -220,8 +224,8 @@ void ChannelNode::TakeControl(const Phase& next) {
   model_purpose_ = phase_.purpose;
   // (the centralized phase's codes do not pass the channel: nothing of it to resume)
   if (phase_.first_tick > 0 && phase_.kind != saic_msg_PHASE_CENTRALIZED) {
-    store_.Resume(Identity(phase_), phase_.purpose, phase_.first_tick, phase_.lanes, phase_.episodes,
-                  [&](const pb::Checkpoint& c) {
+    store_.Resume(Identity(phase_), phase_.purpose, phase_.first_tick, phase_.lanes,
+                  phase_.episodes, [&](const pb::Checkpoint& c) {
                     if (!c.has_channel()) throw InputError("not a channel checkpoint");
                     channel_->Restore(FromProto(c.channel()));
                   });
@@ -256,7 +260,8 @@ int ChannelNode::Run() {
     std::unique_lock lock(mutex_);
     if (auto failure = codes_->failure()) std::rethrow_exception(failure);
     settings_inbox_->Drain([&](const msg::ChannelSettings& c) {
-      if (c.version <= std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) return;
+      if (c.version <= std::max(applied_version_, settings_pending_ ? settings_.version : 0u))
+        return;
       if (c.run_id != 0 && have_phase_ && c.run_id != phase_.run_id) return;
       ChannelParams probe;
       probe.budget = c.budget;

@@ -69,11 +69,11 @@ class ChannelNode {
   void SaveRunState();                  // the settings applied (they outlive a restart)
   CheckpointStore store_;
   bool run_state_loaded_ = false;
-  bool first_control_ = true;  // none taken yet by this process
+  bool first_control_ = true;        // none taken yet by this process
   std::uint64_t model_purpose_ = 0;  // the phase channel_ carries
   std::unique_ptr<Inbox<msg::ChannelSettings>> settings_inbox_;
   std::unique_ptr<Writer<msg::ChannelStats>> stats_;
-  bool have_settings_ = false;       // saic-ctl set something: it overrides the phase's budget
+  bool have_settings_ = false;  // saic-ctl set something: it overrides the phase's budget
   bool settings_pending_ = false;
   msg::ChannelSettings settings_{};  // the latest received (pending or applied)
   std::uint32_t applied_version_ = 0;

@@ -1,7 +1,8 @@
 // saic-channel: the rate-limited channel between the agents, as a DDS process.
 //   saic-channel --config F [--domain D]
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 
 #include "channel_node.h"
 
@@ -9,7 +10,8 @@ int main(int argc, char** argv) {
   saic::dds::ShutdownSignal::Install();
   CLI::App app{"saic-channel: the rate-limited channel over DDS"};
   saic::dds::ChannelOptions o;
-  app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
+  app.add_option("--config", o.config, "experiment config (the coordinator's)")
+      ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--checkpoint-dir", o.checkpoint_dir,

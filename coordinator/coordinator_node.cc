@@ -5,10 +5,10 @@
 #include <chrono>
 #include <condition_variable>
 #include <exception>
-#include <mutex>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <thread>
 
 #include "saic/dds/sequence.h"
@@ -46,17 +46,23 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}, options.grace),
       store_(options.checkpoint_dir, "coordinator") {
   // (the config name as the phase controls carry it: at most 63 characters)
-  identity_ = {options_.run_id, options_.seed, options_.config.substr(0, sizeof(msg::PhaseControl{}.config) - 1)};
+  identity_ = {options_.run_id, options_.seed,
+               options_.config.substr(0, sizeof(msg::PhaseControl{}.config) - 1)};
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     all.push_back(AgentPartition(i));
-    publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
-    actions_.push_back(std::make_unique<Writer<msg::ActionBatch>>(*publishers_.back(), action_topic_));
-    codebooks_.push_back(std::make_unique<Writer<msg::Codebook>>(*publishers_.back(), codebook_topic_));
+    publishers_.push_back(
+        std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
+    actions_.push_back(
+        std::make_unique<Writer<msg::ActionBatch>>(*publishers_.back(), action_topic_));
+    codebooks_.push_back(
+        std::make_unique<Writer<msg::Codebook>>(*publishers_.back(), codebook_topic_));
   }
   subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  results_ = std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
-  summaries_ = std::make_unique<Inbox<msg::PhaseSummary>>(participant_, participant_, summary_topic_);
+  results_ =
+      std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
+  summaries_ =
+      std::make_unique<Inbox<msg::PhaseSummary>>(participant_, participant_, summary_topic_);
   qtables_ = std::make_unique<Inbox<msg::QTable>>(participant_, *subscriber_, qtable_topic_);
   waitset_.Attach(results_->reader().condition(), 2);
   waitset_.Attach(summaries_->reader().condition(), 3);
@@ -160,8 +166,8 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
     tick = std::min(tick, t);
     held += " coordinator " + std::to_string(t);
   }
-  spdlog::info("coordinator: hold {}: newest checkpoints{}; the phase resumes from tick {}", h.index,
-               held, tick);
+  spdlog::info("coordinator: hold {}: newest checkpoints{}; the phase resumes from tick {}",
+               h.index, held, tick);
   return tick;
 }
 
@@ -183,11 +189,12 @@ CentralizedRun CoordinatorNode::CentralFrom(const Phase& phase, std::vector<doub
 
 void CoordinatorNode::StartPhase(const Phase& phase) {
   phases_.Write(ToWire(phase, options_.config));
-  spdlog::info("coordinator: phase {} started ({}{}, {} episodes, {} lanes{})", phase.index,
-               PhaseKindName(phase.kind),
-               phase.bits > 0 ? " B = " + std::to_string(phase.bits) : std::string(),
-               phase.episodes, phase.lanes,
-               phase.first_tick > 0 ? ", from tick " + std::to_string(phase.first_tick) : std::string());
+  spdlog::info(
+      "coordinator: phase {} started ({}{}, {} episodes, {} lanes{})", phase.index,
+      PhaseKindName(phase.kind),
+      phase.bits > 0 ? " B = " + std::to_string(phase.bits) : std::string(), phase.episodes,
+      phase.lanes,
+      phase.first_tick > 0 ? ", from tick " + std::to_string(phase.first_tick) : std::string());
 }
 
 PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
@@ -219,8 +226,9 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
     if (done && summarized) break;
     watchdog_.Check();
     for (dds_attach_t t : waitset_.Wait(DDS_MSECS(200)))
-      if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for phase " +
-                                                     std::to_string(phase.index) + " to end");
+      if (t == WaitSet::kShutdown)
+        throw Interrupted("interrupted while waiting for phase " + std::to_string(phase.index) +
+                          " to end");
   }
   spdlog::info("coordinator: phase {} done ({} lane-steps)", phase.index, rec.steps);
   return rec;
@@ -234,19 +242,22 @@ CentralizedRun CoordinatorNode::RunCentralized() {
     if (d->visits_size() != kNumAgents * cells)
       throw InputError(store_.RunPath() + ": the run state's centralized phase has " +
                        std::to_string(d->visits_size()) + " visit counts");
-    CheckTableValues(store_.RunPath() + ": the run state's centralized phase", std::vector<double>{},
-                     d->visits());
+    CheckTableValues(store_.RunPath() + ": the run state's centralized phase",
+                     std::vector<double>{}, d->visits());
     for (int i = 0; i < kNumAgents; ++i)
       rec.visits[i].assign(d->visits().begin() + i * cells, d->visits().begin() + (i + 1) * cells);
     rec.steps = d->steps();
     const auto& t = d->tables(0);
-    const auto size = static_cast<std::size_t>(experiment_->env().num_joint_states()) * kNumJointActions;
-    if (static_cast<std::size_t>(t.q_size()) != size || static_cast<std::size_t>(t.visits_size()) != size)
+    const auto size =
+        static_cast<std::size_t>(experiment_->env().num_joint_states()) * kNumJointActions;
+    if (static_cast<std::size_t>(t.q_size()) != size ||
+        static_cast<std::size_t>(t.visits_size()) != size)
       throw InputError(store_.RunPath() + ": the run state's centralized table has " +
                        std::to_string(t.q_size()) + " values, expected " + std::to_string(size));
     CheckTableValues(store_.RunPath() + ": the run state's centralized table", t.q(), t.visits());
     spdlog::info("coordinator: the centralized phase is done (run state)");
-    return CentralFrom(def, {t.q().begin(), t.q().end()}, {t.visits().begin(), t.visits().end()}, rec);
+    return CentralFrom(def, {t.q().begin(), t.q().end()}, {t.visits().begin(), t.visits().end()},
+                       rec);
   }
   CentralizedRun result;
   Resumably(def, [&](const Phase& phase) { result = RunCentralized(phase); });
@@ -272,7 +283,8 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
                   });
     spdlog::info("coordinator: phase {} resumed at tick {}", phase.index, phase.first_tick);
   }
-  for (const auto& w : actions_) AwaitReaders(*w, 1, options_.timeout, "environment reading actions");
+  for (const auto& w : actions_)
+    AwaitReaders(*w, 1, options_.timeout, "environment reading actions");
   // The steps run in the observations' listener, on Cyclone's receive thread, as the second
   // agent's batch of a tick arrives; this thread waits for the end (or a dead peer).
   std::mutex mutex;
@@ -376,13 +388,14 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
     AwaitListeners(
         lock, changed, [&] { return done || failure != nullptr; }, [&] { return tick; },
         StepTimeout(phase, options_.timeout),
-        [&] { return "observations of tick " + std::to_string(tick); },
-        [&] { watchdog_.Check(); });
+        [&] { return "observations of tick " + std::to_string(tick); }, [&] { watchdog_.Check(); });
     if (failure) std::rethrow_exception(failure);
-    if (drops.total() > 0) spdlog::info("coordinator: phase {} dropped {}", phase.index, drops.Summary());
+    if (drops.total() > 0)
+      spdlog::info("coordinator: phase {} dropped {}", phase.index, drops.Summary());
   }
   PhaseRecord rec = AwaitPhaseEnd(phase);
-  return CentralFrom(phase, team.learner().q_values(), team.learner().visit_counts(), std::move(rec));
+  return CentralFrom(phase, team.learner().q_values(), team.learner().visit_counts(),
+                     std::move(rec));
 }
 
 DecentralizedRun CoordinatorNode::RunDecentralized(
@@ -408,7 +421,8 @@ DecentralizedRun CoordinatorNode::RunDecentralized(
   return run;
 }
 
-void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done, const DecentralizedRun& run) const {
+void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done,
+                                   const DecentralizedRun& run) const {
   for (int i = 0; i < kNumAgents; ++i) {
     auto* t = done.add_tables();
     t->set_agent(static_cast<unsigned>(i + 1));
@@ -421,18 +435,18 @@ void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done, const Decentra
   done.set_steps(run.record.steps);
 }
 
-DecentralizedRun CoordinatorNode::DecentralizedFrom(const Phase& phase,
-                                                    const std::array<Codebook, kNumAgents>& codebooks,
-                                                    const pb::RunState::DonePhase& done,
-                                                    int budget) const {
+DecentralizedRun CoordinatorNode::DecentralizedFrom(
+    const Phase& phase, const std::array<Codebook, kNumAgents>& codebooks,
+    const pb::RunState::DonePhase& done, int budget) const {
   const Rendezvous& env = experiment_->env();
   const int cells = env.num_cells();
   auto bad = [&](const std::string& what) {
-    return InputError(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose) +
-                      ": " + what);
+    return InputError(store_.RunPath() + ": the run state's phase " +
+                      std::to_string(phase.purpose) + ": " + what);
   };
   if (done.tables_size() != kNumAgents) throw bad(std::to_string(done.tables_size()) + " tables");
-  if (done.visits_size() != kNumAgents * cells) throw bad(std::to_string(done.visits_size()) + " visits");
+  if (done.visits_size() != kNumAgents * cells)
+    throw bad(std::to_string(done.visits_size()) + " visits");
   CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose),
                    std::vector<double>{}, done.visits());
   DecentralizedRun run;
@@ -441,22 +455,27 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(const Phase& phase,
     const auto& t = done.tables(i);
     const int received = ReceivedCodes(codebooks[1 - i], budget);
     const auto size = static_cast<std::size_t>(cells) * received * kNumActions;
-    if (t.agent() != static_cast<unsigned>(i + 1) || t.received_codes() != static_cast<unsigned>(received) ||
-        static_cast<std::size_t>(t.q_size()) != size || static_cast<std::size_t>(t.visits_size()) != size)
+    if (t.agent() != static_cast<unsigned>(i + 1) ||
+        t.received_codes() != static_cast<unsigned>(received) ||
+        static_cast<std::size_t>(t.q_size()) != size ||
+        static_cast<std::size_t>(t.visits_size()) != size)
       throw bad("agent " + std::to_string(t.agent()) + "'s table of " + std::to_string(t.q_size()) +
                 " values, " + std::to_string(t.received_codes()) + " received codes");
     CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose) +
                          ": agent " + std::to_string(i + 1) + "'s table",
                      t.q(), t.visits());
-    TabularQ table(cells * received, kNumActions, experiment_->params().decentralized, phase.episodes);
+    TabularQ table(cells * received, kNumActions, experiment_->params().decentralized,
+                   phase.episodes);
     table.set_q_values({t.q().begin(), t.q().end()});
     run.q[i] = table.q_values();
     run.visits[i] = {t.visits().begin(), t.visits().end()};
     run.received_codes[i] = received;
-    Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
+    Rng extract =
+        Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
     run.policy.codebook[i] = codebooks[i];
     run.policy.action[i] = table.GreedyPolicy(extract);
-    run.record.visits[i].assign(done.visits().begin() + i * cells, done.visits().begin() + (i + 1) * cells);
+    run.record.visits[i].assign(done.visits().begin() + i * cells,
+                                done.visits().begin() + (i + 1) * cells);
   }
   run.record.steps = done.steps();
   run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
@@ -483,8 +502,8 @@ void CoordinatorNode::PublishCodebooks(const std::array<Codebook, kNumAgents>& c
 }
 
 DecentralizedRun CoordinatorNode::RunFullInformation() {
-  const Phase def = NewPhase(saic_msg_PHASE_FULL_INFORMATION, Scheme::kFullInformation, 0,
-                             "full_information");
+  const Phase def =
+      NewPhase(saic_msg_PHASE_FULL_INFORMATION, Scheme::kFullInformation, 0, "full_information");
   const Codebook full = FullInformationCodebook(experiment_->env());
   if (const auto* d = Done(def.purpose)) {
     spdlog::info("coordinator: the full-information phase is done (run state)");
@@ -522,10 +541,11 @@ DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
         if (t.num_states != static_cast<std::uint32_t>(env.num_cells() * received) ||
             t.num_actions != kNumActions || t.received_codes != received || q.size() != size ||
             visits.size() != size) {
-          spdlog::warn("coordinator: dropped agent {}'s Q-table of phase {}: {} states, {} "
-                       "values, {} received codes (expected {} states)",
-                       t.agent_id, t.phase_index, t.num_states, q.size(), t.received_codes,
-                       env.num_cells() * received);
+          spdlog::warn(
+              "coordinator: dropped agent {}'s Q-table of phase {}: {} states, {} "
+              "values, {} received codes (expected {} states)",
+              t.agent_id, t.phase_index, t.num_states, q.size(), t.received_codes,
+              env.num_cells() * received);
           return;
         }
         TabularQ table(static_cast<int>(t.num_states), kNumActions,
@@ -534,8 +554,8 @@ DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
         run.q[i] = table.q_values();
         run.visits[i] = {visits.begin(), visits.end()};
         run.received_codes[i] = received;
-        Rng extract = Rng::Stream(phase.seed, phase.purpose,
-                                  kRoleExtract + static_cast<std::uint64_t>(i), 0);
+        Rng extract =
+            Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
         run.policy.codebook[i] = codebooks[i];
         run.policy.action[i] = table.GreedyPolicy(extract);
         have[i] = true;
@@ -552,16 +572,18 @@ int CoordinatorNode::Run() {
   const Rendezvous& env = experiment_->env();
   const Scheme scheme = options_.scheme;
   fs::create_directories(options_.out);
-  if (auto rs = store_.ReadRun(identity_, [&](const pb::RunState& s) { CheckRunState(s, env); })) {  // restarted: the finished phases stay finished
+  if (auto rs = store_.ReadRun(identity_, [&](const pb::RunState& s) {
+        CheckRunState(s, env);
+      })) {  // restarted: the finished phases stay finished
     run_state_ = std::move(*rs);
     next_index_ = run_state_.next_index();
     must_hold_ = true;
     spdlog::info("coordinator: resuming run {} from its run state: {} phases done, next control {}",
                  options_.run_id, run_state_.done_size(), next_index_);
   }
-  const bool needs_central = scheme == Scheme::kCentralized ||
-                             ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
-                              params_.q_source == QSource::kLearned);
+  const bool needs_central =
+      scheme == Scheme::kCentralized || ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
+                                         params_.q_source == QSource::kLearned);
   // Codebooks that need no learning phase (q_source EXACT) go out before anyone else is
   // there, for every B of the run: transient-local, so an agent that starts later gets them.
   if (!needs_central && (scheme == Scheme::kSaic || scheme == Scheme::kPac)) {
@@ -631,7 +653,8 @@ int CoordinatorNode::Run() {
                      (full ? full->record.steps : 0));
   }
   result.set_normalized(result.objective() / experiment_->optimum());
-  result.set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  result.set_seconds(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   WriteMessage((fs::path(options_.out) / "result").string(), result);
   std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
               SchemeName(scheme).c_str(), result.bits(),
@@ -640,8 +663,8 @@ int CoordinatorNode::Run() {
   if (!options_.rate_set.empty()) {  // greedy execution, the agents switching B with the budget
     int top = options_.bits;
     for (int b : options_.rate_set) top = std::max(top, b);
-    const Phase eval = NewPhase(saic_msg_PHASE_EVALUATION, scheme, top, "evaluation",
-                                options_.eval_episodes);
+    const Phase eval =
+        NewPhase(saic_msg_PHASE_EVALUATION, scheme, top, "evaluation", options_.eval_episodes);
     if (!Done(eval.purpose)) {
       Resumably(eval, [&](const Phase& phase) {
         StartPhase(phase);
@@ -659,7 +682,8 @@ int CoordinatorNode::Run() {
   done.kind = saic_msg_PHASE_DONE;
   done.scheme = scheme;
   phases_.Write(ToWire(done, options_.config));
-  phases_.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
+  phases_.WaitForAcks(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
   spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", result.seconds(),
                resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string(),
                Describe(SumWriterStatistics(participant_)));

@@ -112,7 +112,7 @@ class CoordinatorNode {
   Topic<msg::PhaseSummary> summary_topic_;
   Topic<msg::QTable> qtable_topic_;
   Writer<msg::PhaseControl> phases_;
-  WaitSet waitset_;  // the step results, while the agents run a phase
+  WaitSet waitset_;    // the step results, while the agents run a phase
   Watchdog watchdog_;  // names a process that died
   std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition
   std::vector<std::unique_ptr<Writer<msg::ActionBatch>>> actions_;
@@ -126,7 +126,7 @@ class CoordinatorNode {
   CheckpointStore store_;    // its own: the run state, the centralized learner's checkpoints
   RunIdentity identity_;
   pb::RunState run_state_;
-  bool must_hold_ = false;   // restarted: hold before the first unfinished phase
+  bool must_hold_ = false;  // restarted: hold before the first unfinished phase
   int resumes_ = 0;
 };
 

@@ -2,8 +2,9 @@
 //   saic-coordinator --config F --scheme S --bits B --seed S --out DIR [--episodes K]
 //                    [--lanes L] [--domain D] [--run R] [--timeout-s 30] [--grace-s 5]
 //                    [--checkpoint-dir DIR [--checkpoint-every 2000] [--restart-wait-s 120]]
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 
 #include "coordinator_node.h"
 #include "saic/check.h"
@@ -14,7 +15,8 @@ int main(int argc, char** argv) {
   saic::dds::CoordinatorOptions o;
   std::string scheme = "pac";
   int timeout_s = 30;
-  app.add_option("--config", o.config, "experiment config (protobuf text format)")->required()
+  app.add_option("--config", o.config, "experiment config (protobuf text format)")
+      ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--scheme", scheme, "centralized|saic|nocomm|pac");
   app.add_option("--bits", o.bits, "B = C")->check(CLI::Range(1, 16));
@@ -25,16 +27,19 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "output folder (shared with the agents)")->required();
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--run", o.run_id, "run id")->check(CLI::PositiveNumber);
-  app.add_option("--rate-set", o.rate_set, "train every B of this set, then run greedy execution "
-                                            "with switching (e.g. --rate-set 1 2 3)")
+  app.add_option("--rate-set", o.rate_set,
+                 "train every B of this set, then run greedy execution "
+                 "with switching (e.g. --rate-set 1 2 3)")
       ->check(CLI::Range(1, 16));
-  app.add_option("--eval-episodes", o.eval_episodes, "episodes of greedy execution (with --rate-set)")
+  app.add_option("--eval-episodes", o.eval_episodes,
+                 "episodes of greedy execution (with --rate-set)")
       ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
   app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
       ->check(CLI::Range(1, 86400));
   double grace_s = 5.0;
-  app.add_option("--grace-s", grace_s, "how long a process whose status lost liveliness may take "
-                                       "to come back (a network cut) before the run is abandoned")
+  app.add_option("--grace-s", grace_s,
+                 "how long a process whose status lost liveliness may take "
+                 "to come back (a network cut) before the run is abandoned")
       ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "resumable run: checkpoints (its coordinator/ part) and the run state go here; "

@@ -2,10 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include <utility>
-
 #include <filesystem>
 #include <sstream>
+#include <utility>
 
 #include "saic/dds/sequence.h"
 #include "saic/files.h"
@@ -18,7 +17,9 @@ namespace saic::dds {
 class EnvironmentNode::WireTeam {
  public:
   WireTeam(EnvironmentNode& node, const Phase& phase, int stuck_steps)
-      : node_(node), phase_(phase), stuck_steps_(stuck_steps),
+      : node_(node),
+        phase_(phase),
+        stuck_steps_(stuck_steps),
         lanes_(static_cast<std::size_t>(phase.lanes)) {
     // Only greedy execution writes them (evaluation_returns.csv); taken at the start, as
     // RunPhase's returns, so that a long phase's memory does not grow while it runs.
@@ -47,8 +48,9 @@ class EnvironmentNode::WireTeam {
     if (s.lanes_size() != static_cast<int>(lanes_.size()))
       throw InputError("environment checkpoint: " + std::to_string(s.lanes_size()) + " lanes");
     if (s.end_ticks_size() > s.started())
-      throw InputError("environment checkpoint: end ticks of " + std::to_string(s.end_ticks_size()) +
-                       " episodes, " + std::to_string(s.started()) + " begun");
+      throw InputError("environment checkpoint: end ticks of " +
+                       std::to_string(s.end_ticks_size()) + " episodes, " +
+                       std::to_string(s.started()) + " begun");
     for (auto t : s.end_ticks())
       if (t >= first_tick)
         throw InputError("environment checkpoint: an episode ended in tick " + std::to_string(t) +
@@ -56,8 +58,8 @@ class EnvironmentNode::WireTeam {
     for (std::size_t l = 0; l < lanes_.size(); ++l) {
       const auto& in = s.lanes(static_cast<int>(l));
       if (in.acted_episode() < 0 || in.acted_episode() >= s.started())
-        throw InputError("environment checkpoint: lane " + std::to_string(l) + " acted in episode " +
-                         std::to_string(in.acted_episode()));
+        throw InputError("environment checkpoint: lane " + std::to_string(l) +
+                         " acted in episode " + std::to_string(in.acted_episode()));
       lanes_[l].episode = in.acted_episode();
       lanes_[l].entries.clear();
       if (!in.has_final()) continue;
@@ -81,8 +83,9 @@ class EnvironmentNode::WireTeam {
       lanes_[l].entries.push_back(e);
     }
     if (static_cast<std::size_t>(s.end_ticks_size()) != end_tick_.size())
-      throw InputError("environment checkpoint: end ticks of " + std::to_string(s.end_ticks_size()) +
-                       " episodes, the phase keeps " + std::to_string(end_tick_.size()));
+      throw InputError("environment checkpoint: end ticks of " +
+                       std::to_string(s.end_ticks_size()) + " episodes, the phase keeps " +
+                       std::to_string(end_tick_.size()));
     end_tick_.assign(s.end_ticks().begin(), s.end_ticks().end());
     base_ = first_tick;
   }
@@ -190,10 +193,11 @@ class EnvironmentNode::WireTeam {
         return node_.action_failure_ || node_.next_ ||
                (it != node_.actions_by_tick_.end() && it->second.count == kNumAgents);
       };
-      AwaitListeners(lock, node_.actions_changed_, ready, [] { return std::uint64_t{0}; },
-                     StepTimeout(phase_, node_.options_.timeout),
-                     [&] { return "actions of tick " + std::to_string(tick_); },
-                     [&] { node_.status_.Refresh(); });
+      AwaitListeners(
+          lock, node_.actions_changed_, ready, [] { return std::uint64_t{0}; },
+          StepTimeout(phase_, node_.options_.timeout),
+          [&] { return "actions of tick " + std::to_string(tick_); },
+          [&] { node_.status_.Refresh(); });
       if (node_.action_failure_) std::rethrow_exception(node_.action_failure_);
       if (node_.next_) throw Superseded{node_.next_->index};
       auto it = node_.actions_by_tick_.find(tick_);
@@ -213,7 +217,8 @@ class EnvironmentNode::WireTeam {
     ++tick_;
     exchanged_ = true;
     std::uint64_t episode = 0;
-    for (const auto& ln : lanes_) episode = std::max<std::uint64_t>(episode, static_cast<std::uint64_t>(ln.episode));
+    for (const auto& ln : lanes_)
+      episode = std::max<std::uint64_t>(episode, static_cast<std::uint64_t>(ln.episode));
     node_.status_.Progress(phase_, episode, tick_);
   }
 
@@ -221,8 +226,8 @@ class EnvironmentNode::WireTeam {
   Phase phase_;
   int stuck_steps_;
   std::vector<LaneState> lanes_;
-  std::uint64_t tick_ = 0;   // this control's
-  std::uint64_t base_ = 0;   // the phase's tick this control started at
+  std::uint64_t tick_ = 0;  // this control's
+  std::uint64_t base_ = 0;  // the phase's tick this control started at
   bool exchanged_ = false;
   std::vector<std::uint64_t> end_tick_;
 };
@@ -244,14 +249,15 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       store_(options.checkpoint_dir, "environment") {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
-    publishers_.push_back(std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
+    publishers_.push_back(
+        std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
     obs_writers_.push_back(
         std::make_unique<Writer<msg::ObservationBatch>>(*publishers_.back(), obs_topic_));
     all.push_back(AgentPartition(i));
   }
   action_subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  actions_ = std::make_unique<Inbox<msg::ActionBatch>>(participant_, *action_subscriber_,
-                                                       action_topic_);
+  actions_ =
+      std::make_unique<Inbox<msg::ActionBatch>>(participant_, *action_subscriber_, action_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
 }
 
@@ -280,8 +286,8 @@ int EnvironmentNode::Run() {
       std::unique_lock lock(mutex_);
       AwaitListeners(
           lock, actions_changed_, [&] { return next_.has_value() || action_failure_ != nullptr; },
-          [] { return std::uint64_t{0}; }, std::chrono::hours(24), [] { return std::string("phase control"); },
-          [this] { status_.Refresh(); });
+          [] { return std::uint64_t{0}; }, std::chrono::hours(24),
+          [] { return std::string("phase control"); }, [this] { status_.Refresh(); });
       if (action_failure_) std::rethrow_exception(action_failure_);
       next = *next_;
       next_.reset();
@@ -370,8 +376,8 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   }
   spdlog::info("environment: phase {} ({} episodes, {} lanes)", phase.index, phase.episodes,
                phase.lanes);
-  const double tail = phase.kind == saic_msg_PHASE_CENTRALIZED ? p.empirical_tail_fraction
-                                                           : p.cic_tail_fraction;
+  const double tail =
+      phase.kind == saic_msg_PHASE_CENTRALIZED ? p.empirical_tail_fraction : p.cic_tail_fraction;
   const PhaseOptions opt = Options(phase, tail);
   {
     std::lock_guard lock(mutex_);
@@ -422,12 +428,12 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       const auto now = std::chrono::steady_clock::now();
       if (now - logged_at >= options_.progress) {
         const double window = std::chrono::duration<double>(now - logged_at).count();
-        spdlog::info("environment: phase {} tick {}, {} of {} episodes finished ({:.1f} %), "
-                     "{:.0f} ticks/s over the last {:.2f} s",
-                     phase.index, run.tick(), run.finished(), phase.episodes,
-                     100.0 * static_cast<double>(run.finished()) /
-                         static_cast<double>(phase.episodes),
-                     static_cast<double>(run.tick() - logged_tick) / window, window);
+        spdlog::info(
+            "environment: phase {} tick {}, {} of {} episodes finished ({:.1f} %), "
+            "{:.0f} ticks/s over the last {:.2f} s",
+            phase.index, run.tick(), run.finished(), phase.episodes,
+            100.0 * static_cast<double>(run.finished()) / static_cast<double>(phase.episodes),
+            static_cast<double>(run.tick() - logged_tick) / window, window);
         logged_at = now;
         logged_tick = run.tick();
       }
@@ -477,11 +483,11 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   done.tick = team.ticks();
   done.episodes_finished = static_cast<std::uint64_t>(phase.episodes);
   results_.Write(done);
-  spdlog::info("environment: phase {} done, {} steps in {} ticks, {:.3f} s: {:.0f} ticks/s, "
-               "{:.0f} lane-steps/s",
-               phase.index, rec.steps, team.ticks(), seconds,
-               static_cast<double>(team.ticks()) / seconds,
-               static_cast<double>(rec.steps) / seconds);
+  spdlog::info(
+      "environment: phase {} done, {} steps in {} ticks, {:.3f} s: {:.0f} ticks/s, "
+      "{:.0f} lane-steps/s",
+      phase.index, rec.steps, team.ticks(), seconds, static_cast<double>(team.ticks()) / seconds,
+      static_cast<double>(rec.steps) / seconds);
 }
 
 }  // namespace saic::dds

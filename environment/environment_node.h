@@ -57,9 +57,9 @@ class EnvironmentNode {
   Topic<msg::ActionBatch> action_topic_;
   Topic<msg::StepResultBatch> result_topic_;
   Topic<msg::PhaseSummary> summary_topic_;
-  std::vector<std::unique_ptr<Publisher>> publishers_;   // one per agent partition
+  std::vector<std::unique_ptr<Publisher>> publishers_;  // one per agent partition
   std::vector<std::unique_ptr<Writer<msg::ObservationBatch>>> obs_writers_;
-  std::unique_ptr<Subscriber> action_subscriber_;        // all agent partitions
+  std::unique_ptr<Subscriber> action_subscriber_;  // all agent partitions
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   Writer<msg::StepResultBatch> results_;
   Writer<msg::PhaseSummary> summaries_;
@@ -84,9 +84,9 @@ class EnvironmentNode {
   std::int64_t phase_episodes_ = 0;
   std::uint64_t tick_ = 0;  // the tick whose actions are awaited
   std::map<std::uint64_t, Pending> actions_by_tick_;
-  std::uint32_t last_phase_ = 0;   // the last phase control taken
+  std::uint32_t last_phase_ = 0;  // the last phase control taken
   bool have_phase_ = false;
-  std::optional<Phase> next_;      // a newer control: the phase under way stops for it
+  std::optional<Phase> next_;  // a newer control: the phase under way stops for it
   // Last: their listeners stop before the state above goes.
   std::unique_ptr<Inbox<msg::ActionBatch>> actions_;
 };

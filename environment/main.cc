@@ -1,8 +1,9 @@
 // saic-environment: the rendezvous task as a DDS process.
 //   saic-environment --config F [--domain D] [--timeout-s 30] [--out DIR] [--checkpoint-dir DIR]
 //                    [--progress-s 10]
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 
 #include "environment_node.h"
 #include "saic/check.h"
@@ -12,7 +13,8 @@ int main(int argc, char** argv) {
   CLI::App app{"saic-environment: the rendezvous task over DDS"};
   saic::dds::EnvironmentOptions o;
   int timeout_s = 30;
-  app.add_option("--config", o.config, "experiment config (the coordinator's)")->required()
+  app.add_option("--config", o.config, "experiment config (the coordinator's)")
+      ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--out", o.out, "folder for evaluation_returns.csv (greedy execution)");

@@ -20,7 +20,8 @@ inline constexpr int kLanes = 3;
 inline constexpr std::int64_t kEpisodes = 60;
 inline constexpr std::uint64_t kPurpose = 77, kTick = 40;
 inline const RunIdentity kRun{1, 9, "small"};
-inline const std::array<const char*, 4> kProcesses = {"environment", "agent1", "channel", "coordinator"};
+inline const std::array<const char*, 4> kProcesses = {"environment", "agent1", "channel",
+                                                      "coordinator"};
 
 inline Rendezvous CaseEnv() {
   EnvironmentParams e;

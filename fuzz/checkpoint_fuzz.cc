@@ -109,8 +109,9 @@ void ExpectGreedyInRange(const TabularQ& q) {
   Write(store.RunPath(), data, size);
   const Rendezvous env = CaseEnv();
   std::optional<pb::RunState> rs;
-  if (!Reads(store.RunPath(),
-             [&] { rs = store.ReadRun(kRun, [&](const pb::RunState& s) { CheckRunState(s, env); }); }))
+  if (!Reads(store.RunPath(), [&] {
+        rs = store.ReadRun(kRun, [&](const pb::RunState& s) { CheckRunState(s, env); });
+      }))
     return;
   if (!rs) Finding("a run state file that is there was not read");
   for (const auto& p : rs->policies()) {  // as the agent uses it: action[cell * codes + code]

@@ -1,8 +1,8 @@
 // libFuzzer targets for the protobuf file readers (core/src/files.cc): SAIC_FILE_KIND names the
 // function below (fuzz/CMakeLists.txt). The input is written to a file and read back the way
 // the tools read codebooks, Q-tables and results (ReadMessage, then CodebookFromProto,
-// QTableFromProto or CheckResult): each either succeeds or raises one InputError whose message starts with the
-// file's path. Any other exception, a crash or undefined behaviour is a finding.
+// QTableFromProto or CheckResult): each either succeeds or raises one InputError whose message
+// starts with the file's path. Any other exception, a crash or undefined behaviour is a finding.
 #include <unistd.h>
 
 #include <algorithm>
@@ -51,7 +51,8 @@ bool Reads(F&& read) {
     return true;
   } catch (const saic::InputError& e) {
     const std::string msg = e.what();
-    if (msg.rfind(Path() + ":", 0) != 0) Finding("the error does not name the file: \"" + msg + "\"");
+    if (msg.rfind(Path() + ":", 0) != 0)
+      Finding("the error does not name the file: \"" + msg + "\"");
     if (msg.find('\n') != std::string::npos) Finding("the error is not one line: \"" + msg + "\"");
     return false;
   } catch (const std::exception& e) {
@@ -75,7 +76,8 @@ bool Reads(F&& read) {
     try {  // what was accepted is a codebook the core can use
       saic::Validate(cb, env);
       for (int cell = 0; cell < env.num_cells(); ++cell)
-        if (cb.Encode(cell) < 0 || cb.Encode(cell) >= cb.num_codes()) Finding("a code out of range");
+        if (cb.Encode(cell) < 0 || cb.Encode(cell) >= cb.num_codes())
+          Finding("a code out of range");
     } catch (const std::exception& e) {
       Finding(std::string("accepted, yet the core rejects it: ") + e.what());
     }
@@ -104,7 +106,8 @@ bool Reads(F&& read) {
       if (!Reads([&] { d = saic::QTableFromProto(t, env, shape, Path()); })) continue;
       try {  // what was accepted makes a table whose greedy policy is in range
         const int states = shape.num_states(env), actions = shape.num_actions();
-        if (d.q.size() != static_cast<std::size_t>(states) * actions || d.visits.size() != d.q.size())
+        if (d.q.size() != static_cast<std::size_t>(states) * actions ||
+            d.visits.size() != d.q.size())
           Finding("accepted a table of the wrong size");
         saic::TabularQ q(states, actions, saic::LearnerParams{}, 1);
         q.set_q_values(d.q);

@@ -36,7 +36,8 @@ void Save(const std::string& topic, const std::string& name, const ContextBytes&
   const fs::path dir = out_root / ("wire_" + topic);
   fs::create_directories(dir);
   std::ofstream out(dir / (name + ".bin"), std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(w.bytes.data()), static_cast<std::streamsize>(w.bytes.size()));
+  out.write(reinterpret_cast<const char*>(w.bytes.data()),
+            static_cast<std::streamsize>(w.bytes.size()));
 }
 
 // The unit tests' context: every header field matched, 4 lanes, 4x4, K = 100, tick 7 exactly.
@@ -223,7 +224,7 @@ void Codebook() {
   ContextBytes c = Ctx();
   c.match = kMatchRun | kMatchAgent | kMatchScheme | kMatchBits | kMatchGrid;
   Save("codebook", "saic_b1", c, m);
-  c.match = 0;  // from the context alone: the same run, agent, scheme, B, grid and goal
+  c.match = 0;     // from the context alone: the same run, agent, scheme, B, grid and goal
   c.agent_id = 0;  // agent 1 + 0 % 2
   Save("codebook", "from_context", c, m);
 }

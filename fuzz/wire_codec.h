@@ -360,19 +360,19 @@ struct ContextBytes {
   std::uint8_t match = 0;
   std::uint64_t run_id = 0;
   std::uint32_t phase_index = 0;
-  std::uint8_t agent_id = 0;    // % 3: 0 (any) or 1..2
-  std::uint16_t lanes = 0;      // 1 + lanes % 4096
-  std::uint8_t grid = 0;        // 2 + grid % 63: cells = N * N
-  std::uint32_t episodes = 0;   // K (0: not checked)
-  std::uint8_t max_bits = 16;   // % 17
-  std::uint8_t max_budget = 30; // % 31
+  std::uint8_t agent_id = 0;     // % 3: 0 (any) or 1..2
+  std::uint16_t lanes = 0;       // 1 + lanes % 4096
+  std::uint8_t grid = 0;         // 2 + grid % 63: cells = N * N
+  std::uint32_t episodes = 0;    // K (0: not checked)
+  std::uint8_t max_bits = 16;    // % 17
+  std::uint8_t max_budget = 30;  // % 31
   std::uint64_t first_tick = 0;
-  std::uint8_t ahead = 0;       // 255: any tick; else first..first + ahead
-  std::uint32_t version = 0;    // codebook and settings versions held
-  std::uint8_t scheme = 0;      // % 6
-  std::uint8_t bits = 0;        // % 17: the phase's B (codebooks)
-  std::uint16_t goal = 0;       // 1 + goal % cells
-  std::uint8_t flags = 0;       // bit 0: PhaseControlContext.have_phase
+  std::uint8_t ahead = 0;     // 255: any tick; else first..first + ahead
+  std::uint32_t version = 0;  // codebook and settings versions held
+  std::uint8_t scheme = 0;    // % 6
+  std::uint8_t bits = 0;      // % 17: the phase's B (codebooks)
+  std::uint16_t goal = 0;     // 1 + goal % cells
+  std::uint8_t flags = 0;     // bit 0: PhaseControlContext.have_phase
 };
 
 template <class IO>

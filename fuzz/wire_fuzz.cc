@@ -31,9 +31,9 @@ using dds::Verdict;
                std::string(dds::ReasonName(v.reason)).c_str(), v.text.c_str());
   std::abort();
 }
-#define PROMISE(cond)                 \
-  do {                                \
-    if (!(cond)) Broken(#cond, v);    \
+#define PROMISE(cond)              \
+  do {                             \
+    if (!(cond)) Broken(#cond, v); \
   } while (0)
 
 // Every verdict, accepted or not, goes through a drop counter, as in a process. With
@@ -111,7 +111,8 @@ Header HeaderOf(const Sample& s) {
   return h;
 }
 
-// --- per-step traffic -----------------------------------------------------------------------------
+// --- per-step traffic
+// -----------------------------------------------------------------------------
 
 void CheckObservationEntries(const Verdict& v, std::span<const msg::ObservationLane> lanes,
                              const StepContext& ctx) {
@@ -244,7 +245,8 @@ void CheckDelivered(const Verdict& v, std::span<const msg::DeliveredLane> lanes,
   }
 }
 
-void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes, const StepContext& ctx) {
+void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
+                  const StepContext& ctx) {
   CheckEntries(v, lanes, ctx, 1, msg::kMaxLanes, kAlways);
   for (const msg::ActionLane& a : lanes) PROMISE(static_cast<int>(a.action) < ctx.actions);
 }
@@ -341,11 +343,12 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes, cons
   const msg::Codebook& m = s.sample;
   dds::CodebookContext ctx;
   ctx.run_id = cb.match & kMatchRun ? m.run_id : cb.run_id;
-  ctx.agent_id = cb.match & kMatchAgent && (m.agent_id == 1 || m.agent_id == 2) ? m.agent_id
-                                                                               : 1 + cb.agent_id % 2;
+  ctx.agent_id = cb.match & kMatchAgent && (m.agent_id == 1 || m.agent_id == 2)
+                     ? m.agent_id
+                     : 1 + cb.agent_id % 2;
   const long long scheme = Raw(m.scheme);
   const int known = cb.match & kMatchScheme && scheme >= 0 && scheme <= 5 ? static_cast<int>(scheme)
-                                                                         : cb.scheme % 6;
+                                                                          : cb.scheme % 6;
   ctx.scheme = static_cast<msg::Scheme>(known);
   ctx.bits = cb.match & kMatchBits ? m.bits : cb.bits % 17;
   ctx.version = cb.version;
@@ -455,11 +458,12 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes, cons
   dds::QTableContext ctx;
   ctx.run_id = cb.match & kMatchRun ? t.run_id : cb.run_id;
   ctx.phase_index = cb.match & kMatchPhase ? t.phase_index : cb.phase_index;
-  ctx.agent_id = cb.match & kMatchAgent && (t.agent_id == 1 || t.agent_id == 2) ? t.agent_id
-                                                                               : 1 + cb.agent_id % 2;
+  ctx.agent_id = cb.match & kMatchAgent && (t.agent_id == 1 || t.agent_id == 2)
+                     ? t.agent_id
+                     : 1 + cb.agent_id % 2;
   const long long scheme = Raw(t.scheme);
   const int known = cb.match & kMatchScheme && scheme >= 0 && scheme <= 5 ? static_cast<int>(scheme)
-                                                                         : cb.scheme % 6;
+                                                                          : cb.scheme % 6;
   ctx.scheme = static_cast<msg::Scheme>(known);
   ctx.bits = cb.match & kMatchBits ? t.bits : cb.bits % 17;
   ctx.cells = GridOf(cb) * GridOf(cb);

@@ -20,8 +20,8 @@ CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult&
     for (int oi = 0; oi < n; ++oi) {
       if (env.StartProbability(oi) <= 0) continue;
       // For each code c of the partner: sum over partner cells with that code.
-      std::vector<std::array<double, kNumActions>> by_code(
-          static_cast<std::size_t>(cj.num_codes()), std::array<double, kNumActions>{});
+      std::vector<std::array<double, kNumActions>> by_code(static_cast<std::size_t>(cj.num_codes()),
+                                                           std::array<double, kNumActions>{});
       for (int oj = 0; oj < n; ++oj) {
         const double w = env.StartProbability(oi) * env.StartProbability(oj);
         if (w <= 0) continue;
@@ -47,8 +47,8 @@ CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult&
 
 namespace {
 
-DecentralizedPolicy RandomPolicy(const Rendezvous& env,
-                                 const std::array<Codebook, kNumAgents>& cb, Rng& rng) {
+DecentralizedPolicy RandomPolicy(const Rendezvous& env, const std::array<Codebook, kNumAgents>& cb,
+                                 Rng& rng) {
   DecentralizedPolicy p;
   for (int i = 0; i < kNumAgents; ++i) {
     p.codebook[i] = cb[i];

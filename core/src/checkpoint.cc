@@ -97,7 +97,8 @@ void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
       if (p.action(k) >= static_cast<unsigned>(kNumActions))
         throw InputError(of + ": action " + std::to_string(p.action(k)) + " at " +
                          std::to_string(k) + " is outside 0.." + std::to_string(kNumActions - 1));
-    if (!widths.insert(p.bits()).second) throw InputError("two policies of B = " + std::to_string(p.bits()));
+    if (!widths.insert(p.bits()).second)
+      throw InputError("two policies of B = " + std::to_string(p.bits()));
   }
   if (s.settings_version() > 0) {
     ChannelParams probe;
@@ -126,7 +127,8 @@ void ToProto(const Rng::State& s, pb::RngState* out) {
 }
 
 Rng::State FromProto(const pb::RngState& s) {
-  if (s.s_size() != 4) throw InputError("RNG state of " + std::to_string(s.s_size()) + " words, not 4");
+  if (s.s_size() != 4)
+    throw InputError("RNG state of " + std::to_string(s.s_size()) + " words, not 4");
   Rng::State r{};
   for (int k = 0; k < 4; ++k) r[static_cast<std::size_t>(k)] = s.s(k);
   if (r[0] == 0 && r[1] == 0 && r[2] == 0 && r[3] == 0)
@@ -214,7 +216,8 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
     ToProto(ln.rng.state(), l->mutable_rng());
   }
   // Only the returns of episodes begun so far can be non-zero.
-  const auto begun = std::min<std::size_t>(static_cast<std::size_t>(s.started), s.record.returns.size());
+  const auto begun =
+      std::min<std::size_t>(static_cast<std::size_t>(s.started), s.record.returns.size());
   out->mutable_returns()->Reserve(static_cast<int>(begun));
   for (std::size_t e = 0; e < begun; ++e) out->add_returns(s.record.returns[e]);
   for (const auto& v : s.record.visits) Put(out->mutable_visits(), v);
@@ -233,8 +236,8 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
     PhaseLane ln;
     if (l.cell_size() != kNumAgents || l.actions_size() != kNumAgents)
       throw InputError("phase state: a lane of " + std::to_string(l.cell_size()) + " cells and " +
-                       std::to_string(l.actions_size()) + " actions (" + std::to_string(kNumAgents) +
-                       " agents)");
+                       std::to_string(l.actions_size()) + " actions (" +
+                       std::to_string(kNumAgents) + " agents)");
     for (int i = 0; i < kNumAgents; ++i) {
       ln.s.cell[static_cast<std::size_t>(i)] = l.cell(i);
       ln.actions[static_cast<std::size_t>(i)] = l.actions(i);

@@ -11,12 +11,15 @@ namespace saic {
 
 void Validate(const EnvironmentParams& p) {
   std::ostringstream err;
-  if (p.grid < 2 || p.grid > 64) err << "grid " << p.grid << " is outside 2..64";
+  if (p.grid < 2 || p.grid > 64)
+    err << "grid " << p.grid << " is outside 2..64";
   else if (p.goal < 1 || p.goal > p.grid * p.grid)
     err << "goal " << p.goal << " is outside the " << p.grid << "x" << p.grid << " grid (cells 1.."
         << p.grid * p.grid << ")";
-  else if (!(p.gamma >= 0.0 && p.gamma < 1.0)) err << "gamma " << p.gamma << " is outside [0,1)";
-  else if (p.step_cap < 0) err << "step_cap " << p.step_cap << " is negative";
+  else if (!(p.gamma >= 0.0 && p.gamma < 1.0))
+    err << "gamma " << p.gamma << " is outside [0,1)";
+  else if (p.step_cap < 0)
+    err << "step_cap " << p.step_cap << " is negative";
   else if (!std::isfinite(p.reward_one) || !std::isfinite(p.reward_both))
     err << "rewards must be finite";
   else if (!p.start_weights.empty()) {

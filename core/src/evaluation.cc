@@ -212,9 +212,12 @@ double EvaluateOverLaw(const Rendezvous& env, const DecentralizedPolicy& policy,
       const int a = policy.action[i][static_cast<std::size_t>(own) * received_codes[i] + code];
       SAIC_CHECK(a >= 0 && a < kNumActions);
       const int next = env.NextCell(own, a);
-      auto it = std::find_if(out.begin(), out.end(), [&](const auto& x) { return x.first == next; });
-      if (it == out.end()) out.push_back({next, p});
-      else it->second += p;
+      auto it =
+          std::find_if(out.begin(), out.end(), [&](const auto& x) { return x.first == next; });
+      if (it == out.end())
+        out.push_back({next, p});
+      else
+        it->second += p;
     }
   };
   std::vector<std::pair<int, double>> next0, next1;
@@ -325,8 +328,7 @@ ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance) {
         const int c0 = env.NextCell(s / n, JointActionOf(a, 0));
         const int c1 = env.NextCell(s % n, JointActionOf(a, 1));
         const int next = env.JointIndex(c0, c1);
-        const double q = Terminal(env, next) ? RewardInto(env, c0, c1)
-                                             : env.gamma() * res.v[next];
+        const double q = Terminal(env, next) ? RewardInto(env, c0, c1) : env.gamma() * res.v[next];
         res.q[static_cast<std::size_t>(s) * kNumJointActions + a] = q;
         best = std::max(best, q);
       }

@@ -13,12 +13,18 @@ namespace saic {
 
 std::string SchemeName(Scheme s) {
   switch (s) {
-    case Scheme::kCentralized: return "centralized";
-    case Scheme::kSaic: return "saic";
-    case Scheme::kCic: return "cic";
-    case Scheme::kNoComm: return "nocomm";
-    case Scheme::kPac: return "pac";
-    case Scheme::kFullInformation: return "fullinfo";
+    case Scheme::kCentralized:
+      return "centralized";
+    case Scheme::kSaic:
+      return "saic";
+    case Scheme::kCic:
+      return "cic";
+    case Scheme::kNoComm:
+      return "nocomm";
+    case Scheme::kPac:
+      return "pac";
+    case Scheme::kFullInformation:
+      return "fullinfo";
   }
   return "?";
 }
@@ -38,11 +44,16 @@ bool UsesBits(Scheme s) { return s == Scheme::kSaic || s == Scheme::kCic || s ==
 void Validate(const ExperimentParams& p) {
   Validate(p.environment);
   std::ostringstream err;
-  if (p.episodes < 1) err << "episodes " << p.episodes << " must be >= 1";
-  else if (p.lanes < 1 || p.lanes > 4096) err << "lanes " << p.lanes << " is outside 1..4096";
-  else if (p.bits < 1) err << "bits " << p.bits << " must be >= 1";
-  else if (p.bits > 16) err << "bits " << p.bits << " must be <= 16";
-  else if (p.bits > p.budget) err << "bits " << p.bits << " exceed the channel budget " << p.budget;
+  if (p.episodes < 1)
+    err << "episodes " << p.episodes << " must be >= 1";
+  else if (p.lanes < 1 || p.lanes > 4096)
+    err << "lanes " << p.lanes << " is outside 1..4096";
+  else if (p.bits < 1)
+    err << "bits " << p.bits << " must be >= 1";
+  else if (p.bits > 16)
+    err << "bits " << p.bits << " must be <= 16";
+  else if (p.bits > p.budget)
+    err << "bits " << p.bits << " exceed the channel budget " << p.budget;
   else if (!(p.empirical_tail_fraction > 0 && p.empirical_tail_fraction <= 1))
     err << "empirical_tail_fraction " << p.empirical_tail_fraction << " is outside (0,1]";
   else if (!(p.cic_tail_fraction > 0 && p.cic_tail_fraction <= 1))
@@ -199,8 +210,8 @@ std::array<Codebook, kNumAgents> Experiment::Codebooks(
       }
       case Scheme::kCic:
         SAIC_CHECK(full_information != nullptr);
-        cb[i] = LloydCodebook(env_.num_cells(), Normalized(full_information->record.visits[i]),
-                              bits);
+        cb[i] =
+            LloydCodebook(env_.num_cells(), Normalized(full_information->record.visits[i]), bits);
         break;
       case Scheme::kPac: {
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);

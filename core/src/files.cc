@@ -94,7 +94,8 @@ void CheckLearner(const Locator& at, const std::string& phase, const pb::Learner
   auto in01 = [](double v) { return v >= 0.0 && v <= 1.0; };
   if (!(c.alpha() > 0.0 && c.alpha() <= 1.0)) fail("alpha", Num(c.alpha()) + " is outside (0,1]");
   if (!std::isfinite(c.q_init())) fail("q_init", "must be finite");
-  if (!(c.ucb_c() >= 0.0 && std::isfinite(c.ucb_c()))) fail("ucb_c", Num(c.ucb_c()) + " must be >= 0");
+  if (!(c.ucb_c() >= 0.0 && std::isfinite(c.ucb_c())))
+    fail("ucb_c", Num(c.ucb_c()) + " must be >= 0");
   if (!(c.count_init() >= 0.0)) fail("count_init", Num(c.count_init()) + " must be >= 0");
   if (!in01(c.epsilon_start())) fail("epsilon_start", Num(c.epsilon_start()) + " is outside [0,1]");
   if (!in01(c.epsilon_end())) fail("epsilon_end", Num(c.epsilon_end()) + " is outside [0,1]");
@@ -102,7 +103,8 @@ void CheckLearner(const Locator& at, const std::string& phase, const pb::Learner
     fail("epsilon_decay_fraction", Num(c.epsilon_decay_fraction()) + " is outside [0,1]");
   if (!in01(c.greedy_tail_fraction()))
     fail("greedy_tail_fraction", Num(c.greedy_tail_fraction()) + " is outside [0,1]");
-  if (!in01(c.hysteretic_beta())) fail("hysteretic_beta", Num(c.hysteretic_beta()) + " is outside [0,1]");
+  if (!in01(c.hysteretic_beta()))
+    fail("hysteretic_beta", Num(c.hysteretic_beta()) + " is outside [0,1]");
   if (!(c.lenient_k() >= 0.0)) fail("lenient_k", Num(c.lenient_k()) + " must be >= 0");
   if (!(c.lenient_t_max() >= 0.0)) fail("lenient_t_max", Num(c.lenient_t_max()) + " must be >= 0");
   if (!in01(c.lenient_decay())) fail("lenient_decay", Num(c.lenient_decay()) + " is outside [0,1]");
@@ -120,12 +122,14 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   if (e.goal() < 1 || e.goal() > e.grid() * e.grid())
     at.Fail({"environment", "goal"}, std::to_string(e.goal()) + " is outside the " +
                                          std::to_string(e.grid()) + "x" + std::to_string(e.grid()) +
-                                         " grid (cells 1.." + std::to_string(e.grid() * e.grid()) + ")");
+                                         " grid (cells 1.." + std::to_string(e.grid() * e.grid()) +
+                                         ")");
   if (!(e.gamma() >= 0.0 && e.gamma() < 1.0))
     at.Fail({"environment", "gamma"}, Num(e.gamma()) + " is outside [0,1)");
   if (!std::isfinite(e.reward_one())) at.Fail({"environment", "reward_one"}, "must be finite");
   if (!std::isfinite(e.reward_both())) at.Fail({"environment", "reward_both"}, "must be finite");
-  if (e.step_cap() < 0) at.Fail({"environment", "step_cap"}, std::to_string(e.step_cap()) + " must be >= 0");
+  if (e.step_cap() < 0)
+    at.Fail({"environment", "step_cap"}, std::to_string(e.step_cap()) + " must be >= 0");
   if (e.start_weights_size() > 0) {
     EnvironmentParams probe;
     probe.grid = e.grid();
@@ -146,18 +150,23 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   CheckLearner(at, "full_information", c.full_information());
   CheckLearner(at, "decentralized", c.decentralized());
   const auto& m = c.communication();
-  if (m.bits() < 1) at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be >= 1");
-  if (m.bits() > 16) at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be <= 16");
-  if (m.budget() > 30) at.Fail({"communication", "budget"}, "C = " + std::to_string(m.budget()) + " must be <= 30");
+  if (m.bits() < 1)
+    at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be >= 1");
+  if (m.bits() > 16)
+    at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be <= 16");
+  if (m.budget() > 30)
+    at.Fail({"communication", "budget"}, "C = " + std::to_string(m.budget()) + " must be <= 30");
   if (m.bits() > m.budget())
     at.Fail({"communication", m.has_bits() || !m.has_budget() ? "bits" : "budget"},
-            "B = " + std::to_string(m.bits()) + " exceeds the channel budget C = " +
-                std::to_string(m.budget()));
+            "B = " + std::to_string(m.bits()) +
+                " exceeds the channel budget C = " + std::to_string(m.budget()));
   for (int r : m.rates())
-    if (r < 1 || r > 16) at.Fail({"communication", "rates"}, "rate " + std::to_string(r) + " is outside 1..16");
+    if (r < 1 || r > 16)
+      at.Fail({"communication", "rates"}, "rate " + std::to_string(r) + " is outside 1..16");
   const auto& b = c.codebook();
   if (!(b.empirical_tail_fraction() > 0.0 && b.empirical_tail_fraction() <= 1.0))
-    at.Fail({"codebook", "empirical_tail_fraction"}, Num(b.empirical_tail_fraction()) + " is outside (0,1]");
+    at.Fail({"codebook", "empirical_tail_fraction"},
+            Num(b.empirical_tail_fraction()) + " is outside (0,1]");
   if (!(b.cic_tail_fraction() > 0.0 && b.cic_tail_fraction() <= 1.0))
     at.Fail({"codebook", "cic_tail_fraction"}, Num(b.cic_tail_fraction()) + " is outside (0,1]");
   if (!(b.pac_tolerance() >= 0.0 && b.pac_tolerance() < 1.0))
@@ -166,7 +175,12 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
     at.Fail({"codebook", "pac_gap_fraction"}, Num(b.pac_gap_fraction()) + " is outside [0,1]");
 
   ExperimentParams p;
-  p.environment = {e.grid(), e.goal(), e.reward_one(), e.reward_both(), e.gamma(), e.step_cap(),
+  p.environment = {e.grid(),
+                   e.goal(),
+                   e.reward_one(),
+                   e.reward_both(),
+                   e.gamma(),
+                   e.step_cap(),
                    {e.start_weights().begin(), e.start_weights().end()}};
   p.episodes = t.episodes();
   p.lanes = t.lanes();
@@ -319,11 +333,13 @@ QTableData QTableFromProto(const pb::QTable& m, const Rendezvous& env, const QTa
     fail("received_codes " + std::to_string(m.received_codes()) + ", the run's codebooks give " +
          std::to_string(want.received_codes));
   const int states = want.num_states(env), actions = want.num_actions();
-  if (m.num_states() != static_cast<unsigned>(states) || m.num_actions() != static_cast<unsigned>(actions))
+  if (m.num_states() != static_cast<unsigned>(states) ||
+      m.num_actions() != static_cast<unsigned>(actions))
     fail(std::to_string(m.num_states()) + " states x " + std::to_string(m.num_actions()) +
          " actions, the run needs " + std::to_string(states) + " x " + std::to_string(actions));
   const auto size = static_cast<std::size_t>(states) * static_cast<std::size_t>(actions);
-  if (static_cast<std::size_t>(m.q_size()) != size || static_cast<std::size_t>(m.visits_size()) != size)
+  if (static_cast<std::size_t>(m.q_size()) != size ||
+      static_cast<std::size_t>(m.visits_size()) != size)
     fail(std::to_string(m.q_size()) + " q values and " + std::to_string(m.visits_size()) +
          " visit counts, " + std::to_string(states) + " x " + std::to_string(actions) + " needs " +
          std::to_string(size) + " of each");
@@ -342,20 +358,23 @@ void CheckResult(const pb::Result& r, const std::string& path) {
     fail("bits " + std::to_string(r.bits()) + " for scheme " + r.scheme() +
          (UsesBits(*scheme) ? " (1..16)" : " (0: its policy does not depend on B)"));
   if (r.episodes() < 1) fail("episodes " + std::to_string(r.episodes()) + " must be >= 1");
-  if (r.lanes() < 1 || r.lanes() > 4096) fail("lanes " + std::to_string(r.lanes()) + " is outside 1..4096");
-  if (!(std::isfinite(r.optimum()) && r.optimum() > 0.0)) fail("optimum " + Num12(r.optimum()) + " is not a finite J* > 0");
+  if (r.lanes() < 1 || r.lanes() > 4096)
+    fail("lanes " + std::to_string(r.lanes()) + " is outside 1..4096");
+  if (!(std::isfinite(r.optimum()) && r.optimum() > 0.0))
+    fail("optimum " + Num12(r.optimum()) + " is not a finite J* > 0");
   if (!std::isfinite(r.objective())) fail("objective " + Num12(r.objective()) + " is not finite");
   // No policy beats the optimum (both are exact; 1e-9 of slack for the solver's rounding).
   if (r.objective() > r.optimum() * (1.0 + 1e-9))
     fail("objective " + Num12(r.objective()) + " exceeds the optimum " + Num12(r.optimum()));
   if (!(std::abs(r.normalized() - r.objective() / r.optimum()) <= 1e-12))
-    fail("normalized " + Num12(r.normalized()) + " is not objective / optimum = " +
-         Num12(r.objective() / r.optimum()));
+    fail("normalized " + Num12(r.normalized()) +
+         " is not objective / optimum = " + Num12(r.objective() / r.optimum()));
   if (!std::isfinite(r.closed_form_optimum())) fail("closed_form_optimum is not finite");
   if (!std::isfinite(r.training_return()) || !std::isfinite(r.training_normalized()))
     fail("the training return is not finite");
   if (r.steps() < 0) fail("steps " + std::to_string(r.steps()) + " must be >= 0");
-  if (!(std::isfinite(r.seconds()) && r.seconds() >= 0.0)) fail("seconds " + Num12(r.seconds()) + " must be >= 0");
+  if (!(std::isfinite(r.seconds()) && r.seconds() >= 0.0))
+    fail("seconds " + Num12(r.seconds()) + " must be >= 0");
 }
 
 std::string ReadFile(const std::string& path) {

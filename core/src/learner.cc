@@ -8,22 +8,32 @@ namespace saic {
 void Validate(const LearnerParams& p) {
   std::ostringstream err;
   auto in01 = [](double v) { return v >= 0.0 && v <= 1.0; };
-  if (!(p.alpha > 0.0 && p.alpha <= 1.0)) err << "alpha " << p.alpha << " is outside (0,1]";
-  else if (!(p.gamma >= 0.0 && p.gamma < 1.0)) err << "gamma " << p.gamma << " is outside [0,1)";
-  else if (!(p.ucb_c >= 0.0)) err << "ucb_c " << p.ucb_c << " is negative";
-  else if (!(p.count_init >= 0.0)) err << "count_init " << p.count_init << " is negative";
-  else if (!in01(p.epsilon_start)) err << "epsilon_start " << p.epsilon_start << " is outside [0,1]";
-  else if (!in01(p.epsilon_end)) err << "epsilon_end " << p.epsilon_end << " is outside [0,1]";
+  if (!(p.alpha > 0.0 && p.alpha <= 1.0))
+    err << "alpha " << p.alpha << " is outside (0,1]";
+  else if (!(p.gamma >= 0.0 && p.gamma < 1.0))
+    err << "gamma " << p.gamma << " is outside [0,1)";
+  else if (!(p.ucb_c >= 0.0))
+    err << "ucb_c " << p.ucb_c << " is negative";
+  else if (!(p.count_init >= 0.0))
+    err << "count_init " << p.count_init << " is negative";
+  else if (!in01(p.epsilon_start))
+    err << "epsilon_start " << p.epsilon_start << " is outside [0,1]";
+  else if (!in01(p.epsilon_end))
+    err << "epsilon_end " << p.epsilon_end << " is outside [0,1]";
   else if (!in01(p.epsilon_decay_fraction))
     err << "epsilon_decay_fraction " << p.epsilon_decay_fraction << " is outside [0,1]";
   else if (!in01(p.greedy_tail_fraction))
     err << "greedy_tail_fraction " << p.greedy_tail_fraction << " is outside [0,1]";
   else if (!(p.hysteretic_beta >= 0.0 && p.hysteretic_beta <= 1.0))
     err << "hysteretic_beta " << p.hysteretic_beta << " is outside [0,1]";
-  else if (!(p.lenient_k >= 0.0)) err << "lenient_k " << p.lenient_k << " is negative";
-  else if (!(p.lenient_t_max >= 0.0)) err << "lenient_t_max " << p.lenient_t_max << " is negative";
-  else if (!in01(p.lenient_decay)) err << "lenient_decay " << p.lenient_decay << " is outside [0,1]";
-  else if (p.stuck_steps < 0) err << "stuck_steps " << p.stuck_steps << " is negative";
+  else if (!(p.lenient_k >= 0.0))
+    err << "lenient_k " << p.lenient_k << " is negative";
+  else if (!(p.lenient_t_max >= 0.0))
+    err << "lenient_t_max " << p.lenient_t_max << " is negative";
+  else if (!in01(p.lenient_decay))
+    err << "lenient_decay " << p.lenient_decay << " is outside [0,1]";
+  else if (p.stuck_steps < 0)
+    err << "stuck_steps " << p.stuck_steps << " is negative";
   if (!err.str().empty()) throw InputError(err.str());
 }
 
@@ -101,7 +111,8 @@ void TabularQ::Restore(const Snapshot& s) {
   same("visit counts", s.n.size(), n_.size());
   same("temperatures", s.temperature.size(), temperature_.size());
   same("lenient updates", s.lenient_updates.size(), lenient_updates_.size());
-  if (s.t < 0) throw InputError("learner state: step count " + std::to_string(s.t) + " is negative");
+  if (s.t < 0)
+    throw InputError("learner state: step count " + std::to_string(s.t) + " is negative");
   auto bad = [](const char* what, std::size_t k, double v, const char* rule) {
     throw InputError(std::string("learner state: ") + what + "[" + std::to_string(k) + "] is " +
                      std::to_string(v) + ", " + rule);

@@ -22,8 +22,7 @@ std::vector<Atom> Atoms(const std::vector<double>& values, const std::vector<dou
   std::vector<int> order;
   for (int i = 0; i < static_cast<int>(values.size()); ++i)
     if (weights[i] > 0.0) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return values[a] < values[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return values[a] < values[b]; });
   std::vector<Atom> atoms;
   for (int i : order) {
     const double v = values[i];
@@ -98,8 +97,8 @@ Partition KMedian(const std::vector<double>& values, const std::vector<double>& 
       const double half = 0.5 * (w[j + 1] - w[i]);
       while (w[m + 1] - w[i] < half) ++m;  // first atom where the cumulative weight reaches half
       const double v = atoms[m].value;
-      const double c = v * (w[m] - w[i]) - (s[m] - s[i]) + (s[j + 1] - s[m + 1]) -
-                       v * (w[j + 1] - w[m + 1]);
+      const double c =
+          v * (w[m] - w[i]) - (s[m] - s[i]) + (s[j + 1] - s[m + 1]) - v * (w[j + 1] - w[m + 1]);
       cost[static_cast<std::size_t>(i) * n + j] = std::max(0.0, c);
       median[static_cast<std::size_t>(i) * n + j] = m;
     }
@@ -187,8 +186,10 @@ Partition LloydMax(const std::vector<double>& values, const std::vector<double>&
       while (a < n - 1 && acc + atoms[a].weight < target) acc += atoms[a++].weight;
       int pick = a;
       for (int d = 1; taken[pick]; ++d) {
-        if (a + d < n && !taken[a + d]) pick = a + d;
-        else if (a - d >= 0 && !taken[a - d]) pick = a - d;
+        if (a + d < n && !taken[a + d])
+          pick = a + d;
+        else if (a - d >= 0 && !taken[a - d])
+          pick = a - d;
       }
       taken[pick] = true;
       level[g] = atoms[pick].value;
@@ -217,8 +218,10 @@ Partition LloydMax(const std::vector<double>& values, const std::vector<double>&
       only[assign[a]] = a;
     }
     for (int g = 0; g < levels; ++g)  // a single atom is its own centroid, exactly
-      if (count[g] == 1) level[g] = atoms[only[g]].value;
-      else if (sw[g] > 0.0) level[g] = sv[g] / sw[g];
+      if (count[g] == 1)
+        level[g] = atoms[only[g]].value;
+      else if (sw[g] > 0.0)
+        level[g] = sv[g] / sw[g];
     distortion = 0.0;
     for (int a = 0; a < n; ++a) {
       const double d = atoms[a].value - level[assign[a]];

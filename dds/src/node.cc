@@ -1,7 +1,6 @@
 #include "saic/dds/node.h"
 
 #include <spdlog/spdlog.h>
-
 #include <unistd.h>
 
 #include <cstring>
@@ -31,8 +30,8 @@ Scheme FromWire(msg::Scheme s) {
 }
 
 const char* PhaseKindName(int kind) {
-  static const char* names[] = {"none", "centralized", "full_information", "decentralized",
-                                "evaluation", "done"};
+  static const char* names[] = {"none",          "centralized", "full_information",
+                                "decentralized", "evaluation",  "done"};
   return kind >= 0 && kind < 6 ? names[kind] : "?";
 }
 
@@ -118,9 +117,12 @@ PhaseOptions Options(const Phase& p, double visit_tail_fraction) {
 
 const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind kind) {
   switch (kind) {
-    case saic_msg_PHASE_CENTRALIZED: return params.centralized;
-    case saic_msg_PHASE_FULL_INFORMATION: return params.full_information;
-    default: return params.decentralized;
+    case saic_msg_PHASE_CENTRALIZED:
+      return params.centralized;
+    case saic_msg_PHASE_FULL_INFORMATION:
+      return params.full_information;
+    default:
+      return params.decentralized;
   }
 }
 

@@ -16,8 +16,10 @@ void Append(std::string& s, std::string_view v) { s.append(v); }
 void Append(std::string& s, const char* v) { s.append(v); }
 template <std::integral I>
 void Append(std::string& s, I v) {
-  if constexpr (std::is_signed_v<I>) s.append(std::to_string(static_cast<long long>(v)));
-  else s.append(std::to_string(static_cast<unsigned long long>(v)));
+  if constexpr (std::is_signed_v<I>)
+    s.append(std::to_string(static_cast<long long>(v)));
+  else
+    s.append(std::to_string(static_cast<unsigned long long>(v)));
 }
 void Append(std::string& s, double v) {
   char buf[32];
@@ -68,7 +70,8 @@ bool Terminated(const char (&s)[N]) {
 // --- the parts every batch shares --------------------------------------------------------------
 
 Verdict CheckRun(std::uint64_t run_id, const StepContext& ctx) {
-  if (run_id != ctx.run_id) return Fail(Reason::kWrongRun, "run ", run_id, ", expected ", ctx.run_id);
+  if (run_id != ctx.run_id)
+    return Fail(Reason::kWrongRun, "run ", run_id, ", expected ", ctx.run_id);
   return {};
 }
 
@@ -111,8 +114,7 @@ std::uint64_t MaxEntries(const StepContext& ctx, int per_lane, int bound) {
 // The sequence as a span, once its length is known to be within `max` and it has a buffer.
 template <class Seq, class T = std::remove_pointer_t<decltype(std::declval<Seq&>()._buffer)>>
 Verdict Entries(const Seq& seq, std::uint64_t max, std::span<const T>* out) {
-  if (seq._length > max)
-    return Fail(Reason::kTooLong, seq._length, " lane entries, at most ", max);
+  if (seq._length > max) return Fail(Reason::kTooLong, seq._length, " lane entries, at most ", max);
   if (seq._length > 0 && seq._buffer == nullptr)
     return Fail(Reason::kBadValue, seq._length, " lane entries without a buffer");
   *out = seq._length > 0 ? std::span<const T>(seq._buffer, seq._length) : std::span<const T>();
@@ -175,22 +177,38 @@ Verdict CheckCode(std::size_t k, unsigned lane, unsigned code, unsigned bits, in
 
 std::string_view ReasonName(Reason r) {
   switch (r) {
-    case Reason::kOk: return "ok";
-    case Reason::kWrongRun: return "wrong_run";
-    case Reason::kWrongPhase: return "wrong_phase";
-    case Reason::kWrongAgent: return "wrong_agent";
-    case Reason::kStale: return "stale";
-    case Reason::kFuture: return "future";
-    case Reason::kTooLong: return "too_long";
-    case Reason::kLaneOutOfRange: return "lane_out_of_range";
-    case Reason::kCellOutOfRange: return "cell_out_of_range";
-    case Reason::kCodeOutOfRange: return "code_out_of_range";
-    case Reason::kActionOutOfRange: return "action_out_of_range";
-    case Reason::kBudgetOutOfRange: return "budget_out_of_range";
-    case Reason::kDuplicate: return "duplicate";
-    case Reason::kOutOfOrder: return "out_of_order";
-    case Reason::kMismatch: return "mismatch";
-    case Reason::kBadValue: return "bad_value";
+    case Reason::kOk:
+      return "ok";
+    case Reason::kWrongRun:
+      return "wrong_run";
+    case Reason::kWrongPhase:
+      return "wrong_phase";
+    case Reason::kWrongAgent:
+      return "wrong_agent";
+    case Reason::kStale:
+      return "stale";
+    case Reason::kFuture:
+      return "future";
+    case Reason::kTooLong:
+      return "too_long";
+    case Reason::kLaneOutOfRange:
+      return "lane_out_of_range";
+    case Reason::kCellOutOfRange:
+      return "cell_out_of_range";
+    case Reason::kCodeOutOfRange:
+      return "code_out_of_range";
+    case Reason::kActionOutOfRange:
+      return "action_out_of_range";
+    case Reason::kBudgetOutOfRange:
+      return "budget_out_of_range";
+    case Reason::kDuplicate:
+      return "duplicate";
+    case Reason::kOutOfOrder:
+      return "out_of_order";
+    case Reason::kMismatch:
+      return "mismatch";
+    case Reason::kBadValue:
+      return "bad_value";
   }
   return "unknown";
 }
@@ -221,8 +239,8 @@ Verdict ValidateObservationLanes(std::span<const msg::ObservationLane> lanes,
                   "more than one of terminated, truncated, stuck");
     if (!o.idle) {
       if (o.cell < 1 || static_cast<int>(o.cell) > ctx.cells)
-        return Fail(Reason::kCellOutOfRange, Where(k, o.lane), "cell ", o.cell,
-                    " is outside 1..", ctx.cells);
+        return Fail(Reason::kCellOutOfRange, Where(k, o.lane), "cell ", o.cell, " is outside 1..",
+                    ctx.cells);
       if (Verdict v = CheckEpisode(k, o.lane, o.episode, ctx); !v) return v;
     }
   }
@@ -309,7 +327,8 @@ Verdict ValidateDelivered(const msg::DeliveredBatch& b, const StepContext& ctx) 
 
 Verdict ValidateActionLanes(std::span<const msg::ActionLane> lanes, const StepContext& ctx) {
   if (lanes.size() > MaxEntries(ctx, 1, msg::kMaxLanes))
-    return Fail(Reason::kTooLong, lanes.size(), " lane entries, at most ", MaxEntries(ctx, 1, msg::kMaxLanes));
+    return Fail(Reason::kTooLong, lanes.size(), " lane entries, at most ",
+                MaxEntries(ctx, 1, msg::kMaxLanes));
   for (std::size_t k = 0; k < lanes.size(); ++k) {
     const msg::ActionLane& a = lanes[k];
     if (Verdict v = CheckLane(k, a.lane, ctx); !v) return v;
@@ -332,8 +351,8 @@ Verdict ValidateActions(const msg::ActionBatch& b, const StepContext& ctx) {
 Verdict ValidateStepResults(const msg::StepResultBatch& b, const StepContext& ctx) {
   if (Verdict v = CheckHeader(b.run_id, b.phase_index, b.tick, ctx); !v) return v;
   if (ctx.episodes > 0 && b.episodes_finished > static_cast<std::uint64_t>(ctx.episodes))
-    return Fail(Reason::kBadValue, "episodes_finished ", b.episodes_finished, " exceeds K = ",
-                ctx.episodes);
+    return Fail(Reason::kBadValue, "episodes_finished ", b.episodes_finished,
+                " exceeds K = ", ctx.episodes);
   std::span<const msg::StepResultLane> lanes;
   if (Verdict v = Entries(b.lanes, MaxEntries(ctx, 1, msg::kMaxLanes), &lanes); !v) return v;
   for (std::size_t k = 0; k < lanes.size(); ++k) {
@@ -430,20 +449,23 @@ Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlConte
     return Fail(Reason::kBadValue, "scheme ", scheme, " is unknown");
   if (!Terminated(c.config)) return Fail(Reason::kBadValue, "config name is not terminated");
   if (kind == saic_msg_PHASE_DONE) return {};
-  if (c.episodes < 1 || c.episodes > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+  if (c.episodes < 1 ||
+      c.episodes > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
     return Fail(Reason::kBadValue, "episodes ", c.episodes, " is outside 1..2^63-1");
   if (c.lanes < 1 || static_cast<int>(c.lanes) > ctx.max_lanes)
     return Fail(Reason::kLaneOutOfRange, "lanes ", c.lanes, " is outside 1..", ctx.max_lanes);
   if (static_cast<int>(c.bits) > ctx.max_bits)
-    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{c.bits}, " is outside 0..", ctx.max_bits);
+    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{c.bits}, " is outside 0..",
+                ctx.max_bits);
   if (c.first_tick > 0 && (c.checkpoint_every == 0 || c.first_tick % c.checkpoint_every != 0))
-    return Fail(Reason::kBadValue, "first tick ", c.first_tick,
-                " is not a checkpoint (every ", c.checkpoint_every, " ticks)");
+    return Fail(Reason::kBadValue, "first tick ", c.first_tick, " is not a checkpoint (every ",
+                c.checkpoint_every, " ticks)");
   return {};
 }
 
 Verdict ValidateCodebook(const msg::Codebook& m, const CodebookContext& ctx) {
-  if (m.run_id != ctx.run_id) return Fail(Reason::kWrongRun, "run ", m.run_id, ", expected ", ctx.run_id);
+  if (m.run_id != ctx.run_id)
+    return Fail(Reason::kWrongRun, "run ", m.run_id, ", expected ", ctx.run_id);
   if (static_cast<int>(m.agent_id) != ctx.agent_id)
     return Fail(Reason::kWrongAgent, "agent ", m.agent_id, ", expected ", ctx.agent_id);
   const long long scheme = EnumValue(m.scheme);
@@ -455,14 +477,16 @@ Verdict ValidateCodebook(const msg::Codebook& m, const CodebookContext& ctx) {
   if (static_cast<int>(m.grid) != ctx.grid || static_cast<int>(m.goal) != ctx.goal)
     return Fail(Reason::kBadValue, "made for a ", m.grid, "x", m.grid, " grid with goal ", m.goal,
                 ", the run has ", ctx.grid, "x", ctx.grid, " with goal ", ctx.goal);
-  const std::uint64_t cells = static_cast<std::uint64_t>(ctx.grid) * static_cast<std::uint64_t>(ctx.grid);
+  const std::uint64_t cells =
+      static_cast<std::uint64_t>(ctx.grid) * static_cast<std::uint64_t>(ctx.grid);
   if (m.codes._length != cells)
     return Fail(m.codes._length > cells ? Reason::kTooLong : Reason::kBadValue, m.codes._length,
                 " codes for ", cells, " cells");
   if (m.codes._length > 0 && m.codes._buffer == nullptr)
     return Fail(Reason::kBadValue, m.codes._length, " codes without a buffer");
   if (static_cast<int>(m.bits) > ctx.max_bits)
-    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{m.bits}, " is outside 0..", ctx.max_bits);
+    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{m.bits}, " is outside 0..",
+                ctx.max_bits);
   for (std::uint32_t k = 0; k < m.codes._length; ++k)
     if (m.bits < 32 && m.codes._buffer[k] >= (1u << m.bits))
       return Fail(Reason::kCodeOutOfRange, "cell ", k + 1, ": code ", m.codes._buffer[k],
@@ -479,7 +503,8 @@ Verdict ValidateChannelSettings(const msg::ChannelSettings& s, const ChannelSett
     return Fail(Reason::kBudgetOutOfRange, "budget ", s.budget, " is outside 0..", ctx.max_budget);
   if (!InUnit(s.erasure))
     return Fail(Reason::kBadValue, "erasure probability ", s.erasure, " is outside [0,1]");
-  if (!InUnit(s.flip)) return Fail(Reason::kBadValue, "flip probability ", s.flip, " is outside [0,1]");
+  if (!InUnit(s.flip))
+    return Fail(Reason::kBadValue, "flip probability ", s.flip, " is outside [0,1]");
   return {};
 }
 
@@ -534,7 +559,8 @@ Verdict CheckCount(const char* field, const Seq& seq, std::uint64_t expected) {
 }
 
 Verdict ValidatePhaseSummary(const msg::PhaseSummary& m, const PhaseSummaryContext& ctx) {
-  if (m.run_id != ctx.run_id) return Fail(Reason::kWrongRun, "run ", m.run_id, ", expected ", ctx.run_id);
+  if (m.run_id != ctx.run_id)
+    return Fail(Reason::kWrongRun, "run ", m.run_id, ", expected ", ctx.run_id);
   if (m.phase_index != ctx.phase_index)
     return Fail(Reason::kWrongPhase, "phase ", m.phase_index, ", expected ", ctx.phase_index);
   if (static_cast<int>(m.agents) != ctx.agents || static_cast<int>(m.cells) != ctx.cells)
@@ -548,7 +574,8 @@ Verdict ValidatePhaseSummary(const msg::PhaseSummary& m, const PhaseSummaryConte
   if (!(m.visit_tail_fraction > 0.0 && m.visit_tail_fraction <= 1.0))
     return Fail(Reason::kBadValue, "visit_tail_fraction ", m.visit_tail_fraction,
                 " is outside (0,1]");
-  const std::uint64_t n = static_cast<std::uint64_t>(ctx.agents) * static_cast<std::uint64_t>(ctx.cells);
+  const std::uint64_t n =
+      static_cast<std::uint64_t>(ctx.agents) * static_cast<std::uint64_t>(ctx.cells);
   if (Verdict v = CheckCount("visits", m.visits, n); !v) return v;
   for (std::uint32_t k = 0; k < m.visits._length; ++k)
     if (!NonNegative(m.visits._buffer[k]))
@@ -558,7 +585,8 @@ Verdict ValidatePhaseSummary(const msg::PhaseSummary& m, const PhaseSummaryConte
 }
 
 Verdict ValidateQTable(const msg::QTable& t, const QTableContext& ctx) {
-  if (t.run_id != ctx.run_id) return Fail(Reason::kWrongRun, "run ", t.run_id, ", expected ", ctx.run_id);
+  if (t.run_id != ctx.run_id)
+    return Fail(Reason::kWrongRun, "run ", t.run_id, ", expected ", ctx.run_id);
   if (t.phase_index != ctx.phase_index)
     return Fail(Reason::kWrongPhase, "phase ", t.phase_index, ", expected ", ctx.phase_index);
   if (static_cast<int>(t.agent_id) != ctx.agent_id)

@@ -2,13 +2,14 @@
 // into fresh objects, ends exactly as the uninterrupted phase (Q-tables, visit counts, returns,
 // channel counters); and the store keeps the two newest checkpoints of a phase and refuses
 // files of another run, a wrong name or a damaged body with an error naming the file.
+#include "saic/checkpoint.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 
-#include "saic/checkpoint.h"
 #include "saic/check.h"
 #include "saic/files.h"
 #include "saic/runner.h"
@@ -175,7 +176,8 @@ class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("saic_ckpt_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("saic_ckpt_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }

@@ -3,17 +3,17 @@
 // and the pac codebook from the exact Q* (rendezvous-spec.md sections 3.2 and 6), and CIC's
 // Lloyd-Max codebook of the cell index.
 #include "saic/codebook.h"
-#include "core/grid_cases.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <ostream>
 #include <limits>
+#include <ostream>
 #include <string>
 #include <vector>
 
+#include "core/grid_cases.h"
 #include "saic/check.h"
 #include "saic/environment.h"
 #include "saic/experiment.h"
@@ -25,7 +25,6 @@ namespace {
 using test_util::CaseName;
 using test_util::Params;
 using PacCase = test_util::GridCase;
-
 
 ExperimentParams ExactParams(int grid, int goal, int bits) {
   ExperimentParams p;
@@ -317,8 +316,7 @@ TEST_P(PacCodebookTest, OneBitSaysNextToTheGoal) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Grids, PacCodebookTest,
-                         ::testing::Values(PacCase{8, 22, 1}, PacCase{5, 7, 1}),
-                         CaseName);
+                         ::testing::Values(PacCase{8, 22, 1}, PacCase{5, 7, 1}), CaseName);
 
 TEST(PacCodebookTest, MoreBitsStayInRange) {
   for (int bits : {2, 3}) {

@@ -26,7 +26,7 @@ TEST(EnvironmentTest, DefaultsMatchTheSpec) {
   EXPECT_EQ(env.grid(), 8);
   EXPECT_EQ(env.num_cells(), 64);
   EXPECT_EQ(env.num_joint_states(), 64 * 64);
-  EXPECT_EQ(env.goal(), 21);  // cell 22, 0-based
+  EXPECT_EQ(env.goal(), 21);           // cell 22, 0-based
   EXPECT_EQ(env.x_of(env.goal()), 5);  // x = 6
   EXPECT_EQ(env.y_of(env.goal()), 2);  // y = 3
   EXPECT_EQ(env.CellName(env.goal()), "6,3");
@@ -37,7 +37,7 @@ TEST(EnvironmentTest, DefaultsMatchTheSpec) {
 }
 
 struct MoveCase {
-  int x, y;      // 1-based start
+  int x, y;  // 1-based start
   int action;
   int to_x, to_y;  // 1-based result
 };
@@ -47,23 +47,46 @@ TEST(EnvironmentTest, MovesAndBorders) {
   const int n = 8;
   const std::vector<MoveCase> cases = {
       // interior
-      {4, 4, kRight, 5, 4}, {4, 4, kLeft, 3, 4}, {4, 4, kUp, 4, 5}, {4, 4, kDown, 4, 3},
+      {4, 4, kRight, 5, 4},
+      {4, 4, kLeft, 3, 4},
+      {4, 4, kUp, 4, 5},
+      {4, 4, kDown, 4, 3},
       {4, 4, kStay, 4, 4},
       // bottom-left corner
-      {1, 1, kLeft, 1, 1}, {1, 1, kDown, 1, 1}, {1, 1, kRight, 2, 1}, {1, 1, kUp, 1, 2},
+      {1, 1, kLeft, 1, 1},
+      {1, 1, kDown, 1, 1},
+      {1, 1, kRight, 2, 1},
+      {1, 1, kUp, 1, 2},
       // bottom-right corner
-      {8, 1, kRight, 8, 1}, {8, 1, kDown, 8, 1}, {8, 1, kLeft, 7, 1}, {8, 1, kUp, 8, 2},
+      {8, 1, kRight, 8, 1},
+      {8, 1, kDown, 8, 1},
+      {8, 1, kLeft, 7, 1},
+      {8, 1, kUp, 8, 2},
       // top-left corner
-      {1, 8, kLeft, 1, 8}, {1, 8, kUp, 1, 8}, {1, 8, kRight, 2, 8}, {1, 8, kDown, 1, 7},
+      {1, 8, kLeft, 1, 8},
+      {1, 8, kUp, 1, 8},
+      {1, 8, kRight, 2, 8},
+      {1, 8, kDown, 1, 7},
       // top-right corner
-      {8, 8, kRight, 8, 8}, {8, 8, kUp, 8, 8}, {8, 8, kLeft, 7, 8}, {8, 8, kDown, 8, 7},
+      {8, 8, kRight, 8, 8},
+      {8, 8, kUp, 8, 8},
+      {8, 8, kLeft, 7, 8},
+      {8, 8, kDown, 8, 7},
       // middle of each border: the move off the grid stays, the move along it does not
-      {4, 1, kDown, 4, 1}, {4, 1, kRight, 5, 1}, {4, 8, kUp, 4, 8}, {4, 8, kLeft, 3, 8},
-      {1, 4, kLeft, 1, 4}, {1, 4, kUp, 1, 5}, {8, 4, kRight, 8, 4}, {8, 4, kDown, 8, 3},
+      {4, 1, kDown, 4, 1},
+      {4, 1, kRight, 5, 1},
+      {4, 8, kUp, 4, 8},
+      {4, 8, kLeft, 3, 8},
+      {1, 4, kLeft, 1, 4},
+      {1, 4, kUp, 1, 5},
+      {8, 4, kRight, 8, 4},
+      {8, 4, kDown, 8, 3},
       // no wrap-around between rows: right from the end of row 1 must not reach row 2
-      {8, 2, kRight, 8, 2}, {1, 3, kLeft, 1, 3},
+      {8, 2, kRight, 8, 2},
+      {1, 3, kLeft, 1, 3},
       // corners stay put on stay
-      {1, 1, kStay, 1, 1}, {8, 8, kStay, 8, 8},
+      {1, 1, kStay, 1, 1},
+      {8, 8, kStay, 8, 8},
   };
   for (const MoveCase& c : cases) {
     const int from = Cell1(n, c.x, c.y) - 1;
@@ -204,9 +227,9 @@ TEST(EnvironmentTest, Distance) {
     int cell1;  // 1-based
     int distance;
   };
-  const std::vector<Case> cases = {{22, 0}, {21, 1}, {23, 1}, {14, 1}, {30, 1}, {13, 2},
-                                   {31, 2}, {20, 2}, {6, 2},  {1, 7},  {8, 4},  {57, 10},
-                                   {64, 7}, {24, 2}, {62, 5}};
+  const std::vector<Case> cases = {{22, 0}, {21, 1},  {23, 1}, {14, 1}, {30, 1},
+                                   {13, 2}, {31, 2},  {20, 2}, {6, 2},  {1, 7},
+                                   {8, 4},  {57, 10}, {64, 7}, {24, 2}, {62, 5}};
   for (const Case& c : cases) EXPECT_EQ(env.Distance(c.cell1 - 1), c.distance) << c.cell1;
   // Against the definition over the whole grid.
   for (int c = 0; c < env.num_cells(); ++c)
@@ -368,8 +391,8 @@ TEST(StartWeights, SamplingAndOptimumFollowTheWeights) {
   EXPECT_NEAR(static_cast<double>(first) / n, 0.75, 0.01);
   // Cell 1 is 2 from the goal (x=2, y=2), cell 16 is 4: J* = sum p p' 10 gamma^(max - 1).
   const double g = 0.9;
-  const double expected = 0.75 * 0.75 * 10 * g + 2 * 0.75 * 0.25 * 10 * g * g * g +
-                          0.25 * 0.25 * 10 * g * g * g;
+  const double expected =
+      0.75 * 0.75 * 10 * g + 2 * 0.75 * 0.25 * 10 * g * g * g + 0.25 * 0.25 * 10 * g * g * g;
   EXPECT_NEAR(env.ClosedFormOptimum(), expected, 1e-12);
   EXPECT_NEAR(ValueIteration(env).optimum, expected, 1e-9);
 }

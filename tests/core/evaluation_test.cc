@@ -3,7 +3,6 @@
 // policies; the greedy policy of Q* reaches J*; a decentralized policy with full-information
 // codebooks maps onto the joint policy it was built from.
 #include "saic/evaluation.h"
-#include "core/grid_cases.h"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/grid_cases.h"
 #include "saic/codebook.h"
 #include "saic/environment.h"
 #include "saic/rng.h"
@@ -24,16 +24,24 @@ using test_util::CaseName;
 using test_util::GridCase;
 using test_util::Params;
 
-
 // Grid dynamics written out here, independently of Rendezvous::NextCell (0-based cells).
 int Move(int n, int cell, int action) {
   int x = cell % n, y = cell / n;
   switch (action) {
-    case 0: x = std::min(x + 1, n - 1); break;
-    case 1: x = std::max(x - 1, 0); break;
-    case 2: y = std::min(y + 1, n - 1); break;
-    case 3: y = std::max(y - 1, 0); break;
-    default: break;
+    case 0:
+      x = std::min(x + 1, n - 1);
+      break;
+    case 1:
+      x = std::max(x - 1, 0);
+      break;
+    case 2:
+      y = std::min(y + 1, n - 1);
+      break;
+    case 3:
+      y = std::max(y - 1, 0);
+      break;
+    default:
+      break;
   }
   return x + n * y;
 }
@@ -51,9 +59,12 @@ std::vector<double> BellmanIteration(const EnvironmentParams& p, const std::vect
         const int na = Move(n, a, joint[s] / 5), nb = Move(n, b, joint[s] % 5);
         const int arrived = (na == goal) + (nb == goal);
         double value = 0.0;
-        if (arrived == 2) value = p.reward_both;
-        else if (arrived == 1) value = p.reward_one;
-        else value = p.gamma * v[static_cast<std::size_t>(na) * cells + nb];
+        if (arrived == 2)
+          value = p.reward_both;
+        else if (arrived == 1)
+          value = p.reward_one;
+        else
+          value = p.gamma * v[static_cast<std::size_t>(na) * cells + nb];
         next_v[s] = value;
       }
     v.swap(next_v);
@@ -80,8 +91,6 @@ JointPolicy RandomPolicy(const Rendezvous& env, Rng& rng, int num_actions) {
   }
   return jp;
 }
-
-
 
 class EvaluationAgreementTest : public ::testing::TestWithParam<GridCase> {};
 

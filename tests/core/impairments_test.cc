@@ -87,8 +87,8 @@ JointPolicy JointWithReading(const Rendezvous& env, const DecentralizedPolicy& d
 // out independently of EvaluateImpaired's per-agent factorization.
 // law[k]: P(c' | c) of the codes agent k sends.
 std::vector<double> BellmanOverCodePairs(const Rendezvous& env, const DecentralizedPolicy& dp,
-                                         const std::array<std::vector<double>, 2>& law,
-                                         int budget, int iterations) {
+                                         const std::array<std::vector<double>, 2>& law, int budget,
+                                         int iterations) {
   const int n = env.num_cells(), goal = env.goal();
   const std::array<int, 2> bits = {dp.codebook[0].bits, dp.codebook[1].bits};
   // m[i]: codes agent i receives (from agent 1 - i).
@@ -100,7 +100,7 @@ std::vector<double> BellmanOverCodePairs(const Rendezvous& env, const Decentrali
         if (o0 == goal || o1 == goal) continue;
         const int sent1 = dp.codebook[1].Encode(o1), sent0 = dp.codebook[0].Encode(o0);
         double value = 0.0;
-        for (int r0 = 0; r0 < m[0]; ++r0)    // what agent 0 reads of agent 1's code
+        for (int r0 = 0; r0 < m[0]; ++r0)      // what agent 0 reads of agent 1's code
           for (int r1 = 0; r1 < m[1]; ++r1) {  // what agent 1 reads of agent 0's code
             const double p = law[1][static_cast<std::size_t>(sent1) * m[0] + r0] *
                              law[0][static_cast<std::size_t>(sent0) * m[1] + r1];
@@ -108,9 +108,12 @@ std::vector<double> BellmanOverCodePairs(const Rendezvous& env, const Decentrali
             const int n0 = env.NextCell(o0, dp.action[0][static_cast<std::size_t>(o0) * m[0] + r0]);
             const int n1 = env.NextCell(o1, dp.action[1][static_cast<std::size_t>(o1) * m[1] + r1]);
             const int arrived = (n0 == goal) + (n1 == goal);
-            if (arrived == 2) value += p * env.params().reward_both;
-            else if (arrived == 1) value += p * env.params().reward_one;
-            else value += p * env.gamma() * v[env.JointIndex(n0, n1)];
+            if (arrived == 2)
+              value += p * env.params().reward_both;
+            else if (arrived == 1)
+              value += p * env.params().reward_one;
+            else
+              value += p * env.gamma() * v[env.JointIndex(n0, n1)];
           }
         next_v[env.JointIndex(o0, o1)] = value;
       }
@@ -140,7 +143,8 @@ Estimate MonteCarlo(const Rendezvous& env, const DecentralizedPolicy& dp, const 
       std::array<int, kNumAgents> actions{};
       for (int i = 0; i < kNumAgents; ++i) {
         const int j = 1 - i;
-        const Delivery d = model.Carry(dp.codebook[j].Encode(s.cell[j]), dp.codebook[j].bits, wire[j]);
+        const Delivery d =
+            model.Carry(dp.codebook[j].Encode(s.cell[j]), dp.codebook[j].bits, wire[j]);
         actions[i] = dp.action[i][static_cast<std::size_t>(s.cell[i]) * m[i] + d.code];
       }
       const StepResult r = env.Step(s, actions);
@@ -160,7 +164,7 @@ Estimate MonteCarlo(const Rendezvous& env, const DecentralizedPolicy& dp, const 
 TEST(ReceptionTest, LawIsADistributionWithTheClosedFormEntries) {
   const double e = 0.2, f = 0.1;
   for (const auto& [bits, budget] : {std::pair{0, 2}, std::pair{1, 2}, std::pair{2, 2},
-                                    std::pair{3, 2}, std::pair{4, 1}, std::pair{3, 0}}) {
+                                     std::pair{3, 2}, std::pair{4, 1}, std::pair{3, 0}}) {
     const auto law = ReceptionProbabilities(bits, Channel(budget, e, f));
     const int w = std::min(bits, budget);
     ASSERT_EQ(law.size(), static_cast<std::size_t>(1 << bits) << w);
@@ -172,8 +176,8 @@ TEST(ReceptionTest, LawIsADistributionWithTheClosedFormEntries) {
         sum += p;
         // Closed form: erasure reads 0; otherwise truncation, then independent flips.
         const int h = std::popcount(static_cast<unsigned>(r ^ (c >> (bits - w))));
-        const double expect = (r == 0 ? e : 0.0) +
-                              (1 - e) * std::pow(f, h) * std::pow(1 - f, w - h);
+        const double expect =
+            (r == 0 ? e : 0.0) + (1 - e) * std::pow(f, h) * std::pow(1 - f, w - h);
         EXPECT_NEAR(p, expect, 1e-15) << bits << "/" << budget << " " << c << "->" << r;
       }
       EXPECT_NEAR(sum, 1.0, 1e-15) << bits << "/" << budget << " code " << c;
@@ -200,7 +204,8 @@ TEST(ReceptionTest, LawMatchesTheChannelModel) {
     const int trials = 40000;
     for (int c = 0; c < (1 << bits); ++c) {
       std::vector<int> count(static_cast<std::size_t>(1) << w, 0);
-      for (int t = 0; t < trials; ++t) ++count[static_cast<std::size_t>(model.Carry(c, bits, rng).code)];
+      for (int t = 0; t < trials; ++t)
+        ++count[static_cast<std::size_t>(model.Carry(c, bits, rng).code)];
       for (int r = 0; r < (1 << w); ++r) {
         const double p = law[(static_cast<std::size_t>(c) << w) + static_cast<std::size_t>(r)];
         const double freq = count[static_cast<std::size_t>(r)] / static_cast<double>(trials);
@@ -236,7 +241,7 @@ TEST(ImpairedEvaluationTest, HandCheckedTwoByTwo) {
   dp.action = {table, table};
   const double gamma = 0.9;
   for (const auto& [e, f] : {std::pair{0.0, 0.0}, std::pair{1.0, 0.0}, std::pair{0.5, 0.0},
-                            std::pair{0.0, 0.1}, std::pair{0.3, 0.2}, std::pair{0.0, 1.0}}) {
+                             std::pair{0.0, 0.1}, std::pair{0.3, 0.2}, std::pair{0.0, 1.0}}) {
     const double pp = (1 - e) * (1 - f), q = (1 - e) * f;
     const double v_aa = (10 * pp * pp + 2 * pp * (1 - pp)) / (1 - gamma * (1 - pp) * (1 - pp));
     const double v_af = q + (1 - q) * gamma * v_aa;
@@ -282,7 +287,8 @@ TEST(ImpairedEvaluationTest, CleanChannelEqualsTheExactEvaluatorOnLearnedPolicie
       EXPECT_NEAR(j, run.objective, 1e-12) << "B " << bits << " run " << k;
       ASSERT_EQ(v_impaired.size(), v_linear.size());
       for (std::size_t s = 0; s < v_linear.size(); ++s)
-        ASSERT_NEAR(v_impaired[s], v_linear[s], 1e-12) << "B " << bits << " run " << k << " state " << s;
+        ASSERT_NEAR(v_impaired[s], v_linear[s], 1e-12)
+            << "B " << bits << " run " << k << " state " << s;
     }
     // The learned policies are not trivial: pac is near the optimum.
     EXPECT_GT(runs[2].objective / ex.optimum(), 0.9) << "B " << bits;
@@ -302,19 +308,21 @@ TEST(ImpairedEvaluationTest, CertainErasureOrCertainFlipIsADeterministicPolicy) 
       // e = 1: every code reads 0.
       const JointPolicy erased = JointWithReading(env, dp, received, [](int, int) { return 0; });
       EXPECT_NEAR(EvaluateImpaired(env, dp, Channel(budget, 1, 0)), EvaluateLinear(env, erased),
-                  1e-12) << grid << " " << bits << "/" << budget;
+                  1e-12)
+          << grid << " " << bits << "/" << budget;
       // e = 0, f = 1: every carried bit is inverted.
       const JointPolicy inverted = JointWithReading(env, dp, received, [&](int i, int cell) {
         return (dp.codebook[1 - i].Encode(cell) >> (bits - w)) ^ (received - 1);
       });
       EXPECT_NEAR(EvaluateImpaired(env, dp, Channel(budget, 0, 1)), EvaluateLinear(env, inverted),
-                  1e-12) << grid << " " << bits << "/" << budget;
+                  1e-12)
+          << grid << " " << bits << "/" << budget;
       // e = f = 0 with truncation (B > C): the C most significant bits.
       const JointPolicy truncated = JointWithReading(env, dp, received, [&](int i, int cell) {
         return dp.codebook[1 - i].Encode(cell) >> (bits - w);
       });
-      EXPECT_NEAR(EvaluateImpaired(env, dp, Channel(budget, 0, 0)), Evaluate(env, truncated),
-                  1e-12) << grid << " " << bits << "/" << budget;
+      EXPECT_NEAR(EvaluateImpaired(env, dp, Channel(budget, 0, 0)), Evaluate(env, truncated), 1e-12)
+          << grid << " " << bits << "/" << budget;
     }
   }
 }
@@ -334,10 +342,12 @@ TEST(ImpairedEvaluationTest, AgreesWithBellmanIterationOverCodePairs) {
       std::vector<double> v;
       const double j = EvaluateImpaired(env, dp, ch, &v);
       const std::vector<double> bellman = BellmanOverCodePairs(
-          env, dp, {ReceptionProbabilities(bits, ch), ReceptionProbabilities(bits, ch)}, budget, 400);
+          env, dp, {ReceptionProbabilities(bits, ch), ReceptionProbabilities(bits, ch)}, budget,
+          400);
       EXPECT_NEAR(j, AverageOverStart(env, bellman), 1e-10);
       for (std::size_t s = 0; s < v.size(); ++s)
-        ASSERT_NEAR(v[s], bellman[s], 1e-10) << bits << "/" << budget << " " << e << "," << f << " " << s;
+        ASSERT_NEAR(v[s], bellman[s], 1e-10)
+            << bits << "/" << budget << " " << e << "," << f << " " << s;
       // The per-bit law with equal probabilities is the uniform one.
       EXPECT_NEAR(EvaluateImpairedPerBit(env, dp, budget, e, std::vector<double>(3, f)), j, 1e-13);
       // One bit flipped at a time (the most and the least significant carried bit).
@@ -348,8 +358,10 @@ TEST(ImpairedEvaluationTest, AgreesWithBellmanIterationOverCodePairs) {
         const auto law = ReceptionProbabilities(bits, budget, e, per_bit);
         const std::vector<double> b = BellmanOverCodePairs(env, dp, {law, law}, budget, 400);
         std::vector<double> vb;
-        EXPECT_NEAR(EvaluateImpairedPerBit(env, dp, budget, e, per_bit, &vb), AverageOverStart(env, b), 1e-10);
-        for (std::size_t s = 0; s < vb.size(); ++s) ASSERT_NEAR(vb[s], b[s], 1e-10) << "bit " << bit << " " << s;
+        EXPECT_NEAR(EvaluateImpairedPerBit(env, dp, budget, e, per_bit, &vb),
+                    AverageOverStart(env, b), 1e-10);
+        for (std::size_t s = 0; s < vb.size(); ++s)
+          ASSERT_NEAR(vb[s], b[s], 1e-10) << "bit " << bit << " " << s;
       }
     }
   }
@@ -365,8 +377,10 @@ TEST(ReceptionTest, PerBitLawHasTheClosedFormEntries) {
   EXPECT_NEAR(law[3 * 4 + 0], 0.1, 1e-15);
   EXPECT_NEAR(law[2 * 4 + 0], 0.1 + 0.9 * 0.3, 1e-15);
   // Equal probabilities give the uniform law; bits beyond the list never flip.
-  EXPECT_EQ(ReceptionProbabilities(3, 2, 0.2, {0.1, 0.1}), ReceptionProbabilities(3, Channel(2, 0.2, 0.1)));
-  EXPECT_EQ(ReceptionProbabilities(2, 2, 0.0, {0.1}), ReceptionProbabilities(2, 2, 0.0, {0.1, 0.0}));
+  EXPECT_EQ(ReceptionProbabilities(3, 2, 0.2, {0.1, 0.1}),
+            ReceptionProbabilities(3, Channel(2, 0.2, 0.1)));
+  EXPECT_EQ(ReceptionProbabilities(2, 2, 0.0, {0.1}),
+            ReceptionProbabilities(2, 2, 0.0, {0.1, 0.0}));
   EXPECT_THROW(ReceptionProbabilities(2, 2, 0.0, {1.5}), InputError);
 }
 
@@ -377,26 +391,31 @@ TEST(ImpairedEvaluationTest, MatchesMonteCarloWithTheChannelModel) {
   const Experiment ex(params);
   const CentralizedRun central = ex.RunCentralized(3);
   const DecentralizedRun full = ex.RunFullInformation(3);
-  const DecentralizedRun pac = ex.RunDecentralized("pac/b2", ex.Codebooks(Scheme::kPac, 2, &central, nullptr), 3);
-  const DecentralizedRun cic = ex.RunDecentralized("cic/b2", ex.Codebooks(Scheme::kCic, 2, nullptr, &full), 3);
+  const DecentralizedRun pac =
+      ex.RunDecentralized("pac/b2", ex.Codebooks(Scheme::kPac, 2, &central, nullptr), 3);
+  const DecentralizedRun cic =
+      ex.RunDecentralized("cic/b2", ex.Codebooks(Scheme::kCic, 2, nullptr, &full), 3);
   const DecentralizedRun cic3 = ex.RunDecentralized(
       "cic/b3", ex.Codebooks(Scheme::kCic, 3, nullptr, &full), 3, Channel(2, 0.1, 0.05));
   struct Case {
     const DecentralizedRun* run;
     ChannelParams channel;
   };
-  const std::vector<Case> cases = {{&pac, Channel(2, 0.2, 0.0)}, {&pac, Channel(2, 0.0, 0.1)},
-                                   {&cic, Channel(2, 0.3, 0.05)}, {&cic3, Channel(2, 0.1, 0.05)}};
+  const std::vector<Case> cases = {{&pac, Channel(2, 0.2, 0.0)},
+                                   {&pac, Channel(2, 0.0, 0.1)},
+                                   {&cic, Channel(2, 0.3, 0.05)},
+                                   {&cic3, Channel(2, 0.1, 0.05)}};
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const double exact = EvaluateImpaired(ex.env(), cases[k].run->policy, cases[k].channel);
     const Estimate mc = MonteCarlo(ex.env(), cases[k].run->policy, cases[k].channel, 60000, 10 + k);
-    EXPECT_NEAR(mc.mean, exact, 4 * mc.se) << "case " << k << ": exact " << exact << ", MC "
-                                           << mc.mean << " +- " << mc.se;
+    EXPECT_NEAR(mc.mean, exact, 4 * mc.se)
+        << "case " << k << ": exact " << exact << ", MC " << mc.mean << " +- " << mc.se;
     EXPECT_LT(mc.se, 0.03);
   }
   // The impairments matter (so the agreement above is not vacuous).
   EXPECT_LT(EvaluateImpaired(ex.env(), pac.policy, Channel(2, 0.2, 0.0)), pac.objective - 0.1);
-  EXPECT_NEAR(cic3.objective, EvaluateImpaired(ex.env(), cic3.policy, Channel(2, 0.1, 0.05)), 1e-15);
+  EXPECT_NEAR(cic3.objective, EvaluateImpaired(ex.env(), cic3.policy, Channel(2, 0.1, 0.05)),
+              1e-15);
 }
 
 TEST(ImpairedTrainingTest, PhaseTwoLearnsOverTheGivenChannel) {

@@ -52,8 +52,8 @@ TEST(LearningTest, CentralizedQLearningReachesTheOptimum) {
       ASSERT_GE(r, 0.0f);
       ASSERT_LE(r, 10.0f);
     }
-    EXPECT_EQ(run.q.size(), static_cast<std::size_t>(ex.env().num_joint_states()) *
-                                kNumJointActions);
+    EXPECT_EQ(run.q.size(),
+              static_cast<std::size_t>(ex.env().num_joint_states()) * kNumJointActions);
   }
 }
 
@@ -107,8 +107,7 @@ TEST(LearningTest, FullInformationRunIsEvaluatedExactly) {
     EXPECT_EQ(run.q[i].size(), static_cast<std::size_t>(n) * 16 * kNumActions);
     EXPECT_EQ(run.policy.action[i].size(), static_cast<std::size_t>(n) * 16);
   }
-  EXPECT_NEAR(run.objective, EvaluateLinear(ex.env(), ToJointPolicy(ex.env(), run.policy)),
-              1e-12);
+  EXPECT_NEAR(run.objective, EvaluateLinear(ex.env(), ToJointPolicy(ex.env(), run.policy)), 1e-12);
   EXPECT_GT(run.objective, 0.0);
   EXPECT_LE(run.objective, ex.optimum() + 1e-9);
   EXPECT_EQ(run.record.returns.size(), 5000u);

@@ -6,14 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ostream>
 #include <cstdlib>
+#include <ostream>
 #include <string>
 #include <vector>
 
+#include "core/grid_cases.h"
 #include "saic/environment.h"
 #include "saic/evaluation.h"
-#include "core/grid_cases.h"
 
 namespace saic {
 namespace {
@@ -21,8 +21,6 @@ namespace {
 using test_util::CaseName;
 using test_util::GridCase;
 using test_util::Params;
-
-
 
 // The closed form written out here, from the spec, with the distances computed from the
 // 1-based coordinates; `alone` allows the nearer agent to arrive alone.
@@ -43,7 +41,6 @@ double ClosedForm(const EnvironmentParams& p, bool alone) {
     }
   return sum / count;
 }
-
 
 class OptimumTest : public ::testing::TestWithParam<GridCase> {};
 

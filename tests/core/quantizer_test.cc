@@ -68,8 +68,7 @@ Instance RandomInstance(Rng& rng, int n) {
   Instance in;
   const bool discrete = rng.Below(2) == 0;
   for (int i = 0; i < n; ++i) {
-    in.values.push_back(discrete ? static_cast<double>(rng.Below(4))
-                                 : 10.0 * rng.Uniform() - 3.0);
+    in.values.push_back(discrete ? static_cast<double>(rng.Below(4)) : 10.0 * rng.Uniform() - 3.0);
     in.weights.push_back(rng.Below(5) == 0 ? 0.0 : 0.1 + rng.Uniform());
   }
   // At least one positive weight.

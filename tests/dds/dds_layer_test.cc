@@ -3,7 +3,6 @@
 // in-process round trip, the shutdown signal, and the pcap reader of the multicast-off test.
 // Each test that creates a participant uses a domain of its own (ctest runs them in parallel).
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -232,10 +231,11 @@ TEST(DdsConfig, EnvironmentReplacesTheBaseButNotTheGuard) {
 std::string ReceiveBufferSizeOfADomain(const std::string& trace_file) {
   std::remove(trace_file.c_str());
   {
-    sd::Participant p(kDomainSizing,
-                      {.extra_config = "<CycloneDDS><Domain Id=\"any\"><Tracing><Category>config"
-                                       "</Category><OutputFile>" +
-                                       trace_file + "</OutputFile></Tracing></Domain></CycloneDDS>"});
+    sd::Participant p(
+        kDomainSizing,
+        {.extra_config = "<CycloneDDS><Domain Id=\"any\"><Tracing><Category>config"
+                         "</Category><OutputFile>" +
+                         trace_file + "</OutputFile></Tracing></Domain></CycloneDDS>"});
   }
   std::ifstream in(trace_file);
   std::string line;
@@ -398,10 +398,12 @@ TEST(DdsMatch, AKilledProcesssReaderStaysMatchedAndATagTellsReadersApart) {
   sd::Writer<msg::ObservationBatch> writer(publisher, topic);
 
   const std::string domain = std::to_string(kDomainMatch);
-  const char* argv[] = {SAIC_DDS_PEER, "--role",  "listen", "--domain", domain.c_str(), "--topics",
-                        "saic_observation", "--agent", "1", "--seconds", "60", nullptr};
+  const char* argv[] = {
+      SAIC_DDS_PEER,      "--role",  "listen", "--domain",  domain.c_str(), "--topics",
+      "saic_observation", "--agent", "1",      "--seconds", "60",           nullptr};
   pid_t child = 0;
-  ASSERT_EQ(posix_spawn(&child, SAIC_DDS_PEER, nullptr, nullptr, const_cast<char**>(argv), environ), 0);
+  ASSERT_EQ(posix_spawn(&child, SAIC_DDS_PEER, nullptr, nullptr, const_cast<char**>(argv), environ),
+            0);
   const bool matched = writer.WaitForReaders(1, DDS_SECS(20));
   ::kill(child, SIGKILL);
   int status = 0;

@@ -429,8 +429,10 @@ int RunProbe(const Options& o) {
   }
   std::printf("probe: found %zu of %d peers; UDP sockets:%s\n", peers.size(), o.peers,
               socket_text.c_str());
-  std::printf("probe: /proc/net/igmp users of the default SPDP multicast group: %d before, %d while running\n",
-              users_before, users_during);
+  std::printf(
+      "probe: /proc/net/igmp users of the default SPDP multicast group: %d before, %d while "
+      "running\n",
+      users_before, users_during);
   Expect(static_cast<int>(peers.size()) >= o.peers, "discovered the other probes over unicast");
   Expect(!sockets.empty() && unicast_discovery,
          "a socket on a unicast discovery port (positive control)");
@@ -454,7 +456,9 @@ int RunProbe(const Options& o) {
 
 // DDS Security's verdict on creating an entity: the error is NOT_ALLOWED_BY_SECURITY (or, for a
 // participant, any failure of its security plugins, which Cyclone reports as a plain error).
-bool RefusedBySecurity(const sd::Error& e) { return e.code() == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY; }
+bool RefusedBySecurity(const sd::Error& e) {
+  return e.code() == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY;
+}
 
 // A participant that is not part of the run sends samples on the per-step topics of run 1 that
 // no genuine process would send: a wrong run id, a phase or tick far from any the run is in, a
@@ -468,7 +472,8 @@ int RunIntruder(const Options& o) {
     participant = std::make_unique<sd::Participant>(o.domain);
   } catch (const sd::Error& e) {
     std::printf("intruder: participant refused: %s\n", e.what());
-    std::printf("intruder: wrote 0 bad samples, refused writers 8 of 8, at most 0 readers matched\n");
+    std::printf(
+        "intruder: wrote 0 bad samples, refused writers 8 of 8, at most 0 readers matched\n");
     return 0;
   }
   std::vector<std::unique_ptr<sd::Publisher>> pubs;
@@ -483,7 +488,7 @@ int RunIntruder(const Options& o) {
   int refused = 0;
   // Creates topic and writer of one kind in partition agent<a + 1>; counts a refusal.
   auto make = [&]<class T>(std::unique_ptr<sd::Topic<T>>& topic,
-                          std::vector<std::unique_ptr<sd::Writer<T>>>& writers, int a) {
+                           std::vector<std::unique_ptr<sd::Writer<T>>>& writers, int a) {
     try {
       if (!topic) topic = std::make_unique<sd::Topic<T>>(sd::MakeTopic<T>(*participant));
       writers[a] = std::make_unique<sd::Writer<T>>(*pubs[a], *topic);
@@ -511,7 +516,8 @@ int RunIntruder(const Options& o) {
   sd::WaitSet waitset(*participant);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.seconds);
   std::uint64_t sent = 0;
-  for (std::uint32_t k = 0; !waitset.shutdown() && std::chrono::steady_clock::now() < deadline; ++k) {
+  for (std::uint32_t k = 0; !waitset.shutdown() && std::chrono::steady_clock::now() < deadline;
+       ++k) {
     const int a = static_cast<int>(k % 2);  // partition agent1, agent2
     const std::uint32_t phase = k % 4;
     const int kind = static_cast<int>((k / 2) % 4);
@@ -550,8 +556,9 @@ int RunIntruder(const Options& o) {
     sent += write(actions[a], ab);
     waitset.Wait(DDS_MSECS(5));
   }
-  std::printf("intruder: wrote %llu bad samples, refused writers %d of 8, at most %u readers matched\n",
-              static_cast<unsigned long long>(sent), refused, most_matched);
+  std::printf(
+      "intruder: wrote %llu bad samples, refused writers %d of 8, at most %u readers matched\n",
+      static_cast<unsigned long long>(sent), refused, most_matched);
   return 0;
 }
 
@@ -565,11 +572,15 @@ bool WithTopicType(const std::string& name, F&& f) {
     f(t);
     return true;
   };
-  return is(std::type_identity<msg::ObservationBatch>{}) || is(std::type_identity<msg::CodeBatch>{}) ||
-         is(std::type_identity<msg::DeliveredBatch>{}) || is(std::type_identity<msg::ActionBatch>{}) ||
-         is(std::type_identity<msg::StepResultBatch>{}) || is(std::type_identity<msg::PhaseControl>{}) ||
-         is(std::type_identity<msg::Codebook>{}) || is(std::type_identity<msg::ChannelSettings>{}) ||
-         is(std::type_identity<msg::ChannelStats>{}) || is(std::type_identity<msg::ProcessStatus>{}) ||
+  return is(std::type_identity<msg::ObservationBatch>{}) ||
+         is(std::type_identity<msg::CodeBatch>{}) ||
+         is(std::type_identity<msg::DeliveredBatch>{}) ||
+         is(std::type_identity<msg::ActionBatch>{}) ||
+         is(std::type_identity<msg::StepResultBatch>{}) ||
+         is(std::type_identity<msg::PhaseControl>{}) || is(std::type_identity<msg::Codebook>{}) ||
+         is(std::type_identity<msg::ChannelSettings>{}) ||
+         is(std::type_identity<msg::ChannelStats>{}) ||
+         is(std::type_identity<msg::ProcessStatus>{}) ||
          is(std::type_identity<msg::PhaseSummary>{}) || is(std::type_identity<msg::QTable>{});
 }
 
@@ -608,8 +619,8 @@ class TypedEar : public Ear {
 int RunListen(const Options& o) {
   std::printf("listen: topics");
   for (const auto& t : o.topics) std::printf(" %s", t.c_str());
-  std::printf(" in %s, %.1f s\n", o.agent > 0 ? sd::AgentPartition(o.agent).c_str() : "agent1,agent2",
-              o.seconds);
+  std::printf(" in %s, %.1f s\n",
+              o.agent > 0 ? sd::AgentPartition(o.agent).c_str() : "agent1,agent2", o.seconds);
   // 1. participant (with whatever identity CYCLONEDDS_URI gives it)
   std::unique_ptr<sd::Participant> participant;
   try {
@@ -668,7 +679,8 @@ int RunListen(const Options& o) {
 
 int RunAccess(const Options& o) {
   const bool write = o.access == "write";
-  const std::string where = o.agent > 0 ? "partition " + sd::AgentPartition(o.agent) : "the default partition";
+  const std::string where =
+      o.agent > 0 ? "partition " + sd::AgentPartition(o.agent) : "the default partition";
   const std::vector<std::string> partitions =
       o.agent > 0 ? std::vector{sd::AgentPartition(o.agent)} : std::vector<std::string>{};
   try {
@@ -732,7 +744,8 @@ int main(int argc, char** argv) {
                "traffic), so the socket check must fail: the test's negative control");
   app.add_option("--topics", o.topics, "listen: the topics to read")->delimiter(',');
   app.add_option("--topic", o.topic, "access: the topic");
-  app.add_option("--access", o.access, "access: read|write")->check(CLI::IsMember({"read", "write"}));
+  app.add_option("--access", o.access, "access: read|write")
+      ->check(CLI::IsMember({"read", "write"}));
   CLI11_PARSE(app, argc, argv);
   if (o.agent == 0 && o.role != "listen" && o.role != "access") {
     std::printf("saic_dds_peer: --agent 0 is for the listen and access roles\n");
@@ -762,7 +775,9 @@ int main(int argc, char** argv) {
     else if (o.role == "access")
       rc = RunAccess(o);
     std::printf("saic_dds_peer %s: %s\n", o.role.c_str(),
-                rc == 0 ? "ok" : rc == 3 ? "refused" : "FAILED");
+                rc == 0   ? "ok"
+                : rc == 3 ? "refused"
+                          : "FAILED");
     return rc;
   } catch (const std::exception& e) {
     std::printf("saic_dds_peer %s: error: %s\n", o.role.c_str(), e.what());

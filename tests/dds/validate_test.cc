@@ -50,10 +50,10 @@ void ExpectReject(const Verdict& v, Reason r, std::initializer_list<const char*>
   EXPECT_FALSE(v.text.empty());
   for (const char* w : words) EXPECT_NE(v.text.find(w), std::string::npos) << v.text;
 }
-#define EXPECT_OK(expr)                       \
-  do {                                        \
-    const Verdict v_ = (expr);                \
-    EXPECT_TRUE(v_.ok()) << v_.text;          \
+#define EXPECT_OK(expr)              \
+  do {                               \
+    const Verdict v_ = (expr);       \
+    EXPECT_TRUE(v_.ok()) << v_.text; \
   } while (0)
 
 msg::ObservationLane Obs(std::uint16_t lane, std::uint16_t cell, std::uint32_t episode = 3) {
@@ -193,7 +193,8 @@ TEST(ObservationsTest, RejectsLanesAndCellsOutOfRange) {
   {
     ObsBatch ob;
     ob.lanes.back().lane = 4;
-    ExpectReject(ValidateObservations(ob.get(), Ctx()), Reason::kLaneOutOfRange, {"lane 4", "0..3"});
+    ExpectReject(ValidateObservations(ob.get(), Ctx()), Reason::kLaneOutOfRange,
+                 {"lane 4", "0..3"});
   }
   for (int cell : {0, 17, 65535}) {
     ObsBatch ob;
@@ -208,7 +209,8 @@ TEST(ObservationsTest, RejectsLanesAndCellsOutOfRange) {
   {
     ObsBatch ob;
     ob.lanes[0].episode = 100;  // K = 100: episodes 0..99
-    ExpectReject(ValidateObservations(ob.get(), Ctx()), Reason::kBadValue, {"episode 100", "0..99"});
+    ExpectReject(ValidateObservations(ob.get(), Ctx()), Reason::kBadValue,
+                 {"episode 100", "0..99"});
     StepContext unchecked = Ctx();
     unchecked.episodes = 0;
     EXPECT_OK(ValidateObservations(ob.get(), unchecked));
@@ -477,8 +479,11 @@ TEST(ActionsTest, AcceptsAndChecksEveryField) {
   reject([](L& l) { l[2].lane = 0; }, Reason::kOutOfOrder);
   reject([](L& l) { l[2].lane = 4; }, Reason::kLaneOutOfRange);
   reject([](L& l) { l[0].episode = 100; }, Reason::kBadValue);
-  reject([](L& l) { l = {Act(0, 0), Act(1, 0), Act(2, 0), Act(3, 0), Act(3, 0)}; }, Reason::kTooLong,
-         {"5 lane entries", "at most 4"});
+  reject(
+      [](L& l) {
+        l = {Act(0, 0), Act(1, 0), Act(2, 0), Act(3, 0), Act(3, 0)};
+      },
+      Reason::kTooLong, {"5 lane entries", "at most 4"});
   ExpectReject(ValidateActionLanes(std::vector<msg::ActionLane>(5), env), Reason::kTooLong);
 }
 
@@ -653,8 +658,10 @@ TEST(CodebookTest, AcceptsAndChecksEveryField) {
   EXPECT_OK(check(none));
   ExpectReject(check([](msg::Codebook& x, C&) { x.run_id = 1; }), Reason::kWrongRun);
   ExpectReject(check([](msg::Codebook& x, C&) { x.agent_id = 1; }), Reason::kWrongAgent);
-  ExpectReject(check([](msg::Codebook& x, C&) { x.scheme = saic_msg_SCHEME_PAC; }), Reason::kWrongPhase);
-  ExpectReject(check([](msg::Codebook& x, C&) { SetRaw(x.scheme, 99); }), Reason::kWrongPhase, {"99"});
+  ExpectReject(check([](msg::Codebook& x, C&) { x.scheme = saic_msg_SCHEME_PAC; }),
+               Reason::kWrongPhase);
+  ExpectReject(check([](msg::Codebook& x, C&) { SetRaw(x.scheme, 99); }), Reason::kWrongPhase,
+               {"99"});
   ExpectReject(check([](msg::Codebook& x, C&) { x.bits = 2; }), Reason::kWrongPhase);
   ExpectReject(check([](msg::Codebook& x, C&) { x.version = 1; }), Reason::kStale, {"version 1"});
   ExpectReject(check([](msg::Codebook& x, C&) { x.grid = 8; }), Reason::kBadValue, {"8x8"});
@@ -802,9 +809,11 @@ TEST(PhaseSummaryTest, AcceptsAndChecksEveryField) {
   ExpectReject(check([](M& x, V&) { x.cells = 64; }), Reason::kBadValue, {"64 cells"});
   ExpectReject(check([](M& x, V&) { x.agents = 3; }), Reason::kBadValue, {"3 agents"});
   ExpectReject(check([](M& x, V&) { x.episodes = 99; }), Reason::kBadValue, {"K = 100"});
-  ExpectReject(check([](M& x, V&) { x.truncated_episodes = 91; }), Reason::kBadValue, {"91 truncated"});
-  ExpectReject(check([](M& x, V&) { x.stuck_episodes = std::numeric_limits<std::uint64_t>::max(); }),
-               Reason::kBadValue);  // no wrap-around in stuck + truncated
+  ExpectReject(check([](M& x, V&) { x.truncated_episodes = 91; }), Reason::kBadValue,
+               {"91 truncated"});
+  ExpectReject(
+      check([](M& x, V&) { x.stuck_episodes = std::numeric_limits<std::uint64_t>::max(); }),
+      Reason::kBadValue);  // no wrap-around in stuck + truncated
   for (double f : {0.0, -0.1, 1.5, kNaN})
     ExpectReject(check([f](M& x, V&) { x.visit_tail_fraction = f; }), Reason::kBadValue,
                  {"visit_tail_fraction"});
@@ -1168,7 +1177,7 @@ TEST(DropCounterTest, LogsTheFirstDropThenOneLinePerInterval) {
   EXPECT_EQ(drops.Describe(Reason::kStale), "stale: first drop");
   for (int i = 1; i < 1000; ++i)  // a flood within the interval: no line
     EXPECT_FALSE(drops.Count(Reason::kStale, t0 + 100s + std::chrono::milliseconds(i)));
-  EXPECT_TRUE(drops.Count(Reason::kWrongRun, t0 + 101s));  // another reason has its own first
+  EXPECT_TRUE(drops.Count(Reason::kWrongRun, t0 + 101s));   // another reason has its own first
   EXPECT_TRUE(drops.Count(Reason::kStale, t0 + 110s));      // the interval passed
   EXPECT_EQ(drops.since_last_line(Reason::kStale), 1000u);  // 999 held back + this one
   EXPECT_EQ(drops.Describe(Reason::kStale), "stale: 1000 since the last line, 1001 in all");
@@ -1199,7 +1208,9 @@ TEST(DropCounterTest, OkIsNotADrop) {
 class WireCheckTeam {
  public:
   WireCheckTeam(int lanes, int stuck_steps, const StepContext& ctx)
-      : ctx_(ctx), stuck_steps_(stuck_steps), lanes_(static_cast<std::size_t>(lanes)),
+      : ctx_(ctx),
+        stuck_steps_(stuck_steps),
+        lanes_(static_cast<std::size_t>(lanes)),
         rng_(Rng::Stream(3, 0, 7, 0)) {}
 
   int stuck_steps() const { return stuck_steps_; }
@@ -1302,8 +1313,8 @@ class WireCheckTeam {
       std::vector<msg::ActionLane> actions;
       for (const auto& o : obs[i]) {
         if (o.idle) continue;
-        codes.push_back({o.episode, o.step, o.lane, static_cast<std::uint16_t>((o.cell - 1) % 4),
-                         2, o.final_observation});
+        codes.push_back({o.episode, o.step, o.lane, static_cast<std::uint16_t>((o.cell - 1) % 4), 2,
+                         o.final_observation});
         if (!o.final_observation) actions.push_back({o.episode, o.step, o.lane, 4});
       }
       msg::CodeBatch cb{};

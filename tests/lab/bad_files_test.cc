@@ -22,8 +22,8 @@
 #include <random>
 #include <sstream>
 
-#include "saic/checkpoint.h"
 #include "saic/check.h"
+#include "saic/checkpoint.h"
 #include "saic/files.h"
 
 extern char** environ;
@@ -58,7 +58,8 @@ class Counts : public ::testing::Environment {
     std::printf("\n");
   }
 };
-[[maybe_unused]] ::testing::Environment* const kCounts = ::testing::AddGlobalTestEnvironment(new Counts);
+[[maybe_unused]] ::testing::Environment* const kCounts =
+    ::testing::AddGlobalTestEnvironment(new Counts);
 
 struct Outcome {
   bool exited = false;
@@ -174,10 +175,11 @@ class LabFiles : public ::testing::Test {
     for (const char* scheme : {"pac", "centralized"}) {
       const fs::path out = root_ / (std::string("good_") + scheme);
       const Outcome o = Spawn({SAIC_LAB, "train", "--config", config_, "--scheme", scheme, "--bits",
-                             "1", "--seed", "3", "--out", out.string()},
-                            root_);
+                               "1", "--seed", "3", "--out", out.string()},
+                              root_);
       ASSERT_EQ(o.code, 0) << o.err;
-      const Outcome e = Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", out.string()}, root_);
+      const Outcome e =
+          Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", out.string()}, root_);
       ASSERT_EQ(e.code, 0) << e.err;
       ASSERT_NE(e.out.find("the same"), std::string::npos) << e.out;
       good_out_[scheme] = e.out;
@@ -191,8 +193,10 @@ class LabFiles : public ::testing::Test {
     const fs::path w = root_ / "work";
     fs::remove_all(w);
     fs::copy(root_ / ("good_" + run), w, fs::copy_options::recursive);
-    if (bytes) Spit(w / file, *bytes);
-    else fs::remove(w / file);
+    if (bytes)
+      Spit(w / file, *bytes);
+    else
+      fs::remove(w / file);
     return w;
   }
 
@@ -203,13 +207,16 @@ class LabFiles : public ::testing::Test {
                        bool truncation = false) {
     const fs::path w = Work(run, file, bytes);
     const auto before = Contents(w);
-    const Outcome o = Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", w.string()}, root_);
+    const Outcome o =
+        Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", w.string()}, root_);
     ++Tried()[kind];
     const std::string ctx = kind + " " + file + " (" + want + ")";
     ASSERT_TRUE(o.exited) << ctx << ": killed by signal " << o.signal;
     EXPECT_EQ(Contents(w), before) << ctx << ": a file changed";
     if (truncation && o.code == 0) {  // the same J, equal to the result's
-      EXPECT_EQ(o.out.substr(0, o.out.find('\n')), good_out_[run].substr(0, good_out_[run].find('\n'))) << ctx;
+      EXPECT_EQ(o.out.substr(0, o.out.find('\n')),
+                good_out_[run].substr(0, good_out_[run].find('\n')))
+          << ctx;
       EXPECT_NE(o.out.find("the same"), std::string::npos) << ctx << ": " << o.out;
       ++AcceptedPrefixes()[kind];
       return;
@@ -244,7 +251,8 @@ Rendezvous Grid(int n, int goal) {
 
 TEST_F(LabFiles, Codebooks) {
   const std::string f = "codebook_agent1.pb", good = Good("pac", f);
-  for (std::size_t n : Cuts(good.size())) Evaluate("codebook", "pac", f, good.substr(0, n), "", true);
+  for (std::size_t n : Cuts(good.size()))
+    Evaluate("codebook", "pac", f, good.substr(0, n), "", true);
   Evaluate("codebook", "pac", f, std::nullopt, "cannot open");
   for (const std::string& other : {Good("pac", "result.pb"), Good("pac", "qtable_agent1.pb"),
                                    config_text_, Garbage(300, 1), Garbage(7, 2)})
@@ -255,7 +263,8 @@ TEST_F(LabFiles, Codebooks) {
     change(c);
     Evaluate("codebook", "pac", f, Bytes(c), want);
   };
-  for (unsigned v : {0u, 2u, 99u}) with([&](pb::Codebook& c) { c.set_format_version(v); }, "format version");
+  for (unsigned v : {0u, 2u, 99u})
+    with([&](pb::Codebook& c) { c.set_format_version(v); }, "format version");
   Codebook wide{1, std::vector<int>(64, 1)};
   Evaluate("codebook", "pac", f, Bytes(CodebookToProto(wide, Grid(8, 22), "pac", 1)), "8x8 grid");
   Codebook five{1, std::vector<int>(25, 0)};
@@ -284,7 +293,8 @@ TEST_F(LabFiles, QTables) {
     change(t);
     Evaluate("qtable", "pac", f, Bytes(t), want);
   };
-  for (unsigned v : {0u, 2u}) with([&](pb::QTable& t) { t.set_format_version(v); }, "format version");
+  for (unsigned v : {0u, 2u})
+    with([&](pb::QTable& t) { t.set_format_version(v); }, "format version");
   with([](pb::QTable& t) { t.set_state_layout("joint"); }, "a joint table");
   with([](pb::QTable& t) { t.set_state_layout("cells"); }, "neither joint nor own_code");
   with([](pb::QTable& t) { t.set_grid(8); }, "8x8 grid");
@@ -296,13 +306,15 @@ TEST_F(LabFiles, QTables) {
   with([](pb::QTable& t) { t.add_visits(1); }, "161 visit counts");
   with([](pb::QTable& t) { t.clear_q(); }, "0 q values");
   for (double v : {kNaN, kInf, -kInf}) with([&](pb::QTable& t) { t.set_q(17, v); }, "q[17]");
-  for (double v : {-1.0, kNaN, kInf}) with([&](pb::QTable& t) { t.set_visits(5, v); }, "visit count 5");
+  for (double v : {-1.0, kNaN, kInf})
+    with([&](pb::QTable& t) { t.set_visits(5, v); }, "visit count 5");
   with([](pb::QTable& t) { t.set_scheme("saic"); }, "scheme 'saic'");
   with([](pb::QTable& t) { t.set_agents(0, 2); }, "agent(s) 2");
   with([](pb::QTable& t) { t.add_agents(2); }, "2 agent(s)");
   // A centralized run's table.
   const std::string c = "qtable_centralized.pb", cgood = Good("centralized", c);
-  for (std::size_t n : Cuts(cgood.size())) Evaluate("qtable", "centralized", c, cgood.substr(0, n), "", true);
+  for (std::size_t n : Cuts(cgood.size()))
+    Evaluate("qtable", "centralized", c, cgood.substr(0, n), "", true);
   const auto cm = Parse<pb::QTable>(cgood);
   auto cwith = [&](const std::function<void(pb::QTable&)>& change, const std::string& want) {
     pb::QTable t = cm;
@@ -319,8 +331,9 @@ TEST_F(LabFiles, QTables) {
 TEST_F(LabFiles, Results) {
   const std::string f = "result.pb", good = Good("pac", f);
   for (std::size_t n : Cuts(good.size())) Evaluate("result", "pac", f, good.substr(0, n), "", true);
-  for (const std::string& other : {Good("pac", "qtable_agent1.pb"), Good("pac", "codebook_agent1.pb"),
-                                   config_text_, Garbage(200, 5)})
+  for (const std::string& other :
+       {Good("pac", "qtable_agent1.pb"), Good("pac", "codebook_agent1.pb"), config_text_,
+        Garbage(200, 5)})
     Evaluate("result", "pac", f, other, "");
   const auto m = Parse<pb::Result>(good);
   auto with = [&](const std::function<void(pb::Result&)>& change, const std::string& want) {
@@ -328,7 +341,8 @@ TEST_F(LabFiles, Results) {
     change(r);
     Evaluate("result", "pac", f, Bytes(r), want);
   };
-  for (unsigned v : {0u, 2u}) with([&](pb::Result& r) { r.set_format_version(v); }, "format version");
+  for (unsigned v : {0u, 2u})
+    with([&](pb::Result& r) { r.set_format_version(v); }, "format version");
   with([](pb::Result& r) { r.set_scheme("pca"); }, "unknown scheme 'pca'");
   with([](pb::Result& r) { r.set_bits(0); }, "bits 0");
   with([](pb::Result& r) { r.set_bits(17); }, "bits 17");
@@ -336,17 +350,24 @@ TEST_F(LabFiles, Results) {
   with([](pb::Result& r) { r.set_episodes(0); }, "episodes 0");
   with([](pb::Result& r) { r.set_lanes(0); }, "lanes 0");
   with([](pb::Result& r) { r.set_lanes(5000); }, "lanes 5000");
-  for (double v : {0.0, -1.0, kNaN, kInf}) with([&](pb::Result& r) { r.set_optimum(v); }, "optimum");
-  for (double v : {kNaN, kInf, -kInf}) with([&](pb::Result& r) { r.set_objective(v); }, "objective");
-  with([](pb::Result& r) {
-    r.set_objective(r.optimum() * 1.01);
-    r.set_normalized(1.01);
-  }, "exceeds the optimum");
-  with([](pb::Result& r) { r.set_normalized(r.normalized() + 0.01); }, "is not objective / optimum");
-  with([](pb::Result& r) {  // consistent in itself, but the J* of another task
-    r.set_optimum(r.optimum() * 2);
-    r.set_normalized(r.objective() / r.optimum());
-  }, "the config's task has J*");
+  for (double v : {0.0, -1.0, kNaN, kInf})
+    with([&](pb::Result& r) { r.set_optimum(v); }, "optimum");
+  for (double v : {kNaN, kInf, -kInf})
+    with([&](pb::Result& r) { r.set_objective(v); }, "objective");
+  with(
+      [](pb::Result& r) {
+        r.set_objective(r.optimum() * 1.01);
+        r.set_normalized(1.01);
+      },
+      "exceeds the optimum");
+  with([](pb::Result& r) { r.set_normalized(r.normalized() + 0.01); },
+       "is not objective / optimum");
+  with(
+      [](pb::Result& r) {  // consistent in itself, but the J* of another task
+        r.set_optimum(r.optimum() * 2);
+        r.set_normalized(r.objective() / r.optimum());
+      },
+      "the config's task has J*");
   with([](pb::Result& r) { r.set_training_return(kNaN); }, "training return");
   with([](pb::Result& r) { r.set_steps(-1); }, "steps -1");
   with([](pb::Result& r) { r.set_seconds(-1); }, "seconds -1");
@@ -381,9 +402,9 @@ TEST_F(LabFiles, ConfigsRefusedBeforeAnythingIsWritten) {
   sub("bits: 2 budget: 2", "bits: 2 budget: 31", "C = 31 must be <= 30");
   sub("q_source: LEARNED", "q_source: 7", "q_source");
   // Truncated inside a block: an unclosed message.
-  for (std::size_t at = config_text_.find('{'); at != std::string::npos; at = config_text_.find('{', at + 1))
-    for (std::size_t extra : {1, 6})
-      variants.emplace_back(config_text_.substr(0, at + extra), "");
+  for (std::size_t at = config_text_.find('{'); at != std::string::npos;
+       at = config_text_.find('{', at + 1))
+    for (std::size_t extra : {1, 6}) variants.emplace_back(config_text_.substr(0, at + extra), "");
   variants.emplace_back(Good("pac", "codebook_agent1.pb"), "");
   variants.emplace_back(Good("pac", "result.json"), "");
   variants.emplace_back(Garbage(100, 6), "");
@@ -392,7 +413,8 @@ TEST_F(LabFiles, ConfigsRefusedBeforeAnythingIsWritten) {
   fs::copy(root_ / "good_pac", w, fs::copy_options::recursive);
   int k = 0;
   for (const auto& [text, want] : variants) {
-    const std::string path = (root_ / "configs" / ("bad" + std::to_string(k++) + ".pbtxt")).string();
+    const std::string path =
+        (root_ / "configs" / ("bad" + std::to_string(k++) + ".pbtxt")).string();
     Spit(path, text);
     for (const std::string cmd : {"train", "evaluate"}) {
       const auto before = Contents(w);
@@ -421,27 +443,32 @@ TEST_F(LabFiles, ConfigsRefusedBeforeAnythingIsWritten) {
 TEST_F(LabFiles, EvaluateReproducesTheTrainersObjective) {
   for (const char* scheme : {"saic", "cic", "nocomm", "fullinfo"}) {
     const fs::path out = root_ / (std::string("every_") + scheme);
-    const Outcome t = Spawn({SAIC_LAB, "train", "--config", config_, "--scheme", scheme, "--bits", "2",
-                           "--seed", "5", "--out", out.string()},
-                          root_);
+    const Outcome t = Spawn({SAIC_LAB, "train", "--config", config_, "--scheme", scheme, "--bits",
+                             "2", "--seed", "5", "--out", out.string()},
+                            root_);
     ASSERT_EQ(t.code, 0) << t.err;
-    const Outcome e = Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", out.string()}, root_);
+    const Outcome e =
+        Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", out.string()}, root_);
     EXPECT_EQ(e.code, 0) << scheme << ": " << e.out << e.err;
     EXPECT_NE(e.out.find("the same"), std::string::npos) << scheme << ": " << e.out;
   }
   // With explicit files, and with another seed: then not compared with the result.
   const fs::path g = root_ / "good_pac";
-  const Outcome e = Spawn({SAIC_LAB, "evaluate", "--config", config_, "--scheme", "pac", "--bits", "1",
-                         "--seed", "3", "--codebook-1", (g / "codebook_agent1.pb").string(),
-                         "--codebook-2", (g / "codebook_agent2.pb").string(), "--qtable-1",
-                         (g / "qtable_agent1.pb").string(), "--qtable-2",
-                         (g / "qtable_agent2.pb").string(), "--result", (g / "result.pb").string()},
-                        root_);
+  const Outcome e = Spawn({SAIC_LAB,       "evaluate",
+                           "--config",     config_,
+                           "--scheme",     "pac",
+                           "--bits",       "1",
+                           "--seed",       "3",
+                           "--codebook-1", (g / "codebook_agent1.pb").string(),
+                           "--codebook-2", (g / "codebook_agent2.pb").string(),
+                           "--qtable-1",   (g / "qtable_agent1.pb").string(),
+                           "--qtable-2",   (g / "qtable_agent2.pb").string(),
+                           "--result",     (g / "result.pb").string()},
+                          root_);
   EXPECT_EQ(e.code, 0) << e.err;
   EXPECT_EQ(e.out, good_out_["pac"]);
-  const Outcome other = Spawn({SAIC_LAB, "evaluate", "--config", config_, "--codebooks", g.string(),
-                             "--seed", "4"},
-                            root_);
+  const Outcome other = Spawn(
+      {SAIC_LAB, "evaluate", "--config", config_, "--codebooks", g.string(), "--seed", "4"}, root_);
   EXPECT_EQ(other.code, 0) << other.err;
   EXPECT_NE(other.out.find("not compared"), std::string::npos) << other.out;
 }
@@ -535,8 +562,10 @@ class CheckpointFiles : public ::testing::Test {
         team.lane_channel().Restore(FromProto(c.channel()));
       } else {
         if (!c.has_team()) throw InputError("not a learner checkpoint");
-        if (who == "agent1") team.agent(0).Restore(FromProto(c.team()));
-        else central.Restore(FromProto(c.team()));
+        if (who == "agent1")
+          team.agent(0).Restore(FromProto(c.team()));
+        else
+          central.Restore(FromProto(c.team()));
       }
     });
   }
@@ -624,59 +653,96 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
     r.set_objective(3.0);
     Expect(who, Bytes(r), "");
     Expect(who, Garbage(500, 7), "");
-    Change(who, [](pb::Checkpoint& k) { k.set_format_version(2); }, "format version 2");
-    Change(who, [](pb::Checkpoint& k) { k.set_run_id(12); }, "of run 12");
-    Change(who, [](pb::Checkpoint& k) { k.set_process("agent2"); }, "written by agent2");
-    Change(who, [](pb::Checkpoint& k) { k.set_tick(kTick + 1); }, "not what its name says");
-    Change(who, [](pb::Checkpoint& k) { k.set_episodes(61); }, "61 episodes");
+    Change(
+        who, [](pb::Checkpoint& k) { k.set_format_version(2); }, "format version 2");
+    Change(
+        who, [](pb::Checkpoint& k) { k.set_run_id(12); }, "of run 12");
+    Change(
+        who, [](pb::Checkpoint& k) { k.set_process("agent2"); }, "written by agent2");
+    Change(
+        who, [](pb::Checkpoint& k) { k.set_tick(kTick + 1); }, "not what its name says");
+    Change(
+        who, [](pb::Checkpoint& k) { k.set_episodes(61); }, "61 episodes");
     const pb::Checkpoint& other = four.at(who);  // the same process in a 4-lane phase
     auto hold_four = [&](pb::Checkpoint& k) {
       if (other.has_environment()) *k.mutable_environment() = other.environment();
       if (other.has_team()) *k.mutable_team() = other.team();
       if (other.has_channel()) *k.mutable_channel() = other.channel();
     };
-    Change(who, [&](pb::Checkpoint& k) { k.set_lanes(4), hold_four(k); }, "a checkpoint of 4 lanes");
-    Change(who, hold_four, who == "channel" ? "8 streams, the phase has 6" : "4 lanes, the phase has 3");
-    Change(who, [](pb::Checkpoint& k) { k.set_evaluation(3); }, "not a");
+    Change(
+        who, [&](pb::Checkpoint& k) { k.set_lanes(4), hold_four(k); }, "a checkpoint of 4 lanes");
+    Change(who, hold_four,
+           who == "channel" ? "8 streams, the phase has 6" : "4 lanes, the phase has 3");
+    Change(
+        who, [](pb::Checkpoint& k) { k.set_evaluation(3); }, "not a");
   }
   // Values out of range, kind by kind.
   auto team = [&](const std::string& who, const std::function<void(pb::TeamState&)>& f,
                   const std::string& want) {
-    Change(who, [&](pb::Checkpoint& k) { f(*k.mutable_team()); }, want);
+    Change(
+        who, [&](pb::Checkpoint& k) { f(*k.mutable_team()); }, want);
   };
   for (const std::string who : {"agent1", "coordinator"}) {
     SCOPED_TRACE(who);
-    for (double v : {kNaN, kInf, -kInf}) team(who, [&](pb::TeamState& t) { t.mutable_learner()->set_q(3, v); }, "q[3]");
-    team(who, [](pb::TeamState& t) { t.mutable_learner()->set_n(2, -1); }, "visit count[2]");
-    team(who, [](pb::TeamState& t) { t.mutable_learner()->set_n(2, kNaN); }, "visit count[2]");
-    team(who, [](pb::TeamState& t) { t.mutable_learner()->set_t(-5); }, "step count -5");
-    team(who, [](pb::TeamState& t) { t.mutable_learner()->mutable_q()->RemoveLast(); }, "q has");
-    team(who, [](pb::TeamState& t) { t.mutable_learner()->add_n(1); }, "visit counts has");
-    team(who, [](pb::TeamState& t) { t.set_x(1, 100000); }, "lane 1's state 100000");
-    team(who, [](pb::TeamState& t) { t.set_x(0, -1); }, "lane 0's state -1");
-    team(who, [](pb::TeamState& t) { t.set_a(2, 25); }, "lane 2's action 25");
-    team(who, [](pb::TeamState& t) { t.set_x_next(0, 100000); }, "next state");
-    team(who, [](pb::TeamState& t) { t.set_x_final(1, -3); }, "final state");
-    team(who, [](pb::TeamState& t) { t.mutable_rng(0)->clear_s(); }, "0 words");
-    team(who, [](pb::TeamState& t) {
-      for (int k = 0; k < 4; ++k) t.mutable_rng(1)->set_s(k, 0);
-    }, "all zero");
-    team(who, [](pb::TeamState& t) { t.mutable_rng()->RemoveLast(); }, "2 lanes");
+    for (double v : {kNaN, kInf, -kInf})
+      team(
+          who, [&](pb::TeamState& t) { t.mutable_learner()->set_q(3, v); }, "q[3]");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_learner()->set_n(2, -1); }, "visit count[2]");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_learner()->set_n(2, kNaN); }, "visit count[2]");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_learner()->set_t(-5); }, "step count -5");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_learner()->mutable_q()->RemoveLast(); }, "q has");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_learner()->add_n(1); }, "visit counts has");
+    team(
+        who, [](pb::TeamState& t) { t.set_x(1, 100000); }, "lane 1's state 100000");
+    team(
+        who, [](pb::TeamState& t) { t.set_x(0, -1); }, "lane 0's state -1");
+    team(
+        who, [](pb::TeamState& t) { t.set_a(2, 25); }, "lane 2's action 25");
+    team(
+        who, [](pb::TeamState& t) { t.set_x_next(0, 100000); }, "next state");
+    team(
+        who, [](pb::TeamState& t) { t.set_x_final(1, -3); }, "final state");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_rng(0)->clear_s(); }, "0 words");
+    team(
+        who,
+        [](pb::TeamState& t) {
+          for (int k = 0; k < 4; ++k) t.mutable_rng(1)->set_s(k, 0);
+        },
+        "all zero");
+    team(
+        who, [](pb::TeamState& t) { t.mutable_rng()->RemoveLast(); }, "2 lanes");
   }
-  team("coordinator", [](pb::TeamState& t) {  // a count below count_init
-    t.mutable_learner()->set_n(4, -1.0);
-  }, "visit count[4]");
-  team("agent1", [](pb::TeamState& t) {
-    auto* l = t.mutable_learner();
-    if (l->temperature_size() > 0) l->set_temperature(0, 2.0);
-    else l->set_lenient_updates(0, 1u << 30);
-  }, "lenient");
+  team(
+      "coordinator",
+      [](pb::TeamState& t) {  // a count below count_init
+        t.mutable_learner()->set_n(4, -1.0);
+      },
+      "visit count[4]");
+  team(
+      "agent1",
+      [](pb::TeamState& t) {
+        auto* l = t.mutable_learner();
+        if (l->temperature_size() > 0)
+          l->set_temperature(0, 2.0);
+        else
+          l->set_lenient_updates(0, 1u << 30);
+      },
+      "lenient");
   auto phase = [&](const std::function<void(pb::PhaseRunState&)>& f, const std::string& want) {
-    Change("environment", [&](pb::Checkpoint& k) { f(*k.mutable_environment()); }, want);
+    Change(
+        "environment", [&](pb::Checkpoint& k) { f(*k.mutable_environment()); }, want);
   };
-  phase([](pb::PhaseRunState& s) { s.mutable_lanes(0)->set_episode(1000); }, "lane 0: episode 1000");
+  phase([](pb::PhaseRunState& s) { s.mutable_lanes(0)->set_episode(1000); },
+        "lane 0: episode 1000");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_episode(-2); }, "lane 1: episode -2");
-  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_episode(s.lanes(0).episode()); }, "two lanes in one episode");
+  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_episode(s.lanes(0).episode()); },
+        "two lanes in one episode");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(2)->set_cell(1, 16); }, "cell 16");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(2)->set_cell(0, -1); }, "cell -1");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(0)->set_actions(0, 5); }, "action 5");
@@ -684,9 +750,12 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(0)->set_step(-1); }, "step -1");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(0)->set_step(11); }, "step 11");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(0)->set_still(-1); }, "still count -1");
-  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_ret(kNaN); }, "return, reward or discount");
-  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_discount(2.0); }, "return, reward or discount");
-  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_reward(kInf); }, "return, reward or discount");
+  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_ret(kNaN); },
+        "return, reward or discount");
+  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_discount(2.0); },
+        "return, reward or discount");
+  phase([](pb::PhaseRunState& s) { s.mutable_lanes(1)->set_reward(kInf); },
+        "return, reward or discount");
   phase([](pb::PhaseRunState& s) { s.mutable_lanes(2)->clear_rng(); }, "0 words");
   phase([](pb::PhaseRunState& s) { s.set_active(s.active() - 1); }, "busy lanes");
   phase([](pb::PhaseRunState& s) { s.set_finished(s.finished() + 1); }, "busy lanes");
@@ -697,16 +766,20 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
   phase([](pb::PhaseRunState& s) { s.set_steps(kLanes * kTick + 1); }, "steps in 40 ticks");
   phase([](pb::PhaseRunState& s) { s.set_stuck_episodes(s.finished() + 1); }, "stuck");
   phase([](pb::PhaseRunState& s) { s.set_truncated_episodes(-1); }, "truncated");
-  phase([](pb::PhaseRunState& s) { s.set_returns(0, std::numeric_limits<float>::quiet_NaN()); }, "return of episode 0");
-  phase([](pb::PhaseRunState& s) {
-    for (int k = 0; k < 61; ++k) s.add_returns(0);
-  }, "returns of");
+  phase([](pb::PhaseRunState& s) { s.set_returns(0, std::numeric_limits<float>::quiet_NaN()); },
+        "return of episode 0");
+  phase(
+      [](pb::PhaseRunState& s) {
+        for (int k = 0; k < 61; ++k) s.add_returns(0);
+      },
+      "returns of");
   phase([](pb::PhaseRunState& s) { s.set_visits(3, -1); }, "visit count");
   phase([](pb::PhaseRunState& s) { s.set_visits(3, kNaN); }, "visit count");
   phase([](pb::PhaseRunState& s) { s.add_visits(1); }, "visit counts");
   phase([](pb::PhaseRunState& s) { s.add_visits(1), s.add_visits(1); }, "visits of 17 cells");
   auto channel = [&](const std::function<void(pb::ChannelState&)>& f, const std::string& want) {
-    Change("channel", [&](pb::Checkpoint& k) { f(*k.mutable_channel()); }, want);
+    Change(
+        "channel", [&](pb::Checkpoint& k) { f(*k.mutable_channel()); }, want);
   };
   channel([](pb::ChannelState& c) { c.set_erased(c.messages() + 1); }, "inconsistent counters");
   channel([](pb::ChannelState& c) { c.set_truncated(c.messages() + 1); }, "inconsistent counters");
@@ -752,8 +825,10 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
     } catch (const InputError& e) {
       what = e.what();
     }
-    if (want == "ok") EXPECT_EQ(what, "accepted");
-    else ExpectNamed(what, store.RunPath(), want, "run state (" + want + ")");
+    if (want == "ok")
+      EXPECT_EQ(what, "accepted");
+    else
+      ExpectNamed(what, store.RunPath(), want, "run state (" + want + ")");
     EXPECT_EQ(Contents(dir_), before);
   };
   read(Bytes(good), true, "ok");
@@ -781,13 +856,15 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
   with([](pb::RunState& s) { s.mutable_policies(0)->set_action(7, 5); }, "action 5 at 7");
   with([](pb::RunState& s) { s.mutable_policies(0)->set_received_codes(0); }, "0 received codes");
   with([](pb::RunState& s) { s.mutable_policies(0)->set_received_codes(4); }, "actions");
-  with([](pb::RunState& s) { s.mutable_policies(0)->mutable_action()->RemoveLast(); }, "31 actions");
+  with([](pb::RunState& s) { s.mutable_policies(0)->mutable_action()->RemoveLast(); },
+       "31 actions");
   with([](pb::RunState& s) { s.add_policies()->CopyFrom(s.policies(0)); }, "two policies of B = 1");
   with([](pb::RunState& s) { s.set_budget(31); }, "channel budget 31");
   with([](pb::RunState& s) { s.set_erasure(kNaN); }, "erasure");
   with([](pb::RunState& s) { s.set_flip(1.5); }, "flip probability 1.5");
   with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_q(3, kNaN); }, "q[3]");
-  with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_visits(3, -1); }, "visit count 3");
+  with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_visits(3, -1); },
+       "visit count 3");
   with([](pb::RunState& s) { s.mutable_done(0)->set_visits(0, kInf); }, "visit count 0");
   with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_agent(3); }, "agent 3");
   with([](pb::RunState& s) { s.mutable_done(0)->set_steps(-1); }, "-1 steps");

@@ -1,8 +1,9 @@
 // Codebook ceilings: for every codebook tried, the proven bound >= the planner's best policy
 // >= the learned policy; and both ceilings are exact for a lossless codebook.
+#include "saic/ceilings.h"
+
 #include <gtest/gtest.h>
 
-#include "saic/ceilings.h"
 #include "saic/experiment.h"
 
 namespace saic {
@@ -36,8 +37,7 @@ TEST(Ceilings, BoundAbovePlannerAboveLearned) {
       EXPECT_GE(bound.bound + 1e-9, plan.objective);
       EXPECT_GE(plan.objective + 1e-12, run.objective);
       // The planner's policy is what it says it is.
-      EXPECT_NEAR(Evaluate(ex.env(), ToJointPolicy(ex.env(), plan.policy)), plan.objective,
-                  1e-9);
+      EXPECT_NEAR(Evaluate(ex.env(), ToJointPolicy(ex.env(), plan.policy)), plan.objective, 1e-9);
     }
 }
 

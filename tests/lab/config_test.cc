@@ -76,7 +76,7 @@ INSTANTIATE_TEST_SUITE_P(
     All, ConfigError,
     ::testing::Values(
         Case{"environment { grid: 8\n", "cfg.pbtxt:2:", "Expected"},           // syntax
-        Case{"environment { grid: 8 }\nbogus: 3\n", "cfg.pbtxt:2:", "bogus"},    // unknown field
+        Case{"environment { grid: 8 }\nbogus: 3\n", "cfg.pbtxt:2:", "bogus"},  // unknown field
         Case{"environment {\n  grid: 8\n  colour: 2\n}\n", "cfg.pbtxt:3:", "colour"},
         Case{"environment {\n  grid: 8\n  goal: 70\n}\n", "cfg.pbtxt:3:3: environment.goal",
              "outside the 8x8 grid"},
@@ -89,8 +89,7 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"communication { budget: 1 }\n", "cfg.pbtxt:1:17: communication.budget",
              "exceeds the channel budget"},
         Case{"centralized { alpha: 0 }\n", "cfg.pbtxt:1:15: centralized.alpha", "(0,1]"},
-        Case{"\n\ndecentralized { alpha: 1.5 }\n", "cfg.pbtxt:3:17: decentralized.alpha",
-             "(0,1]"},
+        Case{"\n\ndecentralized { alpha: 1.5 }\n", "cfg.pbtxt:3:17: decentralized.alpha", "(0,1]"},
         Case{"full_information { alpha: -0.1 }\n", "full_information.alpha", "(0,1]"},
         Case{"environment { gamma: 1.0 }\n", "cfg.pbtxt:1:15: environment.gamma", "[0,1)"},
         Case{"environment { gamma: -0.5 }\n", "environment.gamma", "[0,1)"},

@@ -1,12 +1,13 @@
 // Codebook, Q-table and result files: round trips, atomic writes, and a clear error for every
 // kind of bad file (truncated, wrong type, wrong version, another grid, out-of-range codes).
+#include "saic/files.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "saic/check.h"
-#include "saic/files.h"
 
 namespace saic {
 namespace {

@@ -6,12 +6,12 @@
 //   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
 //   saic-ctl [--domain D] channel show                              what the channel applies
 // Reads only; it uses the project's loopback configuration like every saic process.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
+#include <array>
 #include <chrono>
 #include <cstdio>
-#include <array>
 #include <map>
 #include <set>
 #include <thread>
@@ -53,8 +53,8 @@ int Echo(const Participant& p, const std::vector<std::string>& partitions, int c
           if (count == 0 || seen < count) print(s);
           ++seen;
         },
-        [&] { return count > 0 && seen >= count; },
-        Ms(static_cast<long>(seconds * 1000)), "samples");
+        [&] { return count > 0 && seen >= count; }, Ms(static_cast<long>(seconds * 1000)),
+        "samples");
   } catch (const Timeout&) {
   }
   std::fflush(stdout);
@@ -62,11 +62,12 @@ int Echo(const Participant& p, const std::vector<std::string>& partitions, int c
 }
 
 void PrintPhase(const msg::PhaseControl& c) {
-  std::printf("phase_control run %llu phase %u kind %s scheme %d bits %u episodes %llu lanes %u "
-              "seed %llu config %s\n",
-              static_cast<unsigned long long>(c.run_id), c.phase_index, KindName(c.kind), c.scheme,
-              c.bits, static_cast<unsigned long long>(c.episodes), c.lanes,
-              static_cast<unsigned long long>(c.seed), c.config);
+  std::printf(
+      "phase_control run %llu phase %u kind %s scheme %d bits %u episodes %llu lanes %u "
+      "seed %llu config %s\n",
+      static_cast<unsigned long long>(c.run_id), c.phase_index, KindName(c.kind), c.scheme, c.bits,
+      static_cast<unsigned long long>(c.episodes), c.lanes, static_cast<unsigned long long>(c.seed),
+      c.config);
 }
 void PrintStatus(const msg::ProcessStatus& s) {
   std::printf("process_status %s role %s agent %u pid %u run %llu phase %u state %s %s\n", s.name,
@@ -89,9 +90,11 @@ void PrintObservation(const msg::ObservationBatch& b) {
   std::printf("\n");
 }
 void PrintCode(const msg::CodeBatch& b) {
-  std::printf("code run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
-              b.agent_id, b.phase_index, static_cast<unsigned long long>(b.tick));
-  for (const auto& c : View(b.lanes)) std::printf(" [lane %u code %u/%u bits]", c.lane, c.code, c.bits);
+  std::printf(
+      "code run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
+      b.agent_id, b.phase_index, static_cast<unsigned long long>(b.tick));
+  for (const auto& c : View(b.lanes))
+    std::printf(" [lane %u code %u/%u bits]", c.lane, c.code, c.bits);
   std::printf("\n");
 }
 void PrintDelivered(const msg::DeliveredBatch& b) {
@@ -99,25 +102,27 @@ void PrintDelivered(const msg::DeliveredBatch& b) {
               static_cast<unsigned long long>(b.run_id), b.agent_id, b.sender_id, b.phase_index,
               static_cast<unsigned long long>(b.tick), b.budget);
   for (const auto& d : View(b.lanes))
-    std::printf(" [lane %u code %u/%u bits%s%s]", d.lane, d.code, d.bits, d.truncated ? " truncated" : "",
-                d.erased ? " erased" : "");
+    std::printf(" [lane %u code %u/%u bits%s%s]", d.lane, d.code, d.bits,
+                d.truncated ? " truncated" : "", d.erased ? " erased" : "");
   std::printf("\n");
 }
 void PrintAction(const msg::ActionBatch& b) {
-  std::printf("action run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
-              b.agent_id, b.phase_index, static_cast<unsigned long long>(b.tick));
+  std::printf(
+      "action run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
+      b.agent_id, b.phase_index, static_cast<unsigned long long>(b.tick));
   for (const auto& a : View(b.lanes)) std::printf(" [lane %u action %u]", a.lane, a.action);
   std::printf("\n");
 }
 void PrintSummary(const msg::PhaseSummary& m) {
   const auto v = View(m.visits);
-  std::printf("phase summary run %llu phase %u: %llu ticks, %llu lane-steps, %llu episodes "
-              "(%llu stuck, %llu truncated); visits over the last %.0f%% of episodes:",
-              static_cast<unsigned long long>(m.run_id), m.phase_index,
-              static_cast<unsigned long long>(m.ticks), static_cast<unsigned long long>(m.steps),
-              static_cast<unsigned long long>(m.episodes),
-              static_cast<unsigned long long>(m.stuck_episodes),
-              static_cast<unsigned long long>(m.truncated_episodes), 100 * m.visit_tail_fraction);
+  std::printf(
+      "phase summary run %llu phase %u: %llu ticks, %llu lane-steps, %llu episodes "
+      "(%llu stuck, %llu truncated); visits over the last %.0f%% of episodes:",
+      static_cast<unsigned long long>(m.run_id), m.phase_index,
+      static_cast<unsigned long long>(m.ticks), static_cast<unsigned long long>(m.steps),
+      static_cast<unsigned long long>(m.episodes),
+      static_cast<unsigned long long>(m.stuck_episodes),
+      static_cast<unsigned long long>(m.truncated_episodes), 100 * m.visit_tail_fraction);
   for (std::size_t a = 0; m.cells > 0 && (a + 1) * m.cells <= v.size(); ++a) {
     double total = 0;
     for (std::size_t c = 0; c < m.cells; ++c) total += v[a * m.cells + c];
@@ -130,11 +135,11 @@ void PrintQTable(const msg::QTable& t) {
   double max = q.empty() ? 0.0 : q[0], seen = 0;
   for (double x : q) max = std::max(max, x);
   for (double x : visits) seen += x > 0 ? 1 : 0;
-  std::printf("qtable run %llu phase %u agent %u scheme %d bits %u: %u states x %u actions "
-              "(%u partner codes), %zu values, max Q %.4f, %.0f of %zu entries visited\n",
-              static_cast<unsigned long long>(t.run_id), t.phase_index, t.agent_id, t.scheme,
-              t.bits, t.num_states, t.num_actions, t.received_codes, q.size(), max, seen,
-              visits.size());
+  std::printf(
+      "qtable run %llu phase %u agent %u scheme %d bits %u: %u states x %u actions "
+      "(%u partner codes), %zu values, max Q %.4f, %.0f of %zu entries visited\n",
+      static_cast<unsigned long long>(t.run_id), t.phase_index, t.agent_id, t.scheme, t.bits,
+      t.num_states, t.num_actions, t.received_codes, q.size(), max, seen, visits.size());
 }
 void PrintCodebook(const msg::Codebook& m) {
   std::printf("codebook run %llu agent %u scheme %d bits %u version %u grid %u goal %u\n",
@@ -159,17 +164,18 @@ void PrintCodebook(const msg::Codebook& m) {
 }
 
 void PrintStats(const msg::ChannelStats& s) {
-  std::printf("channel run %llu phase %u step %llu settings version %u (from step %llu): budget %u "
-              "bits, erasure %g, flip %g\n"
-              "  messages %llu bits %llu truncated %llu erased %llu flipped_bits %llu\n"
-              "  per second: messages %.0f bits %.0f truncated %.0f erased %.0f flipped %.0f\n",
-              static_cast<unsigned long long>(s.run_id), s.phase_index,
-              static_cast<unsigned long long>(s.tick), s.settings_version,
-              static_cast<unsigned long long>(s.settings_tick), s.budget, s.erasure, s.flip,
-              static_cast<unsigned long long>(s.messages), static_cast<unsigned long long>(s.bits),
-              static_cast<unsigned long long>(s.truncated), static_cast<unsigned long long>(s.erased),
-              static_cast<unsigned long long>(s.flipped_bits), s.messages_per_s, s.bits_per_s,
-              s.truncated_per_s, s.erased_per_s, s.flipped_bits_per_s);
+  std::printf(
+      "channel run %llu phase %u step %llu settings version %u (from step %llu): budget %u "
+      "bits, erasure %g, flip %g\n"
+      "  messages %llu bits %llu truncated %llu erased %llu flipped_bits %llu\n"
+      "  per second: messages %.0f bits %.0f truncated %.0f erased %.0f flipped %.0f\n",
+      static_cast<unsigned long long>(s.run_id), s.phase_index,
+      static_cast<unsigned long long>(s.tick), s.settings_version,
+      static_cast<unsigned long long>(s.settings_tick), s.budget, s.erasure, s.flip,
+      static_cast<unsigned long long>(s.messages), static_cast<unsigned long long>(s.bits),
+      static_cast<unsigned long long>(s.truncated), static_cast<unsigned long long>(s.erased),
+      static_cast<unsigned long long>(s.flipped_bits), s.messages_per_s, s.bits_per_s,
+      s.truncated_per_s, s.erased_per_s, s.flipped_bits_per_s);
 }
 
 std::vector<std::string> AllAgentPartitions() {
@@ -199,12 +205,15 @@ int main(int argc, char** argv) {
   std::string topic;
   int agent = 0, count = 10;
   double echo_s = 5.0;
-  echo->add_option("topic", topic, "saic_phase_control, saic_process_status, saic_step_result, "
-                                   "saic_observation, saic_code, saic_delivered, saic_action, "
-                                   "saic_codebook, saic_qtable, saic_phase_summary")->required();
+  echo->add_option("topic", topic,
+                   "saic_phase_control, saic_process_status, saic_step_result, "
+                   "saic_observation, saic_code, saic_delivered, saic_action, "
+                   "saic_codebook, saic_qtable, saic_phase_summary")
+      ->required();
   echo->add_option("--agent", agent, "only this agent's partition (per-agent topics)")
       ->check(CLI::Range(1, saic::kNumAgents));
-  echo->add_option("--count", count, "stop after N samples (0: until --seconds)")->check(CLI::Range(0, 1000000));
+  echo->add_option("--count", count, "stop after N samples (0: until --seconds)")
+      ->check(CLI::Range(0, 1000000));
   echo->add_option("--seconds", echo_s, "stop after S seconds");
 
   auto* codebook = app.add_subcommand("codebook", "codebooks");
@@ -220,10 +229,13 @@ int main(int argc, char** argv) {
   auto* ch_set = channel->add_subcommand("set", "new settings, applied at the next step boundary");
   int budget = -1;
   double erasure = 0.0, flip = 0.0, wait_s = 10.0;
-  ch_set->add_option("--bits", budget, "C, bits per step per direction")->required()
+  ch_set->add_option("--bits", budget, "C, bits per step per direction")
+      ->required()
       ->check(CLI::Range(0, 30));
-  ch_set->add_option("--erasure", erasure, "probability a message is lost")->check(CLI::Range(0.0, 1.0));
-  ch_set->add_option("--flip", flip, "probability a carried bit is inverted")->check(CLI::Range(0.0, 1.0));
+  ch_set->add_option("--erasure", erasure, "probability a message is lost")
+      ->check(CLI::Range(0.0, 1.0));
+  ch_set->add_option("--flip", flip, "probability a carried bit is inverted")
+      ->check(CLI::Range(0.0, 1.0));
   ch_set->add_option("--wait-s", wait_s, "how long to wait for the channel to apply them");
   auto* ch_show = channel->add_subcommand("show", "the settings in effect and the statistics");
   double show_s = 2.0;
@@ -278,16 +290,25 @@ int main(int argc, char** argv) {
     if (*echo) {
       const std::vector<std::string> parts =
           agent > 0 ? std::vector<std::string>{AgentPartition(agent)} : AllAgentPartitions();
-      if (topic == "saic_phase_control") return Echo<msg::PhaseControl>(p, {}, count, echo_s, PrintPhase);
-      if (topic == "saic_process_status") return Echo<msg::ProcessStatus>(p, {}, count, echo_s, PrintStatus);
-      if (topic == "saic_step_result") return Echo<msg::StepResultBatch>(p, {}, count, echo_s, PrintResult, true);
-      if (topic == "saic_observation") return Echo<msg::ObservationBatch>(p, parts, count, echo_s, PrintObservation, true);
-      if (topic == "saic_code") return Echo<msg::CodeBatch>(p, parts, count, echo_s, PrintCode, true);
-      if (topic == "saic_delivered") return Echo<msg::DeliveredBatch>(p, parts, count, echo_s, PrintDelivered, true);
-      if (topic == "saic_action") return Echo<msg::ActionBatch>(p, parts, count, echo_s, PrintAction, true);
-      if (topic == "saic_codebook") return Echo<msg::Codebook>(p, parts, count, echo_s, PrintCodebook);
+      if (topic == "saic_phase_control")
+        return Echo<msg::PhaseControl>(p, {}, count, echo_s, PrintPhase);
+      if (topic == "saic_process_status")
+        return Echo<msg::ProcessStatus>(p, {}, count, echo_s, PrintStatus);
+      if (topic == "saic_step_result")
+        return Echo<msg::StepResultBatch>(p, {}, count, echo_s, PrintResult, true);
+      if (topic == "saic_observation")
+        return Echo<msg::ObservationBatch>(p, parts, count, echo_s, PrintObservation, true);
+      if (topic == "saic_code")
+        return Echo<msg::CodeBatch>(p, parts, count, echo_s, PrintCode, true);
+      if (topic == "saic_delivered")
+        return Echo<msg::DeliveredBatch>(p, parts, count, echo_s, PrintDelivered, true);
+      if (topic == "saic_action")
+        return Echo<msg::ActionBatch>(p, parts, count, echo_s, PrintAction, true);
+      if (topic == "saic_codebook")
+        return Echo<msg::Codebook>(p, parts, count, echo_s, PrintCodebook);
       if (topic == "saic_qtable") return Echo<msg::QTable>(p, parts, count, echo_s, PrintQTable);
-      if (topic == "saic_phase_summary") return Echo<msg::PhaseSummary>(p, {}, count, echo_s, PrintSummary);
+      if (topic == "saic_phase_summary")
+        return Echo<msg::PhaseSummary>(p, {}, count, echo_s, PrintSummary);
       spdlog::error("echo: unknown topic '{}'", topic);
       return 2;
     }
@@ -295,18 +316,20 @@ int main(int argc, char** argv) {
     // The channel's latest statistics: of every run's instance, the newest (the durable history
     // arrives first, then about one sample a second).
     Topic<msg::ChannelStats> stats_topic = MakeTopic<msg::ChannelStats>(p);
-    auto latest_stats = [&](Inbox<msg::ChannelStats>& stats, double seconds, msg::ChannelStats* out) {
+    auto latest_stats = [&](Inbox<msg::ChannelStats>& stats, double seconds,
+                            msg::ChannelStats* out) {
       bool have = false;
       auto newer = [&](const msg::ChannelStats& st) {
         if (!have || st.run_id > out->run_id ||
-            (st.run_id == out->run_id && (st.settings_version > out->settings_version ||
-                                          (st.settings_version == out->settings_version &&
-                                           st.tick >= out->tick))))
+            (st.run_id == out->run_id &&
+             (st.settings_version > out->settings_version ||
+              (st.settings_version == out->settings_version && st.tick >= out->tick))))
           *out = st;
         have = true;
       };
       try {
-        stats.Pump(newer, [&] { return false; }, Ms(static_cast<long>(seconds * 1000)), "stats");
+        stats.Pump(
+            newer, [&] { return false; }, Ms(static_cast<long>(seconds * 1000)), "stats");
       } catch (const Timeout&) {
       }
       return have;
@@ -343,19 +366,22 @@ int main(int argc, char** argv) {
       // Wait until the channel says it applies them.
       bool applied = false;
       try {
-        stats.Pump([&](const msg::ChannelStats& st) {
-                     if (st.settings_version >= set.version) latest = st, applied = true;
-                   },
-                   [&] { return applied; }, Ms(static_cast<long>(wait_s * 1000)), "applied settings");
+        stats.Pump(
+            [&](const msg::ChannelStats& st) {
+              if (st.settings_version >= set.version) latest = st, applied = true;
+            },
+            [&] { return applied; }, Ms(static_cast<long>(wait_s * 1000)), "applied settings");
       } catch (const Timeout&) {
-        spdlog::error("saic-ctl: the channel did not apply version {} within {} s (is a phase running?)",
-                      set.version, wait_s);
+        spdlog::error(
+            "saic-ctl: the channel did not apply version {} within {} s (is a phase running?)",
+            set.version, wait_s);
         return 1;
       }
-      std::printf("channel settings version %u applied from step %llu: budget %u bits, erasure %g, "
-                  "flip %g\n",
-                  latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
-                  latest.budget, latest.erasure, latest.flip);
+      std::printf(
+          "channel settings version %u applied from step %llu: budget %u bits, erasure %g, "
+          "flip %g\n",
+          latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
+          latest.budget, latest.erasure, latest.flip);
       return 0;
     }
   } catch (const Interrupted&) {

@@ -27,7 +27,8 @@ std::string FileOf(const EvaluateOptions& opt, const std::string& given, const s
 }
 
 std::string Need(const std::string& path, const std::string& what) {
-  if (path.empty()) throw InputError("evaluate: no " + what + " (give --codebooks DIR or the file)");
+  if (path.empty())
+    throw InputError("evaluate: no " + what + " (give --codebooks DIR or the file)");
   return path;
 }
 
@@ -72,13 +73,17 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
     result = r;
   }
   const std::string scheme_name = !opt.scheme.empty() ? opt.scheme : result ? result->scheme() : "";
-  if (scheme_name.empty()) throw InputError("evaluate: no --scheme and no result.pb to take it from");
+  if (scheme_name.empty())
+    throw InputError("evaluate: no --scheme and no result.pb to take it from");
   const auto scheme = ParseScheme(scheme_name);
   if (!scheme) throw InputError("--scheme: unknown scheme '" + scheme_name + "'");
   int bits = opt.bits > 0 ? opt.bits : result ? static_cast<int>(result->bits()) : 0;
-  if (!UsesBits(*scheme)) bits = 0;
-  else if (bits < 1) throw InputError("evaluate: --bits is needed for " + scheme_name);
-  if (!opt.seed && !result) throw InputError("evaluate: no --seed and no result.pb to take it from");
+  if (!UsesBits(*scheme))
+    bits = 0;
+  else if (bits < 1)
+    throw InputError("evaluate: --bits is needed for " + scheme_name);
+  if (!opt.seed && !result)
+    throw InputError("evaluate: no --seed and no result.pb to take it from");
   const std::uint64_t seed = opt.seed ? *opt.seed : result->seed();
 
   ExperimentParams params = common.params;
@@ -86,13 +91,14 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
   const Experiment ex(params);
   const Rendezvous& env = ex.env();
   if (result && !(std::abs(result->optimum() - ex.optimum()) <= 1e-12 * ex.optimum()))
-    throw InputError(result_path + ": J* " + std::to_string(result->optimum()) + ", the config's task has J* " +
-                     std::to_string(ex.optimum()) + ": the run had another grid, goal, rewards or gamma");
+    throw InputError(result_path + ": J* " + std::to_string(result->optimum()) +
+                     ", the config's task has J* " + std::to_string(ex.optimum()) +
+                     ": the run had another grid, goal, rewards or gamma");
   const int n = env.num_cells();
   double objective = 0.0;
   if (*scheme == Scheme::kCentralized) {
-    const std::string path = Need(FileOf(opt, opt.qtable_centralized, "qtable_centralized.pb"),
-                                  "centralized Q-table");
+    const std::string path =
+        Need(FileOf(opt, opt.qtable_centralized, "qtable_centralized.pb"), "centralized Q-table");
     TabularQ table(n * n, kNumJointActions, ex.params().centralized, params.episodes);
     table.set_q_values(ReadTable(path, env, "centralized", {1, 2}, {"joint", 0}));
     Rng extract = Rng::Stream(seed, HashName("centralized"), kRoleExtract, 0);
@@ -115,11 +121,13 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
       const int received = ReceivedCodes(policy.codebook[1 - i], budget);
       const std::string path =
           Need(FileOf(opt, opt.qtable[i], "qtable_agent" + id + ".pb"), "Q-table of agent " + id);
-      TabularQ table(n * received, kNumActions, full ? ex.params().full_information : ex.params().decentralized,
+      TabularQ table(n * received, kNumActions,
+                     full ? ex.params().full_information : ex.params().decentralized,
                      params.episodes);
       table.set_q_values(ReadTable(path, env, scheme_name, {static_cast<unsigned>(i + 1)},
                                    {"own_code", received}));
-      Rng extract = Rng::Stream(seed, HashName(phase), kRoleExtract + static_cast<std::uint64_t>(i), 0);
+      Rng extract =
+          Rng::Stream(seed, HashName(phase), kRoleExtract + static_cast<std::uint64_t>(i), 0);
       policy.action[i] = table.GreedyPolicy(extract);
     }
     objective = saic::Evaluate(env, ToJointPolicy(env, policy));
@@ -128,7 +136,8 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
               scheme_name.c_str(), bits, static_cast<unsigned long long>(seed), objective,
               objective / ex.optimum(), ex.optimum());
   if (!result) return 0;
-  if (result->scheme() != scheme_name || static_cast<int>(result->bits()) != bits || result->seed() != seed) {
+  if (result->scheme() != scheme_name || static_cast<int>(result->bits()) != bits ||
+      result->seed() != seed) {
     std::printf("%s: of scheme %s bits %u seed %llu, not compared\n", result_path.c_str(),
                 result->scheme().c_str(), result->bits(),
                 static_cast<unsigned long long>(result->seed()));
@@ -139,9 +148,10 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
     std::printf("%s: objective %.9f, the same\n", result_path.c_str(), result->objective());
     return 0;
   }
-  std::printf("%s: objective %.17g, evaluated %.17g: they differ (another config's tie rule, or "
-              "the files of different runs)\n",
-              result_path.c_str(), result->objective(), objective);
+  std::printf(
+      "%s: objective %.17g, evaluated %.17g: they differ (another config's tie rule, or "
+      "the files of different runs)\n",
+      result_path.c_str(), result->objective(), objective);
   return 1;
 }
 

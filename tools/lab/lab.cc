@@ -103,11 +103,10 @@ Progress EpisodeProgress(const std::string& what, std::int64_t total) {
 
 double TrainingMean(const PhaseRecord& rec) {
   const auto k = static_cast<std::int64_t>(rec.returns.size());
-  const auto from = std::min<std::int64_t>(k - 1, static_cast<std::int64_t>(std::floor(0.85 * static_cast<double>(k))));
+  const auto from = std::min<std::int64_t>(
+      k - 1, static_cast<std::int64_t>(std::floor(0.85 * static_cast<double>(k))));
   return MeanReturn(rec.returns, from, k);
 }
-
-
 
 struct Row {
   Scheme scheme = Scheme::kCentralized;
@@ -204,8 +203,7 @@ std::vector<double> ParseProbabilities(const std::string& text, const std::strin
     }
     if (part.empty() || used != part.size())
       throw InputError(option + ": '" + part + "' is not a probability (a list like 0,0.05,0.1)");
-    if (!(v >= 0.0 && v <= 1.0))
-      throw InputError(option + ": " + part + " is outside [0,1]");
+    if (!(v >= 0.0 && v <= 1.0)) throw InputError(option + ": " + part + " is outside [0,1]");
     out.push_back(v);
   }
   if (out.empty()) throw InputError(option + ": no probability given");
@@ -300,10 +298,12 @@ int Train(const Common& common, const TrainOptions& opt) {
       write("codebook_agent" + std::to_string(i + 1),
             CodebookToProto(codebooks[i], env, scheme, i + 1, values));
       std::printf("agent %d codebook (%s, B=%d, %d codes used):\n%s", i + 1, scheme.c_str(),
-                  codebooks[i].bits, codebooks[i].NumUsed(), CodebookMap(env, codebooks[i]).c_str());
+                  codebooks[i].bits, codebooks[i].NumUsed(),
+                  CodebookMap(env, codebooks[i]).c_str());
     }
-    run = std::make_unique<DecentralizedRun>(ex.RunDecentralized(
-        PhaseName(opt.scheme, opt.bits), codebooks, opt.seed, EpisodeProgress(scheme, params.episodes)));
+    run = std::make_unique<DecentralizedRun>(
+        ex.RunDecentralized(PhaseName(opt.scheme, opt.bits), codebooks, opt.seed,
+                            EpisodeProgress(scheme, params.episodes)));
     for (int i = 0; i < kNumAgents; ++i)
       write("qtable_agent" + std::to_string(i + 1),
             QTableProto(scheme, {static_cast<unsigned>(i + 1)}, n * run->received_codes[i],
@@ -353,8 +353,10 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
     const auto [s, kind] = phase1[i];
     const auto seed = static_cast<std::uint64_t>(s + 1);
-    if (kind == 0) central[s] = std::make_unique<CentralizedRun>(probe.RunCentralized(seed));
-    else full[s] = std::make_unique<DecentralizedRun>(probe.RunFullInformation(seed));
+    if (kind == 0)
+      central[s] = std::make_unique<CentralizedRun>(probe.RunCentralized(seed));
+    else
+      full[s] = std::make_unique<DecentralizedRun>(probe.RunFullInformation(seed));
   });
   // Phase 2: one task per learned policy.
   std::vector<Row> rows;
@@ -381,9 +383,10 @@ int Sweep(const Common& common, const SweepOptions& opt) {
     ExperimentParams p = base;
     if (UsesBits(r.scheme)) p.bits = p.budget = r.bits;
     const Experiment ex(p);
-    const auto codebooks = ex.Codebooks(r.scheme, std::max(r.bits, 1), central[s].get(),
-                                        full[s].get());
-    const DecentralizedRun run = ex.RunDecentralized(PhaseName(r.scheme, r.bits), codebooks, r.seed);
+    const auto codebooks =
+        ex.Codebooks(r.scheme, std::max(r.bits, 1), central[s].get(), full[s].get());
+    const DecentralizedRun run =
+        ex.RunDecentralized(PhaseName(r.scheme, r.bits), codebooks, r.seed);
     r.objective = run.objective;
     r.training = TrainingMean(run.record);
   });
@@ -415,7 +418,8 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   table << "J* = " << Fmt("%.9f", optimum) << " (" << probe.env().grid() << "x"
         << probe.env().grid() << ", goal " << probe.env().goal() + 1 << "), K = " << base.episodes
         << ", " << seeds << " seeds, config " << common.config_name << "\n";
-  table << "exact J / J* of the greedy policies       | paper's measure (training, by centralized)\n";
+  table
+      << "exact J / J* of the greedy policies       | paper's measure (training, by centralized)\n";
   table << "scheme       bits  mean      sd        min       max      | mean      sd\n";
   for (const auto& [key, v] : by) {
     const Stats st = StatsOf(v), tr = StatsOf(by_training[key]);
@@ -450,8 +454,8 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   }
   std::string hlines;
   const std::map<Scheme, std::string> line_color = {{Scheme::kCentralized, "#ff7f0e"},
-                                                     {Scheme::kNoComm, "#e6b800"},
-                                                     {Scheme::kFullInformation, "#7f7f7f"}};
+                                                    {Scheme::kNoComm, "#e6b800"},
+                                                    {Scheme::kFullInformation, "#7f7f7f"}};
   for (const auto& [k, color] : line_color)
     if (has(k)) {
       const Stats st = StatsOf(by[{static_cast<int>(k), 0}]);
@@ -487,8 +491,10 @@ int Curves(const Common& common, const CurvesOptions& opt) {
   std::unique_ptr<CentralizedRun> central;
   std::unique_ptr<DecentralizedRun> full;
   ParallelFor(2, opt.threads, "phase 1", false, [&](std::size_t i) {
-    if (i == 0) central = std::make_unique<CentralizedRun>(ex.RunCentralized(opt.seed));
-    else full = std::make_unique<DecentralizedRun>(ex.RunFullInformation(opt.seed));
+    if (i == 0)
+      central = std::make_unique<CentralizedRun>(ex.RunCentralized(opt.seed));
+    else
+      full = std::make_unique<DecentralizedRun>(ex.RunFullInformation(opt.seed));
   });
   const std::vector<Scheme> phase2 = {Scheme::kSaic, Scheme::kCic, Scheme::kPac, Scheme::kNoComm};
   std::vector<std::unique_ptr<DecentralizedRun>> runs(phase2.size());
@@ -524,8 +530,8 @@ int Curves(const Common& common, const CurvesOptions& opt) {
   WriteFileAtomically(csv_path, csv.str());
   std::ostringstream gp;
   gp << "set datafile separator ','\nset key autotitle columnhead top left\n"
-     << "set title 'Training return, moving average over " << window << " episodes (C = "
-     << opt.bits << " bits, seed " << opt.seed << ")'\n"
+     << "set title 'Training return, moving average over " << window
+     << " episodes (C = " << opt.bits << " bits, seed " << opt.seed << ")'\n"
      << "set xlabel 'episode'\nset ylabel 'discounted return'\nset grid\n"
      << "plot " << Fmt("%.6f", ex.optimum()) << " with lines lw 2 lc rgb 'black' title 'J*'";
   for (std::size_t i = 0; i < series.size(); ++i)
@@ -574,9 +580,9 @@ int Map(const Common& common, const MapOptions& opt) {
   WriteFileAtomically(dat_path, dat.str());
   const int n = env.grid();
   std::ostringstream gp;
-  gp << "set multiplot layout 1,2 title '" << SchemeName(opt.scheme) << " codebooks, B = "
-     << opt.bits << " (" << n << "x" << n << ", goal " << env.goal() + 1 << ", seed " << opt.seed
-     << "; black = goal)'\n"
+  gp << "set multiplot layout 1,2 title '" << SchemeName(opt.scheme)
+     << " codebooks, B = " << opt.bits << " (" << n << "x" << n << ", goal " << env.goal() + 1
+     << ", seed " << opt.seed << "; black = goal)'\n"
      << "set size ratio -1\nset xrange [0.5:" << n + 0.5 << "]\nset yrange [0.5:" << n + 0.5
      << "]\nset xtics 1\nset ytics 1\nset cbrange [-1:" << (1 << opt.bits) - 1 << "]\n"
      << "set palette defined (-1 'black', 0 '#440154', " << std::max(1, (1 << opt.bits) - 1)
@@ -606,7 +612,8 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
   std::unique_ptr<CentralizedRun> central;
   std::unique_ptr<DecentralizedRun> full;
   ParallelFor(2, opt.threads, "phase 1", false, [&](std::size_t i) {
-    if (i == 0) central = std::make_unique<CentralizedRun>(probe.RunCentralized(opt.seed));
+    if (i == 0)
+      central = std::make_unique<CentralizedRun>(probe.RunCentralized(opt.seed));
     else if (has(Scheme::kCic))
       full = std::make_unique<DecentralizedRun>(probe.RunFullInformation(opt.seed));
   });
@@ -665,7 +672,8 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   };
   for (Scheme k : opt.schemes)
     if (k == Scheme::kCentralized)
-      throw InputError("--schemes: centralized has no channel (use saic, cic, pac, nocomm, fullinfo)");
+      throw InputError(
+          "--schemes: centralized has no channel (use saic, cic, pac, nocomm, fullinfo)");
   // The grid: the erasure axis (e, 0) and the flip axis (0, f); (0, 0) once.
   std::vector<std::pair<double, double>> points;
   for (double e : opt.erasure) points.push_back({e, 0.0});
@@ -674,14 +682,16 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
       points.push_back({0.0, f});
   const int seeds = opt.seeds;
   const std::size_t np = points.size();
-  spdlog::info("impairments: {} schemes, B = C = {}, {} seeds, {} channel settings{}, K = {}, "
-               "lanes {}, {} threads ({})", opt.schemes.size(), opt.bits, seeds, np,
-               opt.train_impaired ? ", phase 2 also trained over each" : "", base.episodes,
-               base.lanes, opt.threads, common.config_name);
+  spdlog::info(
+      "impairments: {} schemes, B = C = {}, {} seeds, {} channel settings{}, K = {}, "
+      "lanes {}, {} threads ({})",
+      opt.schemes.size(), opt.bits, seeds, np,
+      opt.train_impaired ? ", phase 2 also trained over each" : "", base.episodes, base.lanes,
+      opt.threads, common.config_name);
 
   // Phase 1, once per seed: centralized (saic, pac) and full information (cic, fullinfo).
-  const bool needs_central = (has(Scheme::kSaic) || has(Scheme::kPac)) &&
-                             base.q_source == QSource::kLearned;
+  const bool needs_central =
+      (has(Scheme::kSaic) || has(Scheme::kPac)) && base.q_source == QSource::kLearned;
   const bool needs_full = has(Scheme::kCic) || has(Scheme::kFullInformation);
   std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
   std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
@@ -693,8 +703,10 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
     const auto [s, kind] = phase1[i];
     const auto seed = static_cast<std::uint64_t>(s + 1);
-    if (kind == 0) central[s] = std::make_unique<CentralizedRun>(ex.RunCentralized(seed));
-    else full[s] = std::make_unique<DecentralizedRun>(ex.RunFullInformation(seed));
+    if (kind == 0)
+      central[s] = std::make_unique<CentralizedRun>(ex.RunCentralized(seed));
+    else
+      full[s] = std::make_unique<DecentralizedRun>(ex.RunFullInformation(seed));
   });
 
   // Codebooks once per (scheme, seed); the phase's name and its channel's budget.
@@ -714,8 +726,8 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
     }
   ParallelFor(policies.size(), opt.threads, "codebooks", opt.quiet, [&](std::size_t i) {
     Policy& p = policies[i];
-    p.codebooks = ex.Codebooks(p.scheme, opt.bits, central[p.seed_index].get(),
-                               full[p.seed_index].get());
+    p.codebooks =
+        ex.Codebooks(p.scheme, opt.bits, central[p.seed_index].get(), full[p.seed_index].get());
   });
   auto channel = [&](const Policy& p, std::size_t k) {
     ChannelParams c;
@@ -801,13 +813,14 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   auto stats = [&](Scheme k, std::size_t point, bool trained) {
     std::vector<double> v;
     for (std::size_t i = 0; i < policies.size(); ++i)
-      if (policies[i].scheme == k) v.push_back((trained ? impaired : clean)[i * np + point] / optimum);
+      if (policies[i].scheme == k)
+        v.push_back((trained ? impaired : clean)[i * np + point] / optimum);
     return StatsOf(v);
   };
   std::ostringstream table;
   table << "J* = " << Fmt("%.9f", optimum) << " (" << env.grid() << "x" << env.grid() << ", goal "
-        << env.goal() + 1 << "), B = C = " << opt.bits << ", K = " << base.episodes << ", "
-        << seeds << " seeds, config " << common.config_name << "\n"
+        << env.goal() + 1 << "), B = C = " << opt.bits << ", K = " << base.episodes << ", " << seeds
+        << " seeds, config " << common.config_name << "\n"
         << "exact J / J* over the impaired channel, mean +- sd over seeds; clean-trained: phase 2\n"
         << "learned over the perfect channel; impaired-trained: learned over the same channel\n"
         << "scheme       erasure  flip   clean-trained         "
@@ -817,8 +830,8 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
       const Stats c = stats(k, j, false);
       char line[200];
       std::snprintf(line, sizeof line, "%-12s %-7s  %-5s  %.4f +- %.4f", SchemeName(k).c_str(),
-                    Fmt("%g", points[j].first).c_str(), Fmt("%g", points[j].second).c_str(),
-                    c.mean, c.sd);
+                    Fmt("%g", points[j].first).c_str(), Fmt("%g", points[j].second).c_str(), c.mean,
+                    c.sd);
       table << line;
       if (opt.train_impaired) {
         const Stats t = stats(k, j, true);
@@ -863,8 +876,9 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
           std::vector<double> v;
           for (std::size_t i = 0; i < policies.size(); ++i)
             if (policies[i].scheme == k)
-              v.push_back(one_bit[i][fi * static_cast<std::size_t>(w) + static_cast<std::size_t>(b)] /
-                          optimum);
+              v.push_back(
+                  one_bit[i][fi * static_cast<std::size_t>(w) + static_cast<std::size_t>(b)] /
+                  optimum);
           const Stats st = StatsOf(v);
           std::snprintf(line, sizeof line, "  %.4f +- %.4f", st.mean, st.sd);
           table << line;
@@ -897,10 +911,10 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
         }
         dat << "\n\n";
         if (rows > 0)
-          plots[axis] += ", dat index " + std::to_string(index) +
-                         " using 1:2:3 with yerrorlines lw 2 dt " + (trained ? "2 pt 6" : "1 pt 7") +
-                         " lc rgb '" + colors[ki % 6] + "' title '" + SchemeName(k) +
-                         (trained ? " (impaired-trained)'" : " (clean-trained)'");
+          plots[axis] +=
+              ", dat index " + std::to_string(index) + " using 1:2:3 with yerrorlines lw 2 dt " +
+              (trained ? "2 pt 6" : "1 pt 7") + " lc rgb '" + colors[ki % 6] + "' title '" +
+              SchemeName(k) + (trained ? " (impaired-trained)'" : " (clean-trained)'");
         ++index;
       }
   }
@@ -909,9 +923,10 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   std::ostringstream gp;
   gp << "dat = " << GpQuote(dat_path) << "\n"
      << "set multiplot layout 1,2 title 'J/J* over an impaired channel (" << env.grid() << "x"
-     << env.grid() << ", goal " << env.goal() + 1 << ", B = C = " << opt.bits << ", K = "
-     << base.episodes << ", " << seeds << " seeds, mean +- sd; exact evaluation)'\n"
-     << "set yrange [0:1.08]\nset grid\nset key top right at graph 0.98, graph 0.93 font ',9'\nset ylabel 'J / J*'\n"
+     << env.grid() << ", goal " << env.goal() + 1 << ", B = C = " << opt.bits
+     << ", K = " << base.episodes << ", " << seeds << " seeds, mean +- sd; exact evaluation)'\n"
+     << "set yrange [0:1.08]\nset grid\nset key top right at graph 0.98, graph 0.93 font ',9'\nset "
+        "ylabel 'J / J*'\n"
      << "set samples 2\n";
   const char* xlabel[] = {"erasure probability e (f = 0)", "flip probability f per bit (e = 0)"};
   for (int axis = 0; axis < 2; ++axis) {
@@ -923,8 +938,7 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   gp << "unset multiplot\n";
   RunGnuplot((fs::path(opt.out) / "impairments.png").string(), gp.str(), "1400,620");
   spdlog::info("wrote {}/impairments.csv, bitflips.csv, summary.txt, impairments.png in {:.1f} s",
-               opt.out,
-               std::chrono::duration<double>(Clock::now() - start).count());
+               opt.out, std::chrono::duration<double>(Clock::now() - start).count());
   return 0;
 }
 

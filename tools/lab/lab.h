@@ -62,7 +62,7 @@ struct ImpairmentsOptions {
   int bits = 2;  // B = C
   int seeds = 3;
   std::vector<double> erasure = {0, 0.05, 0.1, 0.2, 0.3, 0.5};  // the erasure axis (f = 0)
-  std::vector<double> flip = {0, 0.01, 0.02, 0.05, 0.1, 0.2};    // the flip axis (e = 0)
+  std::vector<double> flip = {0, 0.01, 0.02, 0.05, 0.1, 0.2};   // the flip axis (e = 0)
   bool train_impaired = false;  // also learn phase 2 over each impaired channel
   int threads = 1;
   std::string out;
@@ -73,8 +73,8 @@ struct EvaluateOptions {
   std::string dir;  // a run's --out folder: codebook_agent<i>.pb, qtable_*.pb, result.pb
   std::array<std::string, 2> codebook, qtable;  // explicit files (instead of those in dir)
   std::string qtable_centralized, result;
-  std::string scheme;  // default: the result's
-  int bits = 0;        // default: the result's
+  std::string scheme;                 // default: the result's
+  int bits = 0;                       // default: the result's
   std::optional<std::uint64_t> seed;  // default: the result's
 };
 

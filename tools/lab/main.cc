@@ -12,10 +12,10 @@
 //                     [--codebook-1 F --codebook-2 F --qtable-1 F --qtable-2 F]
 //                     [--qtable-centralized F] [--result F]   exact J of a run's files
 // Results go to stdout; logs and progress to stderr.
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <thread>
 
@@ -94,7 +94,8 @@ int main(int argc, char** argv) {
   AddCommon(train, train_o);
   std::string train_scheme = "saic";
   saic::lab::TrainOptions train_opt;
-  train->add_option("--scheme", train_scheme, "centralized|saic|cic|nocomm|pac|fullinfo")->required();
+  train->add_option("--scheme", train_scheme, "centralized|saic|cic|nocomm|pac|fullinfo")
+      ->required();
   train->add_option("--bits", train_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
   train->add_option("--seed", train_opt.seed, "the run's seed");
   train->add_option("--out", train_opt.out, "output folder")->required();
@@ -108,7 +109,8 @@ int main(int argc, char** argv) {
   sweep_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   sweep->add_option("--schemes", schemes, "comma-separated schemes (default: all)");
   sweep->add_option("--bits", bits, "bit widths: 2, 1-6 or 1,3");
-  sweep->add_option("--seeds", sweep_opt.seeds, "number of seeds (1..N)")->check(CLI::Range(1, 100000));
+  sweep->add_option("--seeds", sweep_opt.seeds, "number of seeds (1..N)")
+      ->check(CLI::Range(1, 100000));
   sweep->add_option("--threads", sweep_opt.threads, "worker threads")->check(CLI::Range(1, 256));
   sweep->add_option("--out", sweep_opt.out, "output folder")->required();
   sweep->add_flag("--quiet", sweep_opt.quiet, "no progress display");
@@ -169,7 +171,8 @@ int main(int argc, char** argv) {
   impairments->add_option("--flip", imp_flip, "flip probabilities per bit (erasure 0)");
   impairments->add_flag("--train-impaired", imp_opt.train_impaired,
                         "also learn phase 2 over each impaired channel");
-  impairments->add_option("--threads", imp_opt.threads, "worker threads")->check(CLI::Range(1, 256));
+  impairments->add_option("--threads", imp_opt.threads, "worker threads")
+      ->check(CLI::Range(1, 256));
   impairments->add_option("--out", imp_opt.out, "output folder")->required();
   impairments->add_flag("--quiet", imp_opt.quiet, "no progress display");
 
@@ -188,10 +191,13 @@ int main(int argc, char** argv) {
   evaluate->add_option("--qtable-2", eval_opt.qtable[1], "agent 2's Q-table file");
   evaluate->add_option("--qtable-centralized", eval_opt.qtable_centralized,
                        "the centralized Q-table file (scheme centralized)");
-  evaluate->add_option("--result", eval_opt.result, "the run's result file (default: DIR/result.pb)");
+  evaluate->add_option("--result", eval_opt.result,
+                       "the run's result file (default: DIR/result.pb)");
   evaluate->add_option("--scheme", eval_opt.scheme, "default: the result's");
-  evaluate->add_option("--bits", eval_opt.bits, "B (default: the result's)")->check(CLI::Range(1, 16));
-  auto* eval_seed_opt = evaluate->add_option("--seed", eval_seed, "the run's seed (default: the result's)");
+  evaluate->add_option("--bits", eval_opt.bits, "B (default: the result's)")
+      ->check(CLI::Range(1, 16));
+  auto* eval_seed_opt =
+      evaluate->add_option("--seed", eval_seed, "the run's seed (default: the result's)");
 
   try {
     app.parse(argc, argv);

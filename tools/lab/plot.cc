@@ -22,13 +22,15 @@ bool RunGnuplot(const std::string& png_path, const std::string& script, const st
   std::string tmp_name(".");
   tmp_name.append(fs::path(png_path).filename().string()).append(".tmp.png");
   const fs::path tmp_png = fs::path(png_path).parent_path() / tmp_name;
-  WriteFileAtomically(gp.string(), "set terminal pngcairo size " + size + " font 'Sans,11'\nset output " +
-                                       GpQuote(tmp_png.string()) + "\n" + script);
+  WriteFileAtomically(gp.string(), "set terminal pngcairo size " + size +
+                                       " font 'Sans,11'\nset output " + GpQuote(tmp_png.string()) +
+                                       "\n" + script);
   const std::string cmd = "gnuplot " + GpQuote(gp.string()) + " 2>&1";
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    spdlog::warn("gnuplot failed on {} (exit {}); is gnuplot-nox installed? The data files are kept",
-                 gp.string(), rc);
+    spdlog::warn(
+        "gnuplot failed on {} (exit {}); is gnuplot-nox installed? The data files are kept",
+        gp.string(), rc);
     return false;
   }
   std::error_code ec;

@@ -23,14 +23,14 @@
 namespace saic {
 
 struct CeilingBound {
-  double bound = 0.0;                  // upper bound on J
+  double bound = 0.0;                     // upper bound on J
   std::array<double, kNumAgents> loss{};  // loss_i above
 };
 CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult& exact,
                               const std::array<Codebook, kNumAgents>& codebooks);
 
 struct PlannerOptions {
-  int restarts = 2;         // random starts besides the given ones
+  int restarts = 2;  // random starts besides the given ones
   int max_sweeps = 20;
   std::uint64_t seed = 1;
 };

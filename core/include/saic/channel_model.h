@@ -15,15 +15,15 @@
 namespace saic {
 
 struct ChannelParams {
-  int budget = 2;          // C, bits per step per direction
-  double erasure = 0.0;    // probability a message is lost
-  double flip = 0.0;       // probability each carried bit is inverted
+  int budget = 2;        // C, bits per step per direction
+  double erasure = 0.0;  // probability a message is lost
+  double flip = 0.0;     // probability each carried bit is inverted
 };
 
 struct ChannelStats {
   std::uint64_t messages = 0;
-  std::uint64_t bits = 0;        // bits actually carried
-  std::uint64_t truncated = 0;   // messages wider than the budget
+  std::uint64_t bits = 0;       // bits actually carried
+  std::uint64_t truncated = 0;  // messages wider than the budget
   std::uint64_t erased = 0;
   std::uint64_t flipped_bits = 0;
 
@@ -38,8 +38,8 @@ struct ChannelStats {
 };
 
 struct Delivery {
-  int code = 0;       // what the receiver reads, in [0, 2^min(B, C))
-  int bits = 0;       // its width
+  int code = 0;  // what the receiver reads, in [0, 2^min(B, C))
+  int bits = 0;  // its width
   bool erased = false;
 };
 

@@ -39,17 +39,17 @@ std::string CmpMessage(const char* ea, const char* op, const char* eb, const A& 
 
 }  // namespace saic
 
-#define SAIC_CHECK(cond)                                                    \
-  do {                                                                      \
-    if (!(cond)) ::saic::detail::CheckFailed(__FILE__, __LINE__, #cond);    \
+#define SAIC_CHECK(cond)                                                 \
+  do {                                                                   \
+    if (!(cond)) ::saic::detail::CheckFailed(__FILE__, __LINE__, #cond); \
   } while (0)
 
-#define SAIC_CHECK_OP(a, op, b)                                                       \
-  do {                                                                                \
-    const auto& saic_a_ = (a);                                                        \
-    const auto& saic_b_ = (b);                                                        \
-    if (!(saic_a_ op saic_b_))                                                        \
-      ::saic::detail::CheckFailed(__FILE__, __LINE__,                                 \
+#define SAIC_CHECK_OP(a, op, b)                                                               \
+  do {                                                                                        \
+    const auto& saic_a_ = (a);                                                                \
+    const auto& saic_b_ = (b);                                                                \
+    if (!(saic_a_ op saic_b_))                                                                \
+      ::saic::detail::CheckFailed(__FILE__, __LINE__,                                         \
                                   ::saic::detail::CmpMessage(#a, #op, #b, saic_a_, saic_b_)); \
   } while (0)
 

@@ -73,7 +73,8 @@ class CheckpointStore {
   // FromProto conversions and the objects' Restore): every refusal, of the file or of a value
   // in it, is one InputError naming the file.
   void Resume(const RunIdentity& run, std::uint64_t purpose, std::uint64_t tick, int lanes,
-              std::int64_t episodes, const std::function<void(const pb::Checkpoint&)>& restore) const;
+              std::int64_t episodes,
+              const std::function<void(const pb::Checkpoint&)>& restore) const;
   void WriteRun(const RunIdentity& run, pb::RunState s);
   // The run state, if there is one of this run (one of another run is an error: a store
   // belongs to one run).

@@ -33,9 +33,9 @@ constexpr int JointActionOf(int joint, int agent) {
 }
 
 struct EnvironmentParams {
-  int grid = 8;             // N
-  int goal = 22;            // the goal cell, 1-based as in the spec
-  double reward_one = 1.0;  // R1: exactly one agent arrives
+  int grid = 8;               // N
+  int goal = 22;              // the goal cell, 1-based as in the spec
+  double reward_one = 1.0;    // R1: exactly one agent arrives
   double reward_both = 10.0;  // R2: both arrive together
   double gamma = 0.9;
   int step_cap = 100;  // truncation (reward 0); 0 = no cap
@@ -116,7 +116,7 @@ class Rendezvous {
   EnvironmentParams params_;
   int num_cells_;
   int goal_;
-  std::vector<int> next_;  // next_[cell * 5 + action]
+  std::vector<int> next_;          // next_[cell * 5 + action]
   std::vector<double> start_p_;    // the initial distribution per cell
   std::vector<double> start_cdf_;  // its cumulative sums; empty when uniform
 };

@@ -8,7 +8,8 @@
 //   nocomm: independent learners over the own cell only;
 //   pac ("partner-action classes", ours): cells are grouped by what the partner's decision
 //         depends on. For agent i, a group g of cells is worth
-//           F(g) = sum_{o_j} p(o_j) max_{a_j} sum_{o_i in g} p(o_i) max_{a_i} Q(o_i, o_j, a_i, a_j),
+//           F(g) = sum_{o_j} p(o_j) max_{a_j} sum_{o_i in g} p(o_i) max_{a_i} Q(o_i, o_j, a_i,
+//           a_j),
 //         the centralized value kept when the partner must take one action for the whole
 //         group while agent i still best-responds (joint actions within gap_fraction of one
 //         step's discount of the best count as optimal). Cells are merged agglomeratively, always
@@ -61,10 +62,10 @@ struct ExperimentParams {
   double empirical_tail_fraction = 0.1;  // the centralized episodes whose visits give p
   double cic_tail_fraction = 0.15;       // CIC: visits over the last 15% of phase 1
   QSource q_source = QSource::kLearned;  // codebooks from the learned Q or the exact Q*
-  double pac_tolerance = 1e-3;     // a merge losing <= this fraction of one cell's mean value is free
-  double pac_gap_fraction = 0.5;   // near-optimal: within this fraction of (1 - gamma) V(s)
-  int bits = 2;    // B (the lab sets B = C)
-  int budget = 2;  // C
+  double pac_tolerance = 1e-3;  // a merge losing <= this fraction of one cell's mean value is free
+  double pac_gap_fraction = 0.5;       // near-optimal: within this fraction of (1 - gamma) V(s)
+  int bits = 2;                        // B (the lab sets B = C)
+  int budget = 2;                      // C
   std::vector<int> rates = {1, 2, 3};  // the rate set trained for runtime switching
 };
 

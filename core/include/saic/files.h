@@ -33,8 +33,7 @@ LearnerParams ToLearnerParams(const pb::LearnerConfig& c);
 pb::Codebook CodebookToProto(const Codebook& cb, const Rendezvous& env, const std::string& scheme,
                              int agent_id, const std::vector<double>& values = {});
 // Checks the format version, the grid and the codes; throws InputError naming `path`.
-Codebook CodebookFromProto(const pb::Codebook& msg, const Rendezvous& env,
-                           const std::string& path);
+Codebook CodebookFromProto(const pb::Codebook& msg, const Rendezvous& env, const std::string& path);
 
 // A Q-table file: layout "joint" (the centralized learner) or "own_code" (a decentralized one).
 pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, int states,

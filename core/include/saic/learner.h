@@ -43,7 +43,7 @@ struct LearnerParams {
   double q_init = 0.0;
   Exploration exploration = Exploration::kUcb;
   double ucb_c = 12.5;
-  double count_init = 0.0;      // authors: 0.001 (then no action is "untried")
+  double count_init = 0.0;          // authors: 0.001 (then no action is "untried")
   bool ucb_log_t_plus_one = false;  // authors: ln(t + 1)
   double epsilon_start = 1.0;
   double epsilon_end = 0.01;
@@ -105,9 +105,7 @@ class TabularQ {
   void Restore(const Snapshot& s);
 
  private:
-  std::size_t Index(int x, int a) const {
-    return static_cast<std::size_t>(x) * num_actions_ + a;
-  }
+  std::size_t Index(int x, int a) const { return static_cast<std::size_t>(x) * num_actions_ + a; }
   // Exploration mode for an episode of the phase.
   bool GreedyEpisode(std::int64_t episode) const { return episode >= greedy_from_; }
   double Epsilon(std::int64_t episode) const;
@@ -141,8 +139,8 @@ class TabularQ {
   std::int64_t t_ = 0;
   std::vector<double> q_;
   std::vector<double> n_;
-  std::vector<double> inv_sqrt_n_;  // 1/sqrt(N), UCB only: +inf while N = 0 (count_init 0)
-  std::vector<double> temperature_;  // lenient, when the table would be too long
+  std::vector<double> inv_sqrt_n_;      // 1/sqrt(N), UCB only: +inf while N = 0 (count_init 0)
+  std::vector<double> temperature_;     // lenient, when the table would be too long
   std::vector<double> leniency_table_;  // lenient: leniency by the number of updates so far
   std::vector<std::uint32_t> lenient_updates_;
   bool use_leniency_table_ = false;
@@ -236,7 +234,8 @@ inline int TabularQ::Act(int x, std::int64_t episode, Rng& rng) {
   double best_v = -std::numeric_limits<double>::infinity();
   int ties = 0;
   for (int a = 0; a < num_actions_; ++a) {
-    const double v = n[a] == 0.0 ? std::numeric_limits<double>::infinity() : row[a] + scale * inv[a];
+    const double v =
+        n[a] == 0.0 ? std::numeric_limits<double>::infinity() : row[a] + scale * inv[a];
     if (v > best_v) {
       best_v = v;
       best = a;

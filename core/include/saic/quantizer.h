@@ -15,9 +15,9 @@
 namespace saic {
 
 struct Partition {
-  std::vector<int> group;   // group[i] of point i, numbered by ascending value, 0..groups-1
+  std::vector<int> group;       // group[i] of point i, numbered by ascending value, 0..groups-1
   std::vector<double> centers;  // median (k-median) or level (Lloyd) per group
-  double cost = 0.0;        // the weighted objective (sum |.| or sum (.)^2)
+  double cost = 0.0;            // the weighted objective (sum |.| or sum (.)^2)
   int groups = 0;
 };
 

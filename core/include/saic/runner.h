@@ -35,9 +35,9 @@ namespace saic {
 
 // Stream roles inside one phase.
 inline constexpr std::uint64_t kRoleEnvironment = 0;
-inline constexpr std::uint64_t kRoleLearner = 1;     // + agent index (0 = the centralized one)
-inline constexpr std::uint64_t kRoleChannel = 100;   // + direction (sender agent index)
-inline constexpr std::uint64_t kRoleExtract = 200;   // + agent: greedy policy extraction
+inline constexpr std::uint64_t kRoleLearner = 1;    // + agent index (0 = the centralized one)
+inline constexpr std::uint64_t kRoleChannel = 100;  // + direction (sender agent index)
+inline constexpr std::uint64_t kRoleExtract = 200;  // + agent: greedy policy extraction
 
 // Which observation an update bootstraps from: the next step's, or a truncated episode's last.
 enum Slot : int { kCurrent = 0, kFinal = 1 };
@@ -46,8 +46,8 @@ struct PhaseOptions {
   std::int64_t episodes = 200000;
   int lanes = 1;
   std::uint64_t seed = 1;
-  std::uint64_t purpose = 0;           // HashName of the phase
-  double visit_tail_fraction = 0.15;   // count cell visits over this last fraction of episodes
+  std::uint64_t purpose = 0;          // HashName of the phase
+  double visit_tail_fraction = 0.15;  // count cell visits over this last fraction of episodes
   bool record_returns = true;
   // Called every `progress_every` finished episodes with the number finished.
   std::function<void(std::int64_t)> progress;
@@ -110,10 +110,10 @@ inline void RestoreLanes(const TeamSnapshot& s, int states, int actions, std::ve
 class CentralizedTeam {
  public:
   CentralizedTeam(const Rendezvous& env, const LearnerParams& params, const PhaseOptions& opt)
-      : env_(env),
-        learner_(env.num_joint_states(), kNumJointActions, params, opt.episodes) {
+      : env_(env), learner_(env.num_joint_states(), kNumJointActions, params, opt.episodes) {
     for (int l = 0; l < opt.lanes; ++l)
-      rng_.push_back(Rng::Stream(opt.seed, opt.purpose, kRoleLearner, static_cast<std::uint64_t>(l)));
+      rng_.push_back(
+          Rng::Stream(opt.seed, opt.purpose, kRoleLearner, static_cast<std::uint64_t>(l)));
     x_.assign(static_cast<std::size_t>(opt.lanes), 0);
     a_.assign(static_cast<std::size_t>(opt.lanes), 0);
     for (auto& v : x_next_) v.assign(static_cast<std::size_t>(opt.lanes), 0);
@@ -124,8 +124,10 @@ class CentralizedTeam {
     x_next_[slot][lane] = env_.JointIndex(s.cell[0], s.cell[1]);
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
-    if (stuck) learner_.SetToRowMedian(x_[lane], a_[lane]);
-    else learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
+    if (stuck)
+      learner_.SetToRowMedian(x_[lane], a_[lane]);
+    else
+      learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
   }
   void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
     x_[lane] = x_next_[kCurrent][lane];
@@ -182,8 +184,10 @@ class AgentLearner {
   }
   // The pending update of one lane (bootstrapping from the slot's observation).
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
-    if (stuck) learner_.SetToRowMedian(x_[lane], a_[lane]);
-    else learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
+    if (stuck)
+      learner_.SetToRowMedian(x_[lane], a_[lane]);
+    else
+      learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
   }
   int Act(int lane, std::int64_t episode) {
     x_[lane] = x_next_[kCurrent][lane];
@@ -216,7 +220,8 @@ class LaneChannel {
   LaneChannel(const ChannelParams& params, const PhaseOptions& opt) : model_(params) {
     for (int i = 0; i < kNumAgents; ++i)
       for (int l = 0; l < opt.lanes; ++l)
-        rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose, kRoleChannel + static_cast<std::uint64_t>(i),
+        rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose,
+                                      kRoleChannel + static_cast<std::uint64_t>(i),
                                       static_cast<std::uint64_t>(l)));
   }
   Delivery Carry(int sender, int lane, int code, int bits) {
@@ -240,11 +245,11 @@ class LaneChannel {
     std::size_t total = 0;
     for (const auto& by_sender : rng_) total += by_sender.size();
     if (s.rng.size() != total)
-      throw InputError("channel state: " + std::to_string(s.rng.size()) + " streams, the phase has " +
-                       std::to_string(total));
+      throw InputError("channel state: " + std::to_string(s.rng.size()) +
+                       " streams, the phase has " + std::to_string(total));
     const ChannelStats& c = s.stats;
-    if (c.truncated > c.messages || c.erased > c.messages || c.messages < c.bits / 30 + (c.bits % 30 != 0) ||
-        c.flipped_bits > c.bits)
+    if (c.truncated > c.messages || c.erased > c.messages ||
+        c.messages < c.bits / 30 + (c.bits % 30 != 0) || c.flipped_bits > c.bits)
       throw InputError("channel state: inconsistent counters (" + std::to_string(c.messages) +
                        " messages, " + std::to_string(c.bits) + " bits, " +
                        std::to_string(c.truncated) + " truncated, " + std::to_string(c.erased) +
@@ -286,8 +291,7 @@ class DecentralizedTeam {
     for (int i = 0; i < kNumAgents; ++i) {
       const int j = 1 - i;
       const AgentLearner& sender = agents_[j];
-      const Delivery d =
-          channel_.Carry(j, lane, sender.Encode(s.cell[j]), sender.codebook().bits);
+      const Delivery d = channel_.Carry(j, lane, sender.Encode(s.cell[j]), sender.codebook().bits);
       agents_[i].Observe(lane, s.cell[i], d.code, slot);
     }
   }
@@ -350,7 +354,8 @@ class PhaseRun {
         std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
     stuck_limit_ = team.stuck_steps();
     for (int l = 0; l < opt.lanes; ++l) {
-      lane_[l].rng = Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
+      lane_[l].rng =
+          Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
       if (started_ < opt.episodes) {
         lane_[l].s = env.Reset(lane_[l].rng);
         lane_[l].episode = started_++;
@@ -421,7 +426,7 @@ class PhaseRun {
     return true;
   }
 
-  std::int64_t tick() const { return tick_; }  // ticks stepped so far
+  std::int64_t tick() const { return tick_; }          // ticks stepped so far
   std::int64_t finished() const { return finished_; }  // episodes finished so far
   const PhaseRecord& record() const { return rec_; }
   PhaseRecord TakeRecord() { return std::move(rec_); }
@@ -458,7 +463,8 @@ class PhaseRun {
                        std::to_string(s.finished) + " finished episodes)");
     for (std::size_t e = 0; e < s.record.returns.size(); ++e)
       if (!std::isfinite(s.record.returns[e]))
-        throw InputError("phase state: the return of episode " + std::to_string(e) + " is not finite");
+        throw InputError("phase state: the return of episode " + std::to_string(e) +
+                         " is not finite");
     for (int i = 0; i < kNumAgents; ++i)
       for (double v : s.record.visits[i])
         if (!(std::isfinite(v) && v >= 0.0))

@@ -13,15 +13,15 @@
 #include <exception>
 #include <functional>
 #include <map>
-#include <optional>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "saic/checkpoint.h"
 #include "saic/dds/dds.h"
 #include "saic/dds/validate.h"
-#include "saic/checkpoint.h"
 #include "saic/experiment.h"
 
 namespace saic::dds {
@@ -48,8 +48,7 @@ class Inbox {
       : reader_(parent, topic), waitset_(participant), samples_(64) {
     waitset_.Attach(reader_.condition(), 1);
   }
-  Inbox(const Participant& participant, const Entity& parent, const Topic<T>& topic,
-        const Qos& qos)
+  Inbox(const Participant& participant, const Entity& parent, const Topic<T>& topic, const Qos& qos)
       : reader_(parent, topic, qos), waitset_(participant), samples_(64) {
     waitset_.Attach(reader_.condition(), 1);
   }
@@ -72,9 +71,10 @@ class Inbox {
       auto left = deadline - std::chrono::steady_clock::now();
       if (left <= std::chrono::steady_clock::duration::zero())
         throw Timeout("no " + what + " within " + std::to_string(timeout.count()) + " ms");
-      if (idle) left = std::min<std::chrono::steady_clock::duration>(left, std::chrono::milliseconds(200));
-      const auto& fired = waitset_.Wait(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
+      if (idle)
+        left = std::min<std::chrono::steady_clock::duration>(left, std::chrono::milliseconds(200));
+      const auto& fired =
+          waitset_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
       for (dds_attach_t t : fired)
         if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for " + what);
     }
@@ -145,20 +145,20 @@ void AwaitListeners(std::unique_lock<std::mutex>& lock, std::condition_variable&
 template <DdsType T>
 void AwaitReaders(const Writer<T>& writer, std::uint32_t n, std::chrono::milliseconds timeout,
                   const std::string& what) {
-  if (!writer.WaitForReaders(n, std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
-    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) +
-                  " ms (" + std::to_string(writer.matched_readers()) + " of " +
-                  std::to_string(n) + ")");
+  if (!writer.WaitForReaders(n,
+                             std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
+    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) + " ms (" +
+                  std::to_string(writer.matched_readers()) + " of " + std::to_string(n) + ")");
 }
 
 // Waits until `reader` has at least n matched writers; throws Timeout naming `what`.
 template <DdsType T>
 void AwaitWriters(const Reader<T>& reader, std::uint32_t n, std::chrono::milliseconds timeout,
                   const std::string& what) {
-  if (!reader.WaitForWriters(n, std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
-    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) +
-                  " ms (" + std::to_string(reader.matched_writers()) + " of " +
-                  std::to_string(n) + ")");
+  if (!reader.WaitForWriters(n,
+                             std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
+    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) + " ms (" +
+                  std::to_string(reader.matched_writers()) + " of " + std::to_string(n) + ")");
 }
 
 struct Phase;
@@ -319,8 +319,9 @@ inline pb::Checkpoint CheckpointOf(const Phase& p, std::uint64_t step) {
 // How long a process waits for a silent peer within a phase: a resumable phase (one with
 // checkpoints) outwaits a peer's restart, since the coordinator holds and resumes the run.
 inline std::chrono::milliseconds StepTimeout(const Phase& p, std::chrono::milliseconds timeout) {
-  return p.checkpoint_every > 0 ? std::max<std::chrono::milliseconds>(timeout, std::chrono::minutes(10))
-                                : timeout;
+  return p.checkpoint_every > 0
+             ? std::max<std::chrono::milliseconds>(timeout, std::chrono::minutes(10))
+             : timeout;
 }
 // The USER_DATA of the coordinator's observations reader of the centralized phase `index`
 // (a new reader per phase control): the environment writes the phase's first step only once

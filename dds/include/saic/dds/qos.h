@@ -76,7 +76,7 @@ class Qos {
   dds_history_kind_t history_kind() const;
   std::int32_t history_depth() const;
   std::vector<std::string> partitions() const;
-  std::string user_data() const;  // empty when unset
+  std::string user_data() const;                        // empty when unset
   static std::string UserDataOf(const dds_qos_t* qos);  // a discovered endpoint's, say
 
   const dds_qos_t* get() const { return qos_; }

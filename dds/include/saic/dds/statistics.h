@@ -14,9 +14,9 @@
 namespace saic::dds {
 
 struct WriterTotals {
-  std::size_t writers = 0;            // writers found under the entity
-  std::uint64_t rexmit_bytes = 0;     // bytes retransmitted on request, summed over them
-  std::uint64_t throttle_count = 0;   // times a writer waited for its history to drain
+  std::size_t writers = 0;           // writers found under the entity
+  std::uint64_t rexmit_bytes = 0;    // bytes retransmitted on request, summed over them
+  std::uint64_t throttle_count = 0;  // times a writer waited for its history to drain
 };
 
 // Walks every child of `entity` (a participant: its publishers, their writers) and sums the

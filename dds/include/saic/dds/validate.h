@@ -152,9 +152,9 @@ Verdict ValidateActionsMatch(std::span<const msg::ObservationLane> observations,
 // --- control and monitoring ------------------------------------------------------------------
 
 struct PhaseControlContext {
-  std::uint64_t run_id = 0;     // the run followed; 0: none yet (any run but 0)
-  bool have_phase = false;      // a phase was accepted before:
-  std::uint32_t last_phase = 0; //   phase indexes up to this one are stale
+  std::uint64_t run_id = 0;      // the run followed; 0: none yet (any run but 0)
+  bool have_phase = false;       // a phase was accepted before:
+  std::uint32_t last_phase = 0;  //   phase indexes up to this one are stale
   int max_bits = 16;
   int max_lanes = msg::kMaxLanes;
 };
@@ -165,12 +165,12 @@ Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlConte
 
 struct CodebookContext {
   std::uint64_t run_id = 0;
-  int agent_id = 1;             // the reader's own agent id
+  int agent_id = 1;                           // the reader's own agent id
   msg::Scheme scheme = saic_msg_SCHEME_SAIC;  // the phase's scheme
-  int bits = 1;                 // the phase's B
-  std::uint32_t version = 0;    // the version held; only newer ones are accepted (0: none)
-  int grid = 0;                 // N of the run's grid
-  int goal = 0;                 // the run's goal cell, 1-based
+  int bits = 1;                               // the phase's B
+  std::uint32_t version = 0;  // the version held; only newer ones are accepted (0: none)
+  int grid = 0;               // N of the run's grid
+  int goal = 0;               // the run's goal cell, 1-based
   int max_bits = 16;
 };
 // The instance asked for: the run, the agent, the phase's scheme and B (another scheme or B is
@@ -179,8 +179,8 @@ struct CodebookContext {
 Verdict ValidateCodebook(const msg::Codebook& m, const CodebookContext& ctx);
 
 struct ChannelSettingsContext {
-  std::uint64_t run_id = 0;     // the current run; 0: none yet (settings for any run pass)
-  std::uint32_t version = 0;    // the newest version applied or pending; only newer pass
+  std::uint64_t run_id = 0;   // the current run; 0: none yet (settings for any run pass)
+  std::uint32_t version = 0;  // the newest version applied or pending; only newer pass
   int max_budget = 30;
 };
 // run_id 0 (whatever run) or the current run, a newer version, budget in 0..max_budget,
@@ -188,7 +188,7 @@ struct ChannelSettingsContext {
 Verdict ValidateChannelSettings(const msg::ChannelSettings& s, const ChannelSettingsContext& ctx);
 
 struct ChannelStatsContext {
-  std::uint64_t run_id = 0;     // the run watched; 0: any
+  std::uint64_t run_id = 0;  // the run watched; 0: any
   int max_budget = 30;
 };
 // The run, budget in range, probabilities in [0, 1], counts consistent (truncated and erased
@@ -206,8 +206,8 @@ struct PhaseSummaryContext {
   std::uint64_t run_id = 0;
   std::uint32_t phase_index = 0;  // the phase it must account for
   int agents = 2;
-  int cells = 0;                  // N * N
-  std::int64_t episodes = 0;      // K of the phase; 0: not checked
+  int cells = 0;              // N * N
+  std::int64_t episodes = 0;  // K of the phase; 0: not checked
 };
 // The run and phase asked for, the run's agents and cells, K episodes of which at most all
 // ended by the stuck rule or the step cap, a tail fraction in (0, 1], agents * cells visit
@@ -216,12 +216,12 @@ Verdict ValidatePhaseSummary(const msg::PhaseSummary& m, const PhaseSummaryConte
 
 struct QTableContext {
   std::uint64_t run_id = 0;
-  std::uint32_t phase_index = 0;  // the learning phase it ends
-  int agent_id = 1;               // the agent whose table is awaited
+  std::uint32_t phase_index = 0;              // the learning phase it ends
+  int agent_id = 1;                           // the agent whose table is awaited
   msg::Scheme scheme = saic_msg_SCHEME_SAIC;  // the phase's scheme (as the agent names it)
-  int bits = 1;                   // B of that agent's codebook in the phase
-  int cells = 0;                  // N * N
-  int received_codes = 0;         // the partner's codes it tells apart; 0: any >= 1
+  int bits = 1;                               // B of that agent's codebook in the phase
+  int cells = 0;                              // N * N
+  int received_codes = 0;                     // the partner's codes it tells apart; 0: any >= 1
   int actions = 5;
 };
 // The instance asked for (run, phase, agent; another scheme or B is kWrongPhase), num_actions,
@@ -237,8 +237,8 @@ Verdict ValidateQTable(const msg::QTable& t, const QTableContext& ctx);
 // thread-safe (each process drains its readers on one thread).
 //
 //   if (Verdict v = ValidateActions(a, ctx); !v.ok()) {
-//     if (drops.Count(v.reason)) spdlog::warn("dropped actions: {} ({})", v.text, drops.Describe(v.reason));
-//     return;
+//     if (drops.Count(v.reason)) spdlog::warn("dropped actions: {} ({})", v.text,
+//     drops.Describe(v.reason)); return;
 //   }
 class DropCounter {
  public:
