@@ -14,6 +14,8 @@ packages=(
   openssl
   # tests, benchmarks, figures, traffic captures (tshark decodes RTPS)
   libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox tshark clang libclang-rt-14-dev
+  # the formatting check (tools/format.sh --check): the clang-format of the project's clang
+  clang-format
   # the multi-host test: network namespaces, loss (nftables) and rate limits (tc)
   iproute2 nftables
 )
