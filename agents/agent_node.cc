@@ -247,8 +247,7 @@ void AgentNode::RunActive(const Phase& phase) {
     own_ = own;
     received_ = received;
     learner_ = std::make_unique<AgentLearner>(options_.id - 1, own, received, env.num_cells(),
-                                              PhaseLearner(p, phase.kind),
-                                              Options(phase, p.cic_tail_fraction));
+                                              PhaseLearner(p, phase.kind), Options(phase, p));
     spdlog::info("agent {}: phase {} ({} B = {})", options_.id, phase.index,
                  SchemeName(phase.scheme), own.bits);
   }
@@ -507,9 +506,7 @@ void AgentNode::FinishLearningStep(const std::vector<msg::DeliveredLane>& partne
       Policy pol;
       pol.codebook = own_;
       pol.received_codes = received_;
-      Rng extract = Rng::Stream(phase_.seed, phase_.purpose,
-                                kRoleExtract + static_cast<std::uint64_t>(options_.id - 1), 0);
-      pol.action = learner.learner().GreedyPolicy(extract);
+      pol.action = GreedyPolicyOf(learner.learner(), phase_.seed, phase_.purpose, options_.id - 1);
       policies_[own_.bits] = std::move(pol);
       SaveRunState(phase_);  // before the coordinator can hear of it
     }

@@ -220,7 +220,7 @@ void ChannelNode::TakeControl(const Phase& next) {
     return;
   }
   const ChannelParams cp = PhaseParams();
-  channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_.cic_tail_fraction));
+  channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_));
   model_purpose_ = phase_.purpose;
   // (the centralized phase's codes do not pass the channel: nothing of it to resume)
   if (phase_.first_tick > 0 && phase_.kind != saic_msg_PHASE_CENTRALIZED) {

@@ -68,17 +68,17 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
   waitset_.Attach(summaries_->reader().condition(), 3);
 }
 
-Phase CoordinatorNode::NewPhase(msg::PhaseKind kind, Scheme scheme, int bits,
-                                const std::string& name, std::int64_t episodes) {
+Phase CoordinatorNode::NewPhase(const PlannedPhase& planned) const {
   Phase p;
   p.run_id = options_.run_id;
-  p.kind = kind;
-  p.scheme = scheme;
-  p.bits = bits;
-  p.episodes = episodes > 0 ? episodes : params_.episodes;
+  p.kind = ToWire(planned.kind);
+  p.scheme = planned.scheme;
+  p.bits = planned.bits;
+  p.episodes =
+      planned.kind == PhaseKind::kGreedyExecution ? options_.eval_episodes : params_.episodes;
   p.lanes = params_.lanes;
   p.seed = options_.seed;
-  p.purpose = HashName(name);
+  p.purpose = planned.purpose;
   p.config = identity_.config;
   return p;
 }
@@ -176,13 +176,11 @@ CentralizedRun CoordinatorNode::CentralFrom(const Phase& phase, std::vector<doub
   const Rendezvous& env = experiment_->env();
   CentralizedRun run;
   run.record = std::move(rec);
-  TabularQ table(env.num_joint_states(), kNumJointActions, experiment_->params().centralized,
-                 phase.episodes);
-  table.set_q_values(q);
+  run.policy.joint_action =
+      GreedyPolicyOf(q, kNumJointActions, LearnerOf(experiment_->params(), PhaseKind::kCentralized),
+                     phase.seed, phase.purpose, 0);
   run.q = std::move(q);
   run.visits = std::move(visits);
-  Rng extract = Rng::Stream(phase.seed, phase.purpose, kRoleExtract, 0);
-  run.policy.joint_action = table.GreedyPolicy(extract);
   run.objective = Evaluate(env, run.policy);
   return run;
 }
@@ -234,8 +232,19 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
   return rec;
 }
 
-CentralizedRun CoordinatorNode::RunCentralized() {
-  const Phase def = NewPhase(saic_msg_PHASE_CENTRALIZED, Scheme::kCentralized, 0, "centralized");
+CentralizedRun CoordinatorNode::RunCentralized(const PlannedPhase& planned) {
+  CentralizedRun run = CentralizedPhaseOf(NewPhase(planned));
+  spdlog::info("coordinator: centralized J = {:.6f} ({:.4f} of J*)", run.objective,
+               run.objective / experiment_->optimum());
+  const Rendezvous& env = experiment_->env();
+  const int n = env.num_cells();
+  WriteMessage((fs::path(options_.out) / "qtable_centralized").string(),
+               QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint", 0, run.q,
+                           run.visits, env));
+  return run;
+}
+
+CentralizedRun CoordinatorNode::CentralizedPhaseOf(const Phase& def) {
   if (const auto* d = Done(def.purpose); d && d->tables_size() == 1) {
     PhaseRecord rec;
     const int cells = experiment_->env().num_cells();
@@ -260,7 +269,7 @@ CentralizedRun CoordinatorNode::RunCentralized() {
                        rec);
   }
   CentralizedRun result;
-  Resumably(def, [&](const Phase& phase) { result = RunCentralized(phase); });
+  Resumably(def, [&](const Phase& phase) { result = RunCentralizedControl(phase); });
   auto& d = MarkDone(def.purpose);
   auto* t = d.add_tables();
   for (double v : result.q) t->add_q(v);
@@ -272,9 +281,10 @@ CentralizedRun CoordinatorNode::RunCentralized() {
   return result;
 }
 
-CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
-  const PhaseOptions opt = Options(phase, experiment_->params().empirical_tail_fraction);
-  CentralizedTeam team(experiment_->env(), experiment_->params().centralized, opt);
+CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
+  const PhaseOptions opt = Options(phase, experiment_->params());
+  CentralizedTeam team(experiment_->env(),
+                       LearnerOf(experiment_->params(), PhaseKind::kCentralized), opt);
   if (phase.first_tick > 0) {
     store_.Resume(Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
                   [&](const pb::Checkpoint& c) {
@@ -399,25 +409,27 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
 }
 
 DecentralizedRun CoordinatorNode::RunDecentralized(
-    const std::array<Codebook, kNumAgents>& codebooks, int width) {
-  const Scheme scheme = options_.scheme;
-  const int bits = UsesBits(scheme) ? width : 0;
-  const Phase def = NewPhase(saic_msg_PHASE_DECENTRALIZED, scheme, bits, PhaseName(scheme, width));
-  if (const auto* d = Done(def.purpose)) {
-    spdlog::info("coordinator: {} is done (run state)", PhaseName(scheme, width));
-    return DecentralizedFrom(def, codebooks, *d, bits);
-  }
-  PublishCodebooks(codebooks, bits);  // 1. the codebooks (late joiners get the latest)
+    const PlannedPhase& planned, const std::array<Codebook, kNumAgents>& codebooks) {
+  const Phase def = NewPhase(planned);
   DecentralizedRun run;
-  Resumably(def, [&](const Phase& phase) {
-    StartPhase(phase);  // 2. phase 2
-    const PhaseRecord rec = AwaitPhaseEnd(phase);
-    run = CollectTables(phase, codebooks, bits);  // 3. tables, policies, J
-    run.record.visits = rec.visits;
-    run.record.steps = rec.steps;
-  });
-  RecordTables(MarkDone(def.purpose), run);
-  SaveRunState();
+  if (const auto* d = Done(def.purpose)) {
+    spdlog::info("coordinator: {} is done (run state)", planned.name);
+    run = DecentralizedFrom(planned, def, codebooks, *d);
+  } else {
+    Resumably(def, [&](const Phase& phase) {
+      StartPhase(phase);  // the codebooks are out (Codebooks): late joiners get the latest
+      const PhaseRecord rec = AwaitPhaseEnd(phase);
+      run = CollectTables(planned, phase, codebooks);  // tables, policies, J
+      run.record.visits = rec.visits;
+      run.record.steps = rec.steps;
+    });
+    RecordTables(MarkDone(def.purpose), run);
+    SaveRunState();
+  }
+  // (launch/pipeline.sh reads these lines)
+  spdlog::info("coordinator: {}{}: J = {:.6f} ({:.4f} of J*)", SchemeName(planned.scheme),
+               planned.bits > 0 ? " B = " + std::to_string(planned.bits) : std::string(),
+               run.objective, run.objective / experiment_->optimum());
   return run;
 }
 
@@ -436,8 +448,8 @@ void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done,
 }
 
 DecentralizedRun CoordinatorNode::DecentralizedFrom(
-    const Phase& phase, const std::array<Codebook, kNumAgents>& codebooks,
-    const pb::RunState::DonePhase& done, int budget) const {
+    const PlannedPhase& planned, const Phase& phase,
+    const std::array<Codebook, kNumAgents>& codebooks, const pb::RunState::DonePhase& done) const {
   const Rendezvous& env = experiment_->env();
   const int cells = env.num_cells();
   auto bad = [&](const std::string& what) {
@@ -453,7 +465,7 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(
   run.codebooks = codebooks;
   for (int i = 0; i < kNumAgents; ++i) {
     const auto& t = done.tables(i);
-    const int received = ReceivedCodes(codebooks[1 - i], budget);
+    const int received = ReceivedCodes(codebooks[1 - i], planned.channel.budget);
     const auto size = static_cast<std::size_t>(cells) * received * kNumActions;
     if (t.agent() != static_cast<unsigned>(i + 1) ||
         t.received_codes() != static_cast<unsigned>(received) ||
@@ -464,16 +476,13 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(
     CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose) +
                          ": agent " + std::to_string(i + 1) + "'s table",
                      t.q(), t.visits());
-    TabularQ table(cells * received, kNumActions, experiment_->params().decentralized,
-                   phase.episodes);
-    table.set_q_values({t.q().begin(), t.q().end()});
-    run.q[i] = table.q_values();
+    run.q[i] = {t.q().begin(), t.q().end()};
     run.visits[i] = {t.visits().begin(), t.visits().end()};
     run.received_codes[i] = received;
-    Rng extract =
-        Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
     run.policy.codebook[i] = codebooks[i];
-    run.policy.action[i] = table.GreedyPolicy(extract);
+    run.policy.action[i] =
+        GreedyPolicyOf(run.q[i], kNumActions, LearnerOf(experiment_->params(), planned.kind),
+                       phase.seed, phase.purpose, i);
     run.record.visits[i].assign(done.visits().begin() + i * cells,
                                 done.visits().begin() + (i + 1) * cells);
   }
@@ -501,30 +510,32 @@ void CoordinatorNode::PublishCodebooks(const std::array<Codebook, kNumAgents>& c
   }
 }
 
-DecentralizedRun CoordinatorNode::RunFullInformation() {
-  const Phase def =
-      NewPhase(saic_msg_PHASE_FULL_INFORMATION, Scheme::kFullInformation, 0, "full_information");
+DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned) {
+  const Phase def = NewPhase(planned);
   const Codebook full = FullInformationCodebook(experiment_->env());
+  DecentralizedRun run;
   if (const auto* d = Done(def.purpose)) {
     spdlog::info("coordinator: the full-information phase is done (run state)");
-    return DecentralizedFrom(def, {full, full}, *d, 30);
+    run = DecentralizedFrom(planned, def, {full, full}, *d);
+  } else {
+    Resumably(def, [&](const Phase& phase) {
+      StartPhase(phase);
+      const PhaseRecord rec = AwaitPhaseEnd(phase);
+      run = CollectTables(planned, phase, {full, full});
+      run.record.visits = rec.visits;
+      run.record.steps = rec.steps;
+    });
+    RecordTables(MarkDone(def.purpose), run);
+    SaveRunState();
   }
-  DecentralizedRun run;
-  Resumably(def, [&](const Phase& phase) {
-    StartPhase(phase);
-    const PhaseRecord rec = AwaitPhaseEnd(phase);
-    run = CollectTables(phase, {full, full}, 30);  // a perfect channel
-    run.record.visits = rec.visits;
-    run.record.steps = rec.steps;
-  });
-  RecordTables(MarkDone(def.purpose), run);
-  SaveRunState();
+  spdlog::info("coordinator: full information J = {:.6f} ({:.4f} of J*)", run.objective,
+               run.objective / experiment_->optimum());
   return run;
 }
 
-DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
-                                                const std::array<Codebook, kNumAgents>& codebooks,
-                                                int budget) {
+DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, const Phase& phase,
+                                                const std::array<Codebook, kNumAgents>& codebooks) {
+  const int budget = planned.channel.budget;
   const Rendezvous& env = experiment_->env();
   DecentralizedRun run;
   run.codebooks = codebooks;
@@ -548,16 +559,13 @@ DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
               env.num_cells() * received);
           return;
         }
-        TabularQ table(static_cast<int>(t.num_states), kNumActions,
-                       experiment_->params().decentralized, phase.episodes);
-        table.set_q_values({q.begin(), q.end()});
-        run.q[i] = table.q_values();
+        run.q[i] = {q.begin(), q.end()};
         run.visits[i] = {visits.begin(), visits.end()};
         run.received_codes[i] = received;
-        Rng extract =
-            Rng::Stream(phase.seed, phase.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
         run.policy.codebook[i] = codebooks[i];
-        run.policy.action[i] = table.GreedyPolicy(extract);
+        run.policy.action[i] =
+            GreedyPolicyOf(run.q[i], kNumActions, LearnerOf(experiment_->params(), planned.kind),
+                           phase.seed, phase.purpose, i);
         have[i] = true;
       },
       [&] { return std::all_of(have.begin(), have.end(), [](bool h) { return h; }); },
@@ -567,13 +575,54 @@ DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
   return run;
 }
 
+void CoordinatorNode::Codebooks(const PlannedPhase& planned,
+                                const std::array<Codebook, kNumAgents>& codebooks,
+                                const std::array<std::vector<double>, kNumAgents>& values) {
+  PublishCodebooks(codebooks, planned.bits);
+  if (!planned.result) return;
+  for (int i = 0; i < kNumAgents; ++i)
+    WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
+                 CodebookToProto(codebooks[i], experiment_->env(), SchemeName(planned.scheme),
+                                 i + 1, values[i]));
+}
+
+void CoordinatorNode::Begin() {
+  // Everyone is there and matched with everyone: the environment, the channel and both agents
+  // say READY once their own endpoints matched their peers'.
+  AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
+  AwaitReady(participant_, {"environment", "channel", "agent1", "agent2"}, options_.timeout);
+}
+
+void CoordinatorNode::ResultReady(const Plan& plan, const PlanRuns& runs) {
+  pb::Result result =
+      ResultOf(plan, *experiment_, OutcomeOf(plan, runs), options_.seed, options_.config);
+  result.set_seconds(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+  WriteMessage((fs::path(options_.out) / "result").string(), result);
+  std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
+              result.scheme().c_str(), result.bits(),
+              static_cast<unsigned long long>(options_.seed), result.objective(),
+              result.normalized(), experiment_->optimum());
+  std::fflush(stdout);
+  seconds_ = result.seconds();
+}
+
+void CoordinatorNode::RunGreedyExecution(const PlannedPhase& planned) {
+  const Phase def = NewPhase(planned);
+  if (Done(def.purpose)) return;
+  Resumably(def, [&](const Phase& phase) {
+    StartPhase(phase);
+    AwaitPhaseEnd(phase);
+  });
+  MarkDone(def.purpose);
+  SaveRunState();
+}
+
 int CoordinatorNode::Run() {
-  const auto start = std::chrono::steady_clock::now();
-  const Rendezvous& env = experiment_->env();
-  const Scheme scheme = options_.scheme;
+  start_ = std::chrono::steady_clock::now();
   fs::create_directories(options_.out);
   if (auto rs = store_.ReadRun(identity_, [&](const pb::RunState& s) {
-        CheckRunState(s, env);
+        CheckRunState(s, experiment_->env());
       })) {  // restarted: the finished phases stay finished
     run_state_ = std::move(*rs);
     next_index_ = run_state_.next_index();
@@ -581,110 +630,23 @@ int CoordinatorNode::Run() {
     spdlog::info("coordinator: resuming run {} from its run state: {} phases done, next control {}",
                  options_.run_id, run_state_.done_size(), next_index_);
   }
-  const bool needs_central =
-      scheme == Scheme::kCentralized || ((scheme == Scheme::kSaic || scheme == Scheme::kPac) &&
-                                         params_.q_source == QSource::kLearned);
-  // Codebooks that need no learning phase (q_source EXACT) go out before anyone else is
-  // there, for every B of the run: transient-local, so an agent that starts later gets them.
-  if (!needs_central && (scheme == Scheme::kSaic || scheme == Scheme::kPac)) {
-    std::vector<int> widths = options_.rate_set;
-    widths.push_back(std::max(options_.bits, 1));
-    for (int b : widths) PublishCodebooks(experiment_->Codebooks(scheme, b, nullptr, nullptr), b);
-  }
-  // Everyone is there and matched with everyone: the environment, the channel and both agents
-  // say READY once their own endpoints matched their peers'.
-  AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
-  AwaitReady(participant_, {"environment", "channel", "agent1", "agent2"}, options_.timeout);
-  const int n = env.num_cells();
-  std::unique_ptr<CentralizedRun> central;
-  if (needs_central) {
-    central = std::make_unique<CentralizedRun>(RunCentralized());
-    spdlog::info("coordinator: centralized J = {:.6f} ({:.4f} of J*)", central->objective,
-                 central->objective / experiment_->optimum());
-    WriteMessage((fs::path(options_.out) / "qtable_centralized").string(),
-                 QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint", 0, central->q,
-                             central->visits, env));
-  }
-  std::unique_ptr<DecentralizedRun> full;
-  if (scheme == Scheme::kCic || scheme == Scheme::kFullInformation) {
-    full = std::make_unique<DecentralizedRun>(RunFullInformation());
-    spdlog::info("coordinator: full information J = {:.6f} ({:.4f} of J*)", full->objective,
-                 full->objective / experiment_->optimum());
-  }
-  pb::Result result;
-  result.set_format_version(kFormatVersion);
-  result.set_scheme(SchemeName(scheme));
-  result.set_bits(UsesBits(scheme) ? static_cast<unsigned>(options_.bits) : 0u);
-  result.set_seed(options_.seed);
-  result.set_episodes(params_.episodes);
-  result.set_lanes(params_.lanes);
-  result.set_optimum(experiment_->optimum());
-  result.set_closed_form_optimum(env.ClosedFormOptimum());
-  result.set_config_name(options_.config);
-  if (scheme == Scheme::kCentralized) {
-    result.set_objective(central->objective);
-    result.set_steps(central->record.steps);
-  } else if (scheme == Scheme::kFullInformation) {
-    result.set_objective(full->objective);
-    result.set_steps(full->record.steps);
-  } else {
-    // The rate set's other widths first (ascending), the result's width last.
-    for (int b : options_.rate_set) {
-      if (b == options_.bits) continue;
-      const auto cbs = experiment_->Codebooks(scheme, b, central.get(), full.get());
-      const DecentralizedRun r = RunDecentralized(cbs, b);
-      spdlog::info("coordinator: {} B = {}: J = {:.6f} ({:.4f} of J*)", SchemeName(scheme), b,
-                   r.objective, r.objective / experiment_->optimum());
-    }
-    const auto codebooks =
-        experiment_->Codebooks(scheme, std::max(options_.bits, 1), central.get(), full.get());
-    for (int i = 0; i < kNumAgents; ++i) {
-      std::vector<double> values;  // the per-cell values the codebook was made from (eq. 14)
-      if (scheme == Scheme::kSaic || scheme == Scheme::kPac)
-        values = experiment_->CellValues(
-            params_.q_source == QSource::kExact ? experiment_->exact().q : central->q, i,
-            experiment_->PartnerDistribution(central.get(), i));
-      WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
-                   CodebookToProto(codebooks[i], env, SchemeName(scheme), i + 1, values));
-    }
-    const DecentralizedRun run = RunDecentralized(codebooks, options_.bits);
-    result.set_objective(run.objective);
-    result.set_steps(run.record.steps + (central ? central->record.steps : 0) +
-                     (full ? full->record.steps : 0));
-  }
-  result.set_normalized(result.objective() / experiment_->optimum());
-  result.set_seconds(
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  WriteMessage((fs::path(options_.out) / "result").string(), result);
-  std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
-              SchemeName(scheme).c_str(), result.bits(),
-              static_cast<unsigned long long>(options_.seed), result.objective(),
-              result.normalized(), experiment_->optimum());
-  if (!options_.rate_set.empty()) {  // greedy execution, the agents switching B with the budget
-    int top = options_.bits;
-    for (int b : options_.rate_set) top = std::max(top, b);
-    const Phase eval =
-        NewPhase(saic_msg_PHASE_EVALUATION, scheme, top, "evaluation", options_.eval_episodes);
-    if (!Done(eval.purpose)) {
-      Resumably(eval, [&](const Phase& phase) {
-        StartPhase(phase);
-        AwaitPhaseEnd(phase);
-      });
-      MarkDone(eval.purpose);
-      SaveRunState();
-    }
-  }
+  // The scheme's plan: its phases, their codebooks (those made from nothing go out first, for
+  // every width of the run, so that an agent that starts late still gets them), the result
+  // (written as soon as its phase is over), then greedy execution with a rate set.
+  const Plan plan = MakePlan(options_.scheme, params_, std::max(options_.bits, 1),
+                             options_.rate_set, /*greedy_execution=*/true);
+  Execute(plan, *experiment_, *this);
   // Tell everyone to stop, and make sure they heard it.
   Phase done;
   done.run_id = options_.run_id;
   done.index = next_index_++;
   SaveRunState();
   done.kind = saic_msg_PHASE_DONE;
-  done.scheme = scheme;
+  done.scheme = options_.scheme;
   phases_.Write(ToWire(done, options_.config));
   phases_.WaitForAcks(
       std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
-  spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", result.seconds(),
+  spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", seconds_,
                resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string(),
                Describe(SumWriterStatistics(participant_)));
   return 0;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "saic/dds/node.h"
+#include "saic/plan.h"
 #include "saic/runner.h"
 
 namespace saic::dds {
@@ -61,13 +62,25 @@ struct CoordinatorOptions {
 // written before each control goes out; a restarted coordinator skips the finished phases and
 // holds before the first unfinished one. Because every stream, table and counter is in the
 // checkpoints, the resumed run's result is identical to the uninterrupted one.
-class CoordinatorNode {
+class CoordinatorNode : private PlanExecutor {
  public:
   explicit CoordinatorNode(const CoordinatorOptions& options);
   int Run();
   int resumes() const { return resumes_; }
 
  private:
+  // The plan's phases as DDS phases (PlanExecutor).
+  void Codebooks(const PlannedPhase& planned, const std::array<Codebook, kNumAgents>& codebooks,
+                 const std::array<std::vector<double>, kNumAgents>& values) override;
+  void Begin() override;
+  CentralizedRun RunCentralized(const PlannedPhase& planned) override;
+  // CIC's phase 1: the agents learn with the full-information code over a perfect channel.
+  DecentralizedRun RunFullInformation(const PlannedPhase& planned) override;
+  DecentralizedRun RunDecentralized(const PlannedPhase& planned,
+                                    const std::array<Codebook, kNumAgents>& codebooks) override;
+  void RunGreedyExecution(const PlannedPhase& planned) override;
+  void ResultReady(const Plan& plan, const PlanRuns& runs) override;
+
   // Runs `body` with a new control of `phase` (index, first tick and checkpoint interval
   // filled in) and, resumable, again from the common checkpoint after each lost process.
   void Resumably(const Phase& phase, const std::function<void(const Phase&)>& body);
@@ -77,28 +90,24 @@ class CoordinatorNode {
   pb::RunState::DonePhase& MarkDone(std::uint64_t purpose);
   CentralizedRun CentralFrom(const Phase& phase, std::vector<double> q, std::vector<double> visits,
                              PhaseRecord rec) const;
-  DecentralizedRun DecentralizedFrom(const Phase& phase,
+  DecentralizedRun DecentralizedFrom(const PlannedPhase& planned, const Phase& phase,
                                      const std::array<Codebook, kNumAgents>& codebooks,
-                                     const pb::RunState::DonePhase& done, int budget) const;
+                                     const pb::RunState::DonePhase& done) const;
   void RecordTables(pb::RunState::DonePhase& done, const DecentralizedRun& run) const;
 
-  CentralizedRun RunCentralized();
-  CentralizedRun RunCentralized(const Phase& phase);  // one control of it
-  // CIC's phase 1: the agents learn with the full-information code over a perfect channel.
-  DecentralizedRun RunFullInformation();
+  CentralizedRun CentralizedPhaseOf(const Phase& def);       // from the run state, or run resumably
+  CentralizedRun RunCentralizedControl(const Phase& phase);  // one control of it
   void StartPhase(const Phase& phase);
   // Waits for the environment's end of the phase and returns its account (PhaseSummary).
   PhaseRecord AwaitPhaseEnd(const Phase& phase);
-  DecentralizedRun RunDecentralized(const std::array<Codebook, kNumAgents>& codebooks, int bits);
   // Version 1 of both agents' codebooks of width `bits` (once per width).
   void PublishCodebooks(const std::array<Codebook, kNumAgents>& codebooks, int bits);
   // The agents' tables of a learning phase (saic_qtable), their greedy policies and the exact
   // objective of the pair.
-  DecentralizedRun CollectTables(const Phase& phase,
-                                 const std::array<Codebook, kNumAgents>& codebooks, int budget);
-  // A phase of the run (its index comes when it starts).
-  Phase NewPhase(msg::PhaseKind kind, Scheme scheme, int bits, const std::string& name,
-                 std::int64_t episodes = 0);
+  DecentralizedRun CollectTables(const PlannedPhase& planned, const Phase& phase,
+                                 const std::array<Codebook, kNumAgents>& codebooks);
+  // The DDS phase of a planned one (its index comes when it starts).
+  Phase NewPhase(const PlannedPhase& planned) const;
 
   CoordinatorOptions options_;
   ExperimentParams params_;
@@ -128,6 +137,8 @@ class CoordinatorNode {
   pb::RunState run_state_;
   bool must_hold_ = false;  // restarted: hold before the first unfinished phase
   int resumes_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  double seconds_ = 0.0;  // until the result was written
 };
 
 }  // namespace saic::dds

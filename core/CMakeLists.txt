@@ -8,6 +8,7 @@ add_library(saic_core STATIC
   src/evaluation.cc
   src/experiment.cc
   src/learner.cc
+  src/plan.cc
   src/quantizer.cc)
 add_library(saic::core ALIAS saic_core)
 target_include_directories(saic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -376,9 +376,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   }
   spdlog::info("environment: phase {} ({} episodes, {} lanes)", phase.index, phase.episodes,
                phase.lanes);
-  const double tail =
-      phase.kind == saic_msg_PHASE_CENTRALIZED ? p.empirical_tail_fraction : p.cic_tail_fraction;
-  const PhaseOptions opt = Options(phase, tail);
+  const PhaseOptions opt = Options(phase, p);
   {
     std::lock_guard lock(mutex_);
     active_ = true;
@@ -471,7 +469,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   summary.episodes = static_cast<std::uint64_t>(phase.episodes);
   summary.stuck_episodes = static_cast<std::uint64_t>(rec.stuck_episodes);
   summary.truncated_episodes = static_cast<std::uint64_t>(rec.truncated_episodes);
-  summary.visit_tail_fraction = tail;
+  summary.visit_tail_fraction = opt.visit_tail_fraction;
   summary.agents = static_cast<std::uint16_t>(kNumAgents);
   summary.cells = static_cast<std::uint16_t>(cells);
   Borrow(summary.visits, visits);

@@ -5,6 +5,7 @@
 
 #include "saic/check.h"
 #include "saic/rng.h"
+#include "saic/streams.h"
 
 namespace saic {
 
@@ -64,7 +65,7 @@ PlannerResult PlanDecentralized(const Rendezvous& env,
                                 const std::array<Codebook, kNumAgents>& codebooks,
                                 const std::vector<DecentralizedPolicy>& starts,
                                 const PlannerOptions& options) {
-  Rng rng = Rng::Stream(options.seed, HashName("planner"), 0, 0);
+  Rng rng = Rng::Stream(options.seed, kPurposePlanner, 0, 0);
   std::vector<DecentralizedPolicy> all = starts;
   for (int r = 0; r < options.restarts; ++r) all.push_back(RandomPolicy(env, codebooks, rng));
   PlannerResult best;

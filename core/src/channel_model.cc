@@ -8,8 +8,8 @@ namespace saic {
 
 void Validate(const ChannelParams& p) {
   std::ostringstream err;
-  if (p.budget < 0 || p.budget > 30)
-    err << "channel budget " << p.budget << " is outside 0..30";
+  if (p.budget < 0 || p.budget > kMaxBudget)
+    err << "channel budget " << p.budget << " is outside 0.." << kMaxBudget;
   else if (!(p.erasure >= 0.0 && p.erasure <= 1.0))
     err << "erasure probability " << p.erasure << " is outside [0,1]";
   else if (!(p.flip >= 0.0 && p.flip <= 1.0))

@@ -34,8 +34,8 @@ Codebook NoCommunicationCodebook(const Rendezvous& env) {
 
 void Validate(const Codebook& cb, const Rendezvous& env) {
   std::ostringstream err;
-  if (cb.bits < 0 || cb.bits > 16)
-    err << "bits " << cb.bits << " is outside 0..16";
+  if (cb.bits < 0 || cb.bits > kMaxCodeBits)
+    err << "bits " << cb.bits << " is outside 0.." << kMaxCodeBits;
   else if (static_cast<int>(cb.code.size()) != env.num_cells())
     err << "the codebook has " << cb.code.size() << " cells, the " << env.grid() << "x"
         << env.grid() << " grid has " << env.num_cells();

@@ -7,39 +7,10 @@
 #include <sstream>
 
 #include "saic/check.h"
+#include "saic/plan.h"
 #include "saic/quantizer.h"
 
 namespace saic {
-
-std::string SchemeName(Scheme s) {
-  switch (s) {
-    case Scheme::kCentralized:
-      return "centralized";
-    case Scheme::kSaic:
-      return "saic";
-    case Scheme::kCic:
-      return "cic";
-    case Scheme::kNoComm:
-      return "nocomm";
-    case Scheme::kPac:
-      return "pac";
-    case Scheme::kFullInformation:
-      return "fullinfo";
-  }
-  return "?";
-}
-
-std::optional<Scheme> ParseScheme(const std::string& name) {
-  for (Scheme s : kAllSchemes)
-    if (SchemeName(s) == name) return s;
-  return std::nullopt;
-}
-
-std::string PhaseName(Scheme s, int bits) {
-  return UsesBits(s) ? SchemeName(s) + "/b" + std::to_string(bits) : SchemeName(s);
-}
-
-bool UsesBits(Scheme s) { return s == Scheme::kSaic || s == Scheme::kCic || s == Scheme::kPac; }
 
 void Validate(const ExperimentParams& p) {
   Validate(p.environment);
@@ -91,50 +62,45 @@ Experiment::Experiment(const ExperimentParams& params)
   params_.decentralized = WithGamma(params_.decentralized, env_.gamma());
 }
 
-PhaseOptions Experiment::Options(const std::string& name, std::uint64_t seed, const Progress& p,
+PhaseOptions Experiment::Options(std::uint64_t purpose, std::uint64_t seed, const Progress& p,
                                  double visit_tail) const {
   PhaseOptions o;
   o.episodes = params_.episodes;
   o.lanes = params_.lanes;
   o.seed = seed;
-  o.purpose = HashName(name);
+  o.purpose = purpose;
   o.visit_tail_fraction = visit_tail;
   o.progress = p;
   return o;
 }
 
 CentralizedRun Experiment::RunCentralized(std::uint64_t seed, const Progress& progress) const {
-  const PhaseOptions opt = Options("centralized", seed, progress, params_.empirical_tail_fraction);
-  CentralizedTeam team(env_, params_.centralized, opt);
+  const PlannedPhase phase = CentralizedPhase();
+  const PhaseOptions opt =
+      Options(phase.purpose, seed, progress, VisitTailOf(params_, PhaseKind::kCentralized));
+  CentralizedTeam team(env_, LearnerOf(params_, PhaseKind::kCentralized), opt);
   CentralizedRun run;
   run.record = RunPhase(env_, team, opt);
   run.q = team.learner().q_values();
   run.visits = team.learner().visit_counts();
-  Rng extract = Rng::Stream(seed, opt.purpose, kRoleExtract, 0);
-  run.policy.joint_action = team.learner().GreedyPolicy(extract);
+  run.policy.joint_action = GreedyPolicyOf(team.learner(), seed, opt.purpose, 0);
   run.objective = Evaluate(env_, run.policy);
   return run;
 }
 
-ChannelParams Experiment::PhaseChannel(const std::string& name) const {
-  // The lab's channel carries B = C bits; the full-information phase has a perfect channel.
-  return ChannelParams{.budget = name == "full_information" ? 30 : params_.budget};
-}
-
-DecentralizedRun Experiment::RunDecentralized(const std::string& name,
+DecentralizedRun Experiment::RunDecentralized(const PlannedPhase& phase,
                                               const std::array<Codebook, kNumAgents>& codebooks,
                                               std::uint64_t seed, const Progress& progress) const {
-  return RunDecentralized(name, codebooks, seed, PhaseChannel(name), progress);
+  return RunDecentralized(phase, codebooks, seed, phase.channel, progress);
 }
 
-DecentralizedRun Experiment::RunDecentralized(const std::string& name,
+DecentralizedRun Experiment::RunDecentralized(const PlannedPhase& phase,
                                               const std::array<Codebook, kNumAgents>& codebooks,
                                               std::uint64_t seed, const ChannelParams& channel,
                                               const Progress& progress) const {
-  const bool full = name == "full_information";
-  const PhaseOptions opt = Options(name, seed, progress, params_.cic_tail_fraction);
-  DecentralizedTeam team(env_, codebooks, full ? params_.full_information : params_.decentralized,
-                         opt, channel);
+  SAIC_CHECK(phase.kind == PhaseKind::kDecentralized || phase.kind == PhaseKind::kFullInformation);
+  const PhaseOptions opt = Options(phase.purpose, seed, progress, VisitTailOf(params_, phase.kind));
+  DecentralizedTeam team(env_, codebooks, LearnerOf(params_, phase.kind), opt, channel);
   DecentralizedRun run;
   run.codebooks = codebooks;
   run.record = RunPhase(env_, team, opt);
@@ -142,9 +108,8 @@ DecentralizedRun Experiment::RunDecentralized(const std::string& name,
     run.q[i] = team.learner(i).q_values();
     run.visits[i] = team.learner(i).visit_counts();
     run.received_codes[i] = team.received_codes(i);
-    Rng extract = Rng::Stream(seed, opt.purpose, kRoleExtract + static_cast<std::uint64_t>(i), 0);
     run.policy.codebook[i] = codebooks[i];
-    run.policy.action[i] = team.learner(i).GreedyPolicy(extract);
+    run.policy.action[i] = GreedyPolicyOf(team.learner(i), seed, opt.purpose, i);
   }
   const bool ideal = channel.erasure == 0.0 && channel.flip == 0.0 &&
                      codebooks[0].bits <= channel.budget && codebooks[1].bits <= channel.budget;
@@ -156,7 +121,7 @@ DecentralizedRun Experiment::RunDecentralized(const std::string& name,
 DecentralizedRun Experiment::RunFullInformation(std::uint64_t seed,
                                                 const Progress& progress) const {
   const Codebook full = FullInformationCodebook(env_);
-  return RunDecentralized("full_information", {full, full}, seed, progress);
+  return RunDecentralized(FullInformationPhase(), {full, full}, seed, progress);
 }
 
 std::vector<double> Experiment::StartDistribution() const {
@@ -185,6 +150,15 @@ std::vector<double> Experiment::CellValues(const std::vector<double>& q, int age
       v[o] += *std::max_element(row, row + kNumJointActions) * partner_p[oj];
     }
   return v;
+}
+
+std::array<std::vector<double>, kNumAgents> Experiment::CodebookValues(
+    Scheme scheme, const CentralizedRun* centralized) const {
+  std::array<std::vector<double>, kNumAgents> values;
+  if (InfoOf(scheme).codebooks != CodebookSource::kCentralizedQ) return values;
+  for (int i = 0; i < kNumAgents; ++i)
+    values[i] = CellValues(CodebookQ(centralized), i, PartnerDistribution(centralized, i));
+  return values;
 }
 
 const std::vector<double>& Experiment::CodebookQ(const CentralizedRun* centralized) const {

@@ -112,10 +112,10 @@ void CheckLearner(const Locator& at, const std::string& phase, const pb::Learner
 }
 
 ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
-  if (c.format_version() != kFormatVersion)
+  if (c.format_version() != kConfigFormat)
     at.Fail({"format_version"}, "version " + std::to_string(c.format_version()) +
                                     " is not supported (this build reads version " +
-                                    std::to_string(kFormatVersion) + ")");
+                                    std::to_string(kConfigFormat) + ")");
   const auto& e = c.environment();
   if (e.grid() < 2 || e.grid() > 64)
     at.Fail({"environment", "grid"}, std::to_string(e.grid()) + " is outside 2..64");
@@ -259,7 +259,7 @@ ExperimentParams LoadConfig(const std::string& path, pb::ExperimentConfig* raw) 
 pb::Codebook CodebookToProto(const Codebook& cb, const Rendezvous& env, const std::string& scheme,
                              int agent_id, const std::vector<double>& values) {
   pb::Codebook m;
-  m.set_format_version(kFormatVersion);
+  m.set_format_version(kCodebookFormat);
   m.set_scheme(scheme);
   m.set_agent(static_cast<unsigned>(agent_id));
   m.set_bits(static_cast<unsigned>(cb.bits));
@@ -272,8 +272,9 @@ pb::Codebook CodebookToProto(const Codebook& cb, const Rendezvous& env, const st
 
 Codebook CodebookFromProto(const pb::Codebook& m, const Rendezvous& env, const std::string& path) {
   auto fail = [&](const std::string& what) { throw InputError(path + ": " + what); };
-  if (m.format_version() != kFormatVersion)
-    fail("codebook format version " + std::to_string(m.format_version()) + " is not supported");
+  if (m.format_version() != kCodebookFormat)
+    fail("codebook format version " + std::to_string(m.format_version()) +
+         " is not supported (this build reads version " + std::to_string(kCodebookFormat) + ")");
   if (static_cast<int>(m.grid()) != env.grid() || static_cast<int>(m.goal()) != env.goal() + 1)
     fail("the codebook is for a " + std::to_string(m.grid()) + "x" + std::to_string(m.grid()) +
          " grid with goal " + std::to_string(m.goal()) + ", the run has " +
@@ -295,7 +296,7 @@ pb::QTable QTableProto(const std::string& scheme, std::vector<unsigned> agents, 
                        const std::vector<double>& q, const std::vector<double>& visits,
                        const Rendezvous& env) {
   pb::QTable t;
-  t.set_format_version(kFormatVersion);
+  t.set_format_version(kQTableFormat);
   t.set_scheme(scheme);
   for (unsigned a : agents) t.add_agents(a);
   t.set_num_states(static_cast<unsigned>(states));
@@ -318,8 +319,9 @@ int QTableShape::num_actions() const { return layout == "joint" ? kNumJointActio
 QTableData QTableFromProto(const pb::QTable& m, const Rendezvous& env, const QTableShape& want,
                            const std::string& path) {
   auto fail = [&](const std::string& what) { throw InputError(path + ": " + what); };
-  if (m.format_version() != kFormatVersion)
-    fail("Q-table format version " + std::to_string(m.format_version()) + " is not supported");
+  if (m.format_version() != kQTableFormat)
+    fail("Q-table format version " + std::to_string(m.format_version()) +
+         " is not supported (this build reads version " + std::to_string(kQTableFormat) + ")");
   if (m.state_layout() != "joint" && m.state_layout() != "own_code")
     fail("state_layout '" + m.state_layout() + "' is neither joint nor own_code");
   if (m.state_layout() != want.layout)
@@ -350,13 +352,15 @@ QTableData QTableFromProto(const pb::QTable& m, const Rendezvous& env, const QTa
 void CheckResult(const pb::Result& r, const std::string& path) {
   auto fail = [&](const std::string& what) { throw InputError(path + ": " + what); };
   auto Num12 = [](double v) { return Num(v, 12); };
-  if (r.format_version() != kFormatVersion)
-    fail("result format version " + std::to_string(r.format_version()) + " is not supported");
+  if (r.format_version() != kResultFormat)
+    fail("result format version " + std::to_string(r.format_version()) +
+         " is not supported (this build reads version " + std::to_string(kResultFormat) + ")");
   const auto scheme = ParseScheme(r.scheme());
   if (!scheme) fail("unknown scheme '" + r.scheme() + "'");
-  if (UsesBits(*scheme) ? r.bits() < 1 || r.bits() > 16 : r.bits() != 0)
+  if (UsesBits(*scheme) ? r.bits() < 1 || r.bits() > kMaxCodeBits : r.bits() != 0)
     fail("bits " + std::to_string(r.bits()) + " for scheme " + r.scheme() +
-         (UsesBits(*scheme) ? " (1..16)" : " (0: its policy does not depend on B)"));
+         (UsesBits(*scheme) ? " (1.." + std::to_string(kMaxCodeBits) + ")"
+                            : std::string(" (0: its policy does not depend on B)")));
   if (r.episodes() < 1) fail("episodes " + std::to_string(r.episodes()) + " must be >= 1");
   if (r.lanes() < 1 || r.lanes() > 4096)
     fail("lanes " + std::to_string(r.lanes()) + " is outside 1..4096");
@@ -372,9 +376,32 @@ void CheckResult(const pb::Result& r, const std::string& path) {
   if (!std::isfinite(r.closed_form_optimum())) fail("closed_form_optimum is not finite");
   if (!std::isfinite(r.training_return()) || !std::isfinite(r.training_normalized()))
     fail("the training return is not finite");
-  if (r.steps() < 0) fail("steps " + std::to_string(r.steps()) + " must be >= 0");
+  if (r.lane_steps() < 0) fail("lane_steps " + std::to_string(r.lane_steps()) + " must be >= 0");
   if (!(std::isfinite(r.seconds()) && r.seconds() >= 0.0))
     fail("seconds " + Num12(r.seconds()) + " must be >= 0");
+}
+
+pb::Result ResultOf(const Plan& plan, const Experiment& experiment, const Outcome& outcome,
+                    std::uint64_t seed, const std::string& config_name) {
+  const ExperimentParams& p = experiment.params();
+  pb::Result r;
+  r.set_format_version(kResultFormat);
+  r.set_scheme(SchemeName(plan.scheme));
+  r.set_bits(static_cast<unsigned>(plan.bits));
+  r.set_seed(seed);
+  r.set_episodes(p.episodes);
+  r.set_lanes(p.lanes);
+  r.set_optimum(experiment.optimum());
+  r.set_closed_form_optimum(experiment.env().ClosedFormOptimum());
+  r.set_config_name(config_name);
+  r.set_objective(outcome.objective);
+  r.set_normalized(outcome.objective / experiment.optimum());
+  if (outcome.training_return) {
+    r.set_training_return(*outcome.training_return);
+    r.set_training_normalized(*outcome.training_return / experiment.optimum());
+  }
+  r.set_lane_steps(outcome.lane_steps);
+  return r;
 }
 
 std::string ReadFile(const std::string& path) {

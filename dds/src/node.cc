@@ -12,21 +12,44 @@
 
 namespace saic::dds {
 
-msg::Scheme ToWire(Scheme s) {
-  static_assert(static_cast<int>(Scheme::kCentralized) == saic_msg_SCHEME_CENTRALIZED &&
-                static_cast<int>(Scheme::kSaic) == saic_msg_SCHEME_SAIC &&
-                static_cast<int>(Scheme::kCic) == saic_msg_SCHEME_CIC &&
-                static_cast<int>(Scheme::kNoComm) == saic_msg_SCHEME_NOCOMM &&
-                static_cast<int>(Scheme::kPac) == saic_msg_SCHEME_PAC &&
-                static_cast<int>(Scheme::kFullInformation) == saic_msg_SCHEME_FULL_INFORMATION);
-  return static_cast<msg::Scheme>(static_cast<int>(s));
-}
+// The IDL's Scheme enum is in the order of the core's scheme table (scheme.h; the IDL test
+// checks it), so a scheme crosses the wire as its index.
+msg::Scheme ToWire(Scheme s) { return static_cast<msg::Scheme>(static_cast<int>(s)); }
 
 Scheme FromWire(msg::Scheme s) {
   const int v = static_cast<int>(s);
-  if (v < 0 || v > static_cast<int>(Scheme::kFullInformation))
+  if (v < 0 || v >= static_cast<int>(kSchemes.size()))
     throw InputError("scheme " + std::to_string(v) + " on the wire is unknown");
   return static_cast<Scheme>(v);
+}
+
+msg::PhaseKind ToWire(PhaseKind kind) {
+  switch (kind) {
+    case PhaseKind::kCentralized:
+      return saic_msg_PHASE_CENTRALIZED;
+    case PhaseKind::kFullInformation:
+      return saic_msg_PHASE_FULL_INFORMATION;
+    case PhaseKind::kDecentralized:
+      return saic_msg_PHASE_DECENTRALIZED;
+    case PhaseKind::kGreedyExecution:
+      return saic_msg_PHASE_EVALUATION;
+  }
+  return saic_msg_PHASE_NONE;
+}
+
+std::optional<PhaseKind> CoreKind(msg::PhaseKind kind) {
+  switch (kind) {
+    case saic_msg_PHASE_CENTRALIZED:
+      return PhaseKind::kCentralized;
+    case saic_msg_PHASE_FULL_INFORMATION:
+      return PhaseKind::kFullInformation;
+    case saic_msg_PHASE_DECENTRALIZED:
+      return PhaseKind::kDecentralized;
+    case saic_msg_PHASE_EVALUATION:
+      return PhaseKind::kGreedyExecution;
+    default:
+      return std::nullopt;  // a hold, the end
+  }
 }
 
 const char* PhaseKindName(int kind) {
@@ -105,25 +128,18 @@ void AwaitListeners(std::unique_lock<std::mutex>& lock, std::condition_variable&
   }
 }
 
-PhaseOptions Options(const Phase& p, double visit_tail_fraction) {
+PhaseOptions Options(const Phase& p, const ExperimentParams& params) {
   PhaseOptions o;
   o.episodes = p.episodes;
   o.lanes = p.lanes;
   o.seed = p.seed;
   o.purpose = p.purpose;
-  o.visit_tail_fraction = visit_tail_fraction;
+  o.visit_tail_fraction = VisitTailOf(params, CoreKind(p.kind).value_or(PhaseKind::kDecentralized));
   return o;
 }
 
 const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind kind) {
-  switch (kind) {
-    case saic_msg_PHASE_CENTRALIZED:
-      return params.centralized;
-    case saic_msg_PHASE_FULL_INFORMATION:
-      return params.full_information;
-    default:
-      return params.decentralized;
-  }
+  return LearnerOf(params, CoreKind(kind).value_or(PhaseKind::kDecentralized));
 }
 
 StatusReporter::StatusReporter(const Participant& participant, std::string name, msg::Role role,

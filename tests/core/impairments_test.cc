@@ -18,6 +18,7 @@
 #include "saic/environment.h"
 #include "saic/evaluation.h"
 #include "saic/experiment.h"
+#include "saic/plan.h"
 #include "saic/rng.h"
 
 namespace saic {
@@ -273,7 +274,7 @@ TEST(ImpairedEvaluationTest, CleanChannelEqualsTheExactEvaluatorOnLearnedPolicie
                           ? std::array<Codebook, kNumAgents>{NoCommunicationCodebook(ex.env()),
                                                              NoCommunicationCodebook(ex.env())}
                           : ex.Codebooks(s, bits, &central, &full);
-      runs.push_back(ex.RunDecentralized(PhaseName(s, bits), cb, 1));
+      runs.push_back(ex.RunDecentralized(DecentralizedPhase(s, bits), cb, 1));
     }
     runs.push_back(full);
     for (std::size_t k = 0; k < runs.size(); ++k) {
@@ -391,12 +392,13 @@ TEST(ImpairedEvaluationTest, MatchesMonteCarloWithTheChannelModel) {
   const Experiment ex(params);
   const CentralizedRun central = ex.RunCentralized(3);
   const DecentralizedRun full = ex.RunFullInformation(3);
-  const DecentralizedRun pac =
-      ex.RunDecentralized("pac/b2", ex.Codebooks(Scheme::kPac, 2, &central, nullptr), 3);
-  const DecentralizedRun cic =
-      ex.RunDecentralized("cic/b2", ex.Codebooks(Scheme::kCic, 2, nullptr, &full), 3);
-  const DecentralizedRun cic3 = ex.RunDecentralized(
-      "cic/b3", ex.Codebooks(Scheme::kCic, 3, nullptr, &full), 3, Channel(2, 0.1, 0.05));
+  const DecentralizedRun pac = ex.RunDecentralized(
+      DecentralizedPhase(Scheme::kPac, 2), ex.Codebooks(Scheme::kPac, 2, &central, nullptr), 3);
+  const DecentralizedRun cic = ex.RunDecentralized(
+      DecentralizedPhase(Scheme::kCic, 2), ex.Codebooks(Scheme::kCic, 2, nullptr, &full), 3);
+  const DecentralizedRun cic3 =
+      ex.RunDecentralized(DecentralizedPhase(Scheme::kCic, 3),
+                          ex.Codebooks(Scheme::kCic, 3, nullptr, &full), 3, Channel(2, 0.1, 0.05));
   struct Case {
     const DecentralizedRun* run;
     ChannelParams channel;
@@ -422,17 +424,18 @@ TEST(ImpairedTrainingTest, PhaseTwoLearnsOverTheGivenChannel) {
   const Experiment ex(SmallTask(2));
   const CentralizedRun central = ex.RunCentralized(2);
   const auto cb = ex.Codebooks(Scheme::kSaic, 2, &central, nullptr);
-  const DecentralizedRun clean = ex.RunDecentralized("saic/b2", cb, 2);
+  const PlannedPhase phase = DecentralizedPhase(Scheme::kSaic, 2);
+  const DecentralizedRun clean = ex.RunDecentralized(phase, cb, 2);
   // An explicit perfect channel is the default phase.
-  const DecentralizedRun same = ex.RunDecentralized("saic/b2", cb, 2, ex.PhaseChannel("saic/b2"));
+  const DecentralizedRun same = ex.RunDecentralized(phase, cb, 2, phase.channel);
   EXPECT_EQ(same.q, clean.q);
   EXPECT_EQ(same.objective, clean.objective);
-  EXPECT_EQ(ex.PhaseChannel("saic/b2").budget, 2);
-  EXPECT_EQ(ex.PhaseChannel("full_information").budget, 30);
+  EXPECT_EQ(phase.channel.budget, 2);
+  EXPECT_EQ(FullInformationPhase().channel.budget, kPerfectChannelBudget);
   // Over an impaired channel: other tables, reproducible, evaluated over that channel.
   const ChannelParams noisy = Channel(2, 0.2, 0.05);
-  const DecentralizedRun a = ex.RunDecentralized("saic/b2", cb, 2, noisy);
-  const DecentralizedRun b = ex.RunDecentralized("saic/b2", cb, 2, noisy);
+  const DecentralizedRun a = ex.RunDecentralized(phase, cb, 2, noisy);
+  const DecentralizedRun b = ex.RunDecentralized(phase, cb, 2, noisy);
   EXPECT_NE(a.q, clean.q);
   EXPECT_EQ(a.q, b.q);
   EXPECT_EQ(a.objective, b.objective);

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The distributed system end to end: the five real processes over DDS on loopback, started by
 # launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
-#   equivalence: small runs of pac, saic, centralized, nocomm, cic, fullinfo and saic with the
+#   equivalence: small runs of pac, saic, centralized, nocomm, cic, full_information and saic with the
 #                EMPIRICAL p complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
@@ -21,7 +21,7 @@ equivalence)
   # saic with the EMPIRICAL p of eq. 14: the visits of phase 1 travel in the PhaseSummary.
   sed 's/^name: "small"/name: "small_empirical"/' "$workdir/small.pbtxt" >"$workdir/empirical.pbtxt"
   echo 'codebook { value_distribution: EMPIRICAL }' >>"$workdir/empirical.pbtxt"
-  for case in pac saic centralized nocomm cic fullinfo saic:empirical; do
+  for case in pac saic centralized nocomm cic full_information saic:empirical; do
     scheme=${case%%:*} config=$workdir/small.pbtxt name=$scheme
     [[ $case == *:empirical ]] && config=$workdir/empirical.pbtxt name=${scheme}_empirical
     start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$config" \

@@ -341,7 +341,7 @@ TEST_F(LabFiles, Results) {
     change(r);
     Evaluate("result", "pac", f, Bytes(r), want);
   };
-  for (unsigned v : {0u, 2u})
+  for (unsigned v : {0u, 1u, 3u})  // 1: the version before lane_steps
     with([&](pb::Result& r) { r.set_format_version(v); }, "format version");
   with([](pb::Result& r) { r.set_scheme("pca"); }, "unknown scheme 'pca'");
   with([](pb::Result& r) { r.set_bits(0); }, "bits 0");
@@ -369,7 +369,7 @@ TEST_F(LabFiles, Results) {
       },
       "the config's task has J*");
   with([](pb::Result& r) { r.set_training_return(kNaN); }, "training return");
-  with([](pb::Result& r) { r.set_steps(-1); }, "steps -1");
+  with([](pb::Result& r) { r.set_lane_steps(-1); }, "lane_steps -1");
   with([](pb::Result& r) { r.set_seconds(-1); }, "seconds -1");
   with([](pb::Result& r) { r.set_closed_form_optimum(kInf); }, "closed_form_optimum");
 }
@@ -441,7 +441,7 @@ TEST_F(LabFiles, ConfigsRefusedBeforeAnythingIsWritten) {
 
 // evaluate rebuilds the trainer's greedy policies exactly, for every scheme.
 TEST_F(LabFiles, EvaluateReproducesTheTrainersObjective) {
-  for (const char* scheme : {"saic", "cic", "nocomm", "fullinfo"}) {
+  for (const char* scheme : {"saic", "cic", "nocomm", "full_information"}) {
     const fs::path out = root_ / (std::string("every_") + scheme);
     const Outcome t = Spawn({SAIC_LAB, "train", "--config", config_, "--scheme", scheme, "--bits",
                              "2", "--seed", "5", "--out", out.string()},

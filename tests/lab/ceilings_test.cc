@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "saic/experiment.h"
+#include "saic/plan.h"
 
 namespace saic {
 namespace {
@@ -30,7 +31,7 @@ TEST(Ceilings, BoundAbovePlannerAboveLearned) {
     for (int bits : {1, 2}) {
       SCOPED_TRACE(SchemeName(s) + " B=" + std::to_string(bits));
       const auto cb = ex.Codebooks(s, bits, &central, &full);
-      const DecentralizedRun run = ex.RunDecentralized(SchemeName(s), cb, 1);
+      const DecentralizedRun run = ex.RunDecentralized(DecentralizedPhase(s, bits), cb, 1);
       const CeilingBound bound = InformationBound(ex.env(), ex.exact(), cb);
       const PlannerResult plan = PlanDecentralized(ex.env(), cb, {run.policy}, {.restarts = 1});
       EXPECT_LE(bound.bound, ex.optimum() + 1e-12);

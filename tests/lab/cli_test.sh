@@ -29,7 +29,7 @@ determinism)
   done
   [[ $(head -1 "$work/t1/sweep.csv") == "scheme,bits,seed,episodes,objective,normalized" ]] ||
     fail "sweep.csv header"
-  # 2 seeds x (centralized + nocomm + fullinfo + 3 schemes x 2 widths) rows
+  # 2 seeds x (centralized + nocomm + full_information + 3 schemes x 2 widths) rows
   [[ $(($(wc -l <"$work/t1/sweep.csv") - 1)) -eq 18 ]] || fail "row count"
   [[ -s "$work/t1/fig5.png" ]] || fail "fig5.png missing"
   # Seeds are independent streams: a 3-seed sweep repeats the 2-seed rows exactly, and its

@@ -1,8 +1,7 @@
-// saic-lab evaluate: the exact J of the greedy policy a run's files hold, rebuilt as the trainer
-// builds it (experiment.cc, coordinator_node.cc): TabularQ::GreedyPolicy of each Q-table with ties
-// drawn from Rng::Stream(seed, purpose of the phase, kRoleExtract + agent, 0), the phase's tie
-// rule from the config. The scheme, B and seed come from result.pb unless given. It writes
-// nothing.
+// saic-lab evaluate: the exact J of the greedy policy a run's files hold, rebuilt as every
+// trainer builds it: the plan's result phase (plan.h) names the tables, and GreedyPolicyOf
+// extracts each with that phase's streams and tie rule (from the config). The scheme, B and seed
+// come from result.pb unless given. It writes nothing.
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -94,19 +93,17 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
     throw InputError(result_path + ": J* " + std::to_string(result->optimum()) +
                      ", the config's task has J* " + std::to_string(ex.optimum()) +
                      ": the run had another grid, goal, rewards or gamma");
-  const int n = env.num_cells();
+  const PlannedPhase phase = MakePlan(*scheme, params, std::max(bits, 1)).Result();
   double objective = 0.0;
-  if (*scheme == Scheme::kCentralized) {
+  if (phase.kind == PhaseKind::kCentralized) {
     const std::string path =
         Need(FileOf(opt, opt.qtable_centralized, "qtable_centralized.pb"), "centralized Q-table");
-    TabularQ table(n * n, kNumJointActions, ex.params().centralized, params.episodes);
-    table.set_q_values(ReadTable(path, env, "centralized", {1, 2}, {"joint", 0}));
-    Rng extract = Rng::Stream(seed, HashName("centralized"), kRoleExtract, 0);
-    objective = saic::Evaluate(env, JointPolicy{table.GreedyPolicy(extract)});
+    const std::vector<double> q = ReadTable(path, env, "centralized", {1, 2}, {"joint", 0});
+    objective = saic::Evaluate(
+        env, JointPolicy{GreedyPolicyOf(q, kNumJointActions, LearnerOf(ex.params(), phase.kind),
+                                        seed, phase.purpose, 0)});
   } else {
-    const bool full = *scheme == Scheme::kFullInformation;
-    const std::string phase = full ? "full_information" : PhaseName(*scheme, bits);
-    const int budget = ex.PhaseChannel(phase).budget;
+    const bool full = phase.kind == PhaseKind::kFullInformation;
     DecentralizedPolicy policy;
     for (int i = 0; i < kNumAgents; ++i) {
       const std::string id = std::to_string(i + 1);
@@ -118,17 +115,13 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
     }
     for (int i = 0; i < kNumAgents; ++i) {
       const std::string id = std::to_string(i + 1);
-      const int received = ReceivedCodes(policy.codebook[1 - i], budget);
+      const int received = ReceivedCodes(policy.codebook[1 - i], phase.channel.budget);
       const std::string path =
           Need(FileOf(opt, opt.qtable[i], "qtable_agent" + id + ".pb"), "Q-table of agent " + id);
-      TabularQ table(n * received, kNumActions,
-                     full ? ex.params().full_information : ex.params().decentralized,
-                     params.episodes);
-      table.set_q_values(ReadTable(path, env, scheme_name, {static_cast<unsigned>(i + 1)},
-                                   {"own_code", received}));
-      Rng extract =
-          Rng::Stream(seed, HashName(phase), kRoleExtract + static_cast<std::uint64_t>(i), 0);
-      policy.action[i] = table.GreedyPolicy(extract);
+      const std::vector<double> q =
+          ReadTable(path, env, scheme_name, {static_cast<unsigned>(i + 1)}, {"own_code", received});
+      policy.action[i] = GreedyPolicyOf(q, kNumActions, LearnerOf(ex.params(), phase.kind), seed,
+                                        phase.purpose, i);
     }
     objective = saic::Evaluate(env, ToJointPolicy(env, policy));
   }

@@ -101,13 +101,6 @@ Progress EpisodeProgress(const std::string& what, std::int64_t total) {
   };
 }
 
-double TrainingMean(const PhaseRecord& rec) {
-  const auto k = static_cast<std::int64_t>(rec.returns.size());
-  const auto from = std::min<std::int64_t>(
-      k - 1, static_cast<std::int64_t>(std::floor(0.85 * static_cast<double>(k))));
-  return MeanReturn(rec.returns, from, k);
-}
-
 struct Row {
   Scheme scheme = Scheme::kCentralized;
   int bits = 0;
@@ -226,6 +219,82 @@ int Optimum(const ExperimentParams& params) {
   return std::abs(vi.optimum - closed) < 1e-9 ? 0 : 1;
 }
 
+namespace {
+
+// The plan's phases in this process, writing what `saic-lab train` writes as each is there.
+class LabExecutor : public PlanExecutor {
+ public:
+  LabExecutor(const Experiment& ex, std::uint64_t seed, std::string out)
+      : ex_(ex), seed_(seed), out_(std::move(out)) {}
+
+  void Codebooks(const PlannedPhase& phase, const std::array<Codebook, kNumAgents>& codebooks,
+                 const std::array<std::vector<double>, kNumAgents>& values) override {
+    if (!phase.result) return;
+    const std::string scheme = SchemeName(phase.scheme);
+    for (int i = 0; i < kNumAgents; ++i) {
+      Write("codebook_agent" + std::to_string(i + 1),
+            CodebookToProto(codebooks[i], ex_.env(), scheme, i + 1, values[i]));
+      std::printf("agent %d codebook (%s, B=%d, %d codes used):\n%s", i + 1, scheme.c_str(),
+                  codebooks[i].bits, codebooks[i].NumUsed(),
+                  CodebookMap(ex_.env(), codebooks[i]).c_str());
+    }
+  }
+  CentralizedRun RunCentralized(const PlannedPhase& phase) override {
+    CentralizedRun run = ex_.RunCentralized(seed_, Progress(phase));
+    spdlog::info("centralized: J = {:.6f} ({:.4f} of J*)", run.objective,
+                 run.objective / ex_.optimum());
+    const int n = ex_.env().num_cells();
+    Write("qtable_centralized", QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint",
+                                            0, run.q, run.visits, ex_.env()));
+    return run;
+  }
+  DecentralizedRun RunFullInformation(const PlannedPhase& phase) override {
+    DecentralizedRun run = ex_.RunFullInformation(seed_, Progress(phase));
+    spdlog::info("full information: J = {:.6f} ({:.4f} of J*)", run.objective,
+                 run.objective / ex_.optimum());
+    if (phase.result) WriteTables(phase, run);
+    return run;
+  }
+  DecentralizedRun RunDecentralized(const PlannedPhase& phase,
+                                    const std::array<Codebook, kNumAgents>& codebooks) override {
+    DecentralizedRun run = ex_.RunDecentralized(phase, codebooks, seed_, Progress(phase));
+    if (phase.result) WriteTables(phase, run);
+    return run;
+  }
+  void RunGreedyExecution(const PlannedPhase&) override {
+    SAIC_CHECK(false && "saic-lab train plans no greedy execution");
+  }
+
+  void Write(const std::string& base, const google::protobuf::Message& m) {
+    WriteMessage((fs::path(out_) / base).string(), m);
+    files_.push_back(base + ".pb");
+    files_.push_back(base + ".json");
+  }
+  const std::vector<std::string>& files() const { return files_; }
+
+ private:
+  saic::Progress Progress(const PlannedPhase& phase) const {
+    return EpisodeProgress(
+        phase.kind == PhaseKind::kFullInformation ? "full information" : SchemeName(phase.scheme),
+        ex_.params().episodes);
+  }
+  void WriteTables(const PlannedPhase& phase, const DecentralizedRun& run) {
+    const int n = ex_.env().num_cells();
+    for (int i = 0; i < kNumAgents; ++i)
+      Write("qtable_agent" + std::to_string(i + 1),
+            QTableProto(SchemeName(phase.scheme), {static_cast<unsigned>(i + 1)},
+                        n * run.received_codes[i], kNumActions, "own_code", run.received_codes[i],
+                        run.q[i], run.visits[i], ex_.env()));
+  }
+
+  const Experiment& ex_;
+  std::uint64_t seed_;
+  std::string out_;
+  std::vector<std::string> files_;
+};
+
+}  // namespace
+
 int Train(const Common& common, const TrainOptions& opt) {
   ExperimentParams params = common.params;
   params.bits = opt.bits;
@@ -238,84 +307,11 @@ int Train(const Common& common, const TrainOptions& opt) {
   spdlog::info("train {} B={} seed {} K={} lanes {} on {}x{} goal {} ({})", scheme, opt.bits,
                opt.seed, params.episodes, params.lanes, env.grid(), env.grid(), env.goal() + 1,
                common.config_name);
-  pb::Result result;
-  result.set_format_version(kFormatVersion);
-  result.set_scheme(scheme);
-  result.set_bits(UsesBits(opt.scheme) ? static_cast<unsigned>(opt.bits) : 0u);
-  result.set_seed(opt.seed);
-  result.set_episodes(params.episodes);
-  result.set_lanes(params.lanes);
-  result.set_optimum(ex.optimum());
-  result.set_closed_form_optimum(env.ClosedFormOptimum());
-  result.set_config_name(common.config_name);
-  auto write = [&](const std::string& base, const google::protobuf::Message& m) {
-    WriteMessage((fs::path(opt.out) / base).string(), m);
-    result.add_files(base + ".pb");
-    result.add_files(base + ".json");
-  };
-  const int n = env.num_cells();
-  std::unique_ptr<CentralizedRun> central;
-  std::unique_ptr<DecentralizedRun> full, run;
-  const bool needs_central = opt.scheme == Scheme::kCentralized ||
-                             ((opt.scheme == Scheme::kSaic || opt.scheme == Scheme::kPac) &&
-                              params.q_source == QSource::kLearned);
-  if (needs_central) {
-    central = std::make_unique<CentralizedRun>(
-        ex.RunCentralized(opt.seed, EpisodeProgress("centralized", params.episodes)));
-    spdlog::info("centralized: J = {:.6f} ({:.4f} of J*)", central->objective,
-                 central->objective / ex.optimum());
-    write("qtable_centralized", QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint",
-                                            0, central->q, central->visits, env));
-  }
-  if (opt.scheme == Scheme::kCentralized) {
-    result.set_objective(central->objective);
-    result.set_training_return(TrainingMean(central->record));
-    result.set_steps(central->record.steps);
-  } else {
-    if (opt.scheme == Scheme::kCic || opt.scheme == Scheme::kFullInformation) {
-      full = std::make_unique<DecentralizedRun>(
-          ex.RunFullInformation(opt.seed, EpisodeProgress("full information", params.episodes)));
-      spdlog::info("full information: J = {:.6f} ({:.4f} of J*)", full->objective,
-                   full->objective / ex.optimum());
-    }
-  }
-  if (opt.scheme == Scheme::kFullInformation) {
-    for (int i = 0; i < kNumAgents; ++i)
-      write("qtable_agent" + std::to_string(i + 1),
-            QTableProto("fullinfo", {static_cast<unsigned>(i + 1)}, n * full->received_codes[i],
-                        kNumActions, "own_code", full->received_codes[i], full->q[i],
-                        full->visits[i], env));
-    result.set_objective(full->objective);
-    result.set_training_return(TrainingMean(full->record));
-    result.set_steps(full->record.steps);
-  } else if (opt.scheme != Scheme::kCentralized) {
-    const auto codebooks = ex.Codebooks(opt.scheme, opt.bits, central.get(), full.get());
-    for (int i = 0; i < kNumAgents; ++i) {
-      std::vector<double> values;
-      if (opt.scheme == Scheme::kSaic || opt.scheme == Scheme::kPac)
-        values = ex.CellValues(params.q_source == QSource::kExact ? ex.exact().q : central->q, i,
-                               ex.PartnerDistribution(central.get(), i));
-      write("codebook_agent" + std::to_string(i + 1),
-            CodebookToProto(codebooks[i], env, scheme, i + 1, values));
-      std::printf("agent %d codebook (%s, B=%d, %d codes used):\n%s", i + 1, scheme.c_str(),
-                  codebooks[i].bits, codebooks[i].NumUsed(),
-                  CodebookMap(env, codebooks[i]).c_str());
-    }
-    run = std::make_unique<DecentralizedRun>(
-        ex.RunDecentralized(PhaseName(opt.scheme, opt.bits), codebooks, opt.seed,
-                            EpisodeProgress(scheme, params.episodes)));
-    for (int i = 0; i < kNumAgents; ++i)
-      write("qtable_agent" + std::to_string(i + 1),
-            QTableProto(scheme, {static_cast<unsigned>(i + 1)}, n * run->received_codes[i],
-                        kNumActions, "own_code", run->received_codes[i], run->q[i], run->visits[i],
-                        env));
-    result.set_objective(run->objective);
-    result.set_training_return(TrainingMean(run->record));
-    result.set_steps(run->record.steps + (central ? central->record.steps : 0) +
-                     (full ? full->record.steps : 0));
-  }
-  result.set_normalized(result.objective() / ex.optimum());
-  result.set_training_normalized(result.training_return() / ex.optimum());
+  const Plan plan = MakePlan(opt.scheme, params, opt.bits);
+  LabExecutor executor(ex, opt.seed, opt.out);
+  const PlanRuns runs = Execute(plan, ex, executor);
+  pb::Result result = ResultOf(plan, ex, OutcomeOf(plan, runs), opt.seed, common.config_name);
+  for (const std::string& f : executor.files()) result.add_files(f);
   result.set_seconds(std::chrono::duration<double>(Clock::now() - start).count());
   WriteMessage((fs::path(opt.out) / "result").string(), result);
   std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
@@ -341,24 +337,8 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   spdlog::info("sweep: schemes {}, bits {}..{}, {} seeds, K = {}, lanes {}, {} threads ({})",
                opt.schemes.size(), opt.bits.front(), opt.bits.back(), seeds, base.episodes,
                base.lanes, opt.threads, common.config_name);
-  // Phase 1, once per seed, shared by every bit width: centralized (also the normalizer of the
-  // training measure) and, for CIC, the full-information phase.
-  std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
-  std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
-  std::vector<std::pair<int, int>> phase1;  // (seed index, 0 centralized / 1 full information)
-  for (int s = 0; s < seeds; ++s) {
-    phase1.push_back({s, 0});
-    if (has(Scheme::kCic) || has(Scheme::kFullInformation)) phase1.push_back({s, 1});
-  }
-  ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
-    const auto [s, kind] = phase1[i];
-    const auto seed = static_cast<std::uint64_t>(s + 1);
-    if (kind == 0)
-      central[s] = std::make_unique<CentralizedRun>(probe.RunCentralized(seed));
-    else
-      full[s] = std::make_unique<DecentralizedRun>(probe.RunFullInformation(seed));
-  });
-  // Phase 2: one task per learned policy.
+  // One row per learned policy: a plan per (scheme, width), whose phase 1 every plan of the
+  // seed shares (the same phase, the same streams), so it runs once per seed.
   std::vector<Row> rows;
   for (int s = 0; s < seeds; ++s)
     for (Scheme k : opt.schemes) {
@@ -367,28 +347,41 @@ int Sweep(const Common& common, const SweepOptions& opt) {
       else
         rows.push_back({k, 0, static_cast<std::uint64_t>(s + 1), 0, 0});
     }
+  bool needs_full = false;
+  for (const Row& r : rows)
+    needs_full = needs_full ||
+                 MakePlan(r.scheme, base, std::max(r.bits, 1)).Has(PhaseKind::kFullInformation);
+  // Phase 1, once per seed: the centralized phase always (it also normalizes the training
+  // measure), the full-information phase where a plan has it.
+  std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
+  std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
+  std::vector<std::pair<int, PhaseKind>> phase1;  // (seed index, phase)
+  for (int s = 0; s < seeds; ++s) {
+    phase1.push_back({s, PhaseKind::kCentralized});
+    if (needs_full) phase1.push_back({s, PhaseKind::kFullInformation});
+  }
+  ParallelFor(phase1.size(), opt.threads, "phase 1", opt.quiet, [&](std::size_t i) {
+    const auto [s, kind] = phase1[i];
+    const auto seed = static_cast<std::uint64_t>(s + 1);
+    if (kind == PhaseKind::kCentralized)
+      central[s] = std::make_unique<CentralizedRun>(probe.RunCentralized(seed));
+    else
+      full[s] = std::make_unique<DecentralizedRun>(probe.RunFullInformation(seed));
+  });
+  // Phase 2: one task per row, its plan's result phase (phase 1's run where that is it).
   ParallelFor(rows.size(), opt.threads, "phase 2", opt.quiet, [&](std::size_t i) {
     Row& r = rows[i];
     const int s = static_cast<int>(r.seed) - 1;
-    if (r.scheme == Scheme::kCentralized) {
-      r.objective = central[s]->objective;
-      r.training = TrainingMean(central[s]->record);
-      return;
-    }
-    if (r.scheme == Scheme::kFullInformation) {
-      r.objective = full[s]->objective;
-      r.training = TrainingMean(full[s]->record);
-      return;
-    }
-    ExperimentParams p = base;
-    if (UsesBits(r.scheme)) p.bits = p.budget = r.bits;
-    const Experiment ex(p);
-    const auto codebooks =
-        ex.Codebooks(r.scheme, std::max(r.bits, 1), central[s].get(), full[s].get());
-    const DecentralizedRun run =
-        ex.RunDecentralized(PhaseName(r.scheme, r.bits), codebooks, r.seed);
-    r.objective = run.objective;
-    r.training = TrainingMean(run.record);
+    const Plan plan = MakePlan(r.scheme, base, std::max(r.bits, 1));
+    const PlannedPhase& result = plan.Result();
+    std::unique_ptr<DecentralizedRun> run;
+    if (result.kind == PhaseKind::kDecentralized)
+      run = std::make_unique<DecentralizedRun>(probe.RunDecentralized(
+          result, probe.Codebooks(r.scheme, std::max(r.bits, 1), central[s].get(), full[s].get()),
+          r.seed));
+    const Outcome o = OutcomeOf(plan, central[s].get(), full[s].get(), run.get());
+    r.objective = o.objective;
+    r.training = o.training_return.value_or(0.0);
   });
   // Files, in a fixed order with fixed formats.
   std::ostringstream sweep, training;
@@ -396,7 +389,7 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   training << "scheme,bits,seed,episodes,training_return,by_optimum,by_centralized\n";
   for (const Row& r : rows) {
     const int s = static_cast<int>(r.seed) - 1;
-    const double central_training = TrainingMean(central[s]->record);
+    const double central_training = TrainingReturn(central[s]->record);
     sweep << SchemeName(r.scheme) << "," << r.bits << "," << r.seed << "," << base.episodes << ","
           << Fmt("%.9f", r.objective) << "," << Fmt("%.6f", r.objective / optimum) << "\n";
     training << SchemeName(r.scheme) << "," << r.bits << "," << r.seed << "," << base.episodes
@@ -412,7 +405,7 @@ int Sweep(const Common& common, const SweepOptions& opt) {
   for (const Row& r : rows) {
     by[{static_cast<int>(r.scheme), r.bits}].push_back(r.objective / optimum);
     by_training[{static_cast<int>(r.scheme), r.bits}].push_back(
-        r.training / TrainingMean(central[static_cast<int>(r.seed) - 1]->record));
+        r.training / TrainingReturn(central[static_cast<int>(r.seed) - 1]->record));
   }
   std::ostringstream table;
   table << "J* = " << Fmt("%.9f", optimum) << " (" << probe.env().grid() << "x"
@@ -501,7 +494,7 @@ int Curves(const Common& common, const CurvesOptions& opt) {
   ParallelFor(phase2.size(), opt.threads, "phase 2", false, [&](std::size_t i) {
     const auto cb = ex.Codebooks(phase2[i], opt.bits, central.get(), full.get());
     runs[i] = std::make_unique<DecentralizedRun>(
-        ex.RunDecentralized(PhaseName(phase2[i], opt.bits), cb, opt.seed));
+        ex.RunDecentralized(DecentralizedPhase(phase2[i], opt.bits), cb, opt.seed));
   });
   std::vector<std::pair<std::string, const std::vector<float>*>> series = {
       {"centralized", &central->record.returns}};
@@ -606,15 +599,20 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
   base.bits = base.budget = opt.bits.front();
   const Experiment probe(base);
   const double optimum = probe.optimum();
-  auto has = [&](Scheme s) {
-    return std::find(opt.schemes.begin(), opt.schemes.end(), s) != opt.schemes.end();
-  };
+  // Phase 1 where a plan has it.
+  bool needs_central = false, needs_full = false;
+  for (Scheme k : opt.schemes)
+    for (int b : opt.bits) {
+      const Plan plan = MakePlan(k, base, b);
+      needs_central = needs_central || plan.Has(PhaseKind::kCentralized);
+      needs_full = needs_full || plan.Has(PhaseKind::kFullInformation);
+    }
   std::unique_ptr<CentralizedRun> central;
   std::unique_ptr<DecentralizedRun> full;
   ParallelFor(2, opt.threads, "phase 1", false, [&](std::size_t i) {
-    if (i == 0)
+    if (i == 0 && needs_central)
       central = std::make_unique<CentralizedRun>(probe.RunCentralized(opt.seed));
-    else if (has(Scheme::kCic))
+    else if (i == 1 && needs_full)
       full = std::make_unique<DecentralizedRun>(probe.RunFullInformation(opt.seed));
   });
   struct Item {
@@ -628,11 +626,10 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
       for (int b : opt.bits) items.push_back({k, b});
   ParallelFor(items.size(), opt.threads, "learn + plan", false, [&](std::size_t i) {
     Item& it = items[i];
-    ExperimentParams p = base;
-    p.bits = p.budget = it.bits;
-    const Experiment ex(p);
+    const Experiment& ex = probe;
     const auto cb = ex.Codebooks(it.scheme, it.bits, central.get(), full.get());
-    const DecentralizedRun run = ex.RunDecentralized(PhaseName(it.scheme, it.bits), cb, opt.seed);
+    const DecentralizedRun run =
+        ex.RunDecentralized(DecentralizedPhase(it.scheme, it.bits), cb, opt.seed);
     it.learned = run.objective;
     it.bound = InformationBound(ex.env(), ex.exact(), cb).bound;
     PlannerOptions po;
@@ -667,13 +664,10 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   const Experiment ex(base);
   const Rendezvous& env = ex.env();
   const double optimum = ex.optimum();
-  auto has = [&](Scheme s) {
-    return std::find(opt.schemes.begin(), opt.schemes.end(), s) != opt.schemes.end();
-  };
   for (Scheme k : opt.schemes)
     if (k == Scheme::kCentralized)
-      throw InputError(
-          "--schemes: centralized has no channel (use saic, cic, pac, nocomm, fullinfo)");
+      throw InputError("--schemes: centralized has no channel (use the others: " + SchemeNames() +
+                       ")");
   // The grid: the erasure axis (e, 0) and the flip axis (0, f); (0, 0) once.
   std::vector<std::pair<double, double>> points;
   for (double e : opt.erasure) points.push_back({e, 0.0});
@@ -689,10 +683,14 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
       opt.train_impaired ? ", phase 2 also trained over each" : "", base.episodes, base.lanes,
       opt.threads, common.config_name);
 
-  // Phase 1, once per seed: centralized (saic, pac) and full information (cic, fullinfo).
-  const bool needs_central =
-      (has(Scheme::kSaic) || has(Scheme::kPac)) && base.q_source == QSource::kLearned;
-  const bool needs_full = has(Scheme::kCic) || has(Scheme::kFullInformation);
+  // Phase 1, once per seed, where a plan has it: the centralized phase (saic, pac with a learned
+  // Q), the full-information phase (cic, full_information).
+  bool needs_central = false, needs_full = false;
+  for (Scheme k : opt.schemes) {
+    const Plan plan = MakePlan(k, base, opt.bits);
+    needs_central = needs_central || plan.Has(PhaseKind::kCentralized);
+    needs_full = needs_full || plan.Has(PhaseKind::kFullInformation);
+  }
   std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
   std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
   std::vector<std::pair<int, int>> phase1;  // (seed index, 0 centralized / 1 full information)
@@ -709,20 +707,19 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
       full[s] = std::make_unique<DecentralizedRun>(ex.RunFullInformation(seed));
   });
 
-  // Codebooks once per (scheme, seed); the phase's name and its channel's budget.
+  // Codebooks once per (scheme, seed); the plan's result phase and its channel's budget.
   struct Policy {
     Scheme scheme;
     int seed_index;
-    std::string phase;
+    PlannedPhase phase;
     int budget;
     std::array<Codebook, kNumAgents> codebooks;
   };
   std::vector<Policy> policies;
   for (Scheme k : opt.schemes)
     for (int s = 0; s < seeds; ++s) {
-      const std::string phase =
-          k == Scheme::kFullInformation ? std::string("full_information") : PhaseName(k, opt.bits);
-      policies.push_back({k, s, phase, ex.PhaseChannel(phase).budget, {}});
+      const PlannedPhase phase = MakePlan(k, base, opt.bits).Result();
+      policies.push_back({k, s, phase, phase.channel.budget, {}});
     }
   ParallelFor(policies.size(), opt.threads, "codebooks", opt.quiet, [&](std::size_t i) {
     Policy& p = policies[i];
@@ -767,7 +764,8 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
     const std::size_t k = tasks[t].point;
     if (k == np) {
       DecentralizedRun learned;
-      const DecentralizedRun* run = full[p.seed_index].get();  // fullinfo: phase 1 is the policy
+      const DecentralizedRun* run =
+          full[p.seed_index].get();  // full_information: phase 1 is the policy
       if (p.scheme != Scheme::kFullInformation) {
         learned = ex.RunDecentralized(p.phase, p.codebooks, seed);
         run = &learned;

@@ -94,8 +94,7 @@ int main(int argc, char** argv) {
   AddCommon(train, train_o);
   std::string train_scheme = "saic";
   saic::lab::TrainOptions train_opt;
-  train->add_option("--scheme", train_scheme, "centralized|saic|cic|nocomm|pac|fullinfo")
-      ->required();
+  train->add_option("--scheme", train_scheme, "one of: " + saic::SchemeNames())->required();
   train->add_option("--bits", train_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
   train->add_option("--seed", train_opt.seed, "the run's seed");
   train->add_option("--out", train_opt.out, "output folder")->required();
@@ -104,10 +103,13 @@ int main(int argc, char** argv) {
   auto* sweep = app.add_subcommand("sweep", "every scheme x bit width x seed (the paper's Fig. 5)");
   Overrides sweep_o;
   AddCommon(sweep, sweep_o);
-  std::string schemes = "centralized,saic,cic,nocomm,pac,fullinfo", bits = "1-6";
+  std::string schemes, bits = "1-6";
+  for (saic::Scheme k : saic::kAllSchemes)
+    schemes += (schemes.empty() ? "" : ",") + saic::SchemeName(k);
   saic::lab::SweepOptions sweep_opt;
   sweep_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  sweep->add_option("--schemes", schemes, "comma-separated schemes (default: all)");
+  sweep->add_option("--schemes", schemes,
+                    "comma-separated schemes of: " + saic::SchemeNames() + " (default: all)");
   sweep->add_option("--bits", bits, "bit widths: 2, 1-6 or 1,3");
   sweep->add_option("--seeds", sweep_opt.seeds, "number of seeds (1..N)")
       ->check(CLI::Range(1, 100000));
@@ -163,7 +165,9 @@ int main(int argc, char** argv) {
               imp_flip = "0,0.01,0.02,0.05,0.1,0.2";
   saic::lab::ImpairmentsOptions imp_opt;
   imp_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  impairments->add_option("--schemes", imp_schemes, "saic, cic, pac, nocomm, fullinfo");
+  impairments->add_option(
+      "--schemes", imp_schemes,
+      "comma-separated schemes of: " + saic::SchemeNames() + " but centralized");
   impairments->add_option("--bits", imp_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
   impairments->add_option("--seeds", imp_opt.seeds, "number of seeds (1..N)")
       ->check(CLI::Range(1, 100000));

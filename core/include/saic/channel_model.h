@@ -14,6 +14,13 @@
 
 namespace saic {
 
+// The largest budget C a channel takes, in bits per step per direction.
+inline constexpr int kMaxBudget = 30;
+// The budget of a perfect channel (the full-information phase runs over one): wider than any
+// code (codebook.h: at most 16 bits), so every code passes whole.
+inline constexpr int kPerfectChannelBudget = 30;
+static_assert(kPerfectChannelBudget <= kMaxBudget);
+
 struct ChannelParams {
   int budget = 2;        // C, bits per step per direction
   double erasure = 0.0;  // probability a message is lost

@@ -12,6 +12,9 @@
 
 namespace saic {
 
+// The widest code a codebook has, in bits.
+inline constexpr int kMaxCodeBits = 16;
+
 struct Codebook {
   int bits = 0;
   std::vector<int> code;  // code[cell], 0-based cells, values in [0, 2^bits)

@@ -32,21 +32,11 @@
 #include "saic/evaluation.h"
 #include "saic/learner.h"
 #include "saic/runner.h"
+#include "saic/scheme.h"
 
 namespace saic {
 
-// fullinfo: independent learners that see the partner's cell (CIC's first phase, reported as a
-// scheme of its own: the decentralized learners' ceiling with a perfect channel).
-enum class Scheme { kCentralized, kSaic, kCic, kNoComm, kPac, kFullInformation };
-inline constexpr std::array<Scheme, 6> kAllSchemes = {
-    Scheme::kCentralized, Scheme::kSaic, Scheme::kCic,
-    Scheme::kNoComm,      Scheme::kPac,  Scheme::kFullInformation};
-std::string SchemeName(Scheme s);
-std::optional<Scheme> ParseScheme(const std::string& name);
-// Schemes whose policy depends on the bit width B (the others run once per seed).
-bool UsesBits(Scheme s);
-// The name of a scheme's phase 2 at B bits ("saic/b2", "nocomm"): it names the phase's streams.
-std::string PhaseName(Scheme s, int bits);
+struct PlannedPhase;  // plan.h
 
 enum class ValueDistribution { kUniform, kEmpirical };
 enum class QSource { kLearned, kExact };
@@ -109,20 +99,18 @@ class Experiment {
                                              const CentralizedRun* centralized,
                                              const DecentralizedRun* full_information) const;
 
-  // Phase 2 (or nocomm) with the given codebooks. `name` names the phase's streams.
-  DecentralizedRun RunDecentralized(const std::string& name,
+  // A decentralized phase of the plan (plan.h: its purpose, learner rules and channel) with
+  // the given codebooks.
+  DecentralizedRun RunDecentralized(const PlannedPhase& phase,
                                     const std::array<Codebook, kNumAgents>& codebooks,
                                     std::uint64_t seed, const Progress& progress = {}) const;
   // The same over a given channel (erasure and flips drawn from the phase's channel streams,
   // one per lane and direction); the objective is then evaluated exactly over that channel.
-  // With PhaseChannel(name) it is the call above.
-  DecentralizedRun RunDecentralized(const std::string& name,
+  // With phase.channel it is the call above.
+  DecentralizedRun RunDecentralized(const PlannedPhase& phase,
                                     const std::array<Codebook, kNumAgents>& codebooks,
                                     std::uint64_t seed, const ChannelParams& channel,
                                     const Progress& progress = {}) const;
-  // The channel a phase runs over by default: budget C and no impairment (30 bits for the
-  // full-information phase).
-  ChannelParams PhaseChannel(const std::string& name) const;
 
   // The per-cell values of eq. 14 for agent i from a joint Q, with partner distribution p.
   std::vector<double> CellValues(const std::vector<double>& q, int agent,
@@ -131,9 +119,13 @@ class Experiment {
   std::vector<double> PartnerDistribution(const CentralizedRun* centralized, int agent) const;
   // The initial cell distribution (uniform over the non-goal cells by default).
   std::vector<double> StartDistribution() const;
+  // The per-cell values a scheme's codebooks are made from (eq. 14: SAIC's and pac's, from the
+  // learned Q or Q*), per agent; empty for the other schemes. Written beside the codebooks.
+  std::array<std::vector<double>, kNumAgents> CodebookValues(
+      Scheme scheme, const CentralizedRun* centralized) const;
 
  private:
-  PhaseOptions Options(const std::string& name, std::uint64_t seed, const Progress& p,
+  PhaseOptions Options(std::uint64_t purpose, std::uint64_t seed, const Progress& p,
                        double visit_tail) const;
   const std::vector<double>& CodebookQ(const CentralizedRun* centralized) const;
 

@@ -15,10 +15,16 @@
 #include "saic/codebook.h"
 #include "saic/experiment.h"
 #include "saic/learner.h"
+#include "saic/plan.h"
 
 namespace saic {
 
-inline constexpr unsigned kFormatVersion = 1;
+// The format versions this build writes and reads (a file of another version is refused with a
+// message naming it).
+inline constexpr unsigned kCodebookFormat = 1;
+inline constexpr unsigned kQTableFormat = 1;
+inline constexpr unsigned kResultFormat = 2;
+inline constexpr unsigned kConfigFormat = 1;
 
 // Parses and validates a text-format experiment config. The returned params carry the spec's
 // defaults for every field the file does not set.
@@ -68,6 +74,12 @@ void CheckTableValues(const std::string& what, const Q& q, const V& visits);
 // positive optimum, a finite objective not above it, normalized = objective / optimum, finite
 // training figures, steps and seconds >= 0; throws InputError naming `path`.
 void CheckResult(const pb::Result& msg, const std::string& path);
+
+// The result file of a run of `plan` (every field but seconds and files, which are the
+// caller's): the scheme and width, the outcome, J* (value iteration and the closed form), the
+// run's episodes, lanes and seed, and the config's name.
+pb::Result ResultOf(const Plan& plan, const Experiment& experiment, const Outcome& outcome,
+                    std::uint64_t seed, const std::string& config_name);
 
 // Atomic writes: `path` appears complete or not at all.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);

@@ -30,14 +30,9 @@
 #include "saic/environment.h"
 #include "saic/learner.h"
 #include "saic/rng.h"
+#include "saic/streams.h"
 
 namespace saic {
-
-// Stream roles inside one phase.
-inline constexpr std::uint64_t kRoleEnvironment = 0;
-inline constexpr std::uint64_t kRoleLearner = 1;    // + agent index (0 = the centralized one)
-inline constexpr std::uint64_t kRoleChannel = 100;  // + direction (sender agent index)
-inline constexpr std::uint64_t kRoleExtract = 200;  // + agent: greedy policy extraction
 
 // Which observation an update bootstraps from: the next step's, or a truncated episode's last.
 enum Slot : int { kCurrent = 0, kFinal = 1 };
@@ -249,7 +244,7 @@ class LaneChannel {
                        " streams, the phase has " + std::to_string(total));
     const ChannelStats& c = s.stats;
     if (c.truncated > c.messages || c.erased > c.messages ||
-        c.messages < c.bits / 30 + (c.bits % 30 != 0) || c.flipped_bits > c.bits)
+        c.messages < c.bits / kMaxBudget + (c.bits % kMaxBudget != 0) || c.flipped_bits > c.bits)
       throw InputError("channel state: inconsistent counters (" + std::to_string(c.messages) +
                        " messages, " + std::to_string(c.bits) + " bits, " +
                        std::to_string(c.truncated) + " truncated, " + std::to_string(c.erased) +
@@ -276,7 +271,7 @@ class DecentralizedTeam {
  public:
   DecentralizedTeam(const Rendezvous& env, const std::array<Codebook, kNumAgents>& codebooks,
                     const LearnerParams& params, const PhaseOptions& opt,
-                    const ChannelParams& channel = {.budget = 30})
+                    const ChannelParams& channel = {.budget = kPerfectChannelBudget})
       : channel_(channel, opt) {
     for (int i = 0; i < kNumAgents; ++i) {
       Validate(codebooks[i], env);

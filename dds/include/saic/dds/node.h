@@ -23,6 +23,7 @@
 #include "saic/dds/dds.h"
 #include "saic/dds/validate.h"
 #include "saic/experiment.h"
+#include "saic/plan.h"
 
 namespace saic::dds {
 
@@ -36,7 +37,10 @@ class Interrupted : public std::runtime_error {
 };
 
 msg::Scheme ToWire(Scheme s);
-Scheme FromWire(msg::Scheme s);
+Scheme FromWire(msg::Scheme s);  // throws InputError for a value outside the scheme table
+msg::PhaseKind ToWire(PhaseKind kind);
+// The core's kind of a phase control's kind (none for a hold and the end).
+std::optional<PhaseKind> CoreKind(msg::PhaseKind kind);
 
 // A reader with its own wait set. Pump() takes every sample as it arrives and hands the valid
 // ones to `consume`, until `done()` holds; it throws Timeout after `timeout` without progress
@@ -341,10 +345,10 @@ struct Superseded {
 };
 msg::PhaseControl ToWire(const Phase& p, const std::string& config_name);
 
-// PhaseOptions of a phase (records kept; no progress callback).
-PhaseOptions Options(const Phase& p, double visit_tail_fraction);
+// PhaseOptions of a phase (records kept; no progress callback; the visit tail of its kind).
+PhaseOptions Options(const Phase& p, const ExperimentParams& params);
 
-// The learner rules of a phase kind.
+// The learner rules of a phase kind (plan.h's LearnerOf).
 const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind kind);
 
 }  // namespace saic::dds

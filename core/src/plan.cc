@@ -1,0 +1,253 @@
+#include "saic/plan.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "saic/check.h"
+
+namespace saic {
+
+const SchemeInfo& InfoOf(Scheme s) {
+  for (const SchemeInfo& info : kSchemes)
+    if (info.scheme == s) return info;
+  SAIC_CHECK(false && "a scheme without a row in kSchemes");
+  return kSchemes.front();
+}
+
+std::string SchemeName(Scheme s) { return std::string(InfoOf(s).name); }
+
+std::optional<Scheme> ParseScheme(std::string_view name) {
+  for (const SchemeInfo& info : kSchemes)
+    if (info.name == name) return info.scheme;
+  return std::nullopt;
+}
+
+std::string SchemeNames() {
+  std::string out;
+  for (const SchemeInfo& info : kSchemes) out.append(out.empty() ? "" : ", ").append(info.name);
+  return out;
+}
+
+const char* PhaseKindName(PhaseKind kind) {
+  switch (kind) {
+    case PhaseKind::kCentralized: return "centralized";
+    case PhaseKind::kFullInformation: return "full_information";
+    case PhaseKind::kDecentralized: return "decentralized";
+    case PhaseKind::kGreedyExecution: return "greedy_execution";
+  }
+  return "?";
+}
+
+PlannedPhase CentralizedPhase() {
+  PlannedPhase p;
+  p.kind = PhaseKind::kCentralized;
+  p.scheme = Scheme::kCentralized;
+  p.purpose = kPurposeCentralized;
+  p.name = "centralized";
+  p.channel.budget = kPerfectChannelBudget;  // (no codes pass: one learner sees everything)
+  return p;
+}
+
+PlannedPhase FullInformationPhase() {
+  PlannedPhase p;
+  p.kind = PhaseKind::kFullInformation;
+  p.scheme = Scheme::kFullInformation;
+  p.purpose = kPurposeFullInformation;
+  p.name = "full_information";
+  p.channel.budget = kPerfectChannelBudget;
+  return p;
+}
+
+PlannedPhase DecentralizedPhase(Scheme scheme, int bits) {
+  const SchemeInfo& info = InfoOf(scheme);
+  SAIC_CHECK(info.result == ResultPhase::kDecentralized);
+  PlannedPhase p;
+  p.kind = PhaseKind::kDecentralized;
+  p.scheme = scheme;
+  p.bits = info.uses_bits ? bits : 0;
+  SAIC_CHECK(!info.uses_bits || (bits >= 1 && bits <= kMaxCodeBits));
+  p.purpose = DecentralizedPurpose(info.stream_key, p.bits);
+  p.name = p.bits > 0 ? std::string(info.name) + "/b" + std::to_string(p.bits)
+                      : std::string(info.name);
+  p.channel.budget = p.bits;  // B = C
+  return p;
+}
+
+PlannedPhase GreedyExecutionPhase(Scheme scheme, int top_bits) {
+  PlannedPhase p;
+  p.kind = PhaseKind::kGreedyExecution;
+  p.scheme = scheme;
+  p.bits = top_bits;
+  p.purpose = kPurposeGreedyExecution;
+  p.name = "greedy_execution";
+  p.channel.budget = top_bits;
+  return p;
+}
+
+bool Plan::Has(PhaseKind kind) const {
+  return std::any_of(phases.begin(), phases.end(),
+                     [&](const PlannedPhase& p) { return p.kind == kind; });
+}
+
+const PlannedPhase& Plan::Result() const {
+  for (const PlannedPhase& p : phases)
+    if (p.result) return p;
+  SAIC_CHECK(false && "a plan without a result phase");
+  return phases.front();
+}
+
+Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>& rate_set,
+              bool greedy_execution) {
+  const SchemeInfo& info = InfoOf(scheme);
+  Plan plan;
+  plan.scheme = scheme;
+  plan.bits = info.uses_bits ? bits : 0;
+  SAIC_CHECK(!info.uses_bits || (bits >= 1 && bits <= kMaxCodeBits));
+  const bool learned_q = info.codebooks == CodebookSource::kCentralizedQ && q_source == QSource::kLearned;
+  if (info.result == ResultPhase::kCentralized || learned_q) {
+    plan.phases.push_back(CentralizedPhase());
+    plan.phases.back().result = info.result == ResultPhase::kCentralized;
+  }
+  if (info.result == ResultPhase::kFullInformation ||
+      info.codebooks == CodebookSource::kFullInformation) {
+    plan.phases.push_back(FullInformationPhase());
+    plan.phases.back().result = info.result == ResultPhase::kFullInformation;
+  }
+  plan.codebooks_need_no_phase = info.result == ResultPhase::kDecentralized && !learned_q &&
+                                 info.codebooks != CodebookSource::kFullInformation;
+  if (info.result != ResultPhase::kDecentralized) return plan;
+  // The rate set's other widths first (ascending), the result's width last.
+  std::vector<int> widths;
+  if (info.uses_bits)
+    for (int b : rate_set)
+      if (b != bits) widths.push_back(b);
+  std::sort(widths.begin(), widths.end());
+  widths.erase(std::unique(widths.begin(), widths.end()), widths.end());
+  for (int b : widths) plan.phases.push_back(DecentralizedPhase(scheme, b));
+  plan.phases.push_back(DecentralizedPhase(scheme, bits));
+  plan.phases.back().result = true;
+  if (greedy_execution && !rate_set.empty()) {
+    int top = bits;
+    for (int b : rate_set) top = std::max(top, b);
+    plan.phases.push_back(GreedyExecutionPhase(scheme, top));
+  }
+  return plan;
+}
+
+const LearnerParams& LearnerOf(const ExperimentParams& params, PhaseKind kind) {
+  switch (kind) {
+    case PhaseKind::kCentralized: return params.centralized;
+    case PhaseKind::kFullInformation: return params.full_information;
+    case PhaseKind::kDecentralized:
+    case PhaseKind::kGreedyExecution: return params.decentralized;
+  }
+  return params.decentralized;
+}
+
+double VisitTailOf(const ExperimentParams& params, PhaseKind kind) {
+  return kind == PhaseKind::kCentralized ? params.empirical_tail_fraction
+                                         : params.cic_tail_fraction;
+}
+
+std::vector<int> GreedyPolicyOf(const TabularQ& table, std::uint64_t seed, std::uint64_t purpose,
+                                int agent) {
+  Rng extract = Rng::Stream(seed, purpose, kRoleExtract + static_cast<std::uint64_t>(agent), 0);
+  return table.GreedyPolicy(extract);
+}
+
+std::vector<int> GreedyPolicyOf(const std::vector<double>& q, int num_actions,
+                                const LearnerParams& rules, std::uint64_t seed,
+                                std::uint64_t purpose, int agent) {
+  SAIC_CHECK(num_actions >= 1 && q.size() % static_cast<std::size_t>(num_actions) == 0);
+  TabularQ table(static_cast<int>(q.size() / static_cast<std::size_t>(num_actions)), num_actions,
+                 rules, 1);
+  table.set_q_values(q);
+  return GreedyPolicyOf(table, seed, purpose, agent);
+}
+
+double TrainingReturn(const PhaseRecord& record) {
+  const auto k = static_cast<std::int64_t>(record.returns.size());
+  const auto from = std::min<std::int64_t>(
+      k - 1, static_cast<std::int64_t>(std::floor(0.85 * static_cast<double>(k))));
+  return MeanReturn(record.returns, from, k);
+}
+
+Outcome OutcomeOf(const Plan& plan, const PlanRuns& runs) {
+  const auto it = runs.decentralized.find(plan.bits);
+  return OutcomeOf(plan, runs.centralized ? &*runs.centralized : nullptr,
+                   runs.full_information ? &*runs.full_information : nullptr,
+                   it != runs.decentralized.end() ? &it->second : nullptr);
+}
+
+Outcome OutcomeOf(const Plan& plan, const CentralizedRun* centralized,
+                  const DecentralizedRun* full_information, const DecentralizedRun* result_run) {
+  const PlannedPhase& result = plan.Result();
+  Outcome out;
+  const PhaseRecord* record = nullptr;
+  switch (result.kind) {
+    case PhaseKind::kCentralized:
+      SAIC_CHECK(centralized != nullptr);
+      out.objective = centralized->objective;
+      record = &centralized->record;
+      break;
+    case PhaseKind::kFullInformation:
+      SAIC_CHECK(full_information != nullptr);
+      out.objective = full_information->objective;
+      record = &full_information->record;
+      break;
+    case PhaseKind::kDecentralized:
+      SAIC_CHECK(result_run != nullptr);
+      out.objective = result_run->objective;
+      record = &result_run->record;
+      // The phases before it count too: the result's policy needed them.
+      if (plan.Has(PhaseKind::kCentralized)) {
+        SAIC_CHECK(centralized != nullptr);
+        out.lane_steps += centralized->record.steps;
+      }
+      if (plan.Has(PhaseKind::kFullInformation)) {
+        SAIC_CHECK(full_information != nullptr);
+        out.lane_steps += full_information->record.steps;
+      }
+      break;
+    case PhaseKind::kGreedyExecution: SAIC_CHECK(false && "greedy execution is no result");
+  }
+  out.lane_steps += record->steps;
+  if (!record->returns.empty()) out.training_return = TrainingReturn(*record);
+  return out;
+}
+
+PlanRuns Execute(const Plan& plan, const Experiment& experiment, PlanExecutor& executor) {
+  PlanRuns runs;
+  std::map<int, std::array<Codebook, kNumAgents>> made;  // by width
+  auto make = [&](const PlannedPhase& phase) {
+    auto it = made.find(phase.bits);
+    if (it != made.end()) return it->second;
+    const CentralizedRun* central = runs.centralized ? &*runs.centralized : nullptr;
+    const DecentralizedRun* full = runs.full_information ? &*runs.full_information : nullptr;
+    const auto codebooks =
+        experiment.Codebooks(plan.scheme, std::max(phase.bits, 1), central, full);
+    executor.Codebooks(phase, codebooks, experiment.CodebookValues(plan.scheme, central));
+    made[phase.bits] = codebooks;
+    return codebooks;
+  };
+  if (plan.CodebooksNeedNoPhase())
+    for (const PlannedPhase& p : plan.phases)
+      if (p.kind == PhaseKind::kDecentralized) make(p);
+  executor.Begin();
+  for (const PlannedPhase& p : plan.phases) {
+    switch (p.kind) {
+      case PhaseKind::kCentralized: runs.centralized = executor.RunCentralized(p); break;
+      case PhaseKind::kFullInformation:
+        runs.full_information = executor.RunFullInformation(p);
+        break;
+      case PhaseKind::kDecentralized:
+        runs.decentralized[p.bits] = executor.RunDecentralized(p, make(p));
+        break;
+      case PhaseKind::kGreedyExecution: executor.RunGreedyExecution(p); break;
+    }
+    if (p.result) executor.ResultReady(plan, runs);
+  }
+  return runs;
+}
+
+}  // namespace saic

@@ -1,0 +1,280 @@
+// The plan of a run (saic/plan.h), the scheme table (saic/scheme.h) and the stream table
+// (saic/streams.h): the phases each scheme plans, in order; the values every result depends on;
+// one greedy extraction; the outcome and the executor's call order.
+#include "saic/plan.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+#include <vector>
+
+#include "saic/experiment.h"
+#include "saic/scheme.h"
+#include "saic/streams.h"
+
+namespace saic {
+namespace {
+
+// The plan as text: "centralized saic/b1 saic/b2* greedy_execution" (* the result).
+std::string Phases(const Plan& plan) {
+  std::string out;
+  for (const PlannedPhase& p : plan.phases)
+    out += (out.empty() ? "" : " ") + p.name + (p.result ? "*" : "");
+  return out;
+}
+
+TEST(Streams, TheValuesEveryResultDependsOnStayAsTheyAre) {
+  // FNV-1a of the fixed stream names; a change here changes every published number.
+  EXPECT_EQ(kPurposeCentralized, 0xa4cb121f9ce4c4c0ULL);
+  EXPECT_EQ(kPurposeFullInformation, 0x926838ac22073e79ULL);
+  EXPECT_EQ(kPurposeGreedyExecution, 0xe3bf3e647ff39f3fULL);
+  EXPECT_EQ(kPurposePlanner, 0x49d79a1bf9d039c3ULL);
+  EXPECT_EQ(DecentralizedPhase(Scheme::kSaic, 1).purpose, 0x512cc389a47a1f33ULL);
+  EXPECT_EQ(DecentralizedPhase(Scheme::kSaic, 2).purpose, 0x512cc489a47a20e6ULL);
+  EXPECT_EQ(DecentralizedPhase(Scheme::kCic, 3).purpose, 0x9fdf4f01b4a14c88ULL);
+  EXPECT_EQ(DecentralizedPhase(Scheme::kPac, 1).purpose, 0x744bc6596f3f7961ULL);
+  EXPECT_EQ(DecentralizedPhase(Scheme::kNoComm, 4).purpose, 0x5dec929835d7f34aULL);
+  EXPECT_EQ(CentralizedPhase().purpose, kPurposeCentralized);
+  EXPECT_EQ(FullInformationPhase().purpose, kPurposeFullInformation);
+  EXPECT_EQ(kRoleEnvironment, 0u);
+  EXPECT_EQ(kRoleLearner, 1u);
+  EXPECT_EQ(kRoleChannel, 100u);
+  EXPECT_EQ(kRoleExtract, 200u);
+}
+
+TEST(Schemes, OneRowEachNamedOnceAndParsedBack) {
+  ASSERT_EQ(kSchemes.size(), kAllSchemes.size());
+  std::set<std::string_view> names, keys;
+  for (std::size_t i = 0; i < kSchemes.size(); ++i) {
+    const SchemeInfo& info = kSchemes[i];
+    EXPECT_EQ(static_cast<std::size_t>(info.scheme), i) << "the table is in the enum's order";
+    EXPECT_EQ(kAllSchemes[i], info.scheme);
+    EXPECT_EQ(&InfoOf(info.scheme), &info);
+    EXPECT_EQ(ParseScheme(info.name), info.scheme);
+    EXPECT_TRUE(names.insert(info.name).second) << info.name;
+    EXPECT_TRUE(keys.insert(info.stream_key).second) << info.stream_key;
+    EXPECT_FALSE(info.about.empty());
+  }
+  EXPECT_FALSE(ParseScheme("fullinfo"));
+  EXPECT_FALSE(ParseScheme(""));
+  EXPECT_EQ(SchemeNames(), "centralized, saic, cic, nocomm, pac, full_information");
+  EXPECT_TRUE(UsesBits(Scheme::kSaic) && UsesBits(Scheme::kCic) && UsesBits(Scheme::kPac));
+  EXPECT_FALSE(UsesBits(Scheme::kCentralized) || UsesBits(Scheme::kNoComm) ||
+               UsesBits(Scheme::kFullInformation));
+}
+
+TEST(Plans, EachSchemeRunsThePhasesItNeedsInOrder) {
+  const QSource learned = QSource::kLearned, exact = QSource::kExact;
+  EXPECT_EQ(Phases(MakePlan(Scheme::kCentralized, learned, 2)), "centralized*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kSaic, learned, 2)), "centralized saic/b2*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kPac, learned, 1)), "centralized pac/b1*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kCic, learned, 3)), "full_information cic/b3*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kNoComm, learned, 3)), "nocomm*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kFullInformation, learned, 3)), "full_information*");
+  // With Q*, SAIC's and pac's codebooks need no phase, so none runs before theirs.
+  EXPECT_EQ(Phases(MakePlan(Scheme::kSaic, exact, 2)), "saic/b2*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kPac, exact, 2)), "pac/b2*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kCentralized, exact, 2)), "centralized*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kCic, exact, 2)), "full_information cic/b2*");
+  EXPECT_TRUE(MakePlan(Scheme::kSaic, exact, 2).CodebooksNeedNoPhase());
+  EXPECT_TRUE(MakePlan(Scheme::kNoComm, learned, 2).CodebooksNeedNoPhase());
+  EXPECT_FALSE(MakePlan(Scheme::kSaic, learned, 2).CodebooksNeedNoPhase());
+  EXPECT_FALSE(MakePlan(Scheme::kCic, exact, 2).CodebooksNeedNoPhase());
+  EXPECT_FALSE(MakePlan(Scheme::kCentralized, exact, 2).CodebooksNeedNoPhase());
+}
+
+TEST(Plans, ARateSetTrainsTheOtherWidthsFirstThenGreedyExecution) {
+  const Plan plan = MakePlan(Scheme::kSaic, QSource::kLearned, 2, {3, 1, 2, 3}, true);
+  EXPECT_EQ(Phases(plan), "centralized saic/b1 saic/b3 saic/b2* greedy_execution");
+  EXPECT_EQ(plan.phases.back().bits, 3);  // it starts at the widest trained B
+  EXPECT_EQ(plan.phases.back().purpose, kPurposeGreedyExecution);
+  EXPECT_EQ(plan.Result().bits, 2);
+  EXPECT_EQ(plan.bits, 2);
+  EXPECT_TRUE(plan.Has(PhaseKind::kGreedyExecution));
+  // No rate set: no greedy execution, whatever is asked.
+  EXPECT_EQ(Phases(MakePlan(Scheme::kPac, QSource::kLearned, 1, {}, true)), "centralized pac/b1*");
+  // A scheme without B trains one phase, whatever the rate set.
+  EXPECT_EQ(MakePlan(Scheme::kNoComm, QSource::kLearned, 2).bits, 0);
+  EXPECT_EQ(Phases(MakePlan(Scheme::kNoComm, QSource::kLearned, 2, {1, 2, 3})), "nocomm*");
+}
+
+TEST(Plans, PhasesRunOverTheLabsChannel) {
+  EXPECT_EQ(DecentralizedPhase(Scheme::kSaic, 3).channel.budget, 3);  // B = C
+  EXPECT_EQ(DecentralizedPhase(Scheme::kNoComm, 3).channel.budget, 0);
+  EXPECT_EQ(DecentralizedPhase(Scheme::kNoComm, 3).bits, 0);
+  EXPECT_EQ(FullInformationPhase().channel.budget, kPerfectChannelBudget);
+  for (const PlannedPhase& p : {CentralizedPhase(), FullInformationPhase(),
+                                DecentralizedPhase(Scheme::kCic, 2), GreedyExecutionPhase(Scheme::kCic, 2)})
+    EXPECT_EQ(p.channel.erasure + p.channel.flip, 0.0) << p.name;
+}
+
+TEST(Plans, LearnerRulesAndVisitTailsByPhaseKind) {
+  ExperimentParams p;
+  p.centralized.alpha = 0.1;
+  p.full_information.alpha = 0.2;
+  p.decentralized.alpha = 0.3;
+  p.empirical_tail_fraction = 0.25;
+  p.cic_tail_fraction = 0.5;
+  EXPECT_EQ(LearnerOf(p, PhaseKind::kCentralized).alpha, 0.1);
+  EXPECT_EQ(LearnerOf(p, PhaseKind::kFullInformation).alpha, 0.2);
+  EXPECT_EQ(LearnerOf(p, PhaseKind::kDecentralized).alpha, 0.3);
+  EXPECT_EQ(LearnerOf(p, PhaseKind::kGreedyExecution).alpha, 0.3);
+  EXPECT_EQ(VisitTailOf(p, PhaseKind::kCentralized), 0.25);
+  EXPECT_EQ(VisitTailOf(p, PhaseKind::kFullInformation), 0.5);
+  EXPECT_EQ(VisitTailOf(p, PhaseKind::kDecentralized), 0.5);
+}
+
+TEST(GreedyExtraction, FromATableOrItsValuesTheSamePolicyAndTiesFromTheAgentsStream) {
+  LearnerParams rules;
+  TabularQ table(200, 5, rules, 1);
+  std::vector<double> q(1000, 0.0);  // every row a five-way tie
+  for (int x = 0; x < 50; ++x) q[static_cast<std::size_t>(x) * 5 + (x % 5)] = 1.0;  // some not
+  table.set_q_values(q);
+  const auto a = GreedyPolicyOf(table, 7, kPurposeCentralized, 0);
+  EXPECT_EQ(a, GreedyPolicyOf(q, 5, rules, 7, kPurposeCentralized, 0));
+  for (int x = 0; x < 50; ++x) EXPECT_EQ(a[static_cast<std::size_t>(x)], x % 5);
+  // Ties come from the stream (seed, purpose, kRoleExtract + agent, 0): another agent, seed or
+  // purpose draws other ties.
+  EXPECT_NE(a, GreedyPolicyOf(table, 7, kPurposeCentralized, 1));
+  EXPECT_NE(a, GreedyPolicyOf(table, 8, kPurposeCentralized, 0));
+  EXPECT_NE(a, GreedyPolicyOf(table, 7, kPurposeFullInformation, 0));
+  Rng extract = Rng::Stream(7, kPurposeCentralized, kRoleExtract, 0);
+  EXPECT_EQ(a, table.GreedyPolicy(extract));
+  // The lowest-index rule draws nothing.
+  rules.ties = TieBreak::kLowestIndex;
+  const auto low = GreedyPolicyOf(q, 5, rules, 7, kPurposeCentralized, 0);
+  for (int x = 50; x < 200; ++x) EXPECT_EQ(low[static_cast<std::size_t>(x)], 0);
+}
+
+ExperimentParams Small() {
+  ExperimentParams p;
+  p.environment.grid = 3;
+  p.environment.goal = 5;
+  p.episodes = 3000;
+  p.lanes = 4;
+  p.centralized.alpha = 1.0;
+  p.decentralized.exploration = Exploration::kEpsilonGreedy;
+  p.full_information = p.decentralized;
+  return p;
+}
+
+// Records the calls Execute makes, running the phases in this process.
+class Recorder : public PlanExecutor {
+ public:
+  Recorder(const Experiment& ex, std::uint64_t seed) : ex_(ex), seed_(seed) {}
+  void Codebooks(const PlannedPhase& phase, const std::array<Codebook, kNumAgents>& codebooks,
+                 const std::array<std::vector<double>, kNumAgents>& values) override {
+    calls.push_back("codebooks " + phase.name);
+    EXPECT_EQ(codebooks[0].bits, phase.bits);
+    values_size = values[0].size();
+  }
+  void Begin() override { calls.push_back("begin"); }
+  CentralizedRun RunCentralized(const PlannedPhase& phase) override {
+    calls.push_back("run " + phase.name);
+    return ex_.RunCentralized(seed_);
+  }
+  DecentralizedRun RunFullInformation(const PlannedPhase& phase) override {
+    calls.push_back("run " + phase.name);
+    return ex_.RunFullInformation(seed_);
+  }
+  DecentralizedRun RunDecentralized(const PlannedPhase& phase,
+                                    const std::array<Codebook, kNumAgents>& codebooks) override {
+    calls.push_back("run " + phase.name);
+    return ex_.RunDecentralized(phase, codebooks, seed_);
+  }
+  void RunGreedyExecution(const PlannedPhase& phase) override {
+    calls.push_back("run " + phase.name);
+  }
+  void ResultReady(const Plan& plan, const PlanRuns& runs) override {
+    calls.push_back("result");
+    outcome = OutcomeOf(plan, runs);
+  }
+  std::vector<std::string> calls;
+  std::size_t values_size = 0;
+  Outcome outcome;
+
+ private:
+  const Experiment& ex_;
+  std::uint64_t seed_;
+};
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+TEST(Execute, CodebooksWhenTheirInputsExistThePhasesInOrderTheResultBeforeGreedyExecution) {
+  const Experiment ex(Small());
+  {
+    Recorder r(ex, 3);
+    const Plan plan = MakePlan(Scheme::kSaic, ex.params(), 2, {1, 2}, true);
+    Execute(plan, ex, r);
+    EXPECT_EQ(Join(r.calls),
+              "begin, run centralized, codebooks saic/b1, run saic/b1, codebooks saic/b2, run "
+              "saic/b2, result, run greedy_execution");
+    EXPECT_EQ(r.values_size, 9u);  // V*(o) per cell, written beside SAIC's codebooks
+  }
+  {
+    ExperimentParams p = Small();
+    p.q_source = QSource::kExact;
+    const Experiment exact(p);
+    Recorder r(exact, 3);
+    Execute(MakePlan(Scheme::kPac, exact.params(), 2, {1, 2}, true), exact, r);
+    EXPECT_EQ(Join(r.calls),
+              "codebooks pac/b1, codebooks pac/b2, begin, run pac/b1, run pac/b2, result, run "
+              "greedy_execution");
+  }
+  {
+    Recorder r(ex, 3);
+    Execute(MakePlan(Scheme::kCic, ex.params(), 1), ex, r);
+    EXPECT_EQ(Join(r.calls), "begin, run full_information, codebooks cic/b1, run cic/b1, result");
+    EXPECT_EQ(r.values_size, 0u);  // Lloyd-Max is made from visits, not from values
+  }
+  {
+    Recorder r(ex, 3);
+    Execute(MakePlan(Scheme::kFullInformation, ex.params(), 1), ex, r);
+    EXPECT_EQ(Join(r.calls), "begin, run full_information, result");
+  }
+}
+
+TEST(Execute, TheOutcomeIsTheResultPhasesWithEveryPhaseItNeededCounted) {
+  const Experiment ex(Small());
+  const std::uint64_t seed = 5;
+  const CentralizedRun central = ex.RunCentralized(seed);
+  const auto codebooks = ex.Codebooks(Scheme::kPac, 1, &central, nullptr);
+  const DecentralizedRun pac = ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, 1), codebooks, seed);
+  Recorder r(ex, seed);
+  const Plan plan = MakePlan(Scheme::kPac, ex.params(), 1);
+  const PlanRuns runs = Execute(plan, ex, r);
+  // The plan executed is the phases run by hand, bit for bit.
+  ASSERT_TRUE(runs.centralized.has_value());
+  EXPECT_EQ(runs.centralized->q, central.q);
+  ASSERT_EQ(runs.decentralized.count(1), 1u);
+  EXPECT_EQ(runs.decentralized.at(1).q, pac.q);
+  EXPECT_EQ(r.outcome.objective, pac.objective);
+  EXPECT_EQ(r.outcome.lane_steps, central.record.steps + pac.record.steps);
+  ASSERT_TRUE(r.outcome.training_return.has_value());
+  EXPECT_EQ(*r.outcome.training_return, TrainingReturn(pac.record));
+  // The centralized scheme's outcome is its own phase's, with nothing else counted.
+  const Plan c = MakePlan(Scheme::kCentralized, ex.params(), 1);
+  const Outcome o = OutcomeOf(c, &central, nullptr, nullptr);
+  EXPECT_EQ(o.objective, central.objective);
+  EXPECT_EQ(o.lane_steps, central.record.steps);
+  // A phase that kept no returns (a DDS one) has no training figure.
+  CentralizedRun bare = central;
+  bare.record.returns.clear();
+  EXPECT_FALSE(OutcomeOf(c, &bare, nullptr, nullptr).training_return.has_value());
+}
+
+TEST(Execute, TrainingReturnIsTheMeanOfTheLastFifteenPercent) {
+  PhaseRecord rec;
+  rec.returns.assign(100, 0.0f);
+  for (int e = 85; e < 100; ++e) rec.returns[static_cast<std::size_t>(e)] = 2.0f;
+  rec.returns[84] = 100.0f;  // just before the tail
+  EXPECT_DOUBLE_EQ(TrainingReturn(rec), 2.0);
+}
+
+}  // namespace
+}  // namespace saic
