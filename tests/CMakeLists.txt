@@ -1,4 +1,7 @@
 # GoogleTest suite of the core library: one executable per area, each test discovered by ctest.
+# Every gtest_discover_tests says NO_PRETTY_VALUES: a parameterised test's ctest name ends in
+# its suite's name generator's name (".../bad_grid"), never in gtest's print of the parameter
+# (bytes and addresses of a struct, or text with newlines that split the listing).
 include(GoogleTest)
 
 function(saic_core_test name)
@@ -6,7 +9,7 @@ function(saic_core_test name)
   target_link_libraries(${name} PRIVATE saic::core GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   saic_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} NO_PRETTY_VALUES DISCOVERY_TIMEOUT 60)
 endfunction()
 
 saic_core_test(environment_test)

@@ -268,7 +268,11 @@ TEST_P(SaicDistanceClassTest, MatchesAnIndependentKMedianOfTheDistanceClasses) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Bits, SaicDistanceClassTest, ::testing::Values(1, 2, 3));
+std::string BitsName(const ::testing::TestParamInfo<int>& info) {
+  return std::string("B").append(std::to_string(info.param));
+}
+
+INSTANTIATE_TEST_SUITE_P(Bits, SaicDistanceClassTest, ::testing::Values(1, 2, 3), BitsName);
 
 TEST(SaicCodebookTest, TwoBitsOnThePaperTaskMatchesSectionSix) {
   // {1-4}, {5}, {6-7}, {8-10}: codes 3, 2, 1, 0.

@@ -11,16 +11,17 @@ target_link_libraries(saic_dds_layer_test PRIVATE saic::dds GTest::gtest_main)
 target_compile_definitions(saic_dds_layer_test PRIVATE SAIC_DDS_PEER="$<TARGET_FILE:saic_dds_peer>")
 add_dependencies(saic_dds_layer_test saic_dds_peer)
 saic_set_warnings(saic_dds_layer_test)
-gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." DISCOVERY_TIMEOUT 60
-                     PROPERTIES TIMEOUT 60 LABELS dds
-                                ENVIRONMENT "CYCLONEDDS_URI=")
+gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." NO_PRETTY_VALUES
+                     DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 60 LABELS dds ENVIRONMENT "CYCLONEDDS_URI=")
 
 # The wire-sample validators (saic/dds/validate.h): pure functions, no DDS entity and no domain,
 # so a plain gtest without the dds label (ctest -E dds still runs it).
 add_executable(saic_validate_test validate_test.cc)
 target_link_libraries(saic_validate_test PRIVATE saic::dds saic::core GTest::gtest_main)
 saic_set_warnings(saic_validate_test)
-gtest_discover_tests(saic_validate_test TEST_PREFIX "validate." DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(saic_validate_test TEST_PREFIX "validate." NO_PRETTY_VALUES
+                     DISCOVERY_TIMEOUT 60)
 
 add_executable(saic_dds_peer dds_peer.cc)
 target_link_libraries(saic_dds_peer PRIVATE saic::dds CLI11::CLI11)

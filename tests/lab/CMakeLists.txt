@@ -4,7 +4,7 @@ target_link_libraries(saic_lab_tests PRIVATE saic::files GTest::gtest_main)
 target_compile_definitions(saic_lab_tests PRIVATE
   SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
 saic_set_warnings(saic_lab_tests)
-gtest_discover_tests(saic_lab_tests)
+gtest_discover_tests(saic_lab_tests NO_PRETTY_VALUES)
 
 # The bad-file sweep: damaged files of every kind against saic-lab and the checkpoint store.
 add_executable(saic_bad_files_test bad_files_test.cc)
@@ -13,7 +13,7 @@ target_compile_definitions(saic_bad_files_test PRIVATE
   SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs" SAIC_LAB="$<TARGET_FILE:saic-lab>")
 add_dependencies(saic_bad_files_test saic-lab)
 saic_set_warnings(saic_bad_files_test)
-gtest_discover_tests(saic_bad_files_test PROPERTIES TIMEOUT 120)
+gtest_discover_tests(saic_bad_files_test NO_PRETTY_VALUES PROPERTIES TIMEOUT 120)
 
 foreach(case optimum determinism train impairments bad-input)
   add_test(NAME lab_cli_${case}
