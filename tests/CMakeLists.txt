@@ -1,6 +1,8 @@
-# GoogleTest suite of the core library: one executable per area, each test discovered by ctest.
+# GoogleTest suite of the core library: one executable per test file, each test discovered by
+# ctest. tests/core/ has a test file per unit of core/include/saic/ (x.h: x_test.cc), and area
+# tests named for what they test (learning, optimum, impairments).
 # Every gtest_discover_tests says NO_PRETTY_VALUES: a parameterised test's ctest name ends in
-# its suite's name generator's name (".../bad_grid"), never in gtest's print of the parameter
+# its suite's name generator's name (".../goal_outside_grid"), never in gtest's print of the parameter
 # (bytes and addresses of a struct, or text with newlines that split the listing).
 include(GoogleTest)
 
@@ -23,6 +25,10 @@ saic_core_test(codebook_test)
 saic_core_test(impairments_test)
 saic_core_test(checkpoint_test)
 target_link_libraries(checkpoint_test PRIVATE saic::files)
+saic_core_test(ceilings_test)
+saic_core_test(files_test)
+target_link_libraries(files_test PRIVATE saic::files)
+target_compile_definitions(files_test PRIVATE SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
 add_subdirectory(lab)
 if(SAIC_BUILD_DDS)
   add_subdirectory(dds)

@@ -1,10 +1,5 @@
-# saic-lab and the files layer: unit tests and end-to-end runs of the real binary.
-add_executable(saic_lab_tests config_test.cc files_test.cc ceilings_test.cc)
-target_link_libraries(saic_lab_tests PRIVATE saic::files GTest::gtest_main)
-target_compile_definitions(saic_lab_tests PRIVATE
-  SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
-saic_set_warnings(saic_lab_tests)
-gtest_discover_tests(saic_lab_tests NO_PRETTY_VALUES)
+# saic-lab end to end: the real binary against damaged files and on the command line. (The
+# files layer's unit tests are tests/core/files_test.cc.)
 
 # The bad-file sweep: damaged files of every kind against saic-lab and the checkpoint store.
 add_executable(saic_bad_files_test bad_files_test.cc)
