@@ -1,17 +1,15 @@
-// End-to-end tests of centralized Q-learning through saic::Experiment on a small grid: it
-// reaches the exact optimum, runs are reproducible from the seed, and lockstep lanes learn too
-// (rendezvous-spec.md sections 3.1 and 4); and the phase runner's bookkeeping.
+// Learning by behaviour, end to end through saic::Experiment on a small grid: centralized
+// Q-learning reaches the exact optimum, runs are reproducible from the seed, lockstep lanes learn
+// too, and the full-information run is evaluated exactly (rendezvous-spec.md sections 3.1, 4).
 #include <gtest/gtest.h>
 
 #include <cstdint>
 #include <vector>
 
-#include "saic/check.h"
 #include "saic/codebook.h"
 #include "saic/environment.h"
 #include "saic/evaluation.h"
 #include "saic/experiment.h"
-#include "saic/runner.h"
 
 namespace saic {
 namespace {
@@ -23,19 +21,6 @@ ExperimentParams SmallTask(int lanes = 1) {
   p.episodes = 40000;
   p.lanes = lanes;
   return p;
-}
-
-TEST(LearningTest, ExperimentUsesTheExactOptimum) {
-  const Experiment ex(SmallTask());
-  EXPECT_NEAR(ex.optimum(), ex.env().ClosedFormOptimum(), 1e-9);
-  EXPECT_GT(ex.optimum(), 0.0);
-  // The environment's gamma reaches the learners.
-  ExperimentParams p = SmallTask();
-  p.environment.gamma = 0.8;
-  const Experiment ex2(p);
-  EXPECT_EQ(ex2.params().centralized.gamma, 0.8);
-  EXPECT_EQ(ex2.params().decentralized.gamma, 0.8);
-  EXPECT_EQ(ex2.params().full_information.gamma, 0.8);
 }
 
 TEST(LearningTest, CentralizedQLearningReachesTheOptimum) {
@@ -111,81 +96,6 @@ TEST(LearningTest, FullInformationRunIsEvaluatedExactly) {
   EXPECT_GT(run.objective, 0.0);
   EXPECT_LE(run.objective, ex.optimum() + 1e-9);
   EXPECT_EQ(run.record.returns.size(), 5000u);
-}
-
-TEST(RunnerTest, StepCapTruncatesTrainingEpisodes) {
-  // A cap of one step: every episode is one step long, and those that do not reach the goal
-  // at once are truncated.
-  EnvironmentParams ep;
-  ep.grid = 4;
-  ep.goal = 6;
-  ep.step_cap = 1;
-  const Rendezvous env(ep);
-  for (int lanes : {1, 3}) {
-    PhaseOptions opt;
-    opt.episodes = 3000;
-    opt.lanes = lanes;
-    opt.seed = 5;
-    CentralizedTeam team(env, LearnerParams{}, opt);
-    const PhaseRecord rec = RunPhase(env, team, opt);
-    EXPECT_EQ(rec.steps, 3000) << lanes;
-    std::int64_t arrived = 0;
-    for (float r : rec.returns) {
-      ASSERT_TRUE(r == 0.0f || r == 1.0f || r == 10.0f) << r;
-      arrived += r != 0.0f;
-    }
-    EXPECT_EQ(rec.truncated_episodes, 3000 - arrived) << lanes;
-    EXPECT_GT(arrived, 0);
-    EXPECT_GT(rec.truncated_episodes, 0);
-  }
-}
-
-TEST(RunnerTest, VisitsCountTheTailOfThePhase) {
-  EnvironmentParams ep;
-  ep.grid = 4;
-  ep.goal = 6;
-  const Rendezvous env(ep);
-  PhaseOptions opt;
-  opt.episodes = 2000;
-  opt.visit_tail_fraction = 1.0;  // every step
-  CentralizedTeam team(env, LearnerParams{}, opt);
-  const PhaseRecord rec = RunPhase(env, team, opt);
-  for (int i = 0; i < kNumAgents; ++i) {
-    double total = 0.0;
-    for (double v : rec.visits[i]) total += v;
-    EXPECT_EQ(total, static_cast<double>(rec.steps)) << i;
-    EXPECT_EQ(rec.visits[i][5], 0.0) << "an agent never acts from the goal";
-  }
-}
-
-TEST(RunnerTest, MeanReturn) {
-  const std::vector<float> r = {1, 2, 3, 4};
-  EXPECT_DOUBLE_EQ(MeanReturn(r, 0, 4), 2.5);
-  EXPECT_DOUBLE_EQ(MeanReturn(r, 1, 3), 2.5);
-  EXPECT_DOUBLE_EQ(MeanReturn(r, 3, 4), 4.0);
-  EXPECT_THROW(MeanReturn(r, 2, 2), CheckError);
-  EXPECT_THROW(MeanReturn(r, 0, 5), CheckError);
-}
-
-TEST(LearningTest, ExperimentValidatesItsParameters) {
-  auto with = [](auto edit) {
-    ExperimentParams p = SmallTask();
-    edit(p);
-    return p;
-  };
-  const std::vector<ExperimentParams> bad = {
-      with([](ExperimentParams& p) { p.episodes = 0; }),
-      with([](ExperimentParams& p) { p.lanes = 0; }),
-      with([](ExperimentParams& p) { p.bits = 0; }),
-      with([](ExperimentParams& p) { p.bits = 3; }),  // over the budget of 2
-      with([](ExperimentParams& p) { p.environment.goal = 17; }),
-      with([](ExperimentParams& p) { p.centralized.alpha = 0.0; }),
-      with([](ExperimentParams& p) { p.cic_tail_fraction = 0.0; }),
-  };
-  for (std::size_t i = 0; i < bad.size(); ++i) {
-    EXPECT_THROW(Validate(bad[i]), InputError) << i;
-    EXPECT_THROW(Experiment{bad[i]}, InputError) << i;
-  }
 }
 
 }  // namespace

@@ -1,0 +1,390 @@
+// Tests of the experiment pipeline (core/include/saic/experiment.h): the per-cell values of eq.
+// 14, the schemes' codebooks (SAIC's exact k-median and pac from the exact Q*, rendezvous-spec.md
+// sections 3.2 and 6; CIC's Lloyd-Max codebook of the cell index), scheme names, the exact
+// optimum, parameter validation and MeanReturn.
+#include "saic/experiment.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "core/grid_cases.h"
+#include "saic/check.h"
+#include "saic/codebook.h"
+#include "saic/environment.h"
+#include "saic/rng.h"
+
+namespace saic {
+namespace {
+
+using test_util::CaseName;
+using test_util::Params;
+using PacCase = test_util::GridCase;
+
+ExperimentParams ExactParams(int grid, int goal, int bits) {
+  ExperimentParams p;
+  p.environment = Params(grid, goal);
+  p.q_source = QSource::kExact;
+  p.bits = bits;
+  p.budget = std::max(bits, 2);
+  p.episodes = 1000;
+  return p;
+}
+
+// The 4 x 4 task of the learning tests.
+ExperimentParams SmallTask() {
+  ExperimentParams p;
+  p.environment.grid = 4;
+  p.environment.goal = 6;
+  p.episodes = 40000;
+  return p;
+}
+
+void ExpectCodesInRange(const Codebook& cb, const Rendezvous& env, int bits) {
+  EXPECT_EQ(cb.bits, bits);
+  ASSERT_EQ(cb.code.size(), static_cast<std::size_t>(env.num_cells()));
+  for (int c : cb.code) {
+    EXPECT_GE(c, 0);
+    EXPECT_LT(c, 1 << bits);
+  }
+  EXPECT_NO_THROW(Validate(cb, env));
+}
+
+TEST(ExperimentTest, UsesTheExactOptimum) {
+  const Experiment ex(SmallTask());
+  EXPECT_NEAR(ex.optimum(), ex.env().ClosedFormOptimum(), 1e-9);
+  EXPECT_GT(ex.optimum(), 0.0);
+  // The environment's gamma reaches the learners.
+  ExperimentParams p = SmallTask();
+  p.environment.gamma = 0.8;
+  const Experiment ex2(p);
+  EXPECT_EQ(ex2.params().centralized.gamma, 0.8);
+  EXPECT_EQ(ex2.params().decentralized.gamma, 0.8);
+  EXPECT_EQ(ex2.params().full_information.gamma, 0.8);
+}
+
+// The per-cell value of eq. 14 with the exact Q* and a uniform partner:
+// V*(o) = mean over non-goal partner cells of R2 gamma^(max(d, d_j) - 1).
+double ExactCellValue(const Rendezvous& env, int cell) {
+  double sum = 0.0;
+  for (int oj = 0; oj < env.num_cells(); ++oj)
+    if (oj != env.goal())
+      sum += 10.0 * std::pow(0.9, std::max(env.Distance(cell), env.Distance(oj)) - 1);
+  return sum / (env.num_cells() - 1);
+}
+
+TEST(ExperimentTest, CellValuesFromExactQ) {
+  const Experiment ex(ExactParams(8, 22, 1));
+  const std::vector<double> p = ex.StartDistribution();
+  EXPECT_EQ(p, ex.PartnerDistribution(nullptr, 0));
+  for (int agent = 0; agent < kNumAgents; ++agent) {
+    const std::vector<double> v = ex.CellValues(ex.exact().q, agent, p);
+    ASSERT_EQ(v.size(), 64u);
+    EXPECT_EQ(v[ex.env().goal()], 0.0);
+    for (int c = 0; c < 64; ++c) {
+      if (c == ex.env().goal()) continue;
+      EXPECT_NEAR(v[c], ExactCellValue(ex.env(), c), 1e-9) << "agent " << agent << " cell " << c;
+    }
+  }
+}
+
+TEST(ExperimentTest, CellValuesOfAnArbitraryQ) {
+  // eq. 14 with an asymmetric Q and a non-uniform partner distribution, written out here:
+  // agent 0's cell is the major index of the joint state, agent 1's the minor one.
+  const Experiment ex(ExactParams(3, 5, 1));
+  const Rendezvous& env = ex.env();
+  const int n = env.num_cells();
+  Rng rng(8);
+  std::vector<double> q(static_cast<std::size_t>(n) * n * kNumJointActions);
+  for (double& x : q) x = 10.0 * rng.Uniform();
+  std::vector<double> p(static_cast<std::size_t>(n));
+  double total = 0.0;
+  for (int c = 0; c < n; ++c) total += p[c] = c == env.goal() ? 0.0 : 1.0 + c;
+  for (double& x : p) x /= total;
+  for (int agent = 0; agent < kNumAgents; ++agent) {
+    const std::vector<double> v = ex.CellValues(q, agent, p);
+    for (int o = 0; o < n; ++o) {
+      double expected = 0.0;
+      for (int oj = 0; oj < n; ++oj) {
+        const int s = agent == 0 ? o * n + oj : oj * n + o;
+        double best = q[static_cast<std::size_t>(s) * kNumJointActions];
+        for (int a = 1; a < kNumJointActions; ++a)
+          best = std::max(best, q[static_cast<std::size_t>(s) * kNumJointActions + a]);
+        expected += p[oj] * best;
+      }
+      EXPECT_NEAR(v[o], expected, 1e-12) << "agent " << agent << " cell " << o;
+    }
+  }
+}
+
+// The exact weighted k-median of the per-distance values, by enumerating the contiguous splits
+// of the distance classes (all cells at one distance have the same value). Returns the group
+// of each distance 1..max, groups numbered by ascending value (so the farthest group is 0).
+std::vector<int> DistanceClassKMedian(const Rendezvous& env, int k) {
+  int max_d = 0;
+  for (int c = 0; c < env.num_cells(); ++c) max_d = std::max(max_d, env.Distance(c));
+  std::vector<double> value(static_cast<std::size_t>(max_d + 1), 0.0), weight = value;
+  for (int c = 0; c < env.num_cells(); ++c) {
+    if (c == env.goal()) continue;
+    value[env.Distance(c)] = ExactCellValue(env, c);
+    weight[env.Distance(c)] += 1.0;
+  }
+  auto segment_cost = [&](int lo, int hi) {  // distances lo..hi, best median
+    double best = std::numeric_limits<double>::infinity();
+    for (int m = lo; m <= hi; ++m) {
+      double c = 0.0;
+      for (int d = lo; d <= hi; ++d) c += weight[d] * std::abs(value[d] - value[m]);
+      best = std::min(best, c);
+    }
+    return best;
+  };
+  // Choose k - 1 cut points among distances 2..max_d: group boundaries start a new group.
+  std::vector<int> best_split;
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<int> cuts(static_cast<std::size_t>(k - 1));
+  auto search = [&](auto&& self, int index, int from) -> void {
+    if (index == k - 1) {
+      double cost = 0.0;
+      int lo = 1;
+      for (int cut : cuts) {
+        cost += segment_cost(lo, cut - 1);
+        lo = cut;
+      }
+      cost += segment_cost(lo, max_d);
+      if (cost < best - 1e-12) best = cost, best_split = cuts;
+      return;
+    }
+    for (int cut = from; cut <= max_d; ++cut) {
+      cuts[index] = cut;
+      self(self, index + 1, cut + 1);
+    }
+  };
+  search(search, 0, 2);
+  std::vector<int> group(static_cast<std::size_t>(max_d + 1), -1);
+  int g = k - 1;  // nearest distances have the highest values
+  int lo = 1;
+  for (int cut : best_split) {
+    for (int d = lo; d < cut; ++d) group[d] = g;
+    --g;
+    lo = cut;
+  }
+  for (int d = lo; d <= max_d; ++d) group[d] = g;
+  return group;
+}
+
+TEST(SaicCodebookTest, ExactQOneBitOnThePaperTask) {
+  const Experiment ex(ExactParams(8, 22, 1));
+  const Rendezvous& env = ex.env();
+  const auto cbs = ex.Codebooks(Scheme::kSaic, 1, nullptr, nullptr);
+  for (int agent = 0; agent < kNumAgents; ++agent) {
+    const Codebook& cb = cbs[agent];
+    ExpectCodesInRange(cb, env, 1);
+    EXPECT_EQ(cb.NumUsed(), 2);
+    // The goal's four neighbours share a code...
+    const std::vector<int> neighbours = {20, 22, 13, 29};  // cells 21, 23, 14, 30
+    for (int c : neighbours) {
+      ASSERT_EQ(env.Distance(c), 1);
+      EXPECT_EQ(cb.code[c], cb.code[neighbours[0]]) << "cell " << c + 1;
+    }
+    // ...the higher one (codes by ascending value), shared with some cells at distance 2.
+    EXPECT_EQ(cb.code[neighbours[0]], 1);
+    int shared_at_two = 0;
+    for (int c = 0; c < env.num_cells(); ++c)
+      if (env.Distance(c) == 2 && cb.code[c] == cb.code[neighbours[0]]) ++shared_at_two;
+    EXPECT_GT(shared_at_two, 0);
+    // Cells at one distance have one value, hence one code; the code falls with the distance.
+    for (int a = 0; a < env.num_cells(); ++a)
+      for (int b = 0; b < env.num_cells(); ++b) {
+        if (a == env.goal() || b == env.goal()) continue;
+        if (env.Distance(a) == env.Distance(b)) {
+          EXPECT_EQ(cb.code[a], cb.code[b]);
+        }
+        if (env.Distance(a) < env.Distance(b)) {
+          EXPECT_GE(cb.code[a], cb.code[b]);
+        }
+      }
+  }
+  // The spec's section 6 finding: {1-4} versus {5-10}.
+  for (int c = 0; c < env.num_cells(); ++c) {
+    if (c == env.goal()) continue;
+    EXPECT_EQ(cbs[0].code[c], env.Distance(c) <= 4 ? 1 : 0) << "cell " << c + 1;
+  }
+}
+
+class SaicDistanceClassTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(SaicDistanceClassTest, MatchesAnIndependentKMedianOfTheDistanceClasses) {
+  const int bits = GetParam();
+  const Experiment ex(ExactParams(8, 22, bits));
+  const Rendezvous& env = ex.env();
+  const std::vector<int> expected = DistanceClassKMedian(env, 1 << bits);
+  const auto cbs = ex.Codebooks(Scheme::kSaic, bits, nullptr, nullptr);
+  for (int agent = 0; agent < kNumAgents; ++agent) {
+    ExpectCodesInRange(cbs[agent], env, bits);
+    for (int c = 0; c < env.num_cells(); ++c) {
+      if (c == env.goal()) continue;
+      EXPECT_EQ(cbs[agent].code[c], expected[env.Distance(c)])
+          << "B " << bits << " agent " << agent << " cell " << c + 1;
+    }
+  }
+}
+
+std::string BitsName(const ::testing::TestParamInfo<int>& info) {
+  return std::string("B").append(std::to_string(info.param));
+}
+
+INSTANTIATE_TEST_SUITE_P(Bits, SaicDistanceClassTest, ::testing::Values(1, 2, 3), BitsName);
+
+TEST(SaicCodebookTest, TwoBitsOnThePaperTaskMatchesSectionSix) {
+  // {1-4}, {5}, {6-7}, {8-10}: codes 3, 2, 1, 0.
+  const Experiment ex(ExactParams(8, 22, 2));
+  const Rendezvous& env = ex.env();
+  const Codebook cb = ex.Codebooks(Scheme::kSaic, 2, nullptr, nullptr)[0];
+  for (int c = 0; c < env.num_cells(); ++c) {
+    if (c == env.goal()) continue;
+    const int d = env.Distance(c);
+    const int expected = d <= 4 ? 3 : d == 5 ? 2 : d <= 7 ? 1 : 0;
+    EXPECT_EQ(cb.code[c], expected) << "cell " << c + 1 << " distance " << d;
+  }
+}
+
+TEST(SaicCodebookTest, LearnedQNeedsTheCentralizedRun) {
+  ExperimentParams p = ExactParams(4, 6, 1);
+  p.q_source = QSource::kLearned;
+  const Experiment ex(p);
+  EXPECT_THROW(ex.Codebooks(Scheme::kSaic, 1, nullptr, nullptr), CheckError);
+  EXPECT_THROW(ex.Codebooks(Scheme::kPac, 1, nullptr, nullptr), CheckError);
+  EXPECT_THROW(ex.Codebooks(Scheme::kCic, 1, nullptr, nullptr), CheckError);
+}
+
+class PacCodebookTest : public ::testing::TestWithParam<PacCase> {};
+
+TEST_P(PacCodebookTest, OneBitSaysNextToTheGoal) {
+  const PacCase pc = GetParam();
+  const Experiment ex(ExactParams(pc.grid, pc.goal, pc.bits));
+  const Rendezvous& env = ex.env();
+  const auto cbs = ex.Codebooks(Scheme::kPac, pc.bits, nullptr, nullptr);
+  for (int agent = 0; agent < kNumAgents; ++agent) {
+    const Codebook& cb = cbs[agent];
+    ExpectCodesInRange(cb, env, pc.bits);
+    int adjacent_code = -1, other_code = -1;
+    for (int c = 0; c < env.num_cells(); ++c) {
+      if (c == env.goal()) continue;
+      int& expected = env.Distance(c) == 1 ? adjacent_code : other_code;
+      if (expected < 0) expected = cb.code[c];
+      EXPECT_EQ(cb.code[c], expected) << "agent " << agent << " cell " << c + 1;
+    }
+    EXPECT_NE(adjacent_code, other_code) << "agent " << agent;
+    // Codes by ascending mean value: the cells next to the goal are worth more.
+    EXPECT_GT(adjacent_code, other_code) << "agent " << agent;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Grids, PacCodebookTest,
+                         ::testing::Values(PacCase{8, 22, 1}, PacCase{5, 7, 1}), CaseName);
+
+TEST(PacCodebookTest, MoreBitsStayInRange) {
+  for (int bits : {2, 3}) {
+    const Experiment ex(ExactParams(5, 7, bits));
+    for (const Codebook& cb : ex.Codebooks(Scheme::kPac, bits, nullptr, nullptr))
+      ExpectCodesInRange(cb, ex.env(), bits);
+  }
+}
+
+TEST(SchemeCodebookTest, NoCommAndCentralized) {
+  const Experiment ex(ExactParams(4, 6, 1));
+  for (const Codebook& cb : ex.Codebooks(Scheme::kNoComm, 1, nullptr, nullptr)) {
+    EXPECT_EQ(cb.bits, 0);
+    EXPECT_EQ(cb.NumUsed(), 1);
+  }
+  for (const Codebook& cb : ex.Codebooks(Scheme::kCentralized, 1, nullptr, nullptr))
+    EXPECT_EQ(cb.code, FullInformationCodebook(ex.env()).code);
+}
+
+TEST(SchemeCodebookTest, NamesRoundTrip) {
+  for (Scheme s : kAllSchemes) EXPECT_EQ(ParseScheme(SchemeName(s)), s);
+  EXPECT_FALSE(ParseScheme("bogus").has_value());
+  EXPECT_TRUE(UsesBits(Scheme::kSaic));
+  EXPECT_TRUE(UsesBits(Scheme::kCic));
+  EXPECT_TRUE(UsesBits(Scheme::kPac));
+  EXPECT_FALSE(UsesBits(Scheme::kCentralized));
+  EXPECT_FALSE(UsesBits(Scheme::kNoComm));
+}
+
+TEST(KMedianCodebookTest, CodesFollowTheValues) {
+  const std::vector<double> values = {0.0, 5.0, 1.0, 9.0, 8.0, 4.0};
+  const std::vector<double> p(6, 1.0 / 6);
+  const Codebook cb = KMedianCodebook(values, p, 1);
+  EXPECT_EQ(cb.bits, 1);
+  EXPECT_EQ(cb.code, (std::vector<int>{0, 1, 0, 1, 1, 0}));  // {0, 1, 4} | {5, 8, 9}
+}
+
+TEST(LloydCodebookTest, IntervalsOfTheCellIndex) {
+  // Uniform over 16 cells and 2 bits: four intervals of four cell indices.
+  const std::vector<double> p(16, 1.0 / 16);
+  const Codebook cb = LloydCodebook(16, p, 2);
+  EXPECT_EQ(cb.bits, 2);
+  for (int c = 0; c < 16; ++c) EXPECT_EQ(cb.code[c], c / 4) << c;
+  // Non-uniform visits: codes stay non-decreasing in the cell index.
+  std::vector<double> q(16);
+  for (int c = 0; c < 16; ++c) q[c] = 1.0 + (c % 5);
+  const Codebook skew = LloydCodebook(16, q, 2);
+  for (int c = 1; c < 16; ++c) EXPECT_LE(skew.code[c - 1], skew.code[c]) << c;
+  for (int c : skew.code) {
+    EXPECT_GE(c, 0);
+    EXPECT_LT(c, 4);
+  }
+}
+
+TEST(LloydCodebookTest, AllBitsOnTheCellIndexAreLossless) {
+  // With uniform visits over the 63 non-goal cells, 6 bits give every visited cell its own code.
+  std::vector<double> p(64, 1.0 / 63);
+  p[21] = 0.0;
+  EXPECT_EQ(LloydCodebook(64, p, 6).NumUsed(), 63);
+}
+
+TEST(LloydCodebookTest, AllBitsOnTheCellIndexAreLosslessWithSkewedVisits) {
+  // Regression: with visit weights 1 + 0.01 * c, LloydCodebook(64, p, 6) once used only 60
+  // codes, so CIC at B = 6 was not full information.
+  std::vector<double> p(64);
+  for (int c = 0; c < 64; ++c) p[c] = c == 21 ? 0.0 : 1.0 + 0.01 * c;
+  EXPECT_EQ(LloydCodebook(64, p, 6).NumUsed(), 63);
+}
+
+TEST(ExperimentTest, MeanReturn) {
+  const std::vector<float> r = {1, 2, 3, 4};
+  EXPECT_DOUBLE_EQ(MeanReturn(r, 0, 4), 2.5);
+  EXPECT_DOUBLE_EQ(MeanReturn(r, 1, 3), 2.5);
+  EXPECT_DOUBLE_EQ(MeanReturn(r, 3, 4), 4.0);
+  EXPECT_THROW(MeanReturn(r, 2, 2), CheckError);
+  EXPECT_THROW(MeanReturn(r, 0, 5), CheckError);
+}
+
+TEST(ExperimentTest, ValidatesItsParameters) {
+  auto with = [](auto edit) {
+    ExperimentParams p = SmallTask();
+    edit(p);
+    return p;
+  };
+  const std::vector<ExperimentParams> bad = {
+      with([](ExperimentParams& p) { p.episodes = 0; }),
+      with([](ExperimentParams& p) { p.lanes = 0; }),
+      with([](ExperimentParams& p) { p.bits = 0; }),
+      with([](ExperimentParams& p) { p.bits = 3; }),  // over the budget of 2
+      with([](ExperimentParams& p) { p.environment.goal = 17; }),
+      with([](ExperimentParams& p) { p.centralized.alpha = 0.0; }),
+      with([](ExperimentParams& p) { p.cic_tail_fraction = 0.0; }),
+  };
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    EXPECT_THROW(Validate(bad[i]), InputError) << i;
+    EXPECT_THROW(Experiment{bad[i]}, InputError) << i;
+  }
+}
+
+}  // namespace
+}  // namespace saic
