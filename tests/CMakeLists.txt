@@ -28,6 +28,7 @@ target_link_libraries(files_test PRIVATE saic::files)
 target_compile_definitions(files_test PRIVATE SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
 saic_core_test(learner_test)
 saic_core_test(quantizer_test)
+saic_core_test(rng_test)
 saic_core_test(runner_test)
 # Area tests: learning by behaviour against the exact optimum, the optimum itself, impairments.
 saic_core_test(learning_test)
