@@ -17,6 +17,7 @@ endfunction()
 # A test file per unit, in the order of core/include/saic/.
 saic_core_test(ceilings_test)
 saic_core_test(channel_model_test)
+saic_core_test(check_test)
 saic_core_test(checkpoint_test)
 target_link_libraries(checkpoint_test PRIVATE saic::files)
 saic_core_test(codebook_test)
