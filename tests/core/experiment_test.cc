@@ -1,7 +1,9 @@
 // Tests of the experiment pipeline (core/include/saic/experiment.h): the per-cell values of eq.
 // 14, the schemes' codebooks (SAIC's exact k-median and pac from the exact Q*, rendezvous-spec.md
 // sections 3.2 and 6; CIC's Lloyd-Max codebook of the cell index), scheme names, the exact
-// optimum, parameter validation and MeanReturn.
+// optimum, parameter validation and MeanReturn; and the runs: a phase is a function of its name
+// and seed, its greedy policy comes from its extraction stream and is evaluated exactly, each
+// phase counts visits over its own tail, CIC's codebooks and eq. 14's p come from those visits.
 #include "saic/experiment.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -17,7 +20,10 @@
 #include "saic/check.h"
 #include "saic/codebook.h"
 #include "saic/environment.h"
+#include "saic/evaluation.h"
+#include "saic/learner.h"
 #include "saic/rng.h"
+#include "saic/runner.h"
 
 namespace saic {
 namespace {
@@ -354,6 +360,180 @@ TEST(LloydCodebookTest, AllBitsOnTheCellIndexAreLosslessWithSkewedVisits) {
   std::vector<double> p(64);
   for (int c = 0; c < 64; ++c) p[c] = c == 21 ? 0.0 : 1.0 + 0.01 * c;
   EXPECT_EQ(LloydCodebook(64, p, 6).NumUsed(), 63);
+}
+
+// --- scheme names and phases ------------------------------------------------------------------
+
+TEST(ExperimentTest, SchemesAreListedOnceInTheirEnumOrder) {
+  ASSERT_EQ(kAllSchemes.size(), 6u);
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < kAllSchemes.size(); ++i) {
+    EXPECT_EQ(static_cast<std::size_t>(kAllSchemes[i]), i);
+    names.push_back(SchemeName(kAllSchemes[i]));
+  }
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(std::adjacent_find(names.begin(), names.end()), names.end()) << "a name twice";
+}
+
+TEST(ExperimentTest, PhaseNamesCarryTheWidthOnlyWhereThePolicyDependsOnIt) {
+  EXPECT_EQ(PhaseName(Scheme::kSaic, 2), "saic/b2");
+  EXPECT_EQ(PhaseName(Scheme::kCic, 1), "cic/b1");
+  EXPECT_EQ(PhaseName(Scheme::kPac, 3), "pac/b3");
+  for (Scheme s : kAllSchemes)
+    if (!UsesBits(s)) {
+      EXPECT_EQ(PhaseName(s, 1), SchemeName(s));
+      EXPECT_EQ(PhaseName(s, 4), SchemeName(s));
+    }
+}
+
+TEST(ExperimentTest, PhaseChannelIsTheBudgetWithoutImpairments) {
+  ExperimentParams p = SmallTask();
+  p.bits = 1;
+  p.budget = 3;
+  const Experiment ex(p);
+  for (const std::string name : {"saic/b1", "nocomm", "pac/b1"}) {
+    const ChannelParams c = ex.PhaseChannel(name);
+    EXPECT_EQ(c.budget, 3) << name;
+    EXPECT_EQ(c.erasure, 0.0) << name;
+    EXPECT_EQ(c.flip, 0.0) << name;
+  }
+  // The full-information phase's codes are whole cells: a perfect channel.
+  EXPECT_GE(ex.PhaseChannel("full_information").budget, FullInformationCodebook(ex.env()).bits);
+}
+
+// --- the runs ---------------------------------------------------------------------------------
+
+ExperimentParams QuickTask() {
+  ExperimentParams p = SmallTask();
+  p.episodes = 3000;
+  p.lanes = 2;
+  p.bits = 1;
+  return p;
+}
+
+std::array<Codebook, kNumAgents> OneBitCodes(const Rendezvous& env) {
+  std::array<Codebook, kNumAgents> cb;
+  for (int i = 0; i < kNumAgents; ++i) {
+    cb[i].bits = 1;
+    for (int c = 0; c < env.num_cells(); ++c) cb[i].code.push_back(env.Distance(c) <= 1 ? 1 : 0);
+  }
+  return cb;
+}
+
+// A phase's result is a function of its name and seed: what ran before does not matter.
+TEST(ExperimentTest, ARunDependsOnlyOnItsNameAndSeed) {
+  const Experiment ex(QuickTask());
+  const auto cb = OneBitCodes(ex.env());
+  const DecentralizedRun a = ex.RunDecentralized("saic/b1", cb, 4);
+  ex.RunCentralized(4);
+  ex.RunDecentralized("pac/b1", cb, 4);
+  const DecentralizedRun b = ex.RunDecentralized("saic/b1", cb, 4);
+  const DecentralizedRun c =
+      ex.RunDecentralized("saic/b1", cb, 4, ex.PhaseChannel("saic/b1"));  // the same call
+  for (const DecentralizedRun* same : {&b, &c}) {
+    EXPECT_EQ(same->q, a.q);
+    EXPECT_EQ(same->visits, a.visits);
+    EXPECT_EQ(same->record.returns, a.record.returns);
+    EXPECT_EQ(same->policy.action, a.policy.action);
+    EXPECT_EQ(same->objective, a.objective);
+  }
+  EXPECT_NE(ex.RunDecentralized("pac/b1", cb, 4).record.returns, a.record.returns);
+  EXPECT_NE(ex.RunDecentralized("saic/b1", cb, 5).record.returns, a.record.returns);
+}
+
+// The greedy policy is extracted once from the learned table with the run's extraction stream
+// (ties broken by it), and the objective is that policy's exact value.
+TEST(ExperimentTest, PoliciesAreTheTablesGreedyPoliciesEvaluatedExactly) {
+  const Experiment ex(QuickTask());
+  const std::uint64_t seed = 6;
+  const CentralizedRun central = ex.RunCentralized(seed);
+  {
+    TabularQ q(ex.env().num_joint_states(), kNumJointActions, ex.params().centralized, 1);
+    q.set_q_values(central.q);
+    Rng extract = Rng::Stream(seed, HashName("centralized"), kRoleExtract, 0);
+    EXPECT_EQ(central.policy.joint_action, q.GreedyPolicy(extract));
+    EXPECT_EQ(central.objective, Evaluate(ex.env(), central.policy));
+  }
+  const auto cb = OneBitCodes(ex.env());
+  const DecentralizedRun run = ex.RunDecentralized("saic/b1", cb, seed);
+  int ties = 0;
+  for (int i = 0; i < kNumAgents; ++i) {
+    EXPECT_EQ(run.policy.codebook[i].code, cb[i].code);
+    EXPECT_EQ(run.received_codes[i], 2);
+    TabularQ q(ex.env().num_cells() * 2, kNumActions, ex.params().decentralized, 1);
+    q.set_q_values(run.q[i]);
+    Rng extract = Rng::Stream(seed, HashName("saic/b1"), kRoleExtract + i, 0);
+    EXPECT_EQ(run.policy.action[i], q.GreedyPolicy(extract)) << "agent " << i;
+    for (int x = 0; x < q.num_states(); ++x) {
+      const double* row = &run.q[i][static_cast<std::size_t>(x) * kNumActions];
+      ties += std::count(row, row + kNumActions, q.MaxQ(x)) > 1;
+    }
+  }
+  EXPECT_GT(ties, 0) << "no tied row: the extraction stream is not exercised";
+  EXPECT_NEAR(run.objective, EvaluateLinear(ex.env(), ToJointPolicy(ex.env(), run.policy)), 1e-12);
+}
+
+// Each phase counts visits over the tail its own parameter says.
+TEST(ExperimentTest, EachPhaseCountsVisitsOverItsOwnTail) {
+  auto fraction = [](const PhaseRecord& r) {
+    return std::accumulate(r.visits[0].begin(), r.visits[0].end(), 0.0) /
+           static_cast<double>(r.steps);
+  };
+  ExperimentParams p = QuickTask();
+  p.empirical_tail_fraction = 1.0;
+  p.cic_tail_fraction = 1.0;
+  const Experiment all(p);
+  EXPECT_EQ(fraction(all.RunCentralized(2).record), 1.0);
+  EXPECT_EQ(fraction(all.RunFullInformation(2).record), 1.0);
+  // A tenth of the episodes hold about a tenth of the lane-steps, a half about a half.
+  p.empirical_tail_fraction = 0.1;
+  p.cic_tail_fraction = 0.5;
+  const Experiment tail(p);
+  const double central_tail = fraction(tail.RunCentralized(2).record);
+  const double full_tail = fraction(tail.RunFullInformation(2).record);
+  EXPECT_GT(central_tail, 0.05);
+  EXPECT_LT(central_tail, 0.2);
+  EXPECT_GT(full_tail, 0.3);
+  EXPECT_LT(full_tail, 0.6);
+}
+
+std::vector<double> Normalize(std::vector<double> v) {
+  const double total = std::accumulate(v.begin(), v.end(), 0.0);
+  for (double& x : v) x /= total;
+  return v;
+}
+
+// CIC's codebook is Lloyd-Max of the cell index under the full-information phase's tail visits
+// of the agent's own cell (rendezvous-spec.md section 3.3).
+TEST(ExperimentTest, CicCodebooksAreLloydOfTheFullInformationVisits) {
+  const Experiment ex(QuickTask());
+  const DecentralizedRun full = ex.RunFullInformation(3);
+  for (int bits : {1, 2}) {
+    const auto cb = ex.Codebooks(Scheme::kCic, bits, nullptr, &full);
+    for (int i = 0; i < kNumAgents; ++i)
+      EXPECT_EQ(cb[i].code,
+                LloydCodebook(ex.env().num_cells(), Normalize(full.record.visits[i]), bits).code)
+          << "agent " << i << " B " << bits;
+  }
+}
+
+// p in eq. 14: uniform over the starts, or the partner's visits in phase 1's tail.
+TEST(ExperimentTest, PartnerDistributionIsUniformOrThePartnersVisits) {
+  ExperimentParams p = QuickTask();
+  const Experiment uniform(p);
+  const std::vector<double> start = uniform.StartDistribution();
+  EXPECT_NEAR(std::accumulate(start.begin(), start.end(), 0.0), 1.0, 1e-12);
+  EXPECT_EQ(start[uniform.env().goal()], 0.0);
+  for (int c = 0; c < uniform.env().num_cells(); ++c)
+    EXPECT_EQ(start[c], uniform.env().StartProbability(c));
+  const CentralizedRun central = uniform.RunCentralized(1);
+  EXPECT_EQ(uniform.PartnerDistribution(&central, 0), start);
+  p.value_distribution = ValueDistribution::kEmpirical;
+  const Experiment empirical(p);
+  const CentralizedRun run = empirical.RunCentralized(1);
+  for (int i = 0; i < kNumAgents; ++i)
+    EXPECT_EQ(empirical.PartnerDistribution(&run, i), Normalize(run.record.visits[1 - i]));
+  EXPECT_EQ(empirical.PartnerDistribution(nullptr, 0), start);
 }
 
 TEST(ExperimentTest, MeanReturn) {
