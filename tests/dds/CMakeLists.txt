@@ -2,7 +2,7 @@
 # (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
 # so that ctest -j never lets two of them hear each other:
 #   111 exchange, 112 late joiner, 113 multicast off, 118..129 the unit tests, 155 loss,
-#   156 soak (short).
+#   156 soak (short); 170 and 171 the IDL's topic types (tests/idl/topics_test.cc).
 include(GoogleTest)
 
 add_executable(saic_dds_layer_test dds_layer_test.cc)
