@@ -1,4 +1,9 @@
-# GoogleTest suite of the core library: one executable per area, each test discovered by ctest.
+# GoogleTest suite of the core library: one executable per test file, each test discovered by
+# ctest. tests/core/ has a test file per unit of core/include/saic/ (x.h: x_test.cc), and area
+# tests named for what they test (learning, optimum, impairments).
+# Every gtest_discover_tests says NO_PRETTY_VALUES: a parameterised test's ctest name ends in
+# its suite's name generator's name (".../goal_outside_grid"), never in gtest's print of the parameter
+# (bytes and addresses of a struct, or text with newlines that split the listing).
 include(GoogleTest)
 
 function(saic_core_test name)
@@ -6,21 +11,34 @@ function(saic_core_test name)
   target_link_libraries(${name} PRIVATE saic::core GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   saic_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} NO_PRETTY_VALUES DISCOVERY_TIMEOUT 60)
 endfunction()
 
-saic_core_test(environment_test)
-saic_core_test(optimum_test)
-saic_core_test(evaluation_test)
-saic_core_test(quantizer_test)
+# A test file per unit, in the order of core/include/saic/.
+saic_core_test(ceilings_test)
 saic_core_test(channel_model_test)
-saic_core_test(learner_test)
-saic_core_test(learning_test)
-saic_core_test(codebook_test)
-saic_core_test(impairments_test)
+saic_core_test(check_test)
 saic_core_test(checkpoint_test)
-saic_core_test(plan_test)
 target_link_libraries(checkpoint_test PRIVATE saic::files)
+saic_core_test(codebook_test)
+saic_core_test(environment_test)
+saic_core_test(evaluation_test)
+saic_core_test(experiment_test)
+saic_core_test(files_test)
+target_link_libraries(files_test PRIVATE saic::files)
+target_compile_definitions(files_test PRIVATE SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
+saic_core_test(learner_test)
+saic_core_test(plan_test)
+saic_core_test(quantizer_test)
+saic_core_test(rng_test)
+saic_core_test(runner_test)
+saic_core_test(scheme_test)
+saic_core_test(streams_test)
+# Area tests: learning by behaviour against the exact optimum, the optimum itself, impairments.
+saic_core_test(learning_test)
+saic_core_test(optimum_test)
+saic_core_test(impairments_test)
+add_subdirectory(idl)
 add_subdirectory(lab)
 if(SAIC_BUILD_DDS)
   add_subdirectory(dds)

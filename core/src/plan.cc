@@ -30,10 +30,14 @@ std::string SchemeNames() {
 
 const char* PhaseKindName(PhaseKind kind) {
   switch (kind) {
-    case PhaseKind::kCentralized: return "centralized";
-    case PhaseKind::kFullInformation: return "full_information";
-    case PhaseKind::kDecentralized: return "decentralized";
-    case PhaseKind::kGreedyExecution: return "greedy_execution";
+    case PhaseKind::kCentralized:
+      return "centralized";
+    case PhaseKind::kFullInformation:
+      return "full_information";
+    case PhaseKind::kDecentralized:
+      return "decentralized";
+    case PhaseKind::kGreedyExecution:
+      return "greedy_execution";
   }
   return "?";
 }
@@ -67,8 +71,8 @@ PlannedPhase DecentralizedPhase(Scheme scheme, int bits) {
   p.bits = info.uses_bits ? bits : 0;
   SAIC_CHECK(!info.uses_bits || (bits >= 1 && bits <= kMaxCodeBits));
   p.purpose = DecentralizedPurpose(info.stream_key, p.bits);
-  p.name = p.bits > 0 ? std::string(info.name) + "/b" + std::to_string(p.bits)
-                      : std::string(info.name);
+  p.name =
+      p.bits > 0 ? std::string(info.name) + "/b" + std::to_string(p.bits) : std::string(info.name);
   p.channel.budget = p.bits;  // B = C
   return p;
 }
@@ -103,7 +107,8 @@ Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>&
   plan.scheme = scheme;
   plan.bits = info.uses_bits ? bits : 0;
   SAIC_CHECK(!info.uses_bits || (bits >= 1 && bits <= kMaxCodeBits));
-  const bool learned_q = info.codebooks == CodebookSource::kCentralizedQ && q_source == QSource::kLearned;
+  const bool learned_q =
+      info.codebooks == CodebookSource::kCentralizedQ && q_source == QSource::kLearned;
   if (info.result == ResultPhase::kCentralized || learned_q) {
     plan.phases.push_back(CentralizedPhase());
     plan.phases.back().result = info.result == ResultPhase::kCentralized;
@@ -136,10 +141,13 @@ Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>&
 
 const LearnerParams& LearnerOf(const ExperimentParams& params, PhaseKind kind) {
   switch (kind) {
-    case PhaseKind::kCentralized: return params.centralized;
-    case PhaseKind::kFullInformation: return params.full_information;
+    case PhaseKind::kCentralized:
+      return params.centralized;
+    case PhaseKind::kFullInformation:
+      return params.full_information;
     case PhaseKind::kDecentralized:
-    case PhaseKind::kGreedyExecution: return params.decentralized;
+    case PhaseKind::kGreedyExecution:
+      return params.decentralized;
   }
   return params.decentralized;
 }
@@ -209,7 +217,8 @@ Outcome OutcomeOf(const Plan& plan, const CentralizedRun* centralized,
         out.lane_steps += full_information->record.steps;
       }
       break;
-    case PhaseKind::kGreedyExecution: SAIC_CHECK(false && "greedy execution is no result");
+    case PhaseKind::kGreedyExecution:
+      SAIC_CHECK(false && "greedy execution is no result");
   }
   out.lane_steps += record->steps;
   if (!record->returns.empty()) out.training_return = TrainingReturn(*record);
@@ -236,14 +245,18 @@ PlanRuns Execute(const Plan& plan, const Experiment& experiment, PlanExecutor& e
   executor.Begin();
   for (const PlannedPhase& p : plan.phases) {
     switch (p.kind) {
-      case PhaseKind::kCentralized: runs.centralized = executor.RunCentralized(p); break;
+      case PhaseKind::kCentralized:
+        runs.centralized = executor.RunCentralized(p);
+        break;
       case PhaseKind::kFullInformation:
         runs.full_information = executor.RunFullInformation(p);
         break;
       case PhaseKind::kDecentralized:
         runs.decentralized[p.bits] = executor.RunDecentralized(p, make(p));
         break;
-      case PhaseKind::kGreedyExecution: executor.RunGreedyExecution(p); break;
+      case PhaseKind::kGreedyExecution:
+        executor.RunGreedyExecution(p);
+        break;
     }
     if (p.result) executor.ResultReady(plan, runs);
   }

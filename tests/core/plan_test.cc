@@ -1,6 +1,5 @@
-// The plan of a run (saic/plan.h), the scheme table (saic/scheme.h) and the stream table
-// (saic/streams.h): the phases each scheme plans, in order; the values every result depends on;
-// one greedy extraction; the outcome and the executor's call order.
+// The plan of a run (saic/plan.h): the phases each scheme plans, in order, and their channel,
+// learner rules and visit tails; one greedy extraction; the outcome and the executor's order.
 #include "saic/plan.h"
 
 #include <gtest/gtest.h>
@@ -22,46 +21,6 @@ std::string Phases(const Plan& plan) {
   for (const PlannedPhase& p : plan.phases)
     out += (out.empty() ? "" : " ") + p.name + (p.result ? "*" : "");
   return out;
-}
-
-TEST(Streams, TheValuesEveryResultDependsOnStayAsTheyAre) {
-  // FNV-1a of the fixed stream names; a change here changes every published number.
-  EXPECT_EQ(kPurposeCentralized, 0xa4cb121f9ce4c4c0ULL);
-  EXPECT_EQ(kPurposeFullInformation, 0x926838ac22073e79ULL);
-  EXPECT_EQ(kPurposeGreedyExecution, 0xe3bf3e647ff39f3fULL);
-  EXPECT_EQ(kPurposePlanner, 0x49d79a1bf9d039c3ULL);
-  EXPECT_EQ(DecentralizedPhase(Scheme::kSaic, 1).purpose, 0x512cc389a47a1f33ULL);
-  EXPECT_EQ(DecentralizedPhase(Scheme::kSaic, 2).purpose, 0x512cc489a47a20e6ULL);
-  EXPECT_EQ(DecentralizedPhase(Scheme::kCic, 3).purpose, 0x9fdf4f01b4a14c88ULL);
-  EXPECT_EQ(DecentralizedPhase(Scheme::kPac, 1).purpose, 0x744bc6596f3f7961ULL);
-  EXPECT_EQ(DecentralizedPhase(Scheme::kNoComm, 4).purpose, 0x5dec929835d7f34aULL);
-  EXPECT_EQ(CentralizedPhase().purpose, kPurposeCentralized);
-  EXPECT_EQ(FullInformationPhase().purpose, kPurposeFullInformation);
-  EXPECT_EQ(kRoleEnvironment, 0u);
-  EXPECT_EQ(kRoleLearner, 1u);
-  EXPECT_EQ(kRoleChannel, 100u);
-  EXPECT_EQ(kRoleExtract, 200u);
-}
-
-TEST(Schemes, OneRowEachNamedOnceAndParsedBack) {
-  ASSERT_EQ(kSchemes.size(), kAllSchemes.size());
-  std::set<std::string_view> names, keys;
-  for (std::size_t i = 0; i < kSchemes.size(); ++i) {
-    const SchemeInfo& info = kSchemes[i];
-    EXPECT_EQ(static_cast<std::size_t>(info.scheme), i) << "the table is in the enum's order";
-    EXPECT_EQ(kAllSchemes[i], info.scheme);
-    EXPECT_EQ(&InfoOf(info.scheme), &info);
-    EXPECT_EQ(ParseScheme(info.name), info.scheme);
-    EXPECT_TRUE(names.insert(info.name).second) << info.name;
-    EXPECT_TRUE(keys.insert(info.stream_key).second) << info.stream_key;
-    EXPECT_FALSE(info.about.empty());
-  }
-  EXPECT_FALSE(ParseScheme("fullinfo"));
-  EXPECT_FALSE(ParseScheme(""));
-  EXPECT_EQ(SchemeNames(), "centralized, saic, cic, nocomm, pac, full_information");
-  EXPECT_TRUE(UsesBits(Scheme::kSaic) && UsesBits(Scheme::kCic) && UsesBits(Scheme::kPac));
-  EXPECT_FALSE(UsesBits(Scheme::kCentralized) || UsesBits(Scheme::kNoComm) ||
-               UsesBits(Scheme::kFullInformation));
 }
 
 TEST(Plans, EachSchemeRunsThePhasesItNeedsInOrder) {
@@ -104,8 +63,9 @@ TEST(Plans, PhasesRunOverTheLabsChannel) {
   EXPECT_EQ(DecentralizedPhase(Scheme::kNoComm, 3).channel.budget, 0);
   EXPECT_EQ(DecentralizedPhase(Scheme::kNoComm, 3).bits, 0);
   EXPECT_EQ(FullInformationPhase().channel.budget, kPerfectChannelBudget);
-  for (const PlannedPhase& p : {CentralizedPhase(), FullInformationPhase(),
-                                DecentralizedPhase(Scheme::kCic, 2), GreedyExecutionPhase(Scheme::kCic, 2)})
+  for (const PlannedPhase& p :
+       {CentralizedPhase(), FullInformationPhase(), DecentralizedPhase(Scheme::kCic, 2),
+        GreedyExecutionPhase(Scheme::kCic, 2)})
     EXPECT_EQ(p.channel.erasure + p.channel.flip, 0.0) << p.name;
 }
 
@@ -244,7 +204,8 @@ TEST(Execute, TheOutcomeIsTheResultPhasesWithEveryPhaseItNeededCounted) {
   const std::uint64_t seed = 5;
   const CentralizedRun central = ex.RunCentralized(seed);
   const auto codebooks = ex.Codebooks(Scheme::kPac, 1, &central, nullptr);
-  const DecentralizedRun pac = ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, 1), codebooks, seed);
+  const DecentralizedRun pac =
+      ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, 1), codebooks, seed);
   Recorder r(ex, seed);
   const Plan plan = MakePlan(Scheme::kPac, ex.params(), 1);
   const PlanRuns runs = Execute(plan, ex, r);

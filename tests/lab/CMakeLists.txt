@@ -1,10 +1,5 @@
-# saic-lab and the files layer: unit tests and end-to-end runs of the real binary.
-add_executable(saic_lab_tests config_test.cc files_test.cc ceilings_test.cc)
-target_link_libraries(saic_lab_tests PRIVATE saic::files GTest::gtest_main)
-target_compile_definitions(saic_lab_tests PRIVATE
-  SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs")
-saic_set_warnings(saic_lab_tests)
-gtest_discover_tests(saic_lab_tests)
+# saic-lab end to end: the real binary against damaged files and on the command line. (The
+# files layer's unit tests are tests/core/files_test.cc.)
 
 # The bad-file sweep: damaged files of every kind against saic-lab and the checkpoint store.
 add_executable(saic_bad_files_test bad_files_test.cc)
@@ -13,7 +8,7 @@ target_compile_definitions(saic_bad_files_test PRIVATE
   SAIC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/launch/configs" SAIC_LAB="$<TARGET_FILE:saic-lab>")
 add_dependencies(saic_bad_files_test saic-lab)
 saic_set_warnings(saic_bad_files_test)
-gtest_discover_tests(saic_bad_files_test PROPERTIES TIMEOUT 120)
+gtest_discover_tests(saic_bad_files_test NO_PRETTY_VALUES PROPERTIES TIMEOUT 120)
 
 foreach(case optimum determinism train impairments bad-input)
   add_test(NAME lab_cli_${case}

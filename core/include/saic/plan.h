@@ -39,7 +39,7 @@ const char* PhaseKindName(PhaseKind kind);
 struct PlannedPhase {
   PhaseKind kind = PhaseKind::kCentralized;
   Scheme scheme = Scheme::kCentralized;  // the scheme whose phase it is
-  int bits = 0;            // its codebooks' width B (0: a scheme whose policy does not depend on B)
+  int bits = 0;  // its codebooks' width B (0: a scheme whose policy does not depend on B)
   std::uint64_t purpose = 0;  // its streams (streams.h)
   std::string name;           // for logs: "centralized", "saic/b2", "nocomm", ...
   ChannelParams channel;      // what it runs over: B = C, a perfect channel for full information
@@ -123,7 +123,8 @@ class PlanExecutor {
   virtual ~PlanExecutor() = default;
   // The codebooks of one width, with the per-cell values they were made from (eq. 14; empty
   // for codebooks not made from values); once per width, before its phase.
-  virtual void Codebooks(const PlannedPhase& phase, const std::array<Codebook, kNumAgents>& codebooks,
+  virtual void Codebooks(const PlannedPhase& phase,
+                         const std::array<Codebook, kNumAgents>& codebooks,
                          const std::array<std::vector<double>, kNumAgents>& values) = 0;
   // After the codebooks that need no phase, before the first phase.
   virtual void Begin() {}

@@ -1,0 +1,274 @@
+// Tests of the files layer (core/include/saic/files.h). Configs: defaults are the spec's values,
+// every error names the file, the line and the field, every preset in launch/configs is a valid
+// lab config. Codebook, Q-table and result files: round trips, atomic writes, and a clear error
+// for every kind of bad file (truncated, wrong type, wrong version, another grid, out-of-range
+// codes).
+#include "saic/files.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <ostream>
+#include <string>
+
+#include "saic/check.h"
+
+namespace saic {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Files : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("saic_files_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// --- configs ---------------------------------------------------------------------------------
+
+// Parses a config `text` and returns the InputError message ("" if it parsed).
+std::string ConfigErrorOf(const std::string& text) {
+  try {
+    ParseConfig(text, "cfg.pbtxt");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, DefaultsAreTheSpec) {
+  const ExperimentParams p = ParseConfig("", "empty.pbtxt");
+  EXPECT_EQ(p.environment.grid, 8);
+  EXPECT_EQ(p.environment.goal, 22);
+  EXPECT_DOUBLE_EQ(p.environment.reward_one, 1.0);
+  EXPECT_DOUBLE_EQ(p.environment.reward_both, 10.0);
+  EXPECT_DOUBLE_EQ(p.environment.gamma, 0.9);
+  EXPECT_EQ(p.episodes, 200000);
+  EXPECT_DOUBLE_EQ(p.centralized.alpha, 0.07);
+  EXPECT_DOUBLE_EQ(p.centralized.ucb_c, 12.5);
+  EXPECT_DOUBLE_EQ(p.decentralized.alpha, 0.07);
+  EXPECT_EQ(p.bits, 2);
+  EXPECT_EQ(p.budget, 2);
+  EXPECT_EQ(p.rates, (std::vector<int>{1, 2, 3}));
+}
+
+TEST(Config, ReadsValues) {
+  const ExperimentParams p = ParseConfig(
+      "environment { grid: 5 goal: 7 }\ntraining { episodes: 1234 lanes: 3 }\n"
+      "decentralized { update: HYSTERETIC alpha: 0.2 exploration: EPSILON_GREEDY }\n"
+      "communication { bits: 1 budget: 3 rates: [1, 2] }\ncodebook { q_source: EXACT }\n",
+      "x");
+  EXPECT_EQ(p.environment.grid, 5);
+  EXPECT_EQ(p.environment.goal, 7);
+  EXPECT_EQ(p.episodes, 1234);
+  EXPECT_EQ(p.lanes, 3);
+  EXPECT_EQ(p.decentralized.update, UpdateRule::kHysteretic);
+  EXPECT_EQ(p.decentralized.exploration, Exploration::kEpsilonGreedy);
+  EXPECT_DOUBLE_EQ(p.decentralized.alpha, 0.2);
+  EXPECT_EQ(p.bits, 1);
+  EXPECT_EQ(p.budget, 3);
+  EXPECT_EQ(p.rates, (std::vector<int>{1, 2}));
+  EXPECT_EQ(p.q_source, QSource::kExact);
+}
+
+struct Case {
+  const char* name;  // the ctest name's last part
+  const char* text;
+  const char* where;  // "file:line:col: field"
+  const char* what;   // part of the message
+};
+
+// Failure messages show the case and its config text (on one line), not the struct's bytes.
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.name << ": \"";
+  for (const char* p = c.text; *p != '\0'; ++p)
+    *os << (*p == '\n' ? std::string("\\n") : std::string(1, *p));
+  *os << '"';
+}
+
+std::string CaseName(const ::testing::TestParamInfo<Case>& info) { return info.param.name; }
+
+class ConfigError : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ConfigError, NamesFileLineAndField) {
+  const Case& c = GetParam();
+  const std::string err = ConfigErrorOf(c.text);
+  ASSERT_FALSE(err.empty()) << "accepted: " << c.text;
+  EXPECT_NE(err.find(c.where), std::string::npos) << err;
+  EXPECT_NE(err.find(c.what), std::string::npos) << err;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, ConfigError,
+    ::testing::Values(
+        Case{"syntax_error", "environment { grid: 8\n", "cfg.pbtxt:2:", "Expected"},
+        Case{"unknown_field", "environment { grid: 8 }\nbogus: 3\n", "cfg.pbtxt:2:", "bogus"},
+        Case{"unknown_nested_field", "environment {\n  grid: 8\n  colour: 2\n}\n",
+             "cfg.pbtxt:3:", "colour"},
+        Case{"goal_outside_grid", "environment {\n  grid: 8\n  goal: 70\n}\n",
+             "cfg.pbtxt:3:3: environment.goal", "outside the 8x8 grid"},
+        Case{"default_goal_outside_small_grid", "environment { grid: 4 }\n",
+             "cfg.pbtxt:1:1: environment.goal (not set: the default)",
+             "22 is outside the 4x4 grid"},
+        Case{"goal_zero", "environment { goal: 0 }\n", "cfg.pbtxt:1:15: environment.goal",
+             "outside"},
+        Case{"bits_zero", "communication {\n  bits: 0\n}\n", "cfg.pbtxt:2:3: communication.bits",
+             ">= 1"},
+        Case{"bits_over_budget", "communication { bits: 3 budget: 2 }\n",
+             "cfg.pbtxt:1:17: communication.bits", "exceeds the channel budget"},
+        Case{"default_bits_over_budget", "communication { budget: 1 }\n",
+             "cfg.pbtxt:1:17: communication.budget", "exceeds the channel budget"},
+        Case{"centralized_alpha_zero", "centralized { alpha: 0 }\n",
+             "cfg.pbtxt:1:15: centralized.alpha", "(0,1]"},
+        Case{"decentralized_alpha_over_one", "\n\ndecentralized { alpha: 1.5 }\n",
+             "cfg.pbtxt:3:17: decentralized.alpha", "(0,1]"},
+        Case{"full_information_alpha_negative", "full_information { alpha: -0.1 }\n",
+             "full_information.alpha", "(0,1]"},
+        Case{"gamma_one", "environment { gamma: 1.0 }\n", "cfg.pbtxt:1:15: environment.gamma",
+             "[0,1)"},
+        Case{"gamma_negative", "environment { gamma: -0.5 }\n", "environment.gamma", "[0,1)"},
+        Case{"episodes_zero", "training { episodes: 0 }\n", "cfg.pbtxt:1:12: training.episodes",
+             ">= 1"},
+        Case{"lanes_zero", "training { lanes: 0 }\n", "training.lanes", "1..4096"},
+        Case{"format_version_unknown", "format_version: 7\n", "cfg.pbtxt:1:1: format_version",
+             "not supported"},
+        Case{"epsilon_end_over_one", "decentralized { epsilon_end: 2 }\n",
+             "decentralized.epsilon_end", "[0,1]"},
+        Case{"grid_not_an_integer", "environment { grid: \"big\" }\n",
+             "cfg.pbtxt:1:21:", "Expected integer"},
+        Case{"update_unknown", "decentralized { update: SOMETIMES }\n",
+             "cfg.pbtxt:1:", "SOMETIMES"},
+        Case{"start_weights_wrong_count",
+             "environment {\n  grid: 2 goal: 1\n  start_weights: [1, 1, 1]\n}\n",
+             "cfg.pbtxt:3:3: environment.start_weights", "3 entries"},
+        Case{"start_weights_all_zero",
+             "environment { grid: 2 goal: 1 start_weights: [0, 0, 0, 0] }\n",
+             "environment.start_weights", "all zero"},
+        Case{"start_weights_on_the_goal",
+             "environment { grid: 2 goal: 1 start_weights: [1, 1, 1, 1] }\n",
+             "environment.start_weights", "goal cell 1"}),
+    CaseName);
+
+TEST(Config, MissingFileIsAnInputError) {
+  EXPECT_THROW(LoadConfig("/nonexistent/x.pbtxt"), InputError);
+}
+
+TEST(Config, EveryPresetIsValid) {
+  int n = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(SAIC_CONFIG_DIR)) {
+    if (entry.path().extension() != ".pbtxt") continue;
+    SCOPED_TRACE(entry.path().string());
+    pb::ExperimentConfig raw;
+    EXPECT_NO_THROW(LoadConfig(entry.path().string(), &raw));
+    ++n;
+  }
+  EXPECT_GE(n, 3);  // paper, authors, best at least, and the study variants
+}
+
+// --- codebook, Q-table and result files ------------------------------------------------------
+
+TEST_F(Files, CodebookRoundTrip) {
+  const Rendezvous env(EnvironmentParams{});
+  Codebook cb{2, {}};
+  for (int c = 0; c < env.num_cells(); ++c) cb.code.push_back(c % 4);
+  WriteMessage(Path("cb"), CodebookToProto(cb, env, "saic", 1));
+  pb::Codebook m;
+  ReadMessage(Path("cb.pb"), &m);
+  const Codebook back = CodebookFromProto(m, env, Path("cb.pb"));
+  EXPECT_EQ(back.bits, 2);
+  EXPECT_EQ(back.code, cb.code);
+  EXPECT_TRUE(fs::exists(Path("cb.json")));
+  const std::string json = ReadFile(Path("cb.json"));
+  EXPECT_NE(json.find("\"scheme\": \"saic\""), std::string::npos) << json;
+}
+
+TEST_F(Files, BadCodebooksAreRefusedWithTheFileName) {
+  const Rendezvous env(EnvironmentParams{});
+  Codebook cb{1, std::vector<int>(static_cast<std::size_t>(env.num_cells()), 1)};
+  const pb::Codebook good = CodebookToProto(cb, env, "saic", 1);
+  {  // another grid
+    EnvironmentParams four;
+    four.grid = 4;
+    four.goal = 6;
+    const Rendezvous small(four);
+    const std::string e = ErrorOf([&] { CodebookFromProto(good, small, "a.pb"); });
+    EXPECT_NE(e.find("a.pb"), std::string::npos) << e;
+    EXPECT_NE(e.find("8x8"), std::string::npos) << e;
+  }
+  {  // wrong version
+    pb::Codebook m = good;
+    m.set_format_version(9);
+    EXPECT_NE(ErrorOf([&] { CodebookFromProto(m, env, "v.pb"); }).find("version"),
+              std::string::npos);
+  }
+  {  // code out of range
+    pb::Codebook m = good;
+    m.set_code(5, 7);
+    const std::string e = ErrorOf([&] { CodebookFromProto(m, env, "r.pb"); });
+    EXPECT_NE(e.find("cell 6"), std::string::npos) << e;
+  }
+  {  // wrong size
+    pb::Codebook m = good;
+    m.mutable_code()->RemoveLast();
+    EXPECT_NE(ErrorOf([&] { CodebookFromProto(m, env, "s.pb"); }).find("63 cells"),
+              std::string::npos);
+  }
+}
+
+TEST_F(Files, TruncatedOrForeignFilesAreRefused) {
+  pb::Result r;
+  r.set_format_version(1);
+  r.set_scheme("saic");
+  r.set_objective(6.1);
+  WriteMessage(Path("result"), r);
+  std::string bytes = ReadFile(Path("result.pb"));
+  {
+    std::ofstream(Path("truncated.pb"), std::ios::binary) << bytes.substr(0, bytes.size() - 3);
+    pb::Result back;
+    const std::string e = ErrorOf([&] { ReadMessage(Path("truncated.pb"), &back); });
+    EXPECT_NE(e.find("truncated.pb"), std::string::npos) << e;
+  }
+  {
+    std::ofstream(Path("text.pb"), std::ios::binary) << "this is not a protobuf \xff\xff\xff";
+    pb::Codebook back;
+    EXPECT_FALSE(ErrorOf([&] { ReadMessage(Path("text.pb"), &back); }).empty());
+  }
+  EXPECT_FALSE(ErrorOf([&] {
+                 pb::Result x;
+                 ReadMessage(Path("missing.pb"), &x);
+               }).empty());
+}
+
+TEST_F(Files, AtomicWriteLeavesNoTemporaryAndReplacesWhole) {
+  WriteFileAtomically(Path("a.txt"), "first");
+  WriteFileAtomically(Path("a.txt"), "second");
+  EXPECT_EQ(ReadFile(Path("a.txt")), "second");
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+  // A folder that does not exist: an error, and nothing is created.
+  EXPECT_THROW(WriteFileAtomically(Path("no/such/dir/b.txt"), "x"), InputError);
+  EXPECT_FALSE(fs::exists(Path("no")));
+}
+
+}  // namespace
+}  // namespace saic
