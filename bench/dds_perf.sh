@@ -44,7 +44,7 @@ for lanes in 1 64; do
   grep -h 'phase [01] done' "$work/run$lanes/environment.log" | sed -E 's/.*(phase [01] done.*)/\1/' |
     sed "s/^/  L = $lanes: /" | tee -a "$work/ours.txt"
 done
-# The ratios of issue 3's targets: L = 1 against the floor (phase 1, the agents' path of two
+# The ratios to the targets (bench/README.md): L = 1 against the floor (phase 1, the agents' path of two
 # round trips; phase 0, the coordinator's, needs one), L = 64 in lane-steps/s.
 awk -v h="${median_us:-0}" '
   { ls = $(NF - 1); phase = $5; lanes = $3 + 0 }

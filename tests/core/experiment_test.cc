@@ -356,8 +356,8 @@ TEST(LloydCodebookTest, AllBitsOnTheCellIndexAreLossless) {
 }
 
 TEST(LloydCodebookTest, AllBitsOnTheCellIndexAreLosslessWithSkewedVisits) {
-  // Regression: with visit weights 1 + 0.01 * c, LloydCodebook(64, p, 6) once used only 60
-  // codes, so CIC at B = 6 was not full information.
+  // With visit weights 1 + 0.01 * c, 64 levels over 63 visited cells must use 63 codes: CIC
+  // at B = 6 is full information (a Lloyd-Max that starts levels on one atom uses 60).
   std::vector<double> p(64);
   for (int c = 0; c < 64; ++c) p[c] = c == 21 ? 0.0 : 1.0 + 0.01 * c;
   EXPECT_EQ(LloydCodebook(64, p, 6).NumUsed(), 63);

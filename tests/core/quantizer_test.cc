@@ -333,9 +333,9 @@ TEST(LloydMaxTest, EnoughLevelsGiveZeroDistortionWithUniformWeights) {
 }
 
 TEST(LloydMaxTest, EnoughLevelsGiveZeroDistortionWithSkewedWeights) {
-  // Regression: the levels once started at the weighted quantiles, so with skewed weights
-  // several started on the same heavy atom and never separated; {0, 1, 2} with weights
-  // {0.98, 0.01, 0.01} and k = 3 ended with {0} | {1, 2}. Levels now start on distinct atoms.
+  // Levels started at the weighted quantiles would, with skewed weights, start several on the
+  // same heavy atom and never separate them: {0, 1, 2} with weights {0.98, 0.01, 0.01} and
+  // k = 3 would end with {0} | {1, 2}. The levels start on distinct atoms.
   const Partition p = LloydMax({0, 1, 2}, {0.98, 0.01, 0.01}, 3);
   EXPECT_EQ(p.cost, 0.0);
   EXPECT_EQ(p.groups, 3);

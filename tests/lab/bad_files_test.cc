@@ -1,4 +1,4 @@
-// The bad-file sweep (issue 4, section 3): for every kind of file a run reads (config text,
+// The bad-file sweep: for every kind of file a run reads (config text,
 // codebook, Q-table, result, checkpoint, run state) many damaged variants (truncated at
 // several lengths, another message's bytes, another format version, another grid or lane
 // count, values out of range) go to the real readers: saic-lab train and evaluate as

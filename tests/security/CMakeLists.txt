@@ -1,5 +1,5 @@
 # DDS Security end to end (security_test.sh, security/README.md), each case on its own domain:
-# 150 equivalence, 151 intruder, 152 agents (153, 154 stay free for security tests to come).
+# 150 equivalence, 151 intruder, 152 agents (153, 154 free).
 # Skipped (exit 77) where Cyclone's security plugins or openssl are missing.
 set(security_cases equivalence intruder agents)
 set(security_domains 150 151 152)

@@ -1,7 +1,7 @@
 // Codebook ceilings: what any decentralized policy can reach with a given codebook pair, from
 // above (a proven bound) and from below (the best policy a planner finds).
 //
-// Bound (the one-step information bound; derivation in the README, "Codebook ceilings"). For any
+// Bound (the one-step information bound; derivation in docs/results.md, "Codebook ceilings"). For any
 // policy pi, V^pi(s) = r(s, pi(s)) + gamma V^pi(s') <= Q*(s, pi(s)), so
 //   J^pi <= J* - sum_s p0(s) gap(s, pi(s)),   gap(s, a) = V*(s) - Q*(s, a) >= 0.
 // A decentralized pi has a_i = pi_i(o_i, c_j(o_j)). Letting agent j see everything only enlarges
