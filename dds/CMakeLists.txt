@@ -25,6 +25,7 @@ add_library(saic_dds STATIC
   src/discovery.cc
   src/entity.cc
   src/error.cc
+  src/inbox.cc
   src/qos.cc
   src/statistics.cc
   src/validate.cc

@@ -45,6 +45,8 @@
 
 #include "pcap_summary.h"
 #include "saic/dds/dds.h"
+#include "saic/dds/topics.h"  // the protocol's topics, over the transport
+#include "saic/dds/types.h"
 
 namespace sd = saic::dds;
 namespace msg = saic::msg;

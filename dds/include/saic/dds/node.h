@@ -1,9 +1,11 @@
-// What every saic process shares: the participant and topics of a run, inboxes that take
-// samples until a condition holds (with a deadline and clean shutdown), conversions between the
-// core's enums and the wire's, and the experiment config every process reads.
+// The saic protocol as every process follows it (protocol layer, over the transport of
+// saic/dds/dds.h): conversions between the core's enums and the wire's, phases and their
+// controls, holds and checkpoints, the status every process reports, the watchdog over the
+// others' status, and the log of the samples a process drops.
 //
 // Error policy: a peer that does not answer within the deadline is an error naming what was
-// awaited (Timeout); a sample from another run or an earlier phase is dropped.
+// awaited (Timeout, saic/dds/inbox.h); a peer whose status lost liveliness is PeerLost; a
+// sample from another run or an earlier phase is dropped and counted (DropLog).
 #pragma once
 
 #include <algorithm>
@@ -21,145 +23,16 @@
 
 #include "saic/checkpoint.h"
 #include "saic/dds/dds.h"
+#include "saic/dds/inbox.h"
+#include "saic/dds/topics.h"
+#include "saic/dds/types.h"
 #include "saic/dds/validate.h"
 #include "saic/experiment.h"
 
 namespace saic::dds {
 
-class Timeout : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-class Interrupted : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 msg::Scheme ToWire(Scheme s);
 Scheme FromWire(msg::Scheme s);
-
-// A reader with its own wait set. Pump() takes every sample as it arrives and hands the valid
-// ones to `consume`, until `done()` holds; it throws Timeout after `timeout` without progress
-// and Interrupted on SIGINT/SIGTERM.
-template <DdsType T>
-class Inbox {
- public:
-  Inbox(const Participant& participant, const Entity& parent, const Topic<T>& topic)
-      : reader_(parent, topic), waitset_(participant), samples_(64) {
-    waitset_.Attach(reader_.condition(), 1);
-  }
-  Inbox(const Participant& participant, const Entity& parent, const Topic<T>& topic, const Qos& qos)
-      : reader_(parent, topic, qos), waitset_(participant), samples_(64) {
-    waitset_.Attach(reader_.condition(), 1);
-  }
-
-  void Drain(const std::function<void(const T&)>& consume) {
-    while (reader_.Take(samples_) > 0)
-      for (std::size_t i = 0; i < samples_.size(); ++i)
-        if (samples_.valid(i)) consume(samples_[i]);
-  }
-
-  // `idle` (optional) runs at least every 200 ms while waiting (a watchdog's check).
-  void Pump(const std::function<void(const T&)>& consume, const std::function<bool()>& done,
-            std::chrono::milliseconds timeout, const std::string& what,
-            const std::function<void()>& idle = {}) {
-    auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (true) {
-      Drain(consume);
-      if (done()) return;
-      if (idle) idle();
-      auto left = deadline - std::chrono::steady_clock::now();
-      if (left <= std::chrono::steady_clock::duration::zero())
-        throw Timeout("no " + what + " within " + std::to_string(timeout.count()) + " ms");
-      if (idle)
-        left = std::min<std::chrono::steady_clock::duration>(left, std::chrono::milliseconds(200));
-      const auto& fired =
-          waitset_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
-      for (dds_attach_t t : fired)
-        if (t == WaitSet::kShutdown) throw Interrupted("interrupted while waiting for " + what);
-    }
-  }
-
-  // From now on `consume` gets every valid sample as it arrives, on Cyclone's receive thread,
-  // with `mutex` held: the step's work runs where the sample lands, with no hand-over to
-  // another thread (the fast path of the per-step traffic). Anything `consume` throws is kept
-  // for failure(). Drain/Pump may then only be called with `mutex` held.
-  void Listen(std::mutex& mutex, std::function<void(const T&)> consume) {
-    mutex_ = &mutex;
-    consume_ = std::move(consume);
-    dds_listener_t* l = dds_create_listener(this);
-    dds_lset_data_available(l, &Inbox::OnDataAvailable);
-    const dds_return_t rc = dds_set_listener(reader_.handle(), l);
-    dds_delete_listener(l);
-    Check(rc, "dds_set_listener", reader_.description());
-    // Samples that arrived before the listener was set: no callback will come for them.
-    std::lock_guard lock(mutex);
-    Take();
-  }
-  // The first exception `consume` threw on the receive thread (null if none); call with the
-  // mutex held.
-  std::exception_ptr failure() const { return failure_; }
-
-  ~Inbox() {
-    // Waits for a running callback; none starts after this.
-    if (consume_) (void)dds_set_listener(reader_.handle(), nullptr);
-  }
-  Inbox(const Inbox&) = delete;
-  Inbox& operator=(const Inbox&) = delete;
-
-  Reader<T>& reader() { return reader_; }
-
- private:
-  static void OnDataAvailable(dds_entity_t /*reader*/, void* arg) {
-    auto* self = static_cast<Inbox*>(arg);
-    std::lock_guard lock(*self->mutex_);
-    self->Take();
-  }
-  void Take() {
-    try {
-      Drain(consume_);
-    } catch (...) {
-      if (!failure_) failure_ = std::current_exception();
-    }
-  }
-
-  Reader<T> reader_;
-  WaitSet waitset_;
-  Samples<T> samples_;
-  std::mutex* mutex_ = nullptr;
-  std::function<void(const T&)> consume_;
-  std::exception_ptr failure_;
-};
-
-// The main thread's side of a phase whose steps run in listeners (Inbox::Listen): waits on
-// `cv` with `lock` (the listeners' mutex) held until `done()`; every 200 ms at most it checks
-// for shutdown (Interrupted) and calls `idle` (a watchdog); it throws Timeout naming `what()`
-// when `progress()` (a step counter) did not move for `timeout`.
-void AwaitListeners(std::unique_lock<std::mutex>& lock, std::condition_variable& cv,
-                    const std::function<bool()>& done,
-                    const std::function<std::uint64_t()>& progress,
-                    std::chrono::milliseconds timeout, const std::function<std::string()>& what,
-                    const std::function<void()>& idle = {});
-
-// Waits until `writer` has at least n matched readers; throws Timeout naming `what`.
-template <DdsType T>
-void AwaitReaders(const Writer<T>& writer, std::uint32_t n, std::chrono::milliseconds timeout,
-                  const std::string& what) {
-  if (!writer.WaitForReaders(n,
-                             std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
-    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) + " ms (" +
-                  std::to_string(writer.matched_readers()) + " of " + std::to_string(n) + ")");
-}
-
-// Waits until `reader` has at least n matched writers; throws Timeout naming `what`.
-template <DdsType T>
-void AwaitWriters(const Reader<T>& reader, std::uint32_t n, std::chrono::milliseconds timeout,
-                  const std::string& what) {
-  if (!reader.WaitForWriters(n,
-                             std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count()))
-    throw Timeout("no " + what + " matched within " + std::to_string(timeout.count()) + " ms (" +
-                  std::to_string(reader.matched_writers()) + " of " + std::to_string(n) + ")");
-}
 
 struct Phase;
 
