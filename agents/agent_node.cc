@@ -28,9 +28,9 @@ AgentNode::AgentNode(const AgentOptions& options)
       codes_(publisher_, code_topic_),
       actions_(publisher_, action_topic_),
       qtables_(publisher_, qtable_topic_),
-      status_(participant_, "agent" + std::to_string(options.id), saic_msg_ROLE_AGENT, options.id),
-      drops_("agent " + std::to_string(options.id), status_),
-      store_(options.checkpoint_dir, "agent" + std::to_string(options.id)) {
+      status_(participant_, AgentProcess(options.id)),
+      drops_(AgentProcess(options.id).name, status_),
+      store_(options.checkpoint_dir, AgentProcess(options.id).name) {
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   observations_ =

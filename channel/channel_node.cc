@@ -18,9 +18,9 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       delivered_topic_(MakeTopic<msg::DeliveredBatch>(participant_)),
       settings_topic_(MakeTopic<msg::ChannelSettings>(participant_)),
       stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
-      status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0),
-      drops_("channel", status_),
-      store_(options.checkpoint_dir, "channel") {
+      status_(participant_, Process(saic_msg_ROLE_CHANNEL)),
+      drops_(Process(saic_msg_ROLE_CHANNEL).name, status_),
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_CHANNEL).name) {
   settings_inbox_ =
       std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);

@@ -43,8 +43,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
       phases_(participant_, phase_topic_),
       waitset_(participant_),
-      watchdog_(participant_, {"environment", "channel", "agent1", "agent2"}, options.grace),
-      store_(options.checkpoint_dir, "coordinator") {
+      watchdog_(participant_, PeerNames(), options.grace),
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name) {
   // (the config name as the phase controls carry it: at most 63 characters)
   identity_ = {options_.run_id, options_.seed,
                options_.config.substr(0, sizeof(msg::PhaseControl{}.config) - 1)};
@@ -118,8 +118,7 @@ void CoordinatorNode::Resumably(const Phase& phase, const std::function<void(con
       if (!store_.enabled()) throw;
       ++resumes_;
       spdlog::warn("coordinator: {}; holding the run to resume it", e.what());
-      for (const char* name : {"environment", "channel", "agent1", "agent2"})
-        watchdog_.AwaitBack(name, options_.restart_wait);
+      for (const std::string& name : PeerNames()) watchdog_.AwaitBack(name, options_.restart_wait);
       hold = true;
     }
   }
@@ -133,7 +132,7 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
   h.checkpoint_every = options_.checkpoint_every;
   SaveRunState();
   phases_.Write(ToWire(h, options_.config));
-  const std::vector<std::string> all = {"environment", "channel", "agent1", "agent2"};
+  const std::vector<std::string> all = PeerNames();
   const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
   while (true) {
     watchdog_.Check();
@@ -151,7 +150,8 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
   }
   // The phase's processes: the newest checkpoint of each; the oldest of them all hold.
   const bool central = phase.kind == saic_msg_PHASE_CENTRALIZED;
-  std::vector<std::string> in = central ? std::vector<std::string>{"environment"} : all;
+  const std::vector<std::string> in =
+      central ? std::vector{Process(saic_msg_ROLE_ENVIRONMENT).name} : all;
   std::uint64_t tick = std::numeric_limits<std::uint64_t>::max();
   std::string held;
   for (const auto& n : in) {
@@ -164,7 +164,7 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
   if (central) {
     const std::uint64_t t = store_.Latest(phase.purpose).value_or(0);
     tick = std::min(tick, t);
-    held += " coordinator " + std::to_string(t);
+    held += " " + Process(saic_msg_ROLE_COORDINATOR).name + " " + std::to_string(t);
   }
   spdlog::info("coordinator: hold {}: newest checkpoints{}; the phase resumes from tick {}",
                h.index, held, tick);
@@ -593,8 +593,9 @@ int CoordinatorNode::Run() {
   }
   // Everyone is there and matched with everyone: the environment, the channel and both agents
   // say READY once their own endpoints matched their peers'.
-  AwaitReaders(phases_, 4, options_.timeout, "environment, channel and agents");
-  AwaitReady(participant_, {"environment", "channel", "agent1", "agent2"}, options_.timeout);
+  AwaitReaders(phases_, static_cast<std::uint32_t>(PeerNames().size()), options_.timeout,
+               "environment, channel and agents");
+  AwaitReady(participant_, PeerNames(), options_.timeout);
   const int n = env.num_cells();
   std::unique_ptr<CentralizedRun> central;
   if (needs_central) {

@@ -244,9 +244,9 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       results_(participant_, result_topic_),
       summaries_(participant_, summary_topic_),
-      status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0),
-      drops_("environment", status_),
-      store_(options.checkpoint_dir, "environment") {
+      status_(participant_, Process(saic_msg_ROLE_ENVIRONMENT)),
+      drops_(Process(saic_msg_ROLE_ENVIRONMENT).name, status_),
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     publishers_.push_back(

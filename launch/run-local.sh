@@ -78,6 +78,8 @@ launch() {  # launch NAME: (re)starts the process, its log appended to $out/NAME
   eval "cmd=(${cmds[$name]})"
   CYCLONEDDS_URI=$uri "${cmd[@]}" >>"$out/$name.log" 2>&1 &
 }
+# NAME is the process's name in saic/dds/processes.h (environment, channel, agent<i>, coordinator):
+# its status, checkpoint folder and security identity have that name too.
 start() {  # start NAME CMD...: one process, its log in $out/NAME.log
   local name=$1; shift
   [[ $name == "$skip" ]] && return 0

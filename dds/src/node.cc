@@ -97,19 +97,16 @@ const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind
   }
 }
 
-StatusReporter::StatusReporter(const Participant& participant, std::string name, msg::Role role,
-                               int agent_id)
+StatusReporter::StatusReporter(const Participant& participant, ProcessId process)
     : incarnation_(std::random_device{}() * 0x100000000ULL + std::random_device{}() + 1),
       topic_(MakeTopic<msg::ProcessStatus>(participant)),
       writer_(participant, topic_),
-      name_(std::move(name)),
-      role_(role),
-      agent_id_(agent_id) {}
+      process_(std::move(process)) {}
 
 void StatusReporter::Fill(msg::ProcessStatus& st) const {
-  std::strncpy(st.name, name_.c_str(), sizeof st.name - 1);
-  st.role = role_;
-  st.agent_id = static_cast<std::uint16_t>(agent_id_);
+  std::strncpy(st.name, process_.name.c_str(), sizeof st.name - 1);
+  st.role = process_.role;
+  st.agent_id = static_cast<std::uint16_t>(process_.agent_id);
   st.pid = static_cast<std::uint32_t>(::getpid());
   st.incarnation = incarnation_;
   st.control_index = control_index_;

@@ -22,6 +22,12 @@ target_link_libraries(saic_validate_test PRIVATE saic::dds saic::core GTest::gte
 saic_set_warnings(saic_validate_test)
 gtest_discover_tests(saic_validate_test TEST_PREFIX "validate." DISCOVERY_TIMEOUT 60)
 
+# The processes' table (saic/dds/processes.h): no DDS entity either.
+add_executable(saic_processes_test processes_test.cc)
+target_link_libraries(saic_processes_test PRIVATE saic::node GTest::gtest_main)
+saic_set_warnings(saic_processes_test)
+gtest_discover_tests(saic_processes_test TEST_PREFIX "processes." DISCOVERY_TIMEOUT 60)
+
 add_executable(saic_dds_peer dds_peer.cc)
 target_link_libraries(saic_dds_peer PRIVATE saic::dds CLI11::CLI11)
 saic_set_warnings(saic_dds_peer)

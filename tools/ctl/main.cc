@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -31,10 +32,6 @@ const char* KindName(int k) { return saic::dds::PhaseKindName(k); }
 const char* StateName(int s) {
   static const char* names[] = {"starting", "ready", "running", "stopping", "done", "failed"};
   return s >= 0 && s < 6 ? names[s] : "?";
-}
-const char* RoleName(int r) {
-  static const char* names[] = {"environment", "agent", "channel", "coordinator", "ctl"};
-  return r >= 0 && r < 5 ? names[r] : "?";
 }
 
 // Takes samples of T for `seconds` (or until `count`), printing each with `print`.
@@ -256,7 +253,14 @@ int main(int argc, char** argv) {
       std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s  %s\n", "process", "role",
                   "agent", "pid", "state", "phase", "kind", "episode", "steps/s", "checkpoint",
                   "detail");
-      for (const auto& [name, s] : latest) {
+      // The run's processes in the table's order (saic/dds/processes.h), then any other.
+      std::vector<std::string> order;
+      for (const ProcessId& id : RunProcesses())
+        if (latest.count(id.name)) order.push_back(id.name);
+      for (const auto& [name, s] : latest)
+        if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+      for (const std::string& name : order) {
+        const msg::ProcessStatus& s = latest.at(name);
         // The newest checkpoint held of the phase (a resumable run), by its step.
         const std::string ckpt = s.has_checkpoint ? std::to_string(s.checkpoint_tick) : "-";
         std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f %10s  %s\n", name.c_str(),

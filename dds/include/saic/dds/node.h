@@ -24,6 +24,7 @@
 #include "saic/checkpoint.h"
 #include "saic/dds/dds.h"
 #include "saic/dds/inbox.h"
+#include "saic/dds/processes.h"
 #include "saic/dds/topics.h"
 #include "saic/dds/types.h"
 #include "saic/dds/validate.h"
@@ -40,7 +41,7 @@ struct Phase;
 // coordinator starts a run only when every process says READY, i.e. has matched its peers.
 class StatusReporter {
  public:
-  StatusReporter(const Participant& participant, std::string name, msg::Role role, int agent_id);
+  StatusReporter(const Participant& participant, ProcessId process);
   void Report(msg::ProcessState state, const std::string& detail = "");
   // While a phase runs: at most about once a second, with the phase, the episodes finished (or
   // begun) and the lockstep steps per second since the last report.
@@ -77,9 +78,7 @@ class StatusReporter {
   std::uint32_t last_phase_ = 0;
   Topic<msg::ProcessStatus> topic_;
   Writer<msg::ProcessStatus> writer_;
-  std::string name_;
-  msg::Role role_;
-  int agent_id_;
+  ProcessId process_;
 };
 
 // The samples a process refuses (saic/dds/validate.h): counted by reason, logged without

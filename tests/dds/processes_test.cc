@@ -1,0 +1,51 @@
+// Tests of the processes' table (saic/dds/processes.h): the five names of a run, their roles
+// and agent ids, the order, and what is refused. No DDS entity, no domain.
+#include "saic/dds/processes.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace saic::dds {
+namespace {
+
+TEST(ProcessesTest, ARunHasFiveProcessesInTheTablesOrder) {
+  const std::vector<ProcessId> all = RunProcesses();
+  std::vector<std::string> names;
+  for (const ProcessId& p : all) names.push_back(p.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"environment", "channel", "agent1", "agent2",
+                                             "coordinator"}));
+  EXPECT_EQ(all[0].role, saic_msg_ROLE_ENVIRONMENT);
+  EXPECT_EQ(all[1].role, saic_msg_ROLE_CHANNEL);
+  EXPECT_EQ(all[4].role, saic_msg_ROLE_COORDINATOR);
+  for (const ProcessId& p : all)
+    EXPECT_EQ(p.agent_id, p.role == saic_msg_ROLE_AGENT ? p.name.back() - '0' : 0) << p.name;
+  EXPECT_EQ(PeerNames(), (std::vector<std::string>{"environment", "channel", "agent1", "agent2"}));
+  EXPECT_EQ(RunProcesses(3).size(), 6u);
+}
+
+TEST(ProcessesTest, AgentsAreNamedFromTheirId) {
+  const ProcessId a = AgentProcess(2);
+  EXPECT_EQ(a.name, "agent2");
+  EXPECT_EQ(a.role, saic_msg_ROLE_AGENT);
+  EXPECT_EQ(a.agent_id, 2);
+  EXPECT_EQ(AgentProcess(12).name, "agent12");
+  EXPECT_THROW(AgentProcess(0), std::invalid_argument);
+  EXPECT_EQ(Process(saic_msg_ROLE_CHANNEL, 5).agent_id, 0);  // only agents have an id
+}
+
+TEST(ProcessesTest, RoleNamesAndUnknownRoles) {
+  EXPECT_STREQ(RoleName(saic_msg_ROLE_ENVIRONMENT), "environment");
+  EXPECT_STREQ(RoleName(saic_msg_ROLE_AGENT), "agent");
+  EXPECT_STREQ(RoleName(saic_msg_ROLE_CHANNEL), "channel");
+  EXPECT_STREQ(RoleName(saic_msg_ROLE_COORDINATOR), "coordinator");
+  EXPECT_STREQ(RoleName(saic_msg_ROLE_CTL), "ctl");
+  EXPECT_STREQ(RoleName(-1), "?");
+  EXPECT_STREQ(RoleName(5), "?");
+  EXPECT_THROW(Process(static_cast<msg::Role>(7)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace saic::dds
