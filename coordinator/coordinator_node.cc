@@ -42,6 +42,7 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
       phases_(participant_, phase_topic_),
+      status_(participant_, Process(saic_msg_ROLE_COORDINATOR)),
       waitset_(participant_),
       watchdog_(participant_, PeerNames(), options.grace),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name) {
@@ -132,6 +133,8 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
   h.checkpoint_every = options_.checkpoint_every;
   SaveRunState();
   phases_.Write(ToWire(h, options_.config));
+  status_.Report(saic_msg_STATE_RUNNING,
+                 "holding the run (control " + std::to_string(h.index) + ")");
   const std::vector<std::string> all = PeerNames();
   const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
   while (true) {
@@ -225,6 +228,11 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
     });
     if (done && summarized) break;
     watchdog_.Check();
+    // The agents' phases run without the coordinator: the episode is the environment's; the
+    // ticks are its own (none after the centralized phase's last).
+    const msg::ProcessStatus* env = watchdog_.Latest(Process(saic_msg_ROLE_ENVIRONMENT).name);
+    status_.Progress(phase, env != nullptr && env->phase_index == phase.index ? env->episode : 0,
+                     0);
     for (dds_attach_t t : waitset_.Wait(DDS_MSECS(200)))
       if (t == WaitSet::kShutdown)
         throw Interrupted("interrupted while waiting for phase " + std::to_string(phase.index) +
@@ -340,6 +348,7 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
     }
     ++tick;
     if (out[0].empty()) done = true;
+    if (n > 0) status_.Progress(phase, lanes[0][n - 1].episode, tick);
   };
   DropCounter drops;  // samples that are not the environment's (saic/dds/validate.h)
   StepContext ctx;
@@ -596,6 +605,7 @@ int CoordinatorNode::Run() {
   AwaitReaders(phases_, static_cast<std::uint32_t>(PeerNames().size()), options_.timeout,
                "environment, channel and agents");
   AwaitReady(participant_, PeerNames(), options_.timeout);
+  status_.Report(saic_msg_STATE_READY);
   const int n = env.num_cells();
   std::unique_ptr<CentralizedRun> central;
   if (needs_central) {
@@ -685,6 +695,7 @@ int CoordinatorNode::Run() {
   phases_.Write(ToWire(done, options_.config));
   phases_.WaitForAcks(
       std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
+  status_.Report(saic_msg_STATE_DONE);
   spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", result.seconds(),
                resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string(),
                Describe(SumWriterStatistics(participant_)));

@@ -66,6 +66,8 @@ class CoordinatorNode {
   explicit CoordinatorNode(const CoordinatorOptions& options);
   int Run();
   int resumes() const { return resumes_; }
+  // The coordinator's last status: STOPPING (a signal) or FAILED, with why.
+  void ReportEnd(msg::ProcessState state, const std::string& why) { status_.Report(state, why); }
 
  private:
   // Runs `body` with a new control of `phase` (index, first tick and checkpoint interval
@@ -112,6 +114,10 @@ class CoordinatorNode {
   Topic<msg::PhaseSummary> summary_topic_;
   Topic<msg::QTable> qtable_topic_;
   Writer<msg::PhaseControl> phases_;
+  // Its own status, like every process's: READY once the others are, RUNNING with the phase
+  // under way (its own ticks in the centralized phase; the environment's episode in the
+  // others), DONE or FAILED at the end.
+  StatusReporter status_;
   WaitSet waitset_;    // the step results, while the agents run a phase
   Watchdog watchdog_;  // names a process that died
   std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition

@@ -69,7 +69,15 @@ int main(int argc, char** argv) {
                o.config, o.domain);
   try {
     saic::dds::CoordinatorNode node(o);
-    return node.Run();
+    try {
+      return node.Run();
+    } catch (const saic::dds::Interrupted& e) {
+      node.ReportEnd(saic_msg_STATE_STOPPING, e.what());
+      throw;
+    } catch (const std::exception& e) {
+      node.ReportEnd(saic_msg_STATE_FAILED, e.what());
+      throw;
+    }
   } catch (const saic::InputError& e) {
     spdlog::error("saic-coordinator: {}", e.what());
     return 2;

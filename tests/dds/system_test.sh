@@ -79,14 +79,21 @@ ctl)
     --timeout-s 10
   await_log "$workdir/dds/agent2.log" 'phase 0 is centralized' || fail "the run did not start"
   "$ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status: $(cat "$workdir/status.txt")"
-  for p in environment channel agent1 agent2; do
+  # All five, in the order of saic/dds/processes.h, and nothing else.
+  names=$(awk 'NR > 1 { printf "%s ", $1 }' "$workdir/status.txt")
+  [[ $names == "environment channel agent1 agent2 coordinator " ]] ||
+    fail "status lists '$names', not the five processes: $(cat "$workdir/status.txt")"
+  for p in environment channel agent1 agent2 coordinator; do
     grep -qE "^$p +.* (ready|running) " "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
   done
   sleep 1.5  # the running processes report their progress about once a second
   "$ctl" --domain "$domain" status >"$workdir/status2.txt" || fail "status"
-  awk '$1 == "environment" && $5 == "running" && $7 == "centralized" && $9 > 0 { ok = 1 }
-       END { exit !ok }' "$workdir/status2.txt" ||
-    fail "no running environment with steps/s: $(cat "$workdir/status2.txt")"
+  # The environment and the coordinator (the centralized learner) step phase 0.
+  for p in environment coordinator; do
+    awk -v p=$p '$1 == p && $5 == "running" && $7 == "centralized" && $9 > 0 { ok = 1 }
+         END { exit !ok }' "$workdir/status2.txt" ||
+      fail "no running $p with steps/s: $(cat "$workdir/status2.txt")"
+  done
   "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
   for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook \
            saic_phase_summary saic_qtable; do

@@ -78,7 +78,7 @@ equivalence)
     --timeout-s 30 --secure "$ids"
   await_log "$workdir/long/agent2.log" 'phase 0 is centralized' 120 "${pid[run]}" || fail "the run did not start: $(tail -n 3 "$workdir"/long/*.log)"
   as ctl "$ctl" --domain "$domain" status >"$workdir/status.txt" 2>&1 || fail "secure status: $(cat "$workdir/status.txt")"
-  for p in environment channel agent1 agent2; do
+  for p in environment channel agent1 agent2 coordinator; do
     grep -qE "^$p +.* (ready|running) " "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
   done
   rc=0
@@ -244,6 +244,7 @@ agents)
   check coordinator write saic_channel_settings 0 refused
   check coordinator read saic_observation 2 allowed
   check coordinator write saic_action 1 allowed
+  check coordinator write saic_process_status 0 allowed
   check intruder read saic_process_status 0 refused
   # the agents' identities also cannot see each other's codes at run time: a reader of agent 2's
   # codes made with agent 1's identity is refused before it exists (above), so there is nothing
