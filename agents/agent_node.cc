@@ -189,26 +189,23 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
   if (phase.scheme == Scheme::kNoComm) return NoCommunicationCodebook(env);
   // Every valid codebook of the run is kept, by scheme and width (the coordinator may publish
   // all widths at once, before their phases); the newest version of each counts.
+  CodebookContext ctx;  // any scheme and B
+  ctx.run_id = phase.run_id;
+  ctx.agent_id = options_.id;
+  ctx.held_version = [this](msg::Scheme scheme, int bits) {
+    auto it = held_.find({FromWire(scheme), bits});
+    return it == held_.end() ? 0u : it->second.first;
+  };
+  ctx.grid = env.grid();
+  ctx.goal = env.goal() + 1;
   const auto key = std::make_pair(phase.scheme, phase.bits);
   codebooks_->Pump(
       [&](const msg::Codebook& m) {
-        if (m.run_id != phase.run_id || m.agent_id != options_.id) return;
-        const auto k = std::make_pair(FromWire(m.scheme), static_cast<int>(m.bits));
-        if (auto it = held_.find(k); it != held_.end() && m.version <= it->second.first) return;
+        if (!drops_.Keep(ValidateCodebook(m, ctx), "codebook")) return;
         Codebook c;
         c.bits = m.bits;
         for (auto code : View(m.codes)) c.code.push_back(code);
-        try {
-          if (m.grid != env.grid() || m.goal != env.goal() + 1)
-            throw InputError("made for a " + std::to_string(m.grid) + "x" + std::to_string(m.grid) +
-                             " grid with goal " + std::to_string(m.goal));
-          Validate(c, env);
-        } catch (const InputError& e) {
-          spdlog::warn("agent {}: dropped a bad codebook (B = {}): {}", options_.id, m.bits,
-                       e.what());
-          return;
-        }
-        held_[k] = {m.version, std::move(c)};
+        held_[{FromWire(m.scheme), static_cast<int>(m.bits)}] = {m.version, std::move(c)};
       },
       [&] { return held_.count(key) > 0; }, options_.timeout, "codebook");
   return held_.at(key).second;

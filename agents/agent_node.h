@@ -86,7 +86,7 @@ class AgentNode {
   Writer<msg::ActionBatch> actions_;
   Writer<msg::QTable> qtables_;  // each learning phase's table, for the coordinator
   StatusReporter status_;
-  DropLog drops_;  // under mutex_ (the listeners)
+  DropLog drops_;  // what its readers refuse
   CheckpointStore store_;
   bool run_state_loaded_ = false;
   bool first_control_ = true;  // none taken yet by this process

@@ -260,19 +260,10 @@ int ChannelNode::Run() {
     std::unique_lock lock(mutex_);
     if (auto failure = codes_->failure()) std::rethrow_exception(failure);
     settings_inbox_->Drain([&](const msg::ChannelSettings& c) {
-      if (c.version <= std::max(applied_version_, settings_pending_ ? settings_.version : 0u))
-        return;
-      if (c.run_id != 0 && have_phase_ && c.run_id != phase_.run_id) return;
-      ChannelParams probe;
-      probe.budget = c.budget;
-      probe.erasure = c.erasure;
-      probe.flip = c.flip;
-      try {
-        Validate(probe);
-      } catch (const InputError& e) {
-        spdlog::warn("channel: dropped settings version {}: {}", c.version, e.what());
-        return;
-      }
+      ChannelSettingsContext ctx;  // newer than applied or pending, for this run (or any)
+      ctx.run_id = have_phase_ ? phase_.run_id : 0;
+      ctx.version = std::max(applied_version_, settings_pending_ ? settings_.version : 0u);
+      if (!drops_.Keep(ValidateChannelSettings(c, ctx), "channel settings")) return;
       settings_ = c;
       settings_pending_ = true;
     });

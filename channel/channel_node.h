@@ -52,7 +52,7 @@ class ChannelNode {
   Topic<msg::ChannelSettings> settings_topic_;
   Topic<msg::ChannelStats> stats_topic_;
   StatusReporter status_;
-  DropLog drops_;  // under mutex_
+  DropLog drops_;  // what its readers refuse
   std::unique_ptr<Subscriber> code_subscriber_;
   std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;

@@ -43,8 +43,9 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
       phases_(participant_, phase_topic_),
       status_(participant_, Process(saic_msg_ROLE_COORDINATOR)),
+      drops_(Process(saic_msg_ROLE_COORDINATOR).name, status_),
       waitset_(participant_),
-      watchdog_(participant_, PeerNames(), options.grace),
+      watchdog_(participant_, PeerNames(), drops_, options.grace),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name) {
   // (the config name as the phase controls carry it: at most 63 characters)
   identity_ = {options_.run_id, options_.seed,
@@ -204,21 +205,38 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
   bool done = false, summarized = false;
   PhaseRecord rec;
   const int cells = experiment_->env().num_cells();
+  StepContext results;  // the environment's batch that ends the phase, at whatever tick
+  results.run_id = phase.run_id;
+  results.phase_index = phase.index;
+  results.agents = kNumAgents;
+  results.lanes = phase.lanes;
+  results.cells = cells;
+  results.episodes = phase.episodes;
+  results.ticks = TickWindow::Any();
+  PhaseSummaryContext summary;
+  summary.run_id = phase.run_id;
+  summary.phase_index = phase.index;
+  summary.agents = kNumAgents;
+  summary.cells = cells;
+  summary.episodes = phase.episodes;
+  // An earlier phase's sample of the run is no drop: it was taken then, or (durable) comes
+  // again to a restarted coordinator.
+  auto earlier = [&](std::uint64_t run, std::uint32_t index) {
+    return run == phase.run_id && index < phase.index;
+  };
   while (!done || !summarized) {
     results_->Drain([&](const msg::StepResultBatch& r) {
-      if (r.run_id == phase.run_id && r.phase_index == phase.index &&
-          r.episodes_finished == static_cast<std::uint64_t>(phase.episodes))
-        done = true;
+      if (earlier(r.run_id, r.phase_index)) return;
+      if (!drops_.Keep(ValidateStepResults(r, results), "step results")) return;
+      if (r.episodes_finished == static_cast<std::uint64_t>(phase.episodes)) done = true;
     });
     summaries_->Drain([&](const msg::PhaseSummary& m) {
-      if (m.run_id != phase.run_id || m.phase_index != phase.index || summarized) return;
+      if (earlier(m.run_id, m.phase_index)) return;
+      Verdict verdict = ValidatePhaseSummary(m, summary);
+      if (verdict.ok() && summarized)
+        verdict = {Reason::kDuplicate, "a second summary of the phase"};
+      if (!drops_.Keep(verdict, "phase summary")) return;
       const auto v = View(m.visits);
-      if (m.agents != kNumAgents || m.cells != cells ||
-          v.size() != static_cast<std::size_t>(kNumAgents) * static_cast<std::size_t>(cells)) {
-        spdlog::warn("coordinator: dropped a phase summary of {} agents x {} cells ({} visits)",
-                     m.agents, m.cells, v.size());
-        return;
-      }
       for (int i = 0; i < kNumAgents; ++i)
         rec.visits[i].assign(v.begin() + i * cells, v.begin() + (i + 1) * cells);
       rec.steps = static_cast<std::int64_t>(m.steps);
@@ -350,7 +368,7 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
     if (out[0].empty()) done = true;
     if (n > 0) status_.Progress(phase, lanes[0][n - 1].episode, tick);
   };
-  DropCounter drops;  // samples that are not the environment's (saic/dds/validate.h)
+  const std::uint64_t dropped_before = drops_.total();
   StepContext ctx;
   ctx.run_id = phase.run_id;
   ctx.phase_index = phase.index;
@@ -362,12 +380,7 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
     if (failure || done) return;
     try {
       ctx.ticks = TickWindow::From(tick, 1);
-      if (Verdict verdict = ValidateObservations(b, ctx); !verdict.ok()) {
-        if (drops.Count(verdict.reason))
-          spdlog::warn("coordinator: dropped observations: {} ({})", verdict.text,
-                       drops.Describe(verdict.reason));
-        return;
-      }
+      if (!drops_.Keep(ValidateObservations(b, ctx), "observations")) return;
       auto v = View(b.lanes);
       obs[b.tick][b.agent_id - 1].assign(v.begin(), v.end());
       have[b.tick][b.agent_id - 1] = true;
@@ -399,8 +412,9 @@ CentralizedRun CoordinatorNode::RunCentralized(const Phase& phase) {
         StepTimeout(phase, options_.timeout),
         [&] { return "observations of tick " + std::to_string(tick); }, [&] { watchdog_.Check(); });
     if (failure) std::rethrow_exception(failure);
-    if (drops.total() > 0)
-      spdlog::info("coordinator: phase {} dropped {}", phase.index, drops.Summary());
+    if (const std::uint64_t n = drops_.total() - dropped_before; n > 0)
+      spdlog::info("coordinator: phase {} dropped {} samples (in all: {})", phase.index, n,
+                   drops_.Summary());
   }
   PhaseRecord rec = AwaitPhaseEnd(phase);
   return CentralFrom(phase, team.learner().q_values(), team.learner().visit_counts(),
@@ -538,25 +552,29 @@ DecentralizedRun CoordinatorNode::CollectTables(const Phase& phase,
   DecentralizedRun run;
   run.codebooks = codebooks;
   std::array<bool, kNumAgents> have{};
+  std::array<QTableContext, kNumAgents> expected;  // each agent's table of this phase
+  for (int i = 0; i < kNumAgents; ++i) {
+    QTableContext& c = expected[i];
+    c.run_id = phase.run_id;
+    c.phase_index = phase.index;
+    c.agent_id = i + 1;
+    c.scheme = ToWire(phase.scheme);
+    c.bits = codebooks[i].bits;
+    c.cells = env.num_cells();
+    c.received_codes = ReceivedCodes(codebooks[1 - i], budget);
+  }
   qtables_->Pump(
       [&](const msg::QTable& t) {
-        if (t.run_id != phase.run_id || t.phase_index != phase.index || t.agent_id < 1 ||
-            t.agent_id > kNumAgents || have[t.agent_id - 1])
-          return;
+        if (t.run_id == phase.run_id && t.phase_index < phase.index) return;  // (as AwaitPhaseEnd)
+        // The table of the agent it names (another id fails agent 1's check, kWrongAgent).
+        const int agent = t.agent_id >= 1 && t.agent_id <= kNumAgents ? t.agent_id : 1;
+        Verdict verdict = ValidateQTable(t, expected[agent - 1]);
+        if (verdict.ok() && have[agent - 1])
+          verdict = {Reason::kDuplicate, "a second table of agent " + std::to_string(agent)};
+        if (!drops_.Keep(verdict, "Q-table")) return;
         const int i = t.agent_id - 1;
         const int received = ReceivedCodes(codebooks[1 - i], budget);
         const auto q = View(t.q), visits = View(t.visits);
-        const std::size_t size = static_cast<std::size_t>(env.num_cells()) * received * kNumActions;
-        if (t.num_states != static_cast<std::uint32_t>(env.num_cells() * received) ||
-            t.num_actions != kNumActions || t.received_codes != received || q.size() != size ||
-            visits.size() != size) {
-          spdlog::warn(
-              "coordinator: dropped agent {}'s Q-table of phase {}: {} states, {} "
-              "values, {} received codes (expected {} states)",
-              t.agent_id, t.phase_index, t.num_states, q.size(), t.received_codes,
-              env.num_cells() * received);
-          return;
-        }
         TabularQ table(static_cast<int>(t.num_states), kNumActions,
                        experiment_->params().decentralized, phase.episodes);
         table.set_q_values({q.begin(), q.end()});
@@ -604,7 +622,7 @@ int CoordinatorNode::Run() {
   // say READY once their own endpoints matched their peers'.
   AwaitReaders(phases_, static_cast<std::uint32_t>(PeerNames().size()), options_.timeout,
                "environment, channel and agents");
-  AwaitReady(participant_, PeerNames(), options_.timeout);
+  AwaitReady(participant_, PeerNames(), options_.timeout, drops_);
   status_.Report(saic_msg_STATE_READY);
   const int n = env.num_cells();
   std::unique_ptr<CentralizedRun> central;

@@ -118,6 +118,7 @@ class CoordinatorNode {
   // under way (its own ticks in the centralized phase; the environment's episode in the
   // others), DONE or FAILED at the end.
   StatusReporter status_;
+  DropLog drops_;      // what its readers refuse
   WaitSet waitset_;    // the step results, while the agents run a phase
   Watchdog watchdog_;  // names a process that died
   std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition

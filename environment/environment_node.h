@@ -64,7 +64,7 @@ class EnvironmentNode {
   Writer<msg::StepResultBatch> results_;
   Writer<msg::PhaseSummary> summaries_;
   StatusReporter status_;
-  DropLog drops_;  // under mutex_ (the listeners)
+  DropLog drops_;  // what its readers refuse
   CheckpointStore store_;
   bool first_control_ = true;  // none taken yet by this process
 

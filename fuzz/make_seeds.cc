@@ -227,6 +227,17 @@ void Codebook() {
   c.match = 0;     // from the context alone: the same run, agent, scheme, B, grid and goal
   c.agent_id = 0;  // agent 1 + 0 % 2
   Save("codebook", "from_context", c, m);
+  // An agent's rate set: any scheme and B, version 1 held of the context's instance only.
+  c = Ctx();
+  c.match = kMatchRun | kMatchAgent;
+  c.bits = 2;  // held: SAIC B = 2; the sample is B = 1
+  c.flags = 4 | 8 | 32;
+  Save("codebook", "rate_set", c, m);
+  // saic-ctl codebook show: any run, scheme, B and grid.
+  c.run_id = 0;
+  c.match = kMatchAgent;
+  c.flags = 4 | 8 | 16;
+  Save("codebook", "watcher", c, m);
 }
 
 void ChannelSettings() {

@@ -349,20 +349,45 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
   const long long scheme = Raw(m.scheme);
   const int known = cb.match & kMatchScheme && scheme >= 0 && scheme <= 5 ? static_cast<int>(scheme)
                                                                           : cb.scheme % 6;
-  ctx.scheme = static_cast<msg::Scheme>(known);
-  ctx.bits = cb.match & kMatchBits ? m.bits : cb.bits % 17;
-  ctx.version = cb.version;
+  // flags bit 2: any scheme, bit 3: any B (an agent's rate set), bit 4: any grid (saic-ctl).
+  if (!(cb.flags & 4u)) ctx.scheme = static_cast<msg::Scheme>(known);
+  if (!(cb.flags & 8u)) ctx.bits = cb.match & kMatchBits ? m.bits : cb.bits % 17;
+  // The version held: of every instance, or (bit 5) of one instance only, the context's scheme
+  // and B; the validator must ask with the sample's scheme and B, both valid by then.
+  int asked = 0;
+  long long asked_scheme = -1;
+  int asked_bits = -1;
+  std::uint32_t held = 0;
+  ctx.held_version = [&](msg::Scheme s, int bits) {
+    ++asked;
+    asked_scheme = Raw(s);
+    asked_bits = bits;
+    held = !(cb.flags & 32u) || (Raw(s) == cb.scheme % 6 && bits == cb.bits % 17) ? cb.version : 0;
+    return held;
+  };
   const bool grid_ok = m.grid >= 2 && m.grid <= 64;
-  ctx.grid = cb.match & kMatchGrid && grid_ok ? m.grid : GridOf(cb);
-  ctx.goal = cb.match & kMatchGrid && grid_ok ? m.goal : 1 + cb.goal % (ctx.grid * ctx.grid);
+  if (!(cb.flags & 16u)) {
+    ctx.grid = cb.match & kMatchGrid && grid_ok ? m.grid : GridOf(cb);
+    ctx.goal = cb.match & kMatchGrid && grid_ok ? m.goal : 1 + cb.goal % (ctx.grid * ctx.grid);
+  }
   ctx.max_bits = cb.max_bits % 17;
   const Verdict v = dds::ValidateCodebook(m, ctx);
   Account(v, cb.first_tick);
+  PROMISE(asked <= 1);
+  if (asked == 1)  // the sample's own scheme and B, both valid
+    PROMISE(asked_scheme == scheme && asked_scheme >= 0 && asked_scheme <= 5 &&
+            asked_bits == static_cast<int>(m.bits) && asked_bits <= ctx.max_bits);
   if (!v.ok()) return;
-  PROMISE(m.run_id == ctx.run_id && static_cast<int>(m.agent_id) == ctx.agent_id);
-  PROMISE(scheme == known && static_cast<int>(m.bits) == ctx.bits);
-  PROMISE(static_cast<int>(m.bits) <= ctx.max_bits && m.version > ctx.version);
-  PROMISE(m.codes._length == static_cast<std::uint32_t>(ctx.grid * ctx.grid));
+  PROMISE(m.run_id != 0 && (ctx.run_id == 0 || m.run_id == ctx.run_id));
+  PROMISE(static_cast<int>(m.agent_id) == ctx.agent_id);
+  PROMISE(scheme >= 0 && scheme <= 5 && (!ctx.scheme || scheme == known));
+  PROMISE(!ctx.bits || static_cast<int>(m.bits) == *ctx.bits);
+  PROMISE(static_cast<int>(m.bits) <= ctx.max_bits && asked == 1 && m.version > held);
+  if (ctx.grid != 0)
+    PROMISE(m.grid == ctx.grid && m.goal == ctx.goal);
+  else
+    PROMISE(grid_ok && m.goal >= 1 && m.goal <= m.grid * m.grid);
+  PROMISE(m.codes._length == static_cast<std::uint32_t>(m.grid * m.grid));
   for (std::uint16_t code : dds::View(m.codes)) PROMISE(code < (1u << m.bits));
 }
 

@@ -147,26 +147,31 @@ void StatusReporter::Report(msg::ProcessState state, const std::string& detail) 
   Send(st);
 }
 
-Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names,
+Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names, DropLog& drops,
                    std::chrono::milliseconds grace)
     : topic_(MakeTopic<msg::ProcessStatus>(participant)),
       reader_(participant, topic_),
       samples_(32),
       names_(std::move(names)),
+      drops_(drops),
       grace_(grace) {}
 
 void Watchdog::Take() {
   const auto now = std::chrono::steady_clock::now();
   while (reader_.Take(samples_) > 0)
     for (std::size_t i = 0; i < samples_.size(); ++i) {
-      const std::string name = samples_[i].name;  // key fields are set in invalid samples too
+      // A sample with data is checked before its name is read; key fields are set in invalid
+      // samples (instance state changes) too.
+      if (samples_.info(i).valid_data &&
+          !drops_.Keep(ValidateProcessStatus(samples_[i], {}), "process status"))
+        continue;
+      const std::string name = samples_[i].name;
       if (std::find(names_.begin(), names_.end(), name) == names_.end()) continue;
       const auto state = samples_.info(i).instance_state;
       if (state == DDS_IST_ALIVE) {
         if (lost_.erase(name) > 0) spdlog::info("{} is back (its status is alive again)", name);
         if (!samples_.info(i).valid_data) continue;
         const msg::ProcessStatus& st = samples_[i];
-        if (!ValidateProcessStatus(st, {}).ok()) continue;
         auto& known = incarnation_[name];
         if (known != 0 && st.incarnation != known) {
           spdlog::warn("{} restarted (incarnation {:x}, was {:x})", name, st.incarnation, known);
@@ -241,20 +246,36 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
 
 bool DropLog::Keep(const Verdict& v, std::string_view what) {
   if (v.ok()) return true;
-  if (counter_.Count(v.reason))
-    spdlog::warn("{}: dropped {}: {} ({})", who_, what, v.text, counter_.Describe(v.reason));
-  status_.SetDetail("dropped " + std::to_string(counter_.total()) + ": " + counter_.Summary());
+  std::lock_guard lock(mutex_);
+  (void)counter_.Count(v.reason);
+  auto it = by_what_.find(what);
+  if (it == by_what_.end()) it = by_what_.emplace(std::string(what), DropCounter()).first;
+  if (it->second.Count(v.reason))
+    spdlog::warn("{}: dropped {}: {} ({})", who_, what, v.text, it->second.Describe(v.reason));
+  if (status_ != nullptr)
+    status_->SetDetail("dropped " + std::to_string(counter_.total()) + ": " + counter_.Summary());
   return false;
 }
 
+std::uint64_t DropLog::total() const {
+  std::lock_guard lock(mutex_);
+  return counter_.total();
+}
+
+std::string DropLog::Summary() const {
+  std::lock_guard lock(mutex_);
+  return counter_.Summary();
+}
+
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
-                std::chrono::milliseconds timeout) {
+                std::chrono::milliseconds timeout, DropLog& drops) {
   Topic<msg::ProcessStatus> topic = MakeTopic<msg::ProcessStatus>(participant);
   Inbox<msg::ProcessStatus> inbox(participant, participant, topic);
   std::set<std::string> ready;
   try {
     inbox.Pump(
         [&](const msg::ProcessStatus& st) {
+          if (!drops.Keep(ValidateProcessStatus(st, {}), "process status")) return;
           if (st.state == saic_msg_STATE_READY || st.state == saic_msg_STATE_RUNNING)
             ready.insert(st.name);
         },

@@ -464,29 +464,42 @@ Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlConte
 }
 
 Verdict ValidateCodebook(const msg::Codebook& m, const CodebookContext& ctx) {
-  if (m.run_id != ctx.run_id)
+  if (m.run_id == 0) return Fail(Reason::kWrongRun, "run 0 is never used");
+  if (ctx.run_id != 0 && m.run_id != ctx.run_id)
     return Fail(Reason::kWrongRun, "run ", m.run_id, ", expected ", ctx.run_id);
   if (static_cast<int>(m.agent_id) != ctx.agent_id)
     return Fail(Reason::kWrongAgent, "agent ", m.agent_id, ", expected ", ctx.agent_id);
   const long long scheme = EnumValue(m.scheme);
-  if (scheme != EnumValue(ctx.scheme) || static_cast<int>(m.bits) != ctx.bits)  // another phase's
+  if ((ctx.scheme && scheme != EnumValue(*ctx.scheme)) ||
+      (ctx.bits && static_cast<int>(m.bits) != *ctx.bits)) {  // another phase's instance
+    std::string asked;
+    Append(asked, ctx.scheme ? std::to_string(EnumValue(*ctx.scheme)) : "any");
+    Append(asked, " B = ");
+    Append(asked, ctx.bits ? std::to_string(*ctx.bits) : "any");
     return Fail(Reason::kWrongPhase, "scheme ", scheme, " B = ", unsigned{m.bits},
-                ", the phase has scheme ", EnumValue(ctx.scheme), " B = ", ctx.bits);
-  if (m.version <= ctx.version)
-    return Fail(Reason::kStale, "version ", m.version, " is not after ", ctx.version);
-  if (static_cast<int>(m.grid) != ctx.grid || static_cast<int>(m.goal) != ctx.goal)
+                ", the phase has scheme ", asked);
+  }
+  if (scheme < saic_msg_SCHEME_CENTRALIZED || scheme > saic_msg_SCHEME_FULL_INFORMATION)
+    return Fail(Reason::kBadValue, "scheme ", scheme, " is unknown");
+  if (static_cast<int>(m.bits) > ctx.max_bits)
+    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{m.bits}, " is outside 0..",
+                ctx.max_bits);
+  const std::uint32_t held =
+      ctx.held_version ? ctx.held_version(static_cast<msg::Scheme>(scheme), m.bits) : 0;
+  if (m.version <= held) return Fail(Reason::kStale, "version ", m.version, " is not after ", held);
+  if (ctx.grid != 0 ? static_cast<int>(m.grid) != ctx.grid || static_cast<int>(m.goal) != ctx.goal
+                    : m.grid < 2 || m.grid > 64 || m.goal < 1 || m.goal > m.grid * m.grid)
     return Fail(Reason::kBadValue, "made for a ", m.grid, "x", m.grid, " grid with goal ", m.goal,
-                ", the run has ", ctx.grid, "x", ctx.grid, " with goal ", ctx.goal);
-  const std::uint64_t cells =
-      static_cast<std::uint64_t>(ctx.grid) * static_cast<std::uint64_t>(ctx.grid);
+                ctx.grid != 0 ? ", the run has " : ", a grid is 2x2..64x64 with the goal on it",
+                ctx.grid != 0 ? std::to_string(ctx.grid) + "x" + std::to_string(ctx.grid) +
+                                    " with goal " + std::to_string(ctx.goal)
+                              : std::string());
+  const std::uint64_t cells = static_cast<std::uint64_t>(m.grid) * m.grid;
   if (m.codes._length != cells)
     return Fail(m.codes._length > cells ? Reason::kTooLong : Reason::kBadValue, m.codes._length,
                 " codes for ", cells, " cells");
   if (m.codes._length > 0 && m.codes._buffer == nullptr)
     return Fail(Reason::kBadValue, m.codes._length, " codes without a buffer");
-  if (static_cast<int>(m.bits) > ctx.max_bits)
-    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{m.bits}, " is outside 0..",
-                ctx.max_bits);
   for (std::uint32_t k = 0; k < m.codes._length; ++k)
     if (m.bits < 32 && m.codes._buffer[k] >= (1u << m.bits))
       return Fail(Reason::kCodeOutOfRange, "cell ", k + 1, ": code ", m.codes._buffer[k],

@@ -13,6 +13,9 @@
 //   --role intruder         writes samples of run 1 that no genuine process would send on the
 //                           per-step topics of both agent partitions, for --seconds; reports
 //                           the writers DDS Security refused and the most readers they matched
+//   --role control-intruder writes control and end-of-phase samples of run 1 that no genuine
+//                           process would send (codebooks, Q-tables, phase summaries, step
+//                           results, channel settings), for --seconds
 //   --role listen           readers on --topics in agent<--agent> (0: both agents' partitions)
 //                           for --seconds: prints per topic refused or the writers matched and
 //                           the samples received, then a total (the tests of security/)
@@ -564,6 +567,69 @@ int RunIntruder(const Options& o) {
   return 0;
 }
 
+// The control-plane counterpart of RunIntruder, for the plain system test only: codebooks whose
+// codes do not fit their width, Q-tables and phase summaries of phases the run never reaches
+// and of the wrong shape, step results of another run, channel settings with a 99-bit budget.
+// Each reader must drop and count them (the agents, the coordinator, the channel) and the run
+// must end as saic-lab's. The keys are none of the run's (B = 5, phases 100.., run 2): these
+// readers keep the last sample of each instance, so a sample of the run's own instance could
+// displace the genuine one before it is taken (what DDS Security prevents, security/).
+int RunControlIntruder(const Options& o) {
+  sd::Participant participant(o.domain);
+  auto codebook_topic = sd::MakeTopic<msg::Codebook>(participant);
+  auto qtable_topic = sd::MakeTopic<msg::QTable>(participant);
+  auto summary_topic = sd::MakeTopic<msg::PhaseSummary>(participant);
+  auto result_topic = sd::MakeTopic<msg::StepResultBatch>(participant);
+  auto settings_topic = sd::MakeTopic<msg::ChannelSettings>(participant);
+  std::vector<std::unique_ptr<sd::Publisher>> pubs;
+  std::vector<std::unique_ptr<sd::Writer<msg::Codebook>>> codebooks;
+  std::vector<std::unique_ptr<sd::Writer<msg::QTable>>> qtables;
+  for (int a = 1; a <= 2; ++a) {
+    pubs.push_back(
+        std::make_unique<sd::Publisher>(participant, std::vector{sd::AgentPartition(a)}));
+    codebooks.push_back(std::make_unique<sd::Writer<msg::Codebook>>(*pubs.back(), codebook_topic));
+    qtables.push_back(std::make_unique<sd::Writer<msg::QTable>>(*pubs.back(), qtable_topic));
+  }
+  sd::Writer<msg::PhaseSummary> summaries(participant, summary_topic);
+  sd::Writer<msg::StepResultBatch> results(participant, result_topic);
+  sd::Writer<msg::ChannelSettings> settings(participant, settings_topic);
+  sd::WaitSet waitset(participant);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.seconds);
+  std::uint64_t sent = 0;
+  std::vector<std::uint16_t> codes(16, 99);  // 99 does not fit in 5 bits
+  for (std::uint32_t k = 0; !waitset.shutdown() && std::chrono::steady_clock::now() < deadline;
+       ++k) {
+    const std::uint32_t phase = 100 + k % 8;
+    for (int a = 0; a < 2; ++a) {
+      msg::Codebook m{};
+      m.run_id = 1, m.agent_id = static_cast<std::uint16_t>(a + 1);
+      m.scheme = k % 2 ? saic_msg_SCHEME_PAC : saic_msg_SCHEME_SAIC, m.bits = 5;
+      m.version = 1000000 + k, m.grid = 4, m.goal = 6;
+      sd::Borrow(m.codes, codes);
+      codebooks[static_cast<std::size_t>(a)]->Write(m);
+      msg::QTable t{};
+      t.run_id = 1, t.phase_index = phase, t.agent_id = static_cast<std::uint16_t>(a + 1);
+      t.scheme = saic_msg_SCHEME_PAC, t.bits = 1, t.num_actions = 5, t.received_codes = 2;
+      t.num_states = 7;  // not 16 cells x 2 codes, and no values
+      qtables[static_cast<std::size_t>(a)]->Write(t);
+      sent += 2;
+    }
+    msg::PhaseSummary s{};
+    s.run_id = 1, s.phase_index = phase, s.agents = 3, s.cells = 16;  // the team has 2 agents
+    summaries.Write(s);
+    msg::StepResultBatch r{};
+    r.run_id = 2, r.phase_index = phase, r.episodes_finished = ~std::uint64_t{0};
+    results.Write(r);
+    msg::ChannelSettings c{};
+    c.version = 1000000 + k, c.budget = 99;  // the channel carries at most 30 bits
+    settings.Write(c);
+    sent += 3;
+    waitset.Wait(DDS_MSECS(20));
+  }
+  std::printf("control-intruder: wrote %llu bad samples\n", static_cast<unsigned long long>(sent));
+  return 0;
+}
+
 // --- DDS Security: what an identity may read and create -----------------------------------
 
 // Calls f(std::type_identity<T>{}) for the saic topic named `name`; false when there is none.
@@ -718,10 +784,11 @@ int main(int argc, char** argv) {
   Options o;
   CLI::App app{"saic_dds_peer: one side of a multi-process DDS test"};
   app.add_option("--role", o.role,
-                 "writer|reader|codebook-writer|codebook-reader|probe|intruder|listen|access")
+                 "writer|reader|codebook-writer|codebook-reader|probe|intruder|control-intruder|"
+                 "listen|access")
       ->required()
       ->check(CLI::IsMember({"writer", "reader", "codebook-writer", "codebook-reader", "probe",
-                             "intruder", "listen", "access"}));
+                             "intruder", "control-intruder", "listen", "access"}));
   app.add_option("--domain", o.domain, "DDS domain id (tests use 10..200)")
       ->required()
       ->check(CLI::Range(0, 230));
@@ -772,6 +839,8 @@ int main(int argc, char** argv) {
       rc = RunProbe(o);
     else if (o.role == "intruder")
       rc = RunIntruder(o);
+    else if (o.role == "control-intruder")
+      rc = RunControlIntruder(o);
     else if (o.role == "listen")
       rc = RunListen(o);
     else if (o.role == "access")

@@ -1,12 +1,16 @@
-// Tests of the processes' table (saic/dds/processes.h): the five names of a run, their roles
-// and agent ids, the order, and what is refused. No DDS entity, no domain.
+// Tests of the protocol layer's parts that need no domain: the processes' table
+// (saic/dds/processes.h: the five names of a run, their roles and agent ids, the order, and
+// what is refused) and DropLog without a status (saic-ctl's), from many threads at once.
 #include "saic/dds/processes.h"
 
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
+
+#include "saic/dds/node.h"
 
 namespace saic::dds {
 namespace {
@@ -45,6 +49,21 @@ TEST(ProcessesTest, RoleNamesAndUnknownRoles) {
   EXPECT_STREQ(RoleName(-1), "?");
   EXPECT_STREQ(RoleName(5), "?");
   EXPECT_THROW(Process(static_cast<msg::Role>(7)), std::invalid_argument);
+}
+
+// A process's listeners and its main thread share one DropLog: every drop is counted.
+TEST(DropLogTest, CountsEveryDropFromEveryThread) {
+  DropLog drops("test");
+  EXPECT_TRUE(drops.Keep(Verdict::Ok(), "nothing"));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < 1000; ++k)
+        EXPECT_FALSE(drops.Keep({t % 2 ? Reason::kStale : Reason::kWrongRun, "bad"}, "sample"));
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(drops.total(), 4000u);
+  EXPECT_EQ(drops.Summary(), "wrong_run 2000, stale 2000");
 }
 
 }  // namespace

@@ -125,6 +125,12 @@ late)
     grep -q "^codebook run 1 agent 2 scheme .* bits $b version 1" "$workdir/codebooks.txt" ||
       fail "agent 2's B = $b codebook is not out: $(cat "$workdir/codebooks.txt")"
   done
+  # saic-ctl codebook show validates them (any run, scheme, B and grid) and maps both.
+  "$build/tools/ctl/saic-ctl" --domain "$domain" codebook show --agent 2 --seconds 2 \
+    >"$workdir/show.txt" 2>&1 || fail "codebook show: $(cat "$workdir/show.txt")"
+  [[ $(grep -c '^codebook run 1 agent 2 ' "$workdir/show.txt") -eq 2 &&
+     $(grep -c '^ *+-' "$workdir/show.txt") -eq 2 ]] || fail "codebook show: $(cat "$workdir/show.txt")"
+  ! grep -q 'dropped\|invalid' "$workdir/show.txt" || fail "codebook show dropped: $(cat "$workdir/show.txt")"
   pgrep -f "saic-agent --id 2 .*$workdir" >/dev/null && fail "agent 2 runs already"
   sleep 1
   start agent2 60 "$build/agents/saic-agent" --id 2 --config "$workdir/exact.pbtxt" \
@@ -155,12 +161,15 @@ pipeline)
   ;;
 intruder)
   # A participant that is not part of the run writes bad samples of run 1 on every per-step
-  # topic in both agent partitions all along: each reader drops and counts them (logged without
-  # flooding, shown by saic-ctl status) and the run ends exactly as saic-lab's.
+  # topic in both agent partitions all along, and another one bad codebooks, Q-tables, phase
+  # summaries, step results and channel settings: each reader drops and counts them (logged
+  # without flooding, shown by saic-ctl status) and the run ends exactly as saic-lab's.
   start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
     --scheme pac --bits 1 --seed 3 --episodes 6000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 20
   start intruder 120 "$build/tests/dds/saic_dds_peer" --role intruder --domain "$domain" --seconds 100
+  start control_intruder 120 "$build/tests/dds/saic_dds_peer" --role control-intruder \
+    --domain "$domain" --seconds 100
   # Status while phase 0 runs (4-5 s here): polled, since the run may end at any moment.
   await_log "$workdir/dds/environment.log" 'phase 0 (' 120 "${pid[run]}" || fail "the run did not reach phase 0"
   seen=
@@ -176,10 +185,17 @@ intruder)
   for f in qtable_agent1.pb qtable_agent2.pb codebook_agent1.pb codebook_agent2.pb qtable_centralized.pb; do
     cmp "$workdir/lab/$f" "$workdir/dds/$f" || fail "$f differs from saic-lab's"
   done
-  for p in environment channel agent1 agent2; do
+  for p in environment channel agent1 agent2 coordinator; do
     grep -q 'dropped' "$workdir/dds/$p.log" || fail "$p dropped nothing: $(tail -n 3 "$workdir/dds/$p.log")"
     lines=$(grep -c 'dropped' "$workdir/dds/$p.log")
     ((lines < 60)) || fail "$p logged $lines drop lines: the log floods"
+  done
+  # The control intruder's samples, each by the reader of its type.
+  for expect in "agent1:dropped codebook" "agent2:dropped codebook" "channel:dropped channel settings" \
+                "coordinator:dropped Q-table" "coordinator:dropped phase summary" \
+                "coordinator:dropped step results"; do
+    grep -q "${expect#*:}" "$workdir/dds/${expect%%:*}.log" ||
+      fail "${expect%%:*} did not drop the control intruder's ${expect#*dropped }: $(grep dropped "$workdir/dds/${expect%%:*}.log" | head -n 5)"
   done
   echo "intruder: $(grep -E 'dropped' "$workdir/status.txt" | awk '{ print $1 }' | tr '\n' ' ')show drops in status; results equal saic-lab's"
   ;;

@@ -643,7 +643,7 @@ TEST(CodebookTest, AcceptsAndChecksEveryField) {
   ctx.agent_id = 2;
   ctx.scheme = saic_msg_SCHEME_SAIC;
   ctx.bits = 1;
-  ctx.version = 1;
+  ctx.held_version = [](msg::Scheme, int) { return 1u; };
   ctx.grid = 4;
   ctx.goal = 6;
   auto check = [&](auto edit) {
@@ -670,8 +670,93 @@ TEST(CodebookTest, AcceptsAndChecksEveryField) {
   ExpectReject(check([](msg::Codebook&, C& c) { c.push_back(0); }), Reason::kTooLong, {"17 codes"});
   ExpectReject(check([](msg::Codebook&, C& c) { c[15] = 2; }), Reason::kCodeOutOfRange,
                {"cell 16", "code 2"});
+  ExpectReject(check([](msg::Codebook& x, C&) { x.run_id = 0; }), Reason::kWrongRun, {"run 0"});
   ctx.bits = 17;  // B beyond what any codebook can have
   ExpectReject(check([](msg::Codebook& x, C&) { x.bits = 17; }), Reason::kCodeOutOfRange);
+}
+
+// An agent keeps every width of a rate set as it comes (the coordinator may publish them all
+// before their phases): any known scheme and B, each instance with its own version.
+TEST(CodebookTest, EveryWidthOfARateSetWithItsOwnVersion) {
+  CodebookContext ctx;  // scheme and B unset
+  ctx.run_id = 42;
+  ctx.agent_id = 1;
+  ctx.grid = 4;
+  ctx.goal = 6;
+  std::map<std::pair<int, int>, std::uint32_t> held = {{{saic_msg_SCHEME_SAIC, 1}, 3}};
+  std::vector<std::pair<int, int>> asked;
+  ctx.held_version = [&](msg::Scheme s, int bits) {
+    asked.emplace_back(static_cast<int>(s), bits);
+    auto it = held.find({static_cast<int>(s), bits});
+    return it == held.end() ? 0u : it->second;
+  };
+  auto book = [](msg::Scheme scheme, int bits, std::uint32_t version,
+                 std::vector<std::uint16_t>& c) {
+    msg::Codebook m{};
+    m.run_id = 42;
+    m.agent_id = 1;
+    m.scheme = scheme;
+    m.bits = static_cast<std::uint8_t>(bits);
+    m.version = version;
+    m.grid = 4;
+    m.goal = 6;
+    c.assign(16, static_cast<std::uint16_t>((1u << bits) - 1));
+    Borrow(m.codes, c);
+    return m;
+  };
+  std::vector<std::uint16_t> c;
+  EXPECT_OK(ValidateCodebook(book(saic_msg_SCHEME_SAIC, 2, 1, c), ctx));  // B = 2: none held
+  EXPECT_OK(ValidateCodebook(book(saic_msg_SCHEME_SAIC, 3, 1, c), ctx));
+  EXPECT_OK(ValidateCodebook(book(saic_msg_SCHEME_PAC, 1, 1, c), ctx));   // another scheme
+  EXPECT_OK(ValidateCodebook(book(saic_msg_SCHEME_SAIC, 1, 4, c), ctx));  // newer than held 3
+  ExpectReject(ValidateCodebook(book(saic_msg_SCHEME_SAIC, 1, 3, c), ctx), Reason::kStale,
+               {"version 3 is not after 3"});
+  EXPECT_EQ(asked.back(), std::make_pair(static_cast<int>(saic_msg_SCHEME_SAIC), 1));
+  ExpectReject(ValidateCodebook(book(saic_msg_SCHEME_SAIC, 2, 0, c), ctx), Reason::kStale);
+  // Only valid schemes and widths are asked about.
+  asked.clear();
+  msg::Codebook bad = book(saic_msg_SCHEME_SAIC, 1, 9, c);
+  SetRaw(bad.scheme, 6);
+  ExpectReject(ValidateCodebook(bad, ctx), Reason::kBadValue, {"scheme 6 is unknown"});
+  bad = book(saic_msg_SCHEME_SAIC, 1, 9, c);
+  bad.bits = 17;
+  ExpectReject(ValidateCodebook(bad, ctx), Reason::kCodeOutOfRange, {"bits 17"});
+  EXPECT_TRUE(asked.empty());
+  // One field fixed, the other free.
+  ctx.bits = 2;
+  EXPECT_OK(ValidateCodebook(book(saic_msg_SCHEME_CIC, 2, 1, c), ctx));
+  ExpectReject(ValidateCodebook(book(saic_msg_SCHEME_SAIC, 3, 1, c), ctx), Reason::kWrongPhase,
+               {"B = 3", "any B = 2"});
+}
+
+// saic-ctl, without the run's config: any run but 0, any grid the core allows, the goal on it.
+TEST(CodebookTest, AWatcherTakesAnyRunAndGrid) {
+  CodebookContext ctx;
+  ctx.agent_id = 2;
+  std::vector<std::uint16_t> codes(64, 0);
+  msg::Codebook m{};
+  m.run_id = 7;
+  m.agent_id = 2;
+  m.scheme = saic_msg_SCHEME_PAC;
+  m.bits = 1;
+  m.version = 1;
+  m.grid = 8;
+  m.goal = 22;
+  Borrow(m.codes, codes);
+  EXPECT_OK(ValidateCodebook(m, ctx));
+  for (auto [grid, goal] : {std::pair{1, 1}, {65, 1}, {8, 0}, {8, 65}}) {
+    msg::Codebook x = m;
+    x.grid = static_cast<std::uint16_t>(grid);
+    x.goal = static_cast<std::uint16_t>(goal);
+    ExpectReject(ValidateCodebook(x, ctx), Reason::kBadValue, {"grid with goal"});
+  }
+  msg::Codebook x = m;
+  x.grid = 4;  // 16 cells, 64 codes
+  x.goal = 6;
+  ExpectReject(ValidateCodebook(x, ctx), Reason::kTooLong, {"64 codes for 16 cells"});
+  x = m;
+  x.run_id = 0;
+  ExpectReject(ValidateCodebook(x, ctx), Reason::kWrongRun, {"run 0"});
 }
 
 TEST(ChannelSettingsTest, AcceptsAndChecksEveryField) {

@@ -1,11 +1,13 @@
-// saic-ctl: look at a running saic system (and, later, steer it).
+// saic-ctl: look at a running saic system and steer its channel.
 //   saic-ctl [--domain D] status                 every process: role, pid, state
 //   saic-ctl [--domain D] topics                 the topics on the domain (discovery)
 //   saic-ctl [--domain D] echo TOPIC [--agent I] [--count N] [--seconds S]   samples as text
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
 //   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
 //   saic-ctl [--domain D] channel show                              what the channel applies
-// Reads only; it uses the project's loopback configuration like every saic process.
+// It reads, and writes nothing but the channel settings (`channel set`); it uses the project's
+// loopback configuration like every saic process. What it reads is checked with the validators
+// of saic/dds/validate.h: a status, codebook or statistics sample that fails is dropped (logged).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -34,10 +36,18 @@ const char* StateName(int s) {
   return s >= 0 && s < 6 ? names[s] : "?";
 }
 
-// Takes samples of T for `seconds` (or until `count`), printing each with `print`.
+// What saic-ctl refuses of what it reads (no status of its own: logged only).
+DropLog& Drops() {
+  static DropLog drops("saic-ctl");
+  return drops;
+}
+
+// Takes samples of T for `seconds` (or until `count`), printing each with `print` (only those
+// `keep` accepts, if given).
 template <class T>
 int Echo(const Participant& p, const std::vector<std::string>& partitions, int count,
-         double seconds, void (*print)(const T&), bool monitor = false) {
+         double seconds, void (*print)(const T&), bool monitor = false,
+         const std::function<bool(const T&)>& keep = {}) {
   Topic<T> topic = MakeTopic<T>(p);
   Subscriber sub(p, partitions);
   // Per-step topics are watched best-effort (Monitor) so that a watcher never slows the run;
@@ -47,6 +57,7 @@ int Echo(const Participant& p, const std::vector<std::string>& partitions, int c
   try {
     inbox.Pump(
         [&](const T& s) {
+          if (keep && !keep(s)) return;
           if (count == 0 || seen < count) print(s);
           ++seen;
         },
@@ -138,13 +149,22 @@ void PrintQTable(const msg::QTable& t) {
       static_cast<unsigned long long>(t.run_id), t.phase_index, t.agent_id, t.scheme, t.bits,
       t.num_states, t.num_actions, t.received_codes, q.size(), max, seen, visits.size());
 }
+// Any run's, scheme's, width's and grid's codebook of `agent` (saic-ctl has no config).
+CodebookContext AnyCodebookOf(int agent) {
+  CodebookContext ctx;
+  ctx.agent_id = agent;
+  return ctx;
+}
+
 void PrintCodebook(const msg::Codebook& m) {
   std::printf("codebook run %llu agent %u scheme %d bits %u version %u grid %u goal %u\n",
               static_cast<unsigned long long>(m.run_id), m.agent_id, m.scheme, m.bits, m.version,
               m.grid, m.goal);
-  if (m.grid < 2 || m.grid > 64 || m.goal < 1 || m.goal > m.grid * m.grid ||
-      m.codes._length != static_cast<std::uint32_t>(m.grid * m.grid))
+  // (echo prints every sample; the map only of a valid one)
+  if (const Verdict v = ValidateCodebook(m, AnyCodebookOf(m.agent_id)); !v.ok()) {
+    std::printf("(invalid codebook: %s)\n", v.text.c_str());
     return;
+  }
   saic::EnvironmentParams ep;
   ep.grid = m.grid;
   ep.goal = m.goal;
@@ -152,12 +172,7 @@ void PrintCodebook(const msg::Codebook& m) {
   saic::Codebook cb;
   cb.bits = m.bits;
   for (auto c : View(m.codes)) cb.code.push_back(c);
-  try {
-    saic::Validate(cb, env);
-    std::printf("%s", saic::CodebookMap(env, cb).c_str());
-  } catch (const std::exception& e) {
-    std::printf("(invalid codebook: %s)\n", e.what());
-  }
+  std::printf("%s", saic::CodebookMap(env, cb).c_str());
 }
 
 void PrintStats(const msg::ChannelStats& s) {
@@ -246,8 +261,11 @@ int main(int argc, char** argv) {
       Topic<msg::ProcessStatus> t = MakeTopic<msg::ProcessStatus>(p);
       Inbox<msg::ProcessStatus> inbox(p, p, t);
       try {
-        inbox.Pump([&](const msg::ProcessStatus& s) { latest[s.name] = s; }, [] { return false; },
-                   Ms(static_cast<long>(status_s * 1000)), "status");
+        inbox.Pump(
+            [&](const msg::ProcessStatus& s) {
+              if (Drops().Keep(ValidateProcessStatus(s, {}), "process status")) latest[s.name] = s;
+            },
+            [] { return false; }, Ms(static_cast<long>(status_s * 1000)), "status");
       } catch (const Timeout&) {
       }
       std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s  %s\n", "process", "role",
@@ -316,7 +334,13 @@ int main(int argc, char** argv) {
       spdlog::error("echo: unknown topic '{}'", topic);
       return 2;
     }
-    if (*show) return Echo<msg::Codebook>(p, {AgentPartition(cb_agent)}, 0, cb_s, PrintCodebook);
+    if (*show) {
+      const CodebookContext ctx = AnyCodebookOf(cb_agent);
+      return Echo<msg::Codebook>(p, {AgentPartition(cb_agent)}, 0, cb_s, PrintCodebook, false,
+                                 [&](const msg::Codebook& m) {
+                                   return Drops().Keep(ValidateCodebook(m, ctx), "codebook");
+                                 });
+    }
     // The channel's latest statistics: of every run's instance, the newest (the durable history
     // arrives first, then about one sample a second).
     Topic<msg::ChannelStats> stats_topic = MakeTopic<msg::ChannelStats>(p);
@@ -324,6 +348,7 @@ int main(int argc, char** argv) {
                             msg::ChannelStats* out) {
       bool have = false;
       auto newer = [&](const msg::ChannelStats& st) {
+        if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
         if (!have || st.run_id > out->run_id ||
             (st.run_id == out->run_id &&
              (st.settings_version > out->settings_version ||
@@ -372,6 +397,7 @@ int main(int argc, char** argv) {
       try {
         stats.Pump(
             [&](const msg::ChannelStats& st) {
+              if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
               if (st.settings_version >= set.version) latest = st, applied = true;
             },
             [&] { return applied; }, Ms(static_cast<long>(wait_s * 1000)), "applied settings");

@@ -82,21 +82,26 @@ class StatusReporter {
 };
 
 // The samples a process refuses (saic/dds/validate.h): counted by reason, logged without
-// flooding (the first of each reason, then a line per reason at most every 10 s), and shown in
-// the process's status detail ("dropped 12: lane_out_of_range 12"), which `saic-ctl status`
-// prints. Not thread-safe: use it under the lock of the listeners that call it.
+// flooding (for each kind of sample, the first of each reason, then a line per reason at most
+// every 10 s), and shown in the process's status detail ("dropped 12: lane_out_of_range 12"),
+// which `saic-ctl status` prints. Thread-safe: a process's listeners and its main thread share one
+// (a sample that is kept costs no lock).
 class DropLog {
  public:
-  DropLog(std::string who, StatusReporter& status) : who_(std::move(who)), status_(status) {}
+  DropLog(std::string who, StatusReporter& status) : who_(std::move(who)), status_(&status) {}
+  // A process without a status (saic-ctl): drops are counted and logged only.
+  explicit DropLog(std::string who) : who_(std::move(who)) {}
   // True when `v` is ok; otherwise counts and logs the drop of `what` and returns false.
   bool Keep(const Verdict& v, std::string_view what);
-  std::uint64_t total() const { return counter_.total(); }
-  std::string Summary() const { return counter_.Summary(); }
+  std::uint64_t total() const;
+  std::string Summary() const;
 
  private:
   std::string who_;
-  StatusReporter& status_;
-  DropCounter counter_;
+  StatusReporter* status_ = nullptr;
+  mutable std::mutex mutex_;
+  DropCounter counter_;                                      // all drops, for the summary
+  std::map<std::string, DropCounter, std::less<>> by_what_;  // when a line is due
 };
 
 // A process the run needs is gone: its status writer lost liveliness (killed, crashed, hung).
@@ -121,7 +126,8 @@ class PeerRestarted : public PeerLost {
 
 class Watchdog {
  public:
-  Watchdog(const Participant& participant, std::vector<std::string> names,
+  // A status sample of a watched process that fails ValidateProcessStatus is dropped in `drops`.
+  Watchdog(const Participant& participant, std::vector<std::string> names, DropLog& drops,
            std::chrono::milliseconds grace = std::chrono::seconds(5));
   void Check();
   // Waits until `name`'s status is alive again (throws Timeout after `timeout`).
@@ -140,6 +146,7 @@ class Watchdog {
   Reader<msg::ProcessStatus> reader_;
   Samples<msg::ProcessStatus> samples_;
   std::vector<std::string> names_;
+  DropLog& drops_;
   std::chrono::milliseconds grace_;
   std::map<std::string, Lost> lost_;
   std::map<std::string, msg::ProcessStatus> latest_;
@@ -148,9 +155,9 @@ class Watchdog {
 };
 
 // Waits until every named process reported READY (or later states); throws Timeout naming the
-// ones missing.
+// ones missing. Status samples that fail ValidateProcessStatus are dropped in `drops`.
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
-                std::chrono::milliseconds timeout);
+                std::chrono::milliseconds timeout, DropLog& drops);
 
 // The phase a PhaseControl sample asks for, in the core's terms.
 struct Phase {

@@ -40,7 +40,9 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -164,18 +166,24 @@ struct PhaseControlContext {
 Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlContext& ctx);
 
 struct CodebookContext {
-  std::uint64_t run_id = 0;
-  int agent_id = 1;                           // the reader's own agent id
-  msg::Scheme scheme = saic_msg_SCHEME_SAIC;  // the phase's scheme
-  int bits = 1;                               // the phase's B
-  std::uint32_t version = 0;  // the version held; only newer ones are accepted (0: none)
-  int grid = 0;               // N of the run's grid
-  int goal = 0;               // the run's goal cell, 1-based
+  std::uint64_t run_id = 0;  // the run; 0: any run (a watcher; run 0 itself is never used)
+  int agent_id = 1;          // the reader's own agent id
+  // The instance one phase asks for: its scheme and B. Unset: any known scheme, any B up to
+  // max_bits (an agent keeps every width of a rate set as it comes: the coordinator may
+  // publish them all before their phases).
+  std::optional<msg::Scheme> scheme;
+  std::optional<int> bits;
+  // The version held of the sample's instance, asked with its scheme and B once both passed;
+  // only newer ones are accepted. Unset: none held (any version but 0).
+  std::function<std::uint32_t(msg::Scheme scheme, int bits)> held_version;
+  int grid = 0;  // N of the run's grid; 0: any grid of 2..64 (a watcher without the config)
+  int goal = 0;  // the run's goal cell, 1-based (with grid 0: any cell of the sample's grid)
   int max_bits = 16;
 };
-// The instance asked for: the run, the agent, the phase's scheme and B (another scheme or B is
-// kWrongPhase: with a rate set every B has its instance), a newer version (else kStale), the
-// run's grid and goal, N*N codes each in [0, 2^bits).
+// The instance asked for: the run, the agent, the scheme and B asked for (another scheme or B
+// is kWrongPhase: with a rate set every B has its instance) or any known ones, B <= max_bits, a
+// newer version than held (else kStale), the run's grid and goal, N*N codes each in
+// [0, 2^bits).
 Verdict ValidateCodebook(const msg::Codebook& m, const CodebookContext& ctx);
 
 struct ChannelSettingsContext {
