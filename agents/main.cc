@@ -1,10 +1,13 @@
 // saic-agent --id I: one agent as a DDS process.
 //   saic-agent --id I --config F --out DIR [--domain D] [--timeout-s 30] [--checkpoint-dir DIR]
+// Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
+// signal, 1 anything else).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
 
 #include "agent_node.h"
+#include "saic/dds/process_main.h"
 
 int main(int argc, char** argv) {
   saic::dds::ShutdownSignal::Install();
@@ -21,20 +24,13 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "folder for checkpoints (its agent<i>/ part), to resume after a restart");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
-  app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
-      ->check(CLI::Range(1, 86400));
-  CLI11_PARSE(app, argc, argv);
+  saic::dds::AddTimeoutOption(app, timeout_s);
+  if (const auto rc = saic::dds::ParseOptions(app, argc, argv)) return *rc;
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);
   spdlog::info("saic-agent {}: config {}, domain {}", o.id, o.config, o.domain);
-  try {
+  return saic::dds::RunProcess("saic-agent " + std::to_string(o.id), [&] {
     saic::dds::AgentNode node(o);
     return node.Run();
-  } catch (const saic::dds::Interrupted& e) {
-    spdlog::warn("saic-agent {}: {}", o.id, e.what());
-    return 130;
-  } catch (const std::exception& e) {
-    spdlog::error("saic-agent {}: {}", o.id, e.what());
-    return 1;
-  }
+  });
 }

@@ -245,7 +245,7 @@ void ChannelNode::TakeControl(const Phase& next) {
 }
 
 int ChannelNode::Run() {
-  const auto timeout = std::chrono::seconds(30);
+  const auto timeout = options_.timeout;
   AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");
   AwaitWriters(codes_->reader(), kNumAgents, timeout, "agents' code writers");
   for (int i = 0; i < kNumAgents; ++i)

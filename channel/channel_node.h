@@ -20,6 +20,7 @@ struct ChannelOptions {
   int domain = 0;
   std::string config;
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
+  std::chrono::milliseconds timeout{30000};  // the wait for its peers' endpoints at start
 };
 
 class ChannelNode {

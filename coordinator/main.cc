@@ -2,12 +2,26 @@
 //   saic-coordinator --config F --scheme S --bits B --seed S --out DIR [--episodes K]
 //                    [--lanes L] [--domain D] [--run R] [--timeout-s 30] [--grace-s 5]
 //                    [--checkpoint-dir DIR [--checkpoint-every 2000] [--restart-wait-s 120]]
+// Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
+// signal, 1 anything else).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
 
 #include "coordinator_node.h"
 #include "saic/check.h"
+#include "saic/dds/process_main.h"
+
+namespace {
+
+// "centralized|saic|cic|nocomm|pac|...": every scheme the core has.
+std::string SchemeList() {
+  std::string out;
+  for (saic::Scheme s : saic::kAllSchemes) out += (out.empty() ? "" : "|") + saic::SchemeName(s);
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   saic::dds::ShutdownSignal::Install();
@@ -18,7 +32,7 @@ int main(int argc, char** argv) {
   app.add_option("--config", o.config, "experiment config (protobuf text format)")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--scheme", scheme, "centralized|saic|nocomm|pac");
+  app.add_option("--scheme", scheme, SchemeList())->capture_default_str();
   app.add_option("--bits", o.bits, "B = C")->check(CLI::Range(1, 16));
   app.add_option("--seed", o.seed, "the run's seed");
   app.add_option("--episodes", o.episodes, "episodes per phase (default: the config's)")
@@ -34,8 +48,7 @@ int main(int argc, char** argv) {
   app.add_option("--eval-episodes", o.eval_episodes,
                  "episodes of greedy execution (with --rate-set)")
       ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
-  app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
-      ->check(CLI::Range(1, 86400));
+  saic::dds::AddTimeoutOption(app, timeout_s);
   double grace_s = 5.0;
   app.add_option("--grace-s", grace_s,
                  "how long a process whose status lost liveliness may take "
@@ -50,24 +63,24 @@ int main(int argc, char** argv) {
   app.add_option("--restart-wait-s", restart_wait_s,
                  "resumable run: how long a lost process may take to come back")
       ->check(CLI::Range(0.0, 86400.0));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = saic::dds::ParseOptions(app, argc, argv)) return *rc;
   o.restart_wait = std::chrono::milliseconds(static_cast<long>(restart_wait_s * 1000));
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);
   o.grace = std::chrono::milliseconds(static_cast<long>(grace_s * 1000));
   const auto s = saic::ParseScheme(scheme);
   if (!s) {
-    spdlog::error("--scheme: unknown scheme '{}'", scheme);
-    return 2;
+    spdlog::error("--scheme: unknown scheme '{}' (schemes: {})", scheme, SchemeList());
+    return saic::dds::kExitBadInput;
   }
   o.scheme = *s;
   if (!o.rate_set.empty() && !saic::UsesBits(o.scheme)) {
     spdlog::error("--rate-set: scheme {} has no bit width", scheme);
-    return 2;
+    return saic::dds::kExitBadInput;
   }
   spdlog::info("saic-coordinator: {} B={} seed {} config {} domain {}", scheme, o.bits, o.seed,
                o.config, o.domain);
-  try {
+  return saic::dds::RunProcess("saic-coordinator", [&] {
     saic::dds::CoordinatorNode node(o);
     try {
       return node.Run();
@@ -78,17 +91,5 @@ int main(int argc, char** argv) {
       node.ReportEnd(saic_msg_STATE_FAILED, e.what());
       throw;
     }
-  } catch (const saic::InputError& e) {
-    spdlog::error("saic-coordinator: {}", e.what());
-    return 2;
-  } catch (const saic::dds::PeerLost& e) {
-    spdlog::error("saic-coordinator: {}; the run is abandoned", e.what());
-    return 3;
-  } catch (const saic::dds::Interrupted& e) {
-    spdlog::warn("saic-coordinator: {}", e.what());
-    return 130;
-  } catch (const std::exception& e) {
-    spdlog::error("saic-coordinator: {}", e.what());
-    return 1;
-  }
+  });
 }

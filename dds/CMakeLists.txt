@@ -38,7 +38,7 @@ target_link_libraries(saic_dds PUBLIC saic_dds_types CycloneDDS::ddsc Threads::T
 saic_set_warnings(saic_dds)
 
 # saic_node: what the saic processes share (phases, inboxes, wire conversions), over the core.
-add_library(saic_node STATIC src/node.cc src/processes.cc)
+add_library(saic_node STATIC src/node.cc src/process_main.cc src/processes.cc)
 add_library(saic::node ALIAS saic_node)
 target_link_libraries(saic_node PUBLIC saic_dds saic::core saic::files spdlog::spdlog CLI11::CLI11)
 saic_set_warnings(saic_node)

@@ -70,7 +70,9 @@ services:
   channel:
     <<: *saic
     environment: {SAIC_LOG: /out/channel.log, SAIC_HOLD_FOR: coordinator, SAIC_CHECKPOINT_DIR: /checkpoint}
-    command: saic-channel --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+    command: >-
+      saic-channel --config /config/${SAIC_CONFIG:-small.pbtxt} --domain ${SAIC_DOMAIN:-7}
+      --timeout-s ${SAIC_TIMEOUT_S:-30}
   agent-1:
     <<: *saic
     environment: {SAIC_LOG: /out/agent1.log, SAIC_HOLD_FOR: coordinator, SAIC_CHECKPOINT_DIR: /checkpoint}

@@ -38,7 +38,8 @@ for p in $peers; do
   done
 done
 (($#)) || set -- /bin/bash
-# checkpoint_name CMD [ARG...]: the folder a saic process checkpoints into (its name), or nothing.
+# checkpoint_name CMD [ARG...]: the folder a saic process checkpoints into (its name in
+# saic/dds/processes.h: environment, channel, agent<id>, coordinator), or nothing.
 checkpoint_name() {
   local prog=${1##*/}
   shift

@@ -1,12 +1,14 @@
 // saic-environment: the rendezvous task as a DDS process.
 //   saic-environment --config F [--domain D] [--timeout-s 30] [--out DIR] [--checkpoint-dir DIR]
 //                    [--progress-s 10]
+// Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
+// signal, 1 anything else).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
 
 #include "environment_node.h"
-#include "saic/check.h"
+#include "saic/dds/process_main.h"
 
 int main(int argc, char** argv) {
   saic::dds::ShutdownSignal::Install();
@@ -20,26 +22,19 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "folder for evaluation_returns.csv (greedy execution)");
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "folder for checkpoints (its environment/ part), to resume after a restart");
-  app.add_option("--timeout-s", timeout_s, "give up when a peer is silent this long")
-      ->check(CLI::Range(1, 86400));
+  saic::dds::AddTimeoutOption(app, timeout_s);
   double progress_s = 10.0;
   app.add_option("--progress-s", progress_s,
                  "log the phase's progress and rate this often (0: never)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 86400.0));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = saic::dds::ParseOptions(app, argc, argv)) return *rc;
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);
   o.progress = std::chrono::milliseconds(static_cast<std::int64_t>(progress_s * 1000.0));
   spdlog::info("saic-environment: config {}, domain {}", o.config, o.domain);
-  try {
+  return saic::dds::RunProcess("saic-environment", [&] {
     saic::dds::EnvironmentNode node(o);
     return node.Run();
-  } catch (const saic::dds::Interrupted& e) {
-    spdlog::warn("saic-environment: {}", e.what());
-    return 130;
-  } catch (const std::exception& e) {
-    spdlog::error("saic-environment: {}", e.what());
-    return 1;
-  }
+  });
 }

@@ -98,7 +98,7 @@ trap 'echo "run-local.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 env_cmd=("$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s" --out "$out")
 [[ -n $progress_s ]] && env_cmd+=(--progress-s "$progress_s")
 start environment "${env_cmd[@]}"
-start channel "$build/channel/saic-channel" "${common[@]}"
+start channel "$build/channel/saic-channel" "${common[@]}" --timeout-s "$timeout_s"
 start agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
 start agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
 coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" --bits "$bits"

@@ -46,6 +46,13 @@ add_test(NAME dds_idl_explicit_extensibility
 set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_explicit_extensibility
                      PROPERTIES TIMEOUT 60 LABELS dds)
 
+# The exit codes of the five binaries (saic/dds/process_main.h): bad input 2, absent peers 3,
+# SIGTERM 130 (domain 140, on which nothing else runs).
+add_test(NAME dds_exit_codes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} 140)
+set_tests_properties(dds_exit_codes PROPERTIES TIMEOUT 180 LABELS dds)
+
 # The five processes end to end (launch/run-local.sh, system_test.sh), each case on its own
 # domain: 131 equivalence, 132 killed, 133 ctl (134 stays empty), 135 pcap, 136 rate,
 # 137 switch, 138 late, 139 pipeline, 130 intruder.

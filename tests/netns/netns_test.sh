@@ -105,7 +105,7 @@ run_in() {  # run_in NAME CMD...
 }
 t0=$(date +%s)
 run_in environment "$build/environment/saic-environment" "${common[@]}" --timeout-s 60 --out "$work/out"
-run_in channel "$build/channel/saic-channel" "${common[@]}"
+run_in channel "$build/channel/saic-channel" "${common[@]}" --timeout-s 60
 run_in agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$work/out" --timeout-s 60
 run_in agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$work/out" --timeout-s 60
 run_in coordinator "$build/coordinator/saic-coordinator" "${common[@]}" --scheme pac --bits 1 \

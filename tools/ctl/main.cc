@@ -5,6 +5,9 @@
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
 //   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
 //   saic-ctl [--domain D] channel show                              what the channel applies
+// --timeout-s S (5): how long `channel set` and `channel show` wait for the channel. Exit codes
+// (saic/dds/process_main.h): 0 ok, 2 bad input, 3 nothing came in the time asked (no process,
+// topic, sample or channel), 130 a signal, 1 anything else.
 // It reads, and writes nothing but the channel settings (`channel set`); it uses the project's
 // loopback configuration like every saic process. What it reads is checked with the validators
 // of saic/dds/validate.h: a status, codebook or statistics sample that fails is dropped (logged).
@@ -22,6 +25,7 @@
 #include "saic/codebook.h"
 #include "saic/dds/discovery.h"
 #include "saic/dds/node.h"
+#include "saic/dds/process_main.h"
 #include "saic/dds/sequence.h"
 
 namespace {
@@ -66,7 +70,7 @@ int Echo(const Participant& p, const std::vector<std::string>& partitions, int c
   } catch (const Timeout&) {
   }
   std::fflush(stdout);
-  return seen > 0 ? 0 : 1;
+  return seen > 0 ? kExitOk : kExitPeer;  // nothing came within the time
 }
 
 void PrintPhase(const msg::PhaseControl& c) {
@@ -204,6 +208,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int domain = 0;
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 230));
+  int timeout_s = 5;  // how long `channel set` and `channel show` wait for the channel
+  AddTimeoutOption(app, timeout_s);
 
   auto* status = app.add_subcommand("status", "every process: role, pid, state");
   double status_s = 2.0;
@@ -253,8 +259,9 @@ int main(int argc, char** argv) {
   double show_s = 2.0;
   ch_show->add_option("--seconds", show_s, "how long to listen");
 
-  CLI11_PARSE(app, argc, argv);
-  try {
+  if (const auto rc = ParseOptions(app, argc, argv)) return *rc;
+  const Ms timeout(static_cast<long>(timeout_s) * 1000);
+  return RunProcess("saic-ctl", [&]() -> int {
     Participant p(static_cast<dds_domainid_t>(domain));
     if (*status) {
       std::map<std::string, msg::ProcessStatus> latest;
@@ -287,7 +294,7 @@ int main(int argc, char** argv) {
                     ckpt.c_str(), s.detail);
       }
       if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
-      return latest.empty() ? 1 : 0;
+      return latest.empty() ? kExitPeer : kExitOk;
     }
     if (*topics) {
       const auto eps = DiscoverEndpoints(p, Ms(static_cast<long>(topics_s * 1000)));
@@ -307,7 +314,7 @@ int main(int argc, char** argv) {
         std::printf("%-24s %-32s %7d %7d  %s\n", name.c_str(), types[name].c_str(), c[0], c[1],
                     ps.empty() ? "(default)" : ps.c_str());
       }
-      return counts.empty() ? 1 : 0;
+      return counts.empty() ? kExitPeer : kExitOk;
     }
     if (*echo) {
       const std::vector<std::string> parts =
@@ -332,7 +339,7 @@ int main(int argc, char** argv) {
       if (topic == "saic_phase_summary")
         return Echo<msg::PhaseSummary>(p, {}, count, echo_s, PrintSummary);
       spdlog::error("echo: unknown topic '{}'", topic);
-      return 2;
+      return kExitBadInput;
     }
     if (*show) {
       const CodebookContext ctx = AnyCodebookOf(cb_agent);
@@ -342,10 +349,13 @@ int main(int argc, char** argv) {
                                  });
     }
     // The channel's latest statistics: of every run's instance, the newest (the durable history
-    // arrives first, then about one sample a second).
+    // arrives first, then about one sample a second), over a window of `seconds` once the
+    // first came; the wait for the first lasts --timeout-s (the channel is a peer).
     Topic<msg::ChannelStats> stats_topic = MakeTopic<msg::ChannelStats>(p);
     auto latest_stats = [&](Inbox<msg::ChannelStats>& stats, double seconds,
                             msg::ChannelStats* out) {
+      const Ms window(static_cast<long>(seconds * 1000));
+      const auto start = std::chrono::steady_clock::now();
       bool have = false;
       auto newer = [&](const msg::ChannelStats& st) {
         if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
@@ -358,7 +368,8 @@ int main(int argc, char** argv) {
       };
       try {
         stats.Pump(
-            newer, [&] { return false; }, Ms(static_cast<long>(seconds * 1000)), "stats");
+            newer, [&] { return have && std::chrono::steady_clock::now() - start >= window; },
+            std::max(window, timeout), "stats", [] {});
       } catch (const Timeout&) {
       }
       return have;
@@ -367,23 +378,25 @@ int main(int argc, char** argv) {
       Inbox<msg::ChannelStats> stats(p, p, stats_topic);
       msg::ChannelStats st{};
       if (!latest_stats(stats, show_s, &st)) {
-        spdlog::error("saic-ctl: no channel statistics on domain {}", domain);
-        return 1;
+        spdlog::error("saic-ctl: no channel statistics on domain {} within {} s", domain,
+                      timeout_s);
+        return kExitPeer;
       }
       PrintStats(st);
-      return 0;
+      return kExitOk;
     }
     if (*ch_set) {
       // The next version: one more than what the channel reports it applies.
       Inbox<msg::ChannelStats> stats(p, p, stats_topic);
       msg::ChannelStats latest{};
       if (!latest_stats(stats, 1.5, &latest)) {
-        spdlog::error("saic-ctl: no channel on domain {} (no statistics)", domain);
-        return 1;
+        spdlog::error("saic-ctl: no channel on domain {} (no statistics within {} s)", domain,
+                      timeout_s);
+        return kExitPeer;
       }
       Topic<msg::ChannelSettings> settings_topic = MakeTopic<msg::ChannelSettings>(p);
       Writer<msg::ChannelSettings> writer(p, settings_topic);
-      AwaitReaders(writer, 1, Ms(5000), "channel reading settings");
+      AwaitReaders(writer, 1, timeout, "channel reading settings");
       msg::ChannelSettings set{};
       set.run_id = latest.run_id;
       set.version = latest.settings_version + 1;
@@ -391,7 +404,7 @@ int main(int argc, char** argv) {
       set.erasure = erasure;
       set.flip = flip;
       writer.Write(set);
-      writer.WaitForAcks(DDS_SECS(5));
+      writer.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
       // Wait until the channel says it applies them.
       bool applied = false;
       try {
@@ -405,20 +418,15 @@ int main(int argc, char** argv) {
         spdlog::error(
             "saic-ctl: the channel did not apply version {} within {} s (is a phase running?)",
             set.version, wait_s);
-        return 1;
+        return kExitPeer;
       }
       std::printf(
           "channel settings version %u applied from step %llu: budget %u bits, erasure %g, "
           "flip %g\n",
           latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
           latest.budget, latest.erasure, latest.flip);
-      return 0;
+      return kExitOk;
     }
-  } catch (const Interrupted&) {
-    return 130;
-  } catch (const std::exception& e) {
-    spdlog::error("saic-ctl: {}", e.what());
-    return 1;
-  }
-  return 0;
+    return kExitOk;
+  });
 }
