@@ -1,5 +1,15 @@
 # GoogleTest suite of the core library: one executable per area, each test discovered by ctest.
 include(GoogleTest)
+include(${CMAKE_CURRENT_SOURCE_DIR}/domains.cmake)  # every DDS test's domain id
+# The table refuses an id that is taken (and takes a free one).
+add_test(NAME domains_refuse_a_taken_id
+         COMMAND ${CMAKE_COMMAND} -DNAME=NEW_TEST -DID=${SAIC_DOMAIN_EXCHANGE}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/domains_check.cmake)
+set_tests_properties(domains_refuse_a_taken_id PROPERTIES
+                     PASS_REGULAR_EXPRESSION "domain ${SAIC_DOMAIN_EXCHANGE} of NEW_TEST is EXCHANGE's already")
+add_test(NAME domains_take_a_free_id
+         COMMAND ${CMAKE_COMMAND} -DNAME=NEW_TEST -DID=200
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/domains_check.cmake)
 
 function(saic_core_test name)
   add_executable(${name} core/${name}.cc)

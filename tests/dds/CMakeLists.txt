@@ -1,14 +1,20 @@
 # Tests of the DDS layer: gtest unit tests of saic::dds, and multi-process tests on loopback
-# (shell scripts driving saic_dds_peer). Each test has its own domain id (ports 7400 + 250 * d)
-# so that ctest -j never lets two of them hear each other:
-#   111 exchange, 112 late joiner, 113 multicast off, 118..129 the unit tests, 155 loss,
-#   156 soak (short).
+# (shell scripts driving saic_dds_peer). Each test has its own domain id, from the table in
+# tests/domains.cmake (SAIC_DOMAIN_<NAME>), so that ctest -j never lets two of them hear each
+# other.
 include(GoogleTest)
 
 add_executable(saic_dds_layer_test dds_layer_test.cc)
 target_link_libraries(saic_dds_layer_test PRIVATE saic::dds GTest::gtest_main)
 # The peer plays a process that is killed (DdsMatch).
 target_compile_definitions(saic_dds_layer_test PRIVATE SAIC_DDS_PEER="$<TARGET_FILE:saic_dds_peer>")
+# Its domains, one per test that creates a participant: SAIC_DOMAIN_LAYER_<NAME>.
+get_property(domain_names GLOBAL PROPERTY SAIC_TEST_DOMAIN_NAMES)
+foreach(name IN LISTS domain_names)
+  if(name MATCHES "^LAYER_")
+    target_compile_definitions(saic_dds_layer_test PRIVATE SAIC_DOMAIN_${name}=${SAIC_DOMAIN_${name}})
+  endif()
+endforeach()
 add_dependencies(saic_dds_layer_test saic_dds_peer)
 saic_set_warnings(saic_dds_layer_test)
 gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." DISCOVERY_TIMEOUT 60
@@ -34,11 +40,11 @@ saic_set_warnings(saic_dds_peer)
 
 set(peer $<TARGET_FILE:saic_dds_peer>)
 add_test(NAME dds_exchange
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exchange_test.sh ${peer} 111 500)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exchange_test.sh ${peer} ${SAIC_DOMAIN_EXCHANGE} 500)
 add_test(NAME dds_late_joiner
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/late_joiner_test.sh ${peer} 112)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/late_joiner_test.sh ${peer} ${SAIC_DOMAIN_LATE_JOINER})
 add_test(NAME dds_multicast_off
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multicast_off_test.sh ${peer} 113)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multicast_off_test.sh ${peer} ${SAIC_DOMAIN_MULTICAST_OFF})
 find_program(SAIC_IDLC idlc REQUIRED)
 add_test(NAME dds_idl_explicit_extensibility
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/idl_test.sh ${SAIC_IDLC}
@@ -47,48 +53,49 @@ set_tests_properties(dds_exchange dds_late_joiner dds_multicast_off dds_idl_expl
                      PROPERTIES TIMEOUT 60 LABELS dds)
 
 # The exit codes of the five binaries (saic/dds/process_main.h): bad input 2, absent peers 3,
-# SIGTERM 130 (domain 140, on which nothing else runs).
+# SIGTERM 130 (on a domain of its own, where no peer ever is).
 add_test(NAME dds_exit_codes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 140)
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_EXIT_CODES})
 set_tests_properties(dds_exit_codes PROPERTIES TIMEOUT 180 LABELS dds)
 
 # The five processes end to end (launch/run-local.sh, system_test.sh), each case on its own
-# domain: 131 equivalence, 132 killed, 133 ctl (134 stays empty), 135 pcap, 136 rate,
-# 137 switch, 138 late, 139 pipeline, 130 intruder.
+# domain (SAIC_DOMAIN_SYSTEM_<CASE>); the ctl case also gets an empty one.
 set(system_cases equivalence killed ctl pcap rate switch late pipeline intruder)
 set(system_names equivalence killed_agent ctl pcap rate_change rate_switch late_agent pipeline
                  intruder)
-set(system_domains 131 132 133 135 136 137 138 139 130)
-foreach(k RANGE 8)
-  list(GET system_cases ${k} case)
-  list(GET system_names ${k} name)
-  list(GET system_domains ${k} domain)
+foreach(case name IN ZIP_LISTS system_cases system_names)
+  string(TOUPPER ${case} key)
+  set(extra)
+  if(case STREQUAL ctl)
+    set(extra ${SAIC_DOMAIN_SYSTEM_CTL_EMPTY})
+  endif()
   add_test(NAME dds_system_${name}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system_test.sh ${PROJECT_SOURCE_DIR}
-                   ${PROJECT_BINARY_DIR} ${domain} ${case})
+                   ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_SYSTEM_${key}} ${case} ${extra})
   set_tests_properties(dds_system_${name} PROPERTIES TIMEOUT 240 LABELS dds)
 endforeach()
 
-# Chaos (issue 4): >= 20 seeded kill -9s of every process during a resumable run; the result
-# equals saic-lab's and the uninterrupted run's (domain 160).
+# Chaos: >= 20 seeded kill -9s of every process during a resumable run; the result equals
+# saic-lab's and the uninterrupted run's.
 add_test(NAME dds_system_chaos
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 160 20 1)
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_CHAOS} 20 1)
 set_tests_properties(dds_system_chaos PROPERTIES TIMEOUT 600 LABELS dds)
 
 # 10 % packet loss on loopback (Cyclone's XmitLossiness, tests/dds/lossy.xml): the five
-# processes' result is byte-identical to saic-lab's, and every process retransmitted. Domain 155.
+# processes' result is byte-identical to saic-lab's, and every process retransmitted.
 add_test(NAME dds_loss10
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loss_test.sh ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR} 155)
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_LOSS})
 set_tests_properties(dds_loss10 PROPERTIES TIMEOUT 150 LABELS dds)
 
 # The soak's short version (bench/soak.sh; the 10-minute one is docs/soak.md): 80 s at 64
 # lanes, a sample every 5 s; after a 30 s warm-up no process's RSS may move more than 5 % from
-# its median. The rate is reported, not checked (other work on the machine moves it). Domain 156.
+# its median. The rate is reported, not checked (other work on the machine moves it).
 add_test(NAME dds_soak_short
          COMMAND bash ${PROJECT_SOURCE_DIR}/bench/soak.sh --seconds 80 --interval-s 5
-                 --warmup-s 30 --no-rate-check --domain 156 --build ${PROJECT_BINARY_DIR}
+                 --warmup-s 30 --no-rate-check --domain ${SAIC_DOMAIN_SOAK_SHORT}
+                 --build ${PROJECT_BINARY_DIR}
                  --out ${CMAKE_CURRENT_BINARY_DIR}/soak_short)
 set_tests_properties(dds_soak_short PROPERTIES TIMEOUT 200 LABELS dds)

@@ -28,19 +28,19 @@ namespace msg = saic::msg;
 
 namespace {
 
-// Distinct domains per test; ports 7400 + 250 * domain.
-constexpr dds_domainid_t kDomainErrors = 121;
-constexpr dds_domainid_t kDomainTopicName = 122;
-constexpr dds_domainid_t kDomainQos = 123;
-constexpr dds_domainid_t kDomainBound = 124;
-constexpr dds_domainid_t kDomainConfigMismatch = 125;
-constexpr dds_domainid_t kDomainPartitions = 126;
-constexpr dds_domainid_t kDomainRoundTrip = 127;
-constexpr dds_domainid_t kDomainSignal = 128;
-constexpr dds_domainid_t kDomainBadConfig = 129;
-constexpr dds_domainid_t kDomainWaitSet = 119;  // not 130: the intruder system test has it
-constexpr dds_domainid_t kDomainSizing = 120;
-constexpr dds_domainid_t kDomainMatch = 118;
+// Distinct domains per test, from the table in tests/domains.cmake (compile definitions).
+constexpr dds_domainid_t kDomainErrors = SAIC_DOMAIN_LAYER_ERRORS;
+constexpr dds_domainid_t kDomainTopicName = SAIC_DOMAIN_LAYER_TOPIC_NAME;
+constexpr dds_domainid_t kDomainQos = SAIC_DOMAIN_LAYER_QOS;
+constexpr dds_domainid_t kDomainBound = SAIC_DOMAIN_LAYER_BOUND;
+constexpr dds_domainid_t kDomainConfigMismatch = SAIC_DOMAIN_LAYER_CONFIG_MISMATCH;
+constexpr dds_domainid_t kDomainPartitions = SAIC_DOMAIN_LAYER_PARTITIONS;
+constexpr dds_domainid_t kDomainRoundTrip = SAIC_DOMAIN_LAYER_ROUND_TRIP;
+constexpr dds_domainid_t kDomainSignal = SAIC_DOMAIN_LAYER_SIGNAL;
+constexpr dds_domainid_t kDomainBadConfig = SAIC_DOMAIN_LAYER_BAD_CONFIG;
+constexpr dds_domainid_t kDomainWaitSet = SAIC_DOMAIN_LAYER_WAITSET;
+constexpr dds_domainid_t kDomainSizing = SAIC_DOMAIN_LAYER_SIZING;
+constexpr dds_domainid_t kDomainMatch = SAIC_DOMAIN_LAYER_MATCH;
 
 // Runs f, expects an sd::Error, returns it.
 template <class F>
@@ -176,7 +176,7 @@ TEST(DdsError, InvalidConfigurationThrowsFromCreateDomain) {
                          "<NoSuchSetting>1</NoSuchSetting></General></Domain></CycloneDDS>"});
   });
   EXPECT_EQ(e.call(), "dds_create_domain");
-  EXPECT_TRUE(Contains(e.what(), "domain 129")) << e.what();
+  EXPECT_TRUE(Contains(e.what(), "domain " + std::to_string(kDomainBadConfig))) << e.what();
 }
 
 TEST(DdsError, AttachingADeletedEntityThrows) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The distributed system end to end: the five real processes over DDS on loopback, started by
-# launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
+# launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE [EMPTY_DOMAIN (ctl)]
 #   equivalence: small runs of pac, saic, centralized, nocomm, cic, fullinfo and saic with the
 #                EMPIRICAL p complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
@@ -11,7 +11,7 @@
 #   late:        agent 2 starts after its codebooks were published and gets them (durable);
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
-root=$1 build=$2 domain=$3 case_name=$4
+root=$1 build=$2 domain=$3 case_name=$4 empty_domain=${5:-}
 source "$(dirname "$0")/lib.sh"
 
 cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
@@ -106,7 +106,8 @@ ctl)
     fail "echo observations"
   [[ $(grep -c '^observation run 1 agent 1 phase 0' "$workdir/obs.txt") -eq 3 ]] ||
     fail "echo observations: $(head -c 300 "$workdir/obs.txt")"
-  "$ctl" --domain "$((domain + 1))" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
+  [[ -n $empty_domain ]] || fail "the ctl case needs an EMPTY_DOMAIN"
+  "$ctl" --domain "$empty_domain" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
   echo "saic-ctl: status, topics, echo ok"
   ;;
 late)

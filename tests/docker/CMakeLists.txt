@@ -17,9 +17,10 @@ math(EXPR last "${n} - 1")
 foreach(k RANGE ${last})
   list(GET docker_cases ${k} case)
   list(GET docker_timeouts ${k} timeout)
+  string(TOUPPER ${case} key)
   add_test(NAME docker_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docker_test.sh ${PROJECT_SOURCE_DIR}
-                   ${PROJECT_BINARY_DIR} ${case})
+                   ${PROJECT_BINARY_DIR} ${case} ${SAIC_DOMAIN_DOCKER_${key}})
   set_tests_properties(docker_${case} PROPERTIES LABELS docker TIMEOUT ${timeout}
                        SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
   if(case STREQUAL image)

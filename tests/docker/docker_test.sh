@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The five saic processes in containers (docker/compose.yaml, image from docker/build-image.sh),
 # each case in its own Compose project (own private network), removed at the end.
-# Usage: docker_test.sh ROOT BUILD_DIR CASE
+# Usage: docker_test.sh ROOT BUILD_DIR CASE [DOMAIN (7)]
 #   image:       the base (docker/build-base.sh, cached) and the image of BUILD_DIR's binaries
 #                build, and every binary finds its libraries in it;
 #   equivalence: `docker compose up --exit-code-from coordinator` runs a small experiment to
@@ -22,6 +22,7 @@
 #                beside it for the time lost per kill.
 # Exit 77 (skipped) where Docker or Compose cannot be used.
 root=$1 build=$2 case_name=$3
+export SAIC_DOMAIN=${4:-7}  # docker/compose.yaml's processes and ctl
 source "$(dirname "$0")/lib.sh"
 
 cp "$root/tests/data/small.pbtxt" "$workdir/config/small.pbtxt"

@@ -4,11 +4,11 @@
 # (10.77.<k>.1..5), multicast off, with packet loss on the links (nftables in the switch: this
 # kernel has no netem) and a rate limit (tc tbf) on each agent's link. The result must be
 # byte-identical to saic-lab train (and so to the loopback run, tests/dds equivalence).
-#   netns_test.sh ROOT BUILD [LOSS_PERCENT (2)] [RATE (20mbit)]
+#   netns_test.sh ROOT BUILD DOMAIN [LOSS_PERCENT (2)] [RATE (20mbit)]
 # Needs root and `ip netns`; exits 77 (ctest's skip) where they are missing. Everything it makes
 # is removed on exit, whatever happens.
 set -euo pipefail
-root=$1 build=$2 loss=${3:-2} rate=${4:-20mbit}
+root=$1 build=$2 domain=$3 loss=${4:-2} rate=${5:-20mbit}
 if [[ $(id -u) != 0 ]] || ! ip netns add "saic-probe-$$" 2>/dev/null; then
   echo "SKIP: needs root and ip netns"
   exit 77
@@ -96,7 +96,7 @@ decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 CFG
 
 # 3. one process per host
-common=(--config "$work/small.pbtxt" --domain 7)
+common=(--config "$work/small.pbtxt" --domain "$domain")
 run_in() {  # run_in NAME CMD...
   local name=$1; shift
   ip netns exec "$tag-$name" env CYCLONEDDS_URI="file://$work/dds.xml" \
