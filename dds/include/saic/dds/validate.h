@@ -1,5 +1,5 @@
-// Checks of received samples against the run they are meant for (issue 4, "Bad input"), as
-// pure functions: no DDS call, no state, no allocation unless the sample is rejected.
+// Checks of received samples against the run they are meant for (protocol layer), as pure
+// functions: no DDS call, no state, no allocation unless the sample is rejected.
 //
 // Every sample that arrives over DDS is input from outside (style lesson 5): a process never
 // trusts its fields. Validate*(sample, context) returns a Verdict: ok, or a Reason and a short
