@@ -349,11 +349,6 @@ Verdict AgentNode::EarlyRoom(Candidates& candidates) {
 }
 
 void AgentNode::OnObservations(const msg::ObservationBatch& b) {
-  if (b.agent_id != options_.id) {
-    drops_.Keep({Reason::kWrongAgent, "observations for agent " + std::to_string(b.agent_id)},
-                "observations");
-    return;
-  }
   if (active_ && b.run_id == phase_.run_id && b.phase_index == phase_.index) {
     if (!drops_.Keep(ValidateObservations(b, Context(tick_)), "observations")) return;
     auto v = View(b.lanes);
@@ -375,11 +370,6 @@ void AgentNode::OnObservations(const msg::ObservationBatch& b) {
 }
 
 void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
-  if (b.agent_id != options_.id) {
-    drops_.Keep({Reason::kWrongAgent, "deliveries for agent " + std::to_string(b.agent_id)},
-                "deliveries");
-    return;
-  }
   auto v = View(b.lanes);
   if (active_ && b.run_id == phase_.run_id && b.phase_index == phase_.index) {
     // The partner's codes of a tick may come before one's own observations of it: kept until

@@ -88,8 +88,7 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
   const int sender = agent_id - 1;
   const int receiver = 1 - sender;
   std::vector<msg::DeliveredLane> out;
-  for (const auto& c : lanes) {
-    if (c.lane >= phase_.lanes || c.bits > 16 || c.code >= (1u << c.bits)) continue;
+  for (const auto& c : lanes) {  // (lanes, widths and codes in range: ValidateCodeLanes)
     const Delivery d = channel_->Carry(sender, c.lane, c.code, c.bits);
     msg::DeliveredLane o{};
     o.episode = c.episode;
@@ -233,13 +232,31 @@ void ChannelNode::TakeControl(const Phase& next) {
   }
   if (settings_pending_) ApplyPendingSettings(0);
   spdlog::info("channel: phase {}, budget {} bits", phase_.index, cp.budget);
-  // Codes that arrived before their phase control, in arrival order.
+  // Codes that arrived before their phase control, in arrival order, now checked whole against
+  // the phase (its lanes and K, the sender, the first step: no later one can come before the
+  // channel carried it).
+  StepContext ctx;
+  ctx.agents = kNumAgents;
+  ctx.cells = params_.environment.grid * params_.environment.grid;
+  ctx.run_id = phase_.run_id;
+  ctx.phase_index = phase_.index;
+  ctx.lanes = phase_.lanes;
+  ctx.episodes = phase_.episodes;
+  ctx.ticks = TickWindow::From(0, 1);
   std::vector<Stashed> later;
   for (Stashed& st : stash_) {
-    if (st.phase_index == phase_.index && st.run_id == phase_.run_id)
-      CarryLanes(st.run_id, st.agent_id, st.phase_index, st.tick, st.lanes);
-    else if (st.phase_index > phase_.index)
+    if (st.phase_index == phase_.index && st.run_id == phase_.run_id) {
+      msg::CodeBatch b{};
+      b.run_id = st.run_id;
+      b.agent_id = st.agent_id;
+      b.phase_index = st.phase_index;
+      b.tick = st.tick;
+      Borrow(b.lanes, st.lanes);
+      if (drops_.Keep(ValidateCodes(b, ctx), "early codes"))
+        CarryLanes(st.run_id, st.agent_id, st.phase_index, st.tick, st.lanes);
+    } else if (st.phase_index > phase_.index) {
       later.push_back(std::move(st));
+    }
   }
   stash_ = std::move(later);
 }

@@ -205,11 +205,8 @@ class EnvironmentNode::WireTeam {
       node_.actions_by_tick_.erase(node_.actions_by_tick_.begin(), std::next(it));
       node_.tick_ = tick_ + 1;  // later samples of this tick are duplicates
     }
-    for (int i = 0; i < kNumAgents; ++i)
-      for (const auto& al : got[i]) {
-        if (al.lane >= lanes || al.action >= kNumActions) continue;
-        lanes_[al.lane].actions[i] = al.action;
-      }
+    for (int i = 0; i < kNumAgents; ++i)  // (lanes and actions in range: ValidateActions)
+      for (const auto& al : got[i]) lanes_[al.lane].actions[i] = al.action;
     for (auto& ln : lanes_) {
       ln.entries.clear();
       ln.pending = false;
