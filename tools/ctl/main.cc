@@ -5,12 +5,12 @@
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
 //   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
 //   saic-ctl [--domain D] channel show                              what the channel applies
-// --timeout-s S (5): how long `channel set` and `channel show` wait for the channel. Exit codes
-// (saic/dds/process_main.h): 0 ok, 2 bad input, 3 nothing came in the time asked (no process,
-// topic, sample or channel), 130 a signal, 1 anything else.
 // It reads, and writes nothing but the channel settings (`channel set`); it uses the project's
 // loopback configuration like every saic process. What it reads is checked with the validators
 // of saic/dds/validate.h: a status, codebook or statistics sample that fails is dropped (logged).
+// --timeout-s S (5): how long `channel set` and `channel show` wait for the channel. Exit codes
+// (saic/dds/process_main.h): 0 ok, 2 bad input, 3 nothing came in the time asked (no process,
+// topic, sample or channel), 130 a signal, 1 anything else.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
