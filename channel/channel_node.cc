@@ -18,9 +18,9 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       delivered_topic_(MakeTopic<msg::DeliveredBatch>(participant_)),
       settings_topic_(MakeTopic<msg::ChannelSettings>(participant_)),
       stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
-      status_(participant_, "channel", saic_msg_ROLE_CHANNEL, 0),
-      drops_("channel", status_),
-      store_(options.checkpoint_dir, "channel") {
+      status_(participant_, Process(saic_msg_ROLE_CHANNEL)),
+      drops_(Process(saic_msg_ROLE_CHANNEL).name, status_),
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_CHANNEL).name) {
   settings_inbox_ =
       std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
@@ -88,8 +88,7 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
   const int sender = agent_id - 1;
   const int receiver = 1 - sender;
   std::vector<msg::DeliveredLane> out;
-  for (const auto& c : lanes) {
-    if (c.lane >= phase_.lanes || c.bits > 16 || c.code >= (1u << c.bits)) continue;
+  for (const auto& c : lanes) {  // (lanes, widths and codes in range: ValidateCodeLanes)
     const Delivery d = channel_->Carry(sender, c.lane, c.code, c.bits);
     msg::DeliveredLane o{};
     o.episode = c.episode;
@@ -233,19 +232,37 @@ void ChannelNode::TakeControl(const Phase& next) {
   }
   if (settings_pending_) ApplyPendingSettings(0);
   spdlog::info("channel: phase {}, budget {} bits", phase_.index, cp.budget);
-  // Codes that arrived before their phase control, in arrival order.
+  // Codes that arrived before their phase control, in arrival order, now checked whole against
+  // the phase (its lanes and K, the sender, the first step: no later one can come before the
+  // channel carried it).
+  StepContext ctx;
+  ctx.agents = kNumAgents;
+  ctx.cells = params_.environment.grid * params_.environment.grid;
+  ctx.run_id = phase_.run_id;
+  ctx.phase_index = phase_.index;
+  ctx.lanes = phase_.lanes;
+  ctx.episodes = phase_.episodes;
+  ctx.ticks = TickWindow::From(0, 1);
   std::vector<Stashed> later;
   for (Stashed& st : stash_) {
-    if (st.phase_index == phase_.index && st.run_id == phase_.run_id)
-      CarryLanes(st.run_id, st.agent_id, st.phase_index, st.tick, st.lanes);
-    else if (st.phase_index > phase_.index)
+    if (st.phase_index == phase_.index && st.run_id == phase_.run_id) {
+      msg::CodeBatch b{};
+      b.run_id = st.run_id;
+      b.agent_id = st.agent_id;
+      b.phase_index = st.phase_index;
+      b.tick = st.tick;
+      Borrow(b.lanes, st.lanes);
+      if (drops_.Keep(ValidateCodes(b, ctx), "early codes"))
+        CarryLanes(st.run_id, st.agent_id, st.phase_index, st.tick, st.lanes);
+    } else if (st.phase_index > phase_.index) {
       later.push_back(std::move(st));
+    }
   }
   stash_ = std::move(later);
 }
 
 int ChannelNode::Run() {
-  const auto timeout = std::chrono::seconds(30);
+  const auto timeout = options_.timeout;
   AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");
   AwaitWriters(codes_->reader(), kNumAgents, timeout, "agents' code writers");
   for (int i = 0; i < kNumAgents; ++i)
@@ -260,19 +277,10 @@ int ChannelNode::Run() {
     std::unique_lock lock(mutex_);
     if (auto failure = codes_->failure()) std::rethrow_exception(failure);
     settings_inbox_->Drain([&](const msg::ChannelSettings& c) {
-      if (c.version <= std::max(applied_version_, settings_pending_ ? settings_.version : 0u))
-        return;
-      if (c.run_id != 0 && have_phase_ && c.run_id != phase_.run_id) return;
-      ChannelParams probe;
-      probe.budget = c.budget;
-      probe.erasure = c.erasure;
-      probe.flip = c.flip;
-      try {
-        Validate(probe);
-      } catch (const InputError& e) {
-        spdlog::warn("channel: dropped settings version {}: {}", c.version, e.what());
-        return;
-      }
+      ChannelSettingsContext ctx;  // newer than applied or pending, for this run (or any)
+      ctx.run_id = have_phase_ ? phase_.run_id : 0;
+      ctx.version = std::max(applied_version_, settings_pending_ ? settings_.version : 0u);
+      if (!drops_.Keep(ValidateChannelSettings(c, ctx), "channel settings")) return;
       settings_ = c;
       settings_pending_ = true;
     });

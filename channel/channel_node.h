@@ -20,6 +20,7 @@ struct ChannelOptions {
   int domain = 0;
   std::string config;
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
+  std::chrono::milliseconds timeout{30000};  // the wait for its peers' endpoints at start
 };
 
 class ChannelNode {
@@ -52,7 +53,7 @@ class ChannelNode {
   Topic<msg::ChannelSettings> settings_topic_;
   Topic<msg::ChannelStats> stats_topic_;
   StatusReporter status_;
-  DropLog drops_;  // under mutex_
+  DropLog drops_;  // what its readers refuse
   std::unique_ptr<Subscriber> code_subscriber_;
   std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;

@@ -205,11 +205,8 @@ class EnvironmentNode::WireTeam {
       node_.actions_by_tick_.erase(node_.actions_by_tick_.begin(), std::next(it));
       node_.tick_ = tick_ + 1;  // later samples of this tick are duplicates
     }
-    for (int i = 0; i < kNumAgents; ++i)
-      for (const auto& al : got[i]) {
-        if (al.lane >= lanes || al.action >= kNumActions) continue;
-        lanes_[al.lane].actions[i] = al.action;
-      }
+    for (int i = 0; i < kNumAgents; ++i)  // (lanes and actions in range: ValidateActions)
+      for (const auto& al : got[i]) lanes_[al.lane].actions[i] = al.action;
     for (auto& ln : lanes_) {
       ln.entries.clear();
       ln.pending = false;
@@ -244,9 +241,9 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       results_(participant_, result_topic_),
       summaries_(participant_, summary_topic_),
-      status_(participant_, "environment", saic_msg_ROLE_ENVIRONMENT, 0),
-      drops_("environment", status_),
-      store_(options.checkpoint_dir, "environment") {
+      status_(participant_, Process(saic_msg_ROLE_ENVIRONMENT)),
+      drops_(Process(saic_msg_ROLE_ENVIRONMENT).name, status_),
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name) {
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     publishers_.push_back(

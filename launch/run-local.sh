@@ -78,6 +78,8 @@ launch() {  # launch NAME: (re)starts the process, its log appended to $out/NAME
   eval "cmd=(${cmds[$name]})"
   CYCLONEDDS_URI=$uri "${cmd[@]}" >>"$out/$name.log" 2>&1 &
 }
+# NAME is the process's name in saic/dds/processes.h (environment, channel, agent<i>, coordinator):
+# its status, checkpoint folder and security identity have that name too.
 start() {  # start NAME CMD...: one process, its log in $out/NAME.log
   local name=$1; shift
   [[ $name == "$skip" ]] && return 0
@@ -96,7 +98,7 @@ trap 'echo "run-local.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 env_cmd=("$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s" --out "$out")
 [[ -n $progress_s ]] && env_cmd+=(--progress-s "$progress_s")
 start environment "${env_cmd[@]}"
-start channel "$build/channel/saic-channel" "${common[@]}"
+start channel "$build/channel/saic-channel" "${common[@]}" --timeout-s "$timeout_s"
 start agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
 start agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
 coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" --bits "$bits"

@@ -99,35 +99,6 @@ msg::PhaseControl ToWire(const Phase& p, const std::string& config_name) {
   return c;
 }
 
-void AwaitListeners(std::unique_lock<std::mutex>& lock, std::condition_variable& cv,
-                    const std::function<bool()>& done,
-                    const std::function<std::uint64_t()>& progress,
-                    std::chrono::milliseconds timeout, const std::function<std::string()>& what,
-                    const std::function<void()>& idle) {
-  std::uint64_t seen = progress();
-  auto moved = std::chrono::steady_clock::now();
-  while (!cv.wait_for(lock, std::chrono::milliseconds(200), done)) {
-    if (ShutdownSignal::requested()) throw Interrupted("interrupted while waiting for " + what());
-    if (idle) {
-      lock.unlock();  // the listeners go on while the watchdog looks
-      try {
-        idle();
-      } catch (...) {
-        lock.lock();
-        throw;
-      }
-      lock.lock();
-    }
-    const auto now = std::chrono::steady_clock::now();
-    if (const std::uint64_t p = progress(); p != seen) {
-      seen = p;
-      moved = now;
-    } else if (now - moved >= timeout) {
-      throw Timeout("no " + what() + " within " + std::to_string(timeout.count()) + " ms");
-    }
-  }
-}
-
 PhaseOptions Options(const Phase& p, const ExperimentParams& params) {
   PhaseOptions o;
   o.episodes = p.episodes;
@@ -142,19 +113,16 @@ const LearnerParams& PhaseLearner(const ExperimentParams& params, msg::PhaseKind
   return LearnerOf(params, CoreKind(kind).value_or(PhaseKind::kDecentralized));
 }
 
-StatusReporter::StatusReporter(const Participant& participant, std::string name, msg::Role role,
-                               int agent_id)
+StatusReporter::StatusReporter(const Participant& participant, ProcessId process)
     : incarnation_(std::random_device{}() * 0x100000000ULL + std::random_device{}() + 1),
       topic_(MakeTopic<msg::ProcessStatus>(participant)),
       writer_(participant, topic_),
-      name_(std::move(name)),
-      role_(role),
-      agent_id_(agent_id) {}
+      process_(std::move(process)) {}
 
 void StatusReporter::Fill(msg::ProcessStatus& st) const {
-  std::strncpy(st.name, name_.c_str(), sizeof st.name - 1);
-  st.role = role_;
-  st.agent_id = static_cast<std::uint16_t>(agent_id_);
+  std::strncpy(st.name, process_.name.c_str(), sizeof st.name - 1);
+  st.role = process_.role;
+  st.agent_id = static_cast<std::uint16_t>(process_.agent_id);
   st.pid = static_cast<std::uint32_t>(::getpid());
   st.incarnation = incarnation_;
   st.control_index = control_index_;
@@ -195,26 +163,31 @@ void StatusReporter::Report(msg::ProcessState state, const std::string& detail) 
   Send(st);
 }
 
-Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names,
+Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names, DropLog& drops,
                    std::chrono::milliseconds grace)
     : topic_(MakeTopic<msg::ProcessStatus>(participant)),
       reader_(participant, topic_),
       samples_(32),
       names_(std::move(names)),
+      drops_(drops),
       grace_(grace) {}
 
 void Watchdog::Take() {
   const auto now = std::chrono::steady_clock::now();
   while (reader_.Take(samples_) > 0)
     for (std::size_t i = 0; i < samples_.size(); ++i) {
-      const std::string name = samples_[i].name;  // key fields are set in invalid samples too
+      // A sample with data is checked before its name is read; key fields are set in invalid
+      // samples (instance state changes) too.
+      if (samples_.info(i).valid_data &&
+          !drops_.Keep(ValidateProcessStatus(samples_[i], {}), "process status"))
+        continue;
+      const std::string name = samples_[i].name;
       if (std::find(names_.begin(), names_.end(), name) == names_.end()) continue;
       const auto state = samples_.info(i).instance_state;
       if (state == DDS_IST_ALIVE) {
         if (lost_.erase(name) > 0) spdlog::info("{} is back (its status is alive again)", name);
         if (!samples_.info(i).valid_data) continue;
         const msg::ProcessStatus& st = samples_[i];
-        if (!ValidateProcessStatus(st, {}).ok()) continue;
         auto& known = incarnation_[name];
         if (known != 0 && st.incarnation != known) {
           spdlog::warn("{} restarted (incarnation {:x}, was {:x})", name, st.incarnation, known);
@@ -289,20 +262,36 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
 
 bool DropLog::Keep(const Verdict& v, std::string_view what) {
   if (v.ok()) return true;
-  if (counter_.Count(v.reason))
-    spdlog::warn("{}: dropped {}: {} ({})", who_, what, v.text, counter_.Describe(v.reason));
-  status_.SetDetail("dropped " + std::to_string(counter_.total()) + ": " + counter_.Summary());
+  std::lock_guard lock(mutex_);
+  (void)counter_.Count(v.reason);
+  auto it = by_what_.find(what);
+  if (it == by_what_.end()) it = by_what_.emplace(std::string(what), DropCounter()).first;
+  if (it->second.Count(v.reason))
+    spdlog::warn("{}: dropped {}: {} ({})", who_, what, v.text, it->second.Describe(v.reason));
+  if (status_ != nullptr)
+    status_->SetDetail("dropped " + std::to_string(counter_.total()) + ": " + counter_.Summary());
   return false;
 }
 
+std::uint64_t DropLog::total() const {
+  std::lock_guard lock(mutex_);
+  return counter_.total();
+}
+
+std::string DropLog::Summary() const {
+  std::lock_guard lock(mutex_);
+  return counter_.Summary();
+}
+
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
-                std::chrono::milliseconds timeout) {
+                std::chrono::milliseconds timeout, DropLog& drops) {
   Topic<msg::ProcessStatus> topic = MakeTopic<msg::ProcessStatus>(participant);
   Inbox<msg::ProcessStatus> inbox(participant, participant, topic);
   std::set<std::string> ready;
   try {
     inbox.Pump(
         [&](const msg::ProcessStatus& st) {
+          if (!drops.Keep(ValidateProcessStatus(st, {}), "process status")) return;
           if (st.state == saic_msg_STATE_READY || st.state == saic_msg_STATE_RUNNING)
             ready.insert(st.name);
         },

@@ -1,10 +1,10 @@
 // The scheme table (saic/scheme.h): one row per scheme, in the IDL's order, named once.
 #include "saic/scheme.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <string_view>
-
-#include <gtest/gtest.h>
 
 namespace saic {
 namespace {

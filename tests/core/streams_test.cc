@@ -1,8 +1,9 @@
 // The table of a run's random streams (saic/streams.h): the values every result depends on.
 #include "saic/streams.h"
-#include "saic/plan.h"
 
 #include <gtest/gtest.h>
+
+#include "saic/plan.h"
 
 namespace saic {
 namespace {

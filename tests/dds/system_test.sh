@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The distributed system end to end: the five real processes over DDS on loopback, started by
-# launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE
+# launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE [EMPTY_DOMAIN (ctl)]
 #   equivalence: small runs of pac, saic, centralized, nocomm, cic, full_information and saic with the
 #                EMPIRICAL p complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
@@ -11,7 +11,7 @@
 #   late:        agent 2 starts after its codebooks were published and gets them (durable);
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
-root=$1 build=$2 domain=$3 case_name=$4
+root=$1 build=$2 domain=$3 case_name=$4 empty_domain=${5:-}
 source "$(dirname "$0")/lib.sh"
 
 cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
@@ -79,14 +79,21 @@ ctl)
     --timeout-s 10
   await_log "$workdir/dds/agent2.log" 'phase 0 is centralized' || fail "the run did not start"
   "$ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status: $(cat "$workdir/status.txt")"
-  for p in environment channel agent1 agent2; do
+  # All five, in the order of saic/dds/processes.h, and nothing else.
+  names=$(awk 'NR > 1 { printf "%s ", $1 }' "$workdir/status.txt")
+  [[ $names == "environment channel agent1 agent2 coordinator " ]] ||
+    fail "status lists '$names', not the five processes: $(cat "$workdir/status.txt")"
+  for p in environment channel agent1 agent2 coordinator; do
     grep -qE "^$p +.* (ready|running) " "$workdir/status.txt" || fail "status lacks $p: $(cat "$workdir/status.txt")"
   done
   sleep 1.5  # the running processes report their progress about once a second
   "$ctl" --domain "$domain" status >"$workdir/status2.txt" || fail "status"
-  awk '$1 == "environment" && $5 == "running" && $7 == "centralized" && $9 > 0 { ok = 1 }
-       END { exit !ok }' "$workdir/status2.txt" ||
-    fail "no running environment with steps/s: $(cat "$workdir/status2.txt")"
+  # The environment and the coordinator (the centralized learner) step phase 0.
+  for p in environment coordinator; do
+    awk -v p=$p '$1 == p && $5 == "running" && $7 == "centralized" && $9 > 0 { ok = 1 }
+         END { exit !ok }' "$workdir/status2.txt" ||
+      fail "no running $p with steps/s: $(cat "$workdir/status2.txt")"
+  done
   "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
   for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook \
            saic_phase_summary saic_qtable; do
@@ -99,7 +106,8 @@ ctl)
     fail "echo observations"
   [[ $(grep -c '^observation run 1 agent 1 phase 0' "$workdir/obs.txt") -eq 3 ]] ||
     fail "echo observations: $(head -c 300 "$workdir/obs.txt")"
-  "$ctl" --domain "$((domain + 1))" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
+  [[ -n $empty_domain ]] || fail "the ctl case needs an EMPTY_DOMAIN"
+  "$ctl" --domain "$empty_domain" status >/dev/null 2>&1 && fail "status on an empty domain succeeded"
   echo "saic-ctl: status, topics, echo ok"
   ;;
 late)
@@ -118,6 +126,12 @@ late)
     grep -q "^codebook run 1 agent 2 scheme .* bits $b version 1" "$workdir/codebooks.txt" ||
       fail "agent 2's B = $b codebook is not out: $(cat "$workdir/codebooks.txt")"
   done
+  # saic-ctl codebook show validates them (any run, scheme, B and grid) and maps both.
+  "$build/tools/ctl/saic-ctl" --domain "$domain" codebook show --agent 2 --seconds 2 \
+    >"$workdir/show.txt" 2>&1 || fail "codebook show: $(cat "$workdir/show.txt")"
+  [[ $(grep -c '^codebook run 1 agent 2 ' "$workdir/show.txt") -eq 2 &&
+     $(grep -c '^ *+-' "$workdir/show.txt") -eq 2 ]] || fail "codebook show: $(cat "$workdir/show.txt")"
+  ! grep -q 'dropped\|invalid' "$workdir/show.txt" || fail "codebook show dropped: $(cat "$workdir/show.txt")"
   pgrep -f "saic-agent --id 2 .*$workdir" >/dev/null && fail "agent 2 runs already"
   sleep 1
   start agent2 60 "$build/agents/saic-agent" --id 2 --config "$workdir/exact.pbtxt" \
@@ -148,12 +162,15 @@ pipeline)
   ;;
 intruder)
   # A participant that is not part of the run writes bad samples of run 1 on every per-step
-  # topic in both agent partitions all along: each reader drops and counts them (logged without
-  # flooding, shown by saic-ctl status) and the run ends exactly as saic-lab's.
+  # topic in both agent partitions all along, and another one bad codebooks, Q-tables, phase
+  # summaries, step results and channel settings: each reader drops and counts them (logged
+  # without flooding, shown by saic-ctl status) and the run ends exactly as saic-lab's.
   start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
     --scheme pac --bits 1 --seed 3 --episodes 6000 --domain "$domain" --out "$workdir/dds" \
     --timeout-s 20
   start intruder 120 "$build/tests/dds/saic_dds_peer" --role intruder --domain "$domain" --seconds 100
+  start control_intruder 120 "$build/tests/dds/saic_dds_peer" --role control-intruder \
+    --domain "$domain" --seconds 100
   # Status while phase 0 runs (4-5 s here): polled, since the run may end at any moment.
   await_log "$workdir/dds/environment.log" 'phase 0 (' 120 "${pid[run]}" || fail "the run did not reach phase 0"
   seen=
@@ -169,10 +186,17 @@ intruder)
   for f in qtable_agent1.pb qtable_agent2.pb codebook_agent1.pb codebook_agent2.pb qtable_centralized.pb; do
     cmp "$workdir/lab/$f" "$workdir/dds/$f" || fail "$f differs from saic-lab's"
   done
-  for p in environment channel agent1 agent2; do
+  for p in environment channel agent1 agent2 coordinator; do
     grep -q 'dropped' "$workdir/dds/$p.log" || fail "$p dropped nothing: $(tail -n 3 "$workdir/dds/$p.log")"
     lines=$(grep -c 'dropped' "$workdir/dds/$p.log")
     ((lines < 60)) || fail "$p logged $lines drop lines: the log floods"
+  done
+  # The control intruder's samples, each by the reader of its type.
+  for expect in "agent1:dropped codebook" "agent2:dropped codebook" "channel:dropped channel settings" \
+                "coordinator:dropped Q-table" "coordinator:dropped phase summary" \
+                "coordinator:dropped step results"; do
+    grep -q "${expect#*:}" "$workdir/dds/${expect%%:*}.log" ||
+      fail "${expect%%:*} did not drop the control intruder's ${expect#*dropped }: $(grep dropped "$workdir/dds/${expect%%:*}.log" | head -n 5)"
   done
   echo "intruder: $(grep -E 'dropped' "$workdir/status.txt" | awk '{ print $1 }' | tr '\n' ' ')show drops in status; results equal saic-lab's"
   ;;

@@ -4,7 +4,9 @@
 // written and read back through Cyclone DDS (an in-process writer and reader: the sample goes
 // through Cyclone's serializer and deserializer), and compared field by field; every enumerator
 // of every enum travels, one past the last is refused; the Scheme enum mirrors saic::Scheme.
-// Domains 170 (the topic types) and 171 (the enums).
+// Domains SAIC_DOMAIN_IDL_TOPICS and SAIC_DOMAIN_IDL_ENUMS (tests/domains.cmake).
+#include "saic/dds/topics.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,6 +22,7 @@
 #include <vector>
 
 #include "saic/dds/dds.h"
+#include "saic/dds/types.h"
 #include "saic/experiment.h"
 
 namespace sd = saic::dds;
@@ -27,8 +30,8 @@ namespace msg = saic::msg;
 
 namespace {
 
-constexpr dds_domainid_t kDomainTopics = 170;
-constexpr dds_domainid_t kDomainEnums = 171;
+constexpr dds_domainid_t kDomainTopics = SAIC_DOMAIN_IDL_TOPICS;
+constexpr dds_domainid_t kDomainEnums = SAIC_DOMAIN_IDL_ENUMS;
 
 // --- the IDL, as written ----------------------------------------------------------------------
 

@@ -1,14 +1,20 @@
-// saic-ctl: look at a running saic system (and, later, steer it).
+// saic-ctl: look at a running saic system and steer its channel.
 //   saic-ctl [--domain D] status                 every process: role, pid, state
 //   saic-ctl [--domain D] topics                 the topics on the domain (discovery)
 //   saic-ctl [--domain D] echo TOPIC [--agent I] [--count N] [--seconds S]   samples as text
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
 //   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
 //   saic-ctl [--domain D] channel show                              what the channel applies
-// Reads only; it uses the project's loopback configuration like every saic process.
+// It reads, and writes nothing but the channel settings (`channel set`); it uses the project's
+// loopback configuration like every saic process. What it reads is checked with the validators
+// of saic/dds/validate.h: a status, codebook or statistics sample that fails is dropped (logged).
+// --timeout-s S (5): how long `channel set` and `channel show` wait for the channel. Exit codes
+// (saic/dds/process_main.h): 0 ok, 2 bad input, 3 nothing came in the time asked (no process,
+// topic, sample or channel), 130 a signal, 1 anything else.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -19,6 +25,7 @@
 #include "saic/codebook.h"
 #include "saic/dds/discovery.h"
 #include "saic/dds/node.h"
+#include "saic/dds/process_main.h"
 #include "saic/dds/sequence.h"
 
 namespace {
@@ -32,15 +39,19 @@ const char* StateName(int s) {
   static const char* names[] = {"starting", "ready", "running", "stopping", "done", "failed"};
   return s >= 0 && s < 6 ? names[s] : "?";
 }
-const char* RoleName(int r) {
-  static const char* names[] = {"environment", "agent", "channel", "coordinator", "ctl"};
-  return r >= 0 && r < 5 ? names[r] : "?";
+
+// What saic-ctl refuses of what it reads (no status of its own: logged only).
+DropLog& Drops() {
+  static DropLog drops("saic-ctl");
+  return drops;
 }
 
-// Takes samples of T for `seconds` (or until `count`), printing each with `print`.
+// Takes samples of T for `seconds` (or until `count`), printing each with `print` (only those
+// `keep` accepts, if given).
 template <class T>
 int Echo(const Participant& p, const std::vector<std::string>& partitions, int count,
-         double seconds, void (*print)(const T&), bool monitor = false) {
+         double seconds, void (*print)(const T&), bool monitor = false,
+         const std::function<bool(const T&)>& keep = {}) {
   Topic<T> topic = MakeTopic<T>(p);
   Subscriber sub(p, partitions);
   // Per-step topics are watched best-effort (Monitor) so that a watcher never slows the run;
@@ -50,6 +61,7 @@ int Echo(const Participant& p, const std::vector<std::string>& partitions, int c
   try {
     inbox.Pump(
         [&](const T& s) {
+          if (keep && !keep(s)) return;
           if (count == 0 || seen < count) print(s);
           ++seen;
         },
@@ -58,7 +70,7 @@ int Echo(const Participant& p, const std::vector<std::string>& partitions, int c
   } catch (const Timeout&) {
   }
   std::fflush(stdout);
-  return seen > 0 ? 0 : 1;
+  return seen > 0 ? kExitOk : kExitPeer;  // nothing came within the time
 }
 
 void PrintPhase(const msg::PhaseControl& c) {
@@ -141,13 +153,22 @@ void PrintQTable(const msg::QTable& t) {
       static_cast<unsigned long long>(t.run_id), t.phase_index, t.agent_id, t.scheme, t.bits,
       t.num_states, t.num_actions, t.received_codes, q.size(), max, seen, visits.size());
 }
+// Any run's, scheme's, width's and grid's codebook of `agent` (saic-ctl has no config).
+CodebookContext AnyCodebookOf(int agent) {
+  CodebookContext ctx;
+  ctx.agent_id = agent;
+  return ctx;
+}
+
 void PrintCodebook(const msg::Codebook& m) {
   std::printf("codebook run %llu agent %u scheme %d bits %u version %u grid %u goal %u\n",
               static_cast<unsigned long long>(m.run_id), m.agent_id, m.scheme, m.bits, m.version,
               m.grid, m.goal);
-  if (m.grid < 2 || m.grid > 64 || m.goal < 1 || m.goal > m.grid * m.grid ||
-      m.codes._length != static_cast<std::uint32_t>(m.grid * m.grid))
+  // (echo prints every sample; the map only of a valid one)
+  if (const Verdict v = ValidateCodebook(m, AnyCodebookOf(m.agent_id)); !v.ok()) {
+    std::printf("(invalid codebook: %s)\n", v.text.c_str());
     return;
+  }
   saic::EnvironmentParams ep;
   ep.grid = m.grid;
   ep.goal = m.goal;
@@ -155,12 +176,7 @@ void PrintCodebook(const msg::Codebook& m) {
   saic::Codebook cb;
   cb.bits = m.bits;
   for (auto c : View(m.codes)) cb.code.push_back(c);
-  try {
-    saic::Validate(cb, env);
-    std::printf("%s", saic::CodebookMap(env, cb).c_str());
-  } catch (const std::exception& e) {
-    std::printf("(invalid codebook: %s)\n", e.what());
-  }
+  std::printf("%s", saic::CodebookMap(env, cb).c_str());
 }
 
 void PrintStats(const msg::ChannelStats& s) {
@@ -192,6 +208,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int domain = 0;
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 230));
+  int timeout_s = 5;  // how long `channel set` and `channel show` wait for the channel
+  AddTimeoutOption(app, timeout_s);
 
   auto* status = app.add_subcommand("status", "every process: role, pid, state");
   double status_s = 2.0;
@@ -241,22 +259,33 @@ int main(int argc, char** argv) {
   double show_s = 2.0;
   ch_show->add_option("--seconds", show_s, "how long to listen");
 
-  CLI11_PARSE(app, argc, argv);
-  try {
+  if (const auto rc = ParseOptions(app, argc, argv)) return *rc;
+  const Ms timeout(static_cast<long>(timeout_s) * 1000);
+  return RunProcess("saic-ctl", [&]() -> int {
     Participant p(static_cast<dds_domainid_t>(domain));
     if (*status) {
       std::map<std::string, msg::ProcessStatus> latest;
       Topic<msg::ProcessStatus> t = MakeTopic<msg::ProcessStatus>(p);
       Inbox<msg::ProcessStatus> inbox(p, p, t);
       try {
-        inbox.Pump([&](const msg::ProcessStatus& s) { latest[s.name] = s; }, [] { return false; },
-                   Ms(static_cast<long>(status_s * 1000)), "status");
+        inbox.Pump(
+            [&](const msg::ProcessStatus& s) {
+              if (Drops().Keep(ValidateProcessStatus(s, {}), "process status")) latest[s.name] = s;
+            },
+            [] { return false; }, Ms(static_cast<long>(status_s * 1000)), "status");
       } catch (const Timeout&) {
       }
       std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s  %s\n", "process", "role",
                   "agent", "pid", "state", "phase", "kind", "episode", "steps/s", "checkpoint",
                   "detail");
-      for (const auto& [name, s] : latest) {
+      // The run's processes in the table's order (saic/dds/processes.h), then any other.
+      std::vector<std::string> order;
+      for (const ProcessId& id : RunProcesses())
+        if (latest.count(id.name)) order.push_back(id.name);
+      for (const auto& [name, s] : latest)
+        if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+      for (const std::string& name : order) {
+        const msg::ProcessStatus& s = latest.at(name);
         // The newest checkpoint held of the phase (a resumable run), by its step.
         const std::string ckpt = s.has_checkpoint ? std::to_string(s.checkpoint_tick) : "-";
         std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f %10s  %s\n", name.c_str(),
@@ -265,7 +294,7 @@ int main(int argc, char** argv) {
                     ckpt.c_str(), s.detail);
       }
       if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
-      return latest.empty() ? 1 : 0;
+      return latest.empty() ? kExitPeer : kExitOk;
     }
     if (*topics) {
       const auto eps = DiscoverEndpoints(p, Ms(static_cast<long>(topics_s * 1000)));
@@ -285,7 +314,7 @@ int main(int argc, char** argv) {
         std::printf("%-24s %-32s %7d %7d  %s\n", name.c_str(), types[name].c_str(), c[0], c[1],
                     ps.empty() ? "(default)" : ps.c_str());
       }
-      return counts.empty() ? 1 : 0;
+      return counts.empty() ? kExitPeer : kExitOk;
     }
     if (*echo) {
       const std::vector<std::string> parts =
@@ -310,16 +339,26 @@ int main(int argc, char** argv) {
       if (topic == "saic_phase_summary")
         return Echo<msg::PhaseSummary>(p, {}, count, echo_s, PrintSummary);
       spdlog::error("echo: unknown topic '{}'", topic);
-      return 2;
+      return kExitBadInput;
     }
-    if (*show) return Echo<msg::Codebook>(p, {AgentPartition(cb_agent)}, 0, cb_s, PrintCodebook);
+    if (*show) {
+      const CodebookContext ctx = AnyCodebookOf(cb_agent);
+      return Echo<msg::Codebook>(p, {AgentPartition(cb_agent)}, 0, cb_s, PrintCodebook, false,
+                                 [&](const msg::Codebook& m) {
+                                   return Drops().Keep(ValidateCodebook(m, ctx), "codebook");
+                                 });
+    }
     // The channel's latest statistics: of every run's instance, the newest (the durable history
-    // arrives first, then about one sample a second).
+    // arrives first, then about one sample a second), over a window of `seconds` once the
+    // first came; the wait for the first lasts --timeout-s (the channel is a peer).
     Topic<msg::ChannelStats> stats_topic = MakeTopic<msg::ChannelStats>(p);
     auto latest_stats = [&](Inbox<msg::ChannelStats>& stats, double seconds,
                             msg::ChannelStats* out) {
+      const Ms window(static_cast<long>(seconds * 1000));
+      const auto start = std::chrono::steady_clock::now();
       bool have = false;
       auto newer = [&](const msg::ChannelStats& st) {
+        if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
         if (!have || st.run_id > out->run_id ||
             (st.run_id == out->run_id &&
              (st.settings_version > out->settings_version ||
@@ -329,7 +368,8 @@ int main(int argc, char** argv) {
       };
       try {
         stats.Pump(
-            newer, [&] { return false; }, Ms(static_cast<long>(seconds * 1000)), "stats");
+            newer, [&] { return have && std::chrono::steady_clock::now() - start >= window; },
+            std::max(window, timeout), "stats", [] {});
       } catch (const Timeout&) {
       }
       return have;
@@ -338,23 +378,25 @@ int main(int argc, char** argv) {
       Inbox<msg::ChannelStats> stats(p, p, stats_topic);
       msg::ChannelStats st{};
       if (!latest_stats(stats, show_s, &st)) {
-        spdlog::error("saic-ctl: no channel statistics on domain {}", domain);
-        return 1;
+        spdlog::error("saic-ctl: no channel statistics on domain {} within {} s", domain,
+                      timeout_s);
+        return kExitPeer;
       }
       PrintStats(st);
-      return 0;
+      return kExitOk;
     }
     if (*ch_set) {
       // The next version: one more than what the channel reports it applies.
       Inbox<msg::ChannelStats> stats(p, p, stats_topic);
       msg::ChannelStats latest{};
       if (!latest_stats(stats, 1.5, &latest)) {
-        spdlog::error("saic-ctl: no channel on domain {} (no statistics)", domain);
-        return 1;
+        spdlog::error("saic-ctl: no channel on domain {} (no statistics within {} s)", domain,
+                      timeout_s);
+        return kExitPeer;
       }
       Topic<msg::ChannelSettings> settings_topic = MakeTopic<msg::ChannelSettings>(p);
       Writer<msg::ChannelSettings> writer(p, settings_topic);
-      AwaitReaders(writer, 1, Ms(5000), "channel reading settings");
+      AwaitReaders(writer, 1, timeout, "channel reading settings");
       msg::ChannelSettings set{};
       set.run_id = latest.run_id;
       set.version = latest.settings_version + 1;
@@ -362,12 +404,13 @@ int main(int argc, char** argv) {
       set.erasure = erasure;
       set.flip = flip;
       writer.Write(set);
-      writer.WaitForAcks(DDS_SECS(5));
+      writer.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
       // Wait until the channel says it applies them.
       bool applied = false;
       try {
         stats.Pump(
             [&](const msg::ChannelStats& st) {
+              if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
               if (st.settings_version >= set.version) latest = st, applied = true;
             },
             [&] { return applied; }, Ms(static_cast<long>(wait_s * 1000)), "applied settings");
@@ -375,20 +418,15 @@ int main(int argc, char** argv) {
         spdlog::error(
             "saic-ctl: the channel did not apply version {} within {} s (is a phase running?)",
             set.version, wait_s);
-        return 1;
+        return kExitPeer;
       }
       std::printf(
           "channel settings version %u applied from step %llu: budget %u bits, erasure %g, "
           "flip %g\n",
           latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
           latest.budget, latest.erasure, latest.flip);
-      return 0;
+      return kExitOk;
     }
-  } catch (const Interrupted&) {
-    return 130;
-  } catch (const std::exception& e) {
-    spdlog::error("saic-ctl: {}", e.what());
-    return 1;
-  }
-  return 0;
+    return kExitOk;
+  });
 }
