@@ -159,8 +159,8 @@ void AgentNode::SaveRunState(const Phase& phase) {
 
 void AgentNode::Checkpoint(std::uint64_t step) {
   pb::Checkpoint c = CheckpointOf(phase_, step);
-  if (evaluation_)
-    c.set_evaluation(static_cast<std::uint64_t>(budget_));
+  if (greedy_)
+    c.set_greedy_execution_budget(static_cast<std::uint64_t>(budget_));
   else
     ToProto(learner_->snapshot(), c.mutable_team());
   store_.Write(Identity(phase_), std::move(c));
@@ -168,18 +168,19 @@ void AgentNode::Checkpoint(std::uint64_t step) {
 }
 
 void AgentNode::Resume(const Phase& phase) {
-  store_.Resume(Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
-                [&](const pb::Checkpoint& c) {
-                  if (evaluation_) {
-                    if (!c.has_evaluation() || c.evaluation() > 30)
-                      throw InputError("not an agent's greedy-execution checkpoint");
-                    budget_ = static_cast<int>(c.evaluation());
-                    in_use_ = LargestTrainedAtMost(budget_);
-                  } else {
-                    if (!c.has_team()) throw InputError("not an agent's learning checkpoint");
-                    learner_->Restore(FromProto(c.team()));
-                  }
-                });
+  store_.Resume(
+      Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
+      [&](const pb::Checkpoint& c) {
+        if (greedy_) {
+          if (!c.has_greedy_execution_budget() || c.greedy_execution_budget() > kMaxBudget)
+            throw InputError("not an agent's greedy-execution checkpoint");
+          budget_ = static_cast<int>(c.greedy_execution_budget());
+          in_use_ = LargestTrainedAtMost(budget_);
+        } else {
+          if (!c.has_team()) throw InputError("not an agent's learning checkpoint");
+          learner_->Restore(FromProto(c.team()));
+        }
+      });
   spdlog::info("agent {}: phase {} resumed at tick {}", options_.id, phase.index, phase.first_tick);
 }
 
@@ -214,10 +215,10 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
 void AgentNode::RunActive(const Phase& phase) {
   const Rendezvous& env = experiment_->env();
   const ExperimentParams& p = experiment_->params();
-  const bool evaluation = phase.kind == saic_msg_PHASE_EVALUATION;
+  const bool greedy = phase.kind == saic_msg_PHASE_GREEDY_EXECUTION;
   Codebook own;
   int received = 0;
-  if (!evaluation) {
+  if (!greedy) {
     own = AwaitCodebook(phase);
     // The partner's code width is the same B (the scheme's); the channel carries min(B, C).
     received = ReceivedCodes(own, phase.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : phase.bits);
@@ -231,15 +232,15 @@ void AgentNode::RunActive(const Phase& phase) {
   current_index_ = phase.index;
   current_run_ = phase.run_id;
   phase_ = phase;
-  evaluation_ = evaluation;
-  if (evaluation) {
-    if (policies_.empty()) throw InputError("evaluation phase without a trained policy");
+  greedy_ = greedy;
+  if (greedy) {
+    if (policies_.empty()) throw InputError("greedy execution without a trained policy");
     budget_ = phase.bits;
     in_use_ = LargestTrainedAtMost(budget_);
     std::string trained;
     for (const auto& [b, pol] : policies_) trained.append(" ").append(std::to_string(b));
-    spdlog::info("agent {}: phase {} (evaluation, trained B:{}), B = {} from tick 0", options_.id,
-                 phase.index, trained, in_use_);
+    spdlog::info("agent {}: phase {} (greedy execution, trained B:{}), B = {} from tick 0",
+                 options_.id, phase.index, trained, in_use_);
   } else {
     own_ = own;
     received_ = received;
@@ -299,7 +300,7 @@ void AgentNode::RunActive(const Phase& phase) {
     return;
   }
   spdlog::info("agent {}: phase {}{} done after {} ticks", options_.id, phase.index,
-               evaluation ? " (evaluation)" : "", tick_);
+               greedy ? " (greedy execution)" : "", tick_);
 }
 
 StepContext AgentNode::Context(std::uint64_t tick) const {
@@ -401,7 +402,7 @@ void AgentNode::Advance() {
       obs_by_tick_.erase(it);
       if (store_.enabled() && phase_.CheckpointDue(phase_.first_tick + tick_))
         Checkpoint(phase_.first_tick + tick_);
-      if (evaluation_) {  // switch within one step: the width follows the last budget delivered
+      if (greedy_) {  // switch within one step: the width follows the last budget delivered
         const int want = LargestTrainedAtMost(budget_);
         if (want != in_use_) {
           spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick_,
@@ -409,7 +410,7 @@ void AgentNode::Advance() {
           in_use_ = want;
         }
       }
-      SendCodes(evaluation_ ? policies_.at(in_use_).codebook : own_);
+      SendCodes(greedy_ ? policies_.at(in_use_).codebook : own_);
       codes_sent_ = true;
     }
     std::vector<msg::DeliveredLane> partner;
@@ -427,8 +428,8 @@ void AgentNode::Advance() {
       delivered_by_tick_.erase(it);
       if (!match) return;  // wait for deliveries that fit
     }
-    if (evaluation_)
-      FinishEvaluationStep(partner);
+    if (greedy_)
+      FinishGreedyStep(partner);
     else
       FinishLearningStep(partner);
     codes_sent_ = false;
@@ -528,7 +529,7 @@ void AgentNode::WriteQTable() {
   qtables_.Write(t);
 }
 
-void AgentNode::FinishEvaluationStep(const std::vector<msg::DeliveredLane>& partner) {
+void AgentNode::FinishGreedyStep(const std::vector<msg::DeliveredLane>& partner) {
   action_out_.clear();
   std::size_t k = 0;
   for (const auto& o : lanes_) {

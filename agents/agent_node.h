@@ -55,7 +55,7 @@ class AgentNode {
   void Advance();
   void SendCodes(const Codebook& codebook);
   void FinishLearningStep(const std::vector<msg::DeliveredLane>& partner);
-  void FinishEvaluationStep(const std::vector<msg::DeliveredLane>& partner);
+  void FinishGreedyStep(const std::vector<msg::DeliveredLane>& partner);
   void SendActions();
   void WriteQTable();                             // the file in --out and the sample on saic_qtable
   StepContext Context(std::uint64_t tick) const;  // what the active phase's samples must fit
@@ -105,13 +105,13 @@ class AgentNode {
   std::uint64_t current_run_ = 0;    // its run
   // The active phase.
   bool active_ = false;
-  bool evaluation_ = false;
+  bool greedy_ = false;
   Phase phase_;
   Codebook own_;
   int received_ = 0;
   std::unique_ptr<AgentLearner> learner_;
-  int budget_ = 0;  // evaluation: the budget the last codes were delivered under
-  int in_use_ = 0;  // evaluation: the B encoding with now
+  int budget_ = 0;  // greedy execution: the budget the last codes were delivered under
+  int in_use_ = 0;  // greedy execution: the B encoding with now
   std::uint64_t tick_ = 0;
   bool codes_sent_ = false;    // for tick_
   bool expect_codes_ = false;  // tick_ has observations to act on: the partner's codes come

@@ -209,9 +209,9 @@ void BM_Centralized(benchmark::State& state) {
   for (auto _ : state) {
     saic::CentralizedTeam team(env, params, opt);
     const PhaseRecord rec = saic::RunPhase(env, team, opt);
-    benchmark::DoNotOptimize(rec.steps);
+    benchmark::DoNotOptimize(rec.lane_steps);
     benchmark::DoNotOptimize(team.learner().q_values().data());
-    steps += rec.steps;
+    steps += rec.lane_steps;
     episodes += opt.episodes;
   }
   Report(state, steps, episodes);
@@ -232,10 +232,10 @@ void RunDecentralized(benchmark::State& state, const LearnerParams& params, bool
   for (auto _ : state) {
     saic::DecentralizedTeam team(env, codebooks, params, opt);
     const PhaseRecord rec = saic::RunPhase(env, team, opt);
-    benchmark::DoNotOptimize(rec.steps);
+    benchmark::DoNotOptimize(rec.lane_steps);
     benchmark::DoNotOptimize(team.learner(0).q_values().data());
     benchmark::DoNotOptimize(team.learner(1).q_values().data());
-    steps += rec.steps;
+    steps += rec.lane_steps;
     episodes += opt.episodes;
   }
   Report(state, steps, episodes);

@@ -63,7 +63,7 @@ void ChannelNode::Carry(const msg::CodeBatch& batch) {
   ctx.phase_index = phase_.index;
   ctx.lanes = phase_.lanes;
   ctx.episodes = phase_.episodes;
-  // Both agents' codes of the step under way, or of the next once the first is carried.
+  // Both agents' codes of the tick under way, or of the next once the first is carried.
   ctx.ticks = TickWindow::From(carried_any_ ? last_tick_ : 0, 1);
   if (!drops_.Keep(ValidateCodes(batch, ctx), "codes")) return;
   CarryLanes(batch.run_id, batch.agent_id, batch.phase_index, batch.tick, View(batch.lanes));
@@ -80,7 +80,7 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
       store_.Write(Identity(phase_), std::move(c));
       status_.SetCheckpoint(phase_.index, phase_.purpose, step);
     }
-    // New settings take effect at a step boundary: before the first code of a later step.
+    // New settings take effect at a tick boundary: before the first code of a later tick.
     ApplyPendingSettings(tick);
   }
   carried_any_ = true;
@@ -134,7 +134,7 @@ void ChannelNode::ApplyPendingSettings(std::uint64_t tick) {
   applied_version_ = settings_.version;
   settings_tick_ = tick;
   channel_->model().set_params(PhaseParams());
-  spdlog::info("channel: settings version {} from step {}: budget {} bits, erasure {}, flip {}",
+  spdlog::info("channel: settings version {} from tick {}: budget {} bits, erasure {}, flip {}",
                applied_version_, tick, settings_.budget, settings_.erasure, settings_.flip);
   SaveRunState();
   PublishStats(true);

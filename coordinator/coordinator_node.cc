@@ -77,7 +77,7 @@ Phase CoordinatorNode::NewPhase(const PlannedPhase& planned) const {
   p.scheme = planned.scheme;
   p.bits = planned.bits;
   p.episodes =
-      planned.kind == PhaseKind::kGreedyExecution ? options_.eval_episodes : params_.episodes;
+      planned.kind == PhaseKind::kGreedyExecution ? options_.greedy_episodes : params_.episodes;
   p.lanes = params_.lanes;
   p.seed = options_.seed;
   p.purpose = planned.purpose;
@@ -237,7 +237,7 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
       const auto v = View(m.visits);
       for (int i = 0; i < kNumAgents; ++i)
         rec.visits[i].assign(v.begin() + i * cells, v.begin() + (i + 1) * cells);
-      rec.steps = static_cast<std::int64_t>(m.steps);
+      rec.lane_steps = static_cast<std::int64_t>(m.lane_steps);
       rec.stuck_episodes = static_cast<std::int64_t>(m.stuck_episodes);
       rec.truncated_episodes = static_cast<std::int64_t>(m.truncated_episodes);
       summarized = true;
@@ -254,7 +254,7 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
         throw Interrupted("interrupted while waiting for phase " + std::to_string(phase.index) +
                           " to end");
   }
-  spdlog::info("coordinator: phase {} done ({} lane-steps)", phase.index, rec.steps);
+  spdlog::info("coordinator: phase {} done ({} lane-steps)", phase.index, rec.lane_steps);
   return rec;
 }
 
@@ -281,7 +281,7 @@ CentralizedRun CoordinatorNode::CentralizedPhaseOf(const Phase& def) {
                      std::vector<double>{}, d->visits());
     for (int i = 0; i < kNumAgents; ++i)
       rec.visits[i].assign(d->visits().begin() + i * cells, d->visits().begin() + (i + 1) * cells);
-    rec.steps = d->steps();
+    rec.lane_steps = d->lane_steps();
     const auto& t = d->tables(0);
     const auto size =
         static_cast<std::size_t>(experiment_->env().num_joint_states()) * kNumJointActions;
@@ -302,7 +302,7 @@ CentralizedRun CoordinatorNode::CentralizedPhaseOf(const Phase& def) {
   for (double v : result.visits) t->add_visits(v);
   for (const auto& v : result.record.visits)
     for (double x : v) d.add_visits(x);
-  d.set_steps(result.record.steps);
+  d.set_lane_steps(result.record.lane_steps);
   SaveRunState();
   return result;
 }
@@ -444,7 +444,7 @@ DecentralizedRun CoordinatorNode::RunDecentralized(
       const PhaseRecord rec = AwaitPhaseEnd(phase);
       run = CollectTables(planned, phase, codebooks);  // tables, policies, J
       run.record.visits = rec.visits;
-      run.record.steps = rec.steps;
+      run.record.lane_steps = rec.lane_steps;
     });
     RecordTables(MarkDone(def.purpose), run);
     SaveRunState();
@@ -467,7 +467,7 @@ void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done,
   }
   for (const auto& v : run.record.visits)
     for (double x : v) done.add_visits(x);
-  done.set_steps(run.record.steps);
+  done.set_lane_steps(run.record.lane_steps);
 }
 
 DecentralizedRun CoordinatorNode::DecentralizedFrom(
@@ -509,7 +509,7 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(
     run.record.visits[i].assign(done.visits().begin() + i * cells,
                                 done.visits().begin() + (i + 1) * cells);
   }
-  run.record.steps = done.steps();
+  run.record.lane_steps = done.lane_steps();
   run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
   return run;
 }
@@ -546,7 +546,7 @@ DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned
       const PhaseRecord rec = AwaitPhaseEnd(phase);
       run = CollectTables(planned, phase, {full, full});
       run.record.visits = rec.visits;
-      run.record.steps = rec.steps;
+      run.record.lane_steps = rec.lane_steps;
     });
     RecordTables(MarkDone(def.purpose), run);
     SaveRunState();

@@ -37,15 +37,15 @@ struct CoordinatorOptions {
   int lanes = 0;              // 0: the config's
   std::uint64_t run_id = 1;
   // The rate set: train phase 2 for every B in it, then run greedy execution for
-  // eval_episodes with the agents switching B as the channel's budget changes.
+  // greedy_episodes with the agents switching B as the channel's budget changes.
   std::vector<int> rate_set;
-  std::int64_t eval_episodes = 20000;
+  std::int64_t greedy_episodes = 20000;
   std::chrono::milliseconds timeout{30000};
   // A process whose status lost liveliness may come back within this (a network cut of a few
   // seconds); after it the coordinator names it and ends the run (or, resumable, waits).
   std::chrono::milliseconds grace{5000};
   // Resumable runs: every process checkpoints into its part of this folder (each process is
-  // given the folder; across hosts, each its own) every checkpoint_every lockstep steps.
+  // given the folder; across hosts, each its own) every checkpoint_every ticks.
   std::string checkpoint_dir;
   std::uint64_t checkpoint_every = 2000;
   // How long a lost process may take to come back (restarted) before the run is abandoned.

@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
                  "train every B of this set, then run greedy execution "
                  "with switching (e.g. --rate-set 1 2 3)")
       ->check(CLI::Range(1, 16));
-  app.add_option("--eval-episodes", o.eval_episodes,
+  app.add_option("--greedy-episodes", o.greedy_episodes,
                  "episodes of greedy execution (with --rate-set)")
       ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
   saic::dds::AddTimeoutOption(app, timeout_s);
@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "resumable run: checkpoints (its coordinator/ part) and the run state go here; "
                  "a lost process is waited for and the run resumed from the common checkpoint");
-  app.add_option("--checkpoint-every", o.checkpoint_every, "checkpoint interval, lockstep steps")
+  app.add_option("--checkpoint-every", o.checkpoint_every, "checkpoint interval, ticks")
       ->check(CLI::Range(static_cast<std::uint64_t>(1), static_cast<std::uint64_t>(1) << 40));
   double restart_wait_s = 120.0;
   app.add_option("--restart-wait-s", restart_wait_s,

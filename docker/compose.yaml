@@ -7,7 +7,7 @@
 # --exit-code-from coordinator (it implies --abort-on-container-exit) ends `up` with the
 # coordinator's status: 0 once the result is written and everyone acknowledged the end of the
 # run; 3 when a process was lost (named in its log), 2 for bad input.
-# Results (result.pb/.json, codebook_agent*, qtable_*, evaluation_returns.csv) and one log per
+# Results (result.pb/.json, codebook_agent*, qtable_*, greedy_execution_returns.csv) and one log per
 # process (environment.log, channel.log, agent1.log, agent2.log, coordinator.log) land in
 # SAIC_OUT (default docker/out; a relative path is taken from this file's folder), the folder
 # that every process shares as /out, as with launch/run-local.sh. Logs are appended to, results
@@ -17,7 +17,7 @@
 #   SAIC_CONFIG (small.pbtxt, a file in SAIC_CONFIG_DIR; the presets: SAIC_CONFIG_DIR=../launch/configs
 #   SAIC_CONFIG=best.pbtxt)  SAIC_SCHEME (pac)  SAIC_BITS (1)  SAIC_SEED (1)  SAIC_DOMAIN (7)
 #   SAIC_TIMEOUT_S (30)  SAIC_COORDINATOR_ARGS (more coordinator flags, e.g.
-#   "--lanes 16 --episodes 20000" or "--rate-set 1 2 --eval-episodes 100000")
+#   "--lanes 16 --episodes 20000" or "--rate-set 1 2 --greedy-episodes 100000")
 #   SAIC_CHECKPOINT (./checkpoint, the host folder mounted as /checkpoint)
 #   SAIC_CHECKPOINT_EVERY (2000 lockstep steps)  SAIC_RESTART_WAIT_S (120)
 #   SAIC_RESTART (on-failure:5)  SAIC_USER (0:0, the owner of the files written to SAIC_OUT)

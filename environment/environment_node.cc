@@ -21,9 +21,9 @@ class EnvironmentNode::WireTeam {
         phase_(phase),
         stuck_steps_(stuck_steps),
         lanes_(static_cast<std::size_t>(phase.lanes)) {
-    // Only greedy execution writes them (evaluation_returns.csv); taken at the start, as
+    // Only greedy execution writes them (greedy_execution_returns.csv); taken at the start, as
     // RunPhase's returns, so that a long phase's memory does not grow while it runs.
-    if (phase.kind == saic_msg_PHASE_EVALUATION)
+    if (phase.kind == saic_msg_PHASE_GREEDY_EXECUTION)
       end_tick_.assign(static_cast<std::size_t>(phase.episodes), 0);
   }
 
@@ -438,15 +438,15 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   team.Flush();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (phase.kind == saic_msg_PHASE_EVALUATION && !options_.out.empty()) {
+  if (phase.kind == saic_msg_PHASE_GREEDY_EXECUTION && !options_.out.empty()) {
     std::ostringstream csv;
     csv << "episode,return,end_tick\n";
     const auto& ends = team.end_ticks();
     for (std::size_t e = 0; e < rec.returns.size(); ++e)
       csv << e << "," << rec.returns[e] << "," << (e < ends.size() ? ends[e] : 0) << "\n";
     std::filesystem::create_directories(options_.out);
-    WriteFileAtomically((std::filesystem::path(options_.out) / "evaluation_returns.csv").string(),
-                        csv.str());
+    WriteFileAtomically(
+        (std::filesystem::path(options_.out) / "greedy_execution_returns.csv").string(), csv.str());
   }
   // The phase's account (the tail visits CIC and EMPIRICAL p are made from), then an empty
   // batch with the final count that says the phase is over.
@@ -462,7 +462,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   summary.run_id = phase.run_id;
   summary.phase_index = phase.index;
   summary.ticks = team.ticks();
-  summary.steps = static_cast<std::uint64_t>(rec.steps);
+  summary.lane_steps = static_cast<std::uint64_t>(rec.lane_steps);
   summary.episodes = static_cast<std::uint64_t>(phase.episodes);
   summary.stuck_episodes = static_cast<std::uint64_t>(rec.stuck_episodes);
   summary.truncated_episodes = static_cast<std::uint64_t>(rec.truncated_episodes);
@@ -481,8 +481,8 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   spdlog::info(
       "environment: phase {} done, {} steps in {} ticks, {:.3f} s: {:.0f} ticks/s, "
       "{:.0f} lane-steps/s",
-      phase.index, rec.steps, team.ticks(), seconds, static_cast<double>(team.ticks()) / seconds,
-      static_cast<double>(rec.steps) / seconds);
+      phase.index, rec.lane_steps, team.ticks(), seconds,
+      static_cast<double>(team.ticks()) / seconds, static_cast<double>(rec.lane_steps) / seconds);
 }
 
 }  // namespace saic::dds

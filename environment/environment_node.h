@@ -22,7 +22,8 @@ struct EnvironmentOptions {
   int domain = 0;
   std::string config;
   std::chrono::milliseconds timeout{30000};
-  std::string out;  // if set: evaluation_returns.csv of every greedy-execution phase goes here
+  std::string
+      out;  // if set: greedy_execution_returns.csv of every greedy-execution phase goes here
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
   // A progress line in the log this often during a phase (zero: none): the tick, the episodes
   // finished and the rate over exactly that window (bench/soak.sh reads it).

@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
-  app.add_option("--out", o.out, "folder for evaluation_returns.csv (greedy execution)");
+  app.add_option("--out", o.out, "folder for greedy_execution_returns.csv (greedy execution)");
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "folder for checkpoints (its environment/ part), to resume after a restart");
   saic::dds::AddTimeoutOption(app, timeout_s);

@@ -284,7 +284,7 @@ void ProcessStatus() {
   s.phase_index = 2;
   s.kind = saic_msg_PHASE_DECENTRALIZED;
   s.episode = 1234;
-  s.steps_per_s = 4580.0;
+  s.ticks_per_s = 4580.0;
   s.state = saic_msg_STATE_RUNNING;
   s.incarnation = 0x5eed5eed12345678ull;
   s.control_index = 2;
@@ -307,7 +307,7 @@ void PhaseSummary() {
   m.sample.run_id = 42;
   m.sample.phase_index = 2;
   m.sample.ticks = 912;
-  m.sample.steps = 3480;
+  m.sample.lane_steps = 3480;
   m.sample.episodes = 100;
   m.sample.stuck_episodes = 4;
   m.sample.truncated_episodes = 11;
@@ -389,7 +389,7 @@ void Checkpoints() {
   coordinator.set_next_index(4);
   auto* d = coordinator.add_done();
   d->set_purpose(kPurpose);
-  d->set_steps(1234);
+  d->set_lane_steps(1234);
   for (int k = 0; k < 2 * env.num_cells(); ++k) d->add_visits(static_cast<double>(k % 5));
   for (unsigned agent_id : {1u, 2u}) {
     auto* t = d->add_tables();

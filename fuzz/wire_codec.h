@@ -296,7 +296,7 @@ void Fields(IO& io, msg::ProcessStatus& s) {
   io.Raw(s.phase_index);
   io.Enum(s.kind);
   io.Raw(s.episode);
-  io.Raw(s.steps_per_s);
+  io.Raw(s.ticks_per_s);
   io.Enum(s.state);
   io.Chars(s.detail);
   io.Raw(s.incarnation);
@@ -319,7 +319,7 @@ void Fields(IO& io, Owned<msg::PhaseSummary, double>& o) {
   io.Raw(m.run_id);
   io.Raw(m.phase_index);
   io.Raw(m.ticks);
-  io.Raw(m.steps);
+  io.Raw(m.lane_steps);
   io.Raw(m.episodes);
   io.Raw(m.stuck_episodes);
   io.Raw(m.truncated_episodes);

@@ -443,7 +443,7 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
     PROMISE(s.agent_id >= 1 && static_cast<int>(s.agent_id) <= ctx.agents);
   else
     PROMISE(s.agent_id == 0);
-  PROMISE(Rate(s.steps_per_s));
+  PROMISE(Rate(s.ticks_per_s));
 }
 
 // --- end-of-phase reports -----------------------------------------------------------------------

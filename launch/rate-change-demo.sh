@@ -19,12 +19,12 @@ done
 ctl="$build/tools/ctl/saic-ctl"
 rm -rf "$out" && mkdir -p "$out"
 "$root/launch/run-local.sh" --build "$build" --config "$root/launch/configs/best.pbtxt" \
-  --scheme saic --bits 4 --rate-set "1 2 3 4" --eval-episodes 1500000 --lanes 64 \
+  --scheme saic --bits 4 --rate-set "1 2 3 4" --greedy-episodes 1500000 --lanes 64 \
   --domain "$domain" --out "$out" --timeout-s 60 >"$out/run.txt" 2>&1 &
 run=$!
 trap 'kill "$run" 2>/dev/null || true' EXIT
 echo "rate-change-demo: training B = 1..4 over DDS (logs in $out)"
-until grep -q 'evaluation, trained' "$out/agent1.log" 2>/dev/null; do
+until grep -q 'greedy execution, trained' "$out/agent1.log" 2>/dev/null; do
   kill -0 "$run" 2>/dev/null || { echo "the run ended early: $(cat "$out/run.txt")" >&2; exit 1; }
   sleep 0.5
 done
@@ -37,12 +37,12 @@ done
 wait "$run" || { echo "the run failed: $(cat "$out/run.txt")" >&2; exit 1; }
 trap - EXIT
 # Moving average of the return (2,000 episodes) against the step each episode ended in.
-awk -F, 'NR > 1 { print $3, $2 }' "$out/evaluation_returns.csv" | sort -n -k1,1 |
+awk -F, 'NR > 1 { print $3, $2 }' "$out/greedy_execution_returns.csv" | sort -n -k1,1 |
   awk -v w=2000 '{ r[NR % w] = $2; s += $2; if (NR > w) s -= old[NR % w]; old[NR % w] = $2
                    if (NR >= w && NR % 200 == 0) print $1, s / w }' >"$out/returns_ma.dat"
 marks=""
 while read -r line; do
-  step=$(grep -oE 'applied from step [0-9]+' <<<"$line" | grep -oE '[0-9]+$')
+  step=$(grep -oE 'applied from tick [0-9]+' <<<"$line" | grep -oE '[0-9]+$')
   bits=$(grep -oE 'budget [0-9]+' <<<"$line" | grep -oE '[0-9]+$')
   marks+="set arrow from $step, graph 0 to $step, graph 1 nohead dt 2 lc rgb 'red'
 set label 'C = $bits' at $step, graph 0.95 offset 0.5,0 tc rgb 'red'

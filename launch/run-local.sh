@@ -3,7 +3,7 @@
 # project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment.
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
 #                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
-#                       [--rate-set "1 2 3" [--eval-episodes E]] [--skip NAME] [--progress]
+#                       [--rate-set "1 2 3" [--greedy-episodes E]] [--skip NAME] [--progress]
 #                       [--dds-config FILE] [--secure DIR]
 #                       [--checkpoint-dir DIR [--checkpoint-every N] [--restart]]
 #                       [--progress-s S]
@@ -23,7 +23,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
-out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" eval_episodes=""
+out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" greedy_episodes=""
 skip="" progress=0 dds_config="$root/launch/dds/loopback.xml" secure=""
 checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100 progress_s=""
 while (($#)); do
@@ -39,7 +39,7 @@ while (($#)); do
     --build) build=$2; shift 2 ;;
     --timeout-s) timeout_s=$2; shift 2 ;;
     --rate-set) rate_set=$2; shift 2 ;;          # e.g. "1 2 3": train each, then greedy execution
-    --eval-episodes) eval_episodes=$2; shift 2 ;;
+    --greedy-episodes) greedy_episodes=$2; shift 2 ;;
     --skip) skip=$2; shift 2 ;;                  # e.g. agent2: not started (start it by hand)
     --progress) progress=1; shift ;;             # print the run's progress every few seconds
     --dds-config) dds_config=$(realpath "$2"); shift 2 ;;
@@ -107,14 +107,14 @@ coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" -
 [[ -n $lanes ]] && coord+=(--lanes "$lanes")
 # shellcheck disable=SC2206
 [[ -n $rate_set ]] && coord+=(--rate-set $rate_set)
-[[ -n $eval_episodes ]] && coord+=(--eval-episodes "$eval_episodes")
+[[ -n $greedy_episodes ]] && coord+=(--greedy-episodes "$greedy_episodes")
 [[ -n $checkpoint_every ]] && coord+=(--checkpoint-every "$checkpoint_every")
 start coordinator "${coord[@]}"
 coordinator_pid=${pids[-1]}
 echo "run-local.sh: domain $domain, logs in $out (${names[*]})"
 if ((progress)); then
   # The coordinator's milestones as they come, and every 5 s the environment's own report
-  # (saic-ctl status: phase, episodes finished, lockstep steps/s).
+  # (saic-ctl status: phase, episodes finished, ticks/s).
   tail -n +1 --pid="$coordinator_pid" -f "$out/coordinator.log" 2>/dev/null |
     grep --line-buffered -E 'phase [0-9]+ (started|done)|J = ' |
     sed -u -E 's/^\[[^]]*\] \[[a-z]+\] /  /' &
@@ -123,7 +123,7 @@ if ((progress)); then
     while sleep 5 && kill -0 "$coordinator_pid" 2>/dev/null; do
       "$build/tools/ctl/saic-ctl" --domain "$domain" status --seconds 1 2>/dev/null |
         awk -v t=$(($(date +%s) - t0)) '$1 == "environment" && $5 == "running" {
-          printf "  [%3d s] phase %s (%s): episode %s, %s lockstep steps/s\n", t, $6, $7, $8, $9 }'
+          printf "  [%3d s] phase %s (%s): episode %s, %s ticks/s\n", t, $6, $7, $8, $9 }'
     done
   ) &
 fi

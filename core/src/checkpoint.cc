@@ -111,7 +111,8 @@ void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
   for (const auto& d : s.done()) {
     const std::string of = "the finished phase " + std::to_string(d.purpose());
     if (!done.insert(d.purpose()).second) throw InputError(of + " is listed twice");
-    if (d.steps() < 0) throw InputError(of + ": " + std::to_string(d.steps()) + " steps");
+    if (d.lane_steps() < 0)
+      throw InputError(of + ": " + std::to_string(d.lane_steps()) + " lane-steps");
     CheckTableValues(of, std::vector<double>{}, d.visits());
     for (const auto& t : d.tables()) {
       if (t.agent() > static_cast<unsigned>(kNumAgents))
@@ -221,7 +222,7 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
   out->mutable_returns()->Reserve(static_cast<int>(begun));
   for (std::size_t e = 0; e < begun; ++e) out->add_returns(s.record.returns[e]);
   for (const auto& v : s.record.visits) Put(out->mutable_visits(), v);
-  out->set_steps(s.record.steps);
+  out->set_lane_steps(s.record.lane_steps);
   out->set_stuck_episodes(s.record.stuck_episodes);
   out->set_truncated_episodes(s.record.truncated_episodes);
 }
@@ -262,7 +263,7 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
   for (int i = 0; i < kNumAgents; ++i)
     r.record.visits[static_cast<std::size_t>(i)].assign(s.visits().begin() + i * cells,
                                                         s.visits().begin() + (i + 1) * cells);
-  r.record.steps = s.steps();
+  r.record.lane_steps = s.lane_steps();
   r.record.stuck_episodes = s.stuck_episodes();
   r.record.truncated_episodes = s.truncated_episodes();
   return r;

@@ -210,17 +210,17 @@ Outcome OutcomeOf(const Plan& plan, const CentralizedRun* centralized,
       // The phases before it count too: the result's policy needed them.
       if (plan.Has(PhaseKind::kCentralized)) {
         SAIC_CHECK(centralized != nullptr);
-        out.lane_steps += centralized->record.steps;
+        out.lane_steps += centralized->record.lane_steps;
       }
       if (plan.Has(PhaseKind::kFullInformation)) {
         SAIC_CHECK(full_information != nullptr);
-        out.lane_steps += full_information->record.steps;
+        out.lane_steps += full_information->record.lane_steps;
       }
       break;
     case PhaseKind::kGreedyExecution:
       SAIC_CHECK(false && "greedy execution is no result");
   }
-  out.lane_steps += record->steps;
+  out.lane_steps += record->lane_steps;
   if (!record->returns.empty()) out.training_return = TrainingReturn(*record);
   return out;
 }

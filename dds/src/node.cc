@@ -32,7 +32,7 @@ msg::PhaseKind ToWire(PhaseKind kind) {
     case PhaseKind::kDecentralized:
       return saic_msg_PHASE_DECENTRALIZED;
     case PhaseKind::kGreedyExecution:
-      return saic_msg_PHASE_EVALUATION;
+      return saic_msg_PHASE_GREEDY_EXECUTION;
   }
   return saic_msg_PHASE_NONE;
 }
@@ -45,7 +45,7 @@ std::optional<PhaseKind> CoreKind(msg::PhaseKind kind) {
       return PhaseKind::kFullInformation;
     case saic_msg_PHASE_DECENTRALIZED:
       return PhaseKind::kDecentralized;
-    case saic_msg_PHASE_EVALUATION:
+    case saic_msg_PHASE_GREEDY_EXECUTION:
       return PhaseKind::kGreedyExecution;
     default:
       return std::nullopt;  // a hold, the end
@@ -53,8 +53,8 @@ std::optional<PhaseKind> CoreKind(msg::PhaseKind kind) {
 }
 
 const char* PhaseKindName(int kind) {
-  static const char* names[] = {"none",          "centralized", "full_information",
-                                "decentralized", "evaluation",  "done"};
+  static const char* names[] = {"none",          "centralized",      "full_information",
+                                "decentralized", "greedy_execution", "done"};
   return kind >= 0 && kind < 6 ? names[kind] : "?";
 }
 
@@ -250,7 +250,7 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
   st.phase_index = phase.index;
   st.kind = phase.kind;
   st.episode = episode;
-  st.steps_per_s = last_.time_since_epoch().count() > 0 && ticks >= last_ticks_
+  st.ticks_per_s = last_.time_since_epoch().count() > 0 && ticks >= last_ticks_
                        ? static_cast<double>(ticks - last_ticks_) / dt
                        : 0.0;
   st.state = saic_msg_STATE_RUNNING;

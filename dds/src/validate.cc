@@ -555,8 +555,8 @@ Verdict ValidateProcessStatus(const msg::ProcessStatus& s, const ProcessStatusCo
   if (role == saic_msg_ROLE_AGENT ? s.agent_id < 1 || static_cast<int>(s.agent_id) > ctx.agents
                                   : s.agent_id != 0)
     return Fail(Reason::kWrongAgent, "agent id ", s.agent_id, " for role ", role);
-  if (!NonNegative(s.steps_per_s))
-    return Fail(Reason::kBadValue, "steps_per_s ", s.steps_per_s, " is negative or not finite");
+  if (!NonNegative(s.ticks_per_s))
+    return Fail(Reason::kBadValue, "ticks_per_s ", s.ticks_per_s, " is negative or not finite");
   return {};
 }
 

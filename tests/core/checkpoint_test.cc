@@ -95,7 +95,7 @@ void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, st
     EXPECT_EQ(got.visits[i], want.visits[i]);
   }
   EXPECT_EQ(got.returns, want.returns);
-  EXPECT_EQ(got.steps, want.steps);
+  EXPECT_EQ(got.lane_steps, want.lane_steps);
   EXPECT_EQ(got.truncated_episodes, want.truncated_episodes);
   EXPECT_GT(want.truncated_episodes, 0);
   EXPECT_EQ(second.channel().stats().messages, whole.channel().stats().messages);
@@ -185,7 +185,7 @@ class StoreTest : public ::testing::Test {
     pb::Checkpoint c;
     c.set_purpose(purpose);
     c.set_tick(tick);
-    c.set_evaluation(tick);
+    c.set_greedy_execution_budget(tick);
     return c;
   }
   fs::path dir_;
@@ -198,7 +198,7 @@ TEST_F(StoreTest, KeepsTheTwoNewestOfThePhase) {
   for (std::uint64_t t : {100, 200, 300}) store.Write(run_, At(11, t));
   EXPECT_EQ(store.Latest(11), 300u);
   EXPECT_FALSE(fs::exists(store.PathOf(11, 100)));
-  EXPECT_EQ(store.Read(run_, 11, 200).evaluation(), 200u);
+  EXPECT_EQ(store.Read(run_, 11, 200).greedy_execution_budget(), 200u);
   // A new store over the same folder (a restarted process) finds them.
   CheckpointStore again(dir_.string(), "agent1");
   EXPECT_EQ(again.Latest(11), 300u);

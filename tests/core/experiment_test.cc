@@ -474,7 +474,7 @@ TEST(ExperimentTest, PoliciesAreTheTablesGreedyPoliciesEvaluatedExactly) {
 TEST(ExperimentTest, EachPhaseCountsVisitsOverItsOwnTail) {
   auto fraction = [](const PhaseRecord& r) {
     return std::accumulate(r.visits[0].begin(), r.visits[0].end(), 0.0) /
-           static_cast<double>(r.steps);
+           static_cast<double>(r.lane_steps);
   };
   ExperimentParams p = QuickTask();
   p.empirical_tail_fraction = 1.0;

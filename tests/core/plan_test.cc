@@ -215,14 +215,14 @@ TEST(Execute, TheOutcomeIsTheResultPhasesWithEveryPhaseItNeededCounted) {
   ASSERT_EQ(runs.decentralized.count(1), 1u);
   EXPECT_EQ(runs.decentralized.at(1).q, pac.q);
   EXPECT_EQ(r.outcome.objective, pac.objective);
-  EXPECT_EQ(r.outcome.lane_steps, central.record.steps + pac.record.steps);
+  EXPECT_EQ(r.outcome.lane_steps, central.record.lane_steps + pac.record.lane_steps);
   ASSERT_TRUE(r.outcome.training_return.has_value());
   EXPECT_EQ(*r.outcome.training_return, TrainingReturn(pac.record));
   // The centralized scheme's outcome is its own phase's, with nothing else counted.
   const Plan c = MakePlan(Scheme::kCentralized, ex.params(), 1);
   const Outcome o = OutcomeOf(c, &central, nullptr, nullptr);
   EXPECT_EQ(o.objective, central.objective);
-  EXPECT_EQ(o.lane_steps, central.record.steps);
+  EXPECT_EQ(o.lane_steps, central.record.lane_steps);
   // A phase that kept no returns (a DDS one) has no training figure.
   CentralizedRun bare = central;
   bare.record.returns.clear();

@@ -250,7 +250,7 @@ TEST(RunnerTest, LockstepOrderOfCallsTickByTick) {
       }
     }
     EXPECT_EQ(next_episode, episodes);
-    EXPECT_EQ(phase.record.steps, steps);
+    EXPECT_EQ(phase.record.lane_steps, steps);
     EXPECT_EQ(phase.record.truncated_episodes, truncations);
     EXPECT_EQ(phase.record.stuck_episodes, stuck_count);
     EXPECT_GT(truncations, 0);
@@ -312,7 +312,7 @@ void PlainEpisodes(const Rendezvous& env, const PhaseOptions& opt, int stuck_ste
         for (int i = 0; i < kNumAgents; ++i) rec.visits[i][s.cell[i]] += 1.0;
       const JointState before = s;
       const StepResult r = env.Step(s, actions);
-      ++rec.steps;
+      ++rec.lane_steps;
       ret += discount * r.reward;
       discount *= env.gamma();
       still = before.cell == s.cell ? still + 1 : 0;
@@ -407,7 +407,7 @@ PlainRun PlainDecentralized(const Rendezvous& env, const std::array<Codebook, kN
 void ExpectSameRecord(const PhaseRecord& got, const PhaseRecord& want) {
   EXPECT_EQ(got.returns, want.returns);
   EXPECT_EQ(got.visits, want.visits);
-  EXPECT_EQ(got.steps, want.steps);
+  EXPECT_EQ(got.lane_steps, want.lane_steps);
   EXPECT_EQ(got.stuck_episodes, want.stuck_episodes);
   EXPECT_EQ(got.truncated_episodes, want.truncated_episodes);
 }
@@ -561,7 +561,7 @@ TEST(RunnerTest, RestoreRefusesInconsistentState) {
   refused([](PhaseRunSnapshot& s) { s.active = 1; });
   refused([](PhaseRunSnapshot& s) { s.lanes[0].actions[0] = kNumActions; });
   refused([](PhaseRunSnapshot& s) { s.lanes[0].discount = 1.5; });
-  refused([](PhaseRunSnapshot& s) { s.record.steps = 2 * s.tick + 1; });  // more than L a tick
+  refused([](PhaseRunSnapshot& s) { s.record.lane_steps = 2 * s.tick + 1; });  // more than L a tick
   refused([](PhaseRunSnapshot& s) { s.record.visits[1].pop_back(); });
   EXPECT_NO_THROW(run.Restore(good));
 
@@ -620,7 +620,7 @@ TEST(RunnerTest, StepCapTruncatesTrainingEpisodes) {
     opt.seed = 5;
     CentralizedTeam team(env, LearnerParams{}, opt);
     const PhaseRecord rec = RunPhase(env, team, opt);
-    EXPECT_EQ(rec.steps, 3000) << lanes;
+    EXPECT_EQ(rec.lane_steps, 3000) << lanes;
     std::int64_t arrived = 0;
     for (float r : rec.returns) {
       ASSERT_TRUE(r == 0.0f || r == 1.0f || r == 10.0f) << r;
@@ -645,7 +645,7 @@ TEST(RunnerTest, VisitsCountTheTailOfThePhase) {
   for (int i = 0; i < kNumAgents; ++i) {
     double total = 0.0;
     for (double v : rec.visits[i]) total += v;
-    EXPECT_EQ(total, static_cast<double>(rec.steps)) << i;
+    EXPECT_EQ(total, static_cast<double>(rec.lane_steps)) << i;
     EXPECT_EQ(rec.visits[i][5], 0.0) << "an agent never acts from the goal";
   }
 }

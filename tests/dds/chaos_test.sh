@@ -21,7 +21,7 @@ CFG
 # SAIC with the rate set {1, 2}: phase 1 (centralized), phase 2 for B = 1 and B = 2
 # (decentralized), greedy execution; the files compared are the B = 2 run's.
 run=(bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/chaos.pbtxt"
-     --scheme saic --bits 2 --rate-set "1 2" --eval-episodes 20000 --seed 3 --domain "$domain"
+     --scheme saic --bits 2 --rate-set "1 2" --greedy-episodes 20000 --seed 3 --domain "$domain"
      --timeout-s 20 --checkpoint-every 500)
 
 # The uninterrupted run (checkpoints on, nobody killed): its time is the reference.
@@ -121,7 +121,7 @@ restarted=$(grep -c 'starting it again' "$workdir/chaos.out" || true)
 echo "chaos: $done_kills kills survived (environment ${hit[environment]:-0}, channel" \
   "${hit[channel]:-0}, agent1 ${hit[agent1]:-0}, agent2 ${hit[agent2]:-0}, coordinator" \
   "${hit[coordinator]:-0}; in the centralized phase ${in_phase[centralized]:-0}, the" \
-  "decentralized ${in_phase[decentralized]:-0}, greedy execution ${in_phase[evaluation]:-0})," \
+  "decentralized ${in_phase[decentralized]:-0}, greedy execution ${in_phase[greedy_execution]:-0})," \
   "$restarted restarts, $resumes holds and resumptions"
 printf 'chaos: %.1f s with the kills, %.1f s uninterrupted: %.1f s lost (%.2f s per kill)\n' \
   "$chaos_s" "$calm_s" "$(echo "$chaos_s - $calm_s" | bc)" "$(echo "($chaos_s - $calm_s) / $done_kills" | bc -l)"

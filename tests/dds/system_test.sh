@@ -92,7 +92,7 @@ ctl)
   for p in environment coordinator; do
     awk -v p=$p '$1 == p && $5 == "running" && $7 == "centralized" && $9 > 0 { ok = 1 }
          END { exit !ok }' "$workdir/status2.txt" ||
-      fail "no running $p with steps/s: $(cat "$workdir/status2.txt")"
+      fail "no running $p with ticks/s: $(cat "$workdir/status2.txt")"
   done
   "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
   for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook \
@@ -117,7 +117,7 @@ late)
   sed 's/^name: "small"/name: "small_exact"/' "$workdir/small.pbtxt" >"$workdir/exact.pbtxt"
   echo 'codebook { q_source: EXACT }' >>"$workdir/exact.pbtxt"
   start run 90 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
-    --scheme saic --bits 1 --rate-set "1 2" --eval-episodes 200 --seed 3 --domain "$domain" \
+    --scheme saic --bits 1 --rate-set "1 2" --greedy-episodes 200 --seed 3 --domain "$domain" \
     --out "$workdir/dds" --timeout-s 30 --skip agent2
   # Both widths' codebooks of agent 2 are out before it exists.
   "$build/tools/ctl/saic-ctl" --domain "$domain" echo saic_codebook --agent 2 --count 2 \
@@ -236,7 +236,7 @@ CFG
   start watch 20 "$ctl" --domain "$domain" echo saic_delivered --count 0 --seconds 4
   sleep 1
   "$ctl" --domain "$domain" channel set --bits 1 >"$workdir/set1.txt" || fail "set: $(cat "$workdir/set1.txt")"
-  from=$(grep -oE 'applied from step [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$')
+  from=$(grep -oE 'applied from tick [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$')
   [[ -n $from ]] || fail "no step in: $(cat "$workdir/set1.txt")"
   finish watch >/dev/null || true
   # Every delivery before that step carried 2 bits, every one from it on 1 bit: the change took
@@ -247,7 +247,7 @@ CFG
       if (t >= from) after++; else before++ }
     END { printf "deliveries %d (before %d, after %d), wrong budget %d\n", n, before, after, bad
           exit !(bad == 0 && before > 0 && after > 0) }' "$workdir/watch.log" ||
-    fail "the budget did not change at step $from"
+    fail "the budget did not change at tick $from"
   grep -q 'truncated' "$workdir/watch.log" || fail "no delivery marked truncated"
   "$ctl" --domain "$domain" channel show >"$workdir/show1.txt" || fail "show"
   trunc=$(grep -oE 'truncated [0-9]+' "$workdir/show1.txt" | head -1 | grep -oE '[0-9]+')
@@ -261,7 +261,7 @@ CFG
          printf "erasure %.4f (set 0.25), flips per carried bit %.4f (set 0.1), %d messages/s\n", e / m, f / b, m
          exit !(m > 1000 && e / m > 0.22 && e / m < 0.28 && f / b > 0.08 && f / b < 0.12) }' \
     "$workdir/show2.txt" || fail "impairment statistics: $(cat "$workdir/show2.txt")"
-  echo "rate change at step $from, $trunc truncations counted"
+  echo "rate change at tick $from, $trunc truncations counted"
   ;;
 switch)
   # Train B = 1 and 2, then greedy execution: when the budget drops to 1 the agents switch to
@@ -275,29 +275,29 @@ codebook { q_source: EXACT }
 CFG
   ctl="$build/tools/ctl/saic-ctl"
   start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
-    --scheme pac --bits 2 --seed 3 --rate-set "1 2" --eval-episodes 3000000 --domain "$domain" \
+    --scheme pac --bits 2 --seed 3 --rate-set "1 2" --greedy-episodes 3000000 --domain "$domain" \
     --out "$workdir/dds" --timeout-s 10
-  await_log "$workdir/dds/agent1.log" 'evaluation, trained B: 1 2' || fail "no evaluation phase"
+  await_log "$workdir/dds/agent1.log" 'greedy execution, trained B: 1 2' || fail "no greedy execution"
   sleep 1
   before=$("$ctl" --domain "$domain" channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+')
   "$ctl" --domain "$domain" channel set --bits 1 >"$workdir/set1.txt" || fail "set 1"
-  down=$(grep -oE 'applied from step [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$')
+  down=$(grep -oE 'applied from tick [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$')
   sleep 1
   "$ctl" --domain "$domain" channel set --bits 2 >"$workdir/set2.txt" || fail "set 2"
-  up=$(grep -oE 'applied from step [0-9]+' "$workdir/set2.txt" | grep -oE '[0-9]+$')
+  up=$(grep -oE 'applied from tick [0-9]+' "$workdir/set2.txt" | grep -oE '[0-9]+$')
   sleep 1
   after=$("$ctl" --domain "$domain" channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+')
   for a in 1 2; do
     grep -q "B = 1 from tick $((down + 1)) " "$workdir/dds/agent$a.log" ||
-      fail "agent $a did not switch to B = 1 at step $((down + 1)): $(grep 'B = ' "$workdir/dds/agent$a.log")"
+      fail "agent $a did not switch to B = 1 at tick $((down + 1)): $(grep 'B = ' "$workdir/dds/agent$a.log")"
     grep -q "B = 2 from tick $((up + 1)) " "$workdir/dds/agent$a.log" ||
-      fail "agent $a did not switch back at step $((up + 1))"
+      fail "agent $a did not switch back at tick $((up + 1))"
   done
   # Only the step of the change carries codes wider than the budget: 2 directions x 4 lanes
   # (a truncated episode's final observation may add one more per lane).
   n=$((after - before))
   ((n >= 1 && n <= 16)) || fail "$n truncations counted around the change (expected 1..16)"
-  echo "switch: down at step $down, agents at $((down + 1)); up at $up, agents at $((up + 1)); $n truncations"
+  echo "switch: down at tick $down, agents at $((down + 1)); up at $up, agents at $((up + 1)); $n truncations"
   ;;
 *)
   fail "unknown case $case_name"

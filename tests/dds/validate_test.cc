@@ -831,7 +831,7 @@ TEST(ProcessStatusTest, AcceptsAndChecksEveryField) {
   s.agent_id = 1;
   s.state = saic_msg_STATE_RUNNING;
   s.kind = saic_msg_PHASE_DECENTRALIZED;
-  s.steps_per_s = 4580.0;
+  s.ticks_per_s = 4580.0;
   ProcessStatusContext ctx;
   EXPECT_OK(ValidateProcessStatus(s, ctx));
   auto reject = [&](auto edit, Reason r, std::initializer_list<const char*> words = {}) {
@@ -849,8 +849,8 @@ TEST(ProcessStatusTest, AcceptsAndChecksEveryField) {
   reject([](P& x) { x.agent_id = 0; }, Reason::kWrongAgent);
   reject([](P& x) { x.agent_id = 3; }, Reason::kWrongAgent);
   reject([](P& x) { x.role = saic_msg_ROLE_CHANNEL; }, Reason::kWrongAgent);  // agent_id 1
-  reject([](P& x) { x.steps_per_s = kNaN; }, Reason::kBadValue);
-  reject([](P& x) { x.steps_per_s = -1.0; }, Reason::kBadValue);
+  reject([](P& x) { x.ticks_per_s = kNaN; }, Reason::kBadValue);
+  reject([](P& x) { x.ticks_per_s = -1.0; }, Reason::kBadValue);
   msg::ProcessStatus env = s;
   std::strcpy(env.name, "environment");
   env.role = saic_msg_ROLE_ENVIRONMENT;
@@ -866,7 +866,7 @@ TEST(PhaseSummaryTest, AcceptsAndChecksEveryField) {
   m.run_id = 42;
   m.phase_index = 2;
   m.ticks = 900;
-  m.steps = 3000;
+  m.lane_steps = 3000;
   m.episodes = 100;
   m.stuck_episodes = 10;
   m.truncated_episodes = 90;

@@ -132,28 +132,28 @@ decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 codebook { q_source: EXACT }
 CFG
   export SAIC_CONFIG=exact.pbtxt SAIC_SCHEME=pac SAIC_BITS=2 SAIC_SEED=3 SAIC_TIMEOUT_S=10
-  export SAIC_COORDINATOR_ARGS="--rate-set 1 2 --eval-episodes ${SAIC_EVAL_EPISODES:-200000}"
+  export SAIC_COORDINATOR_ARGS="--rate-set 1 2 --greedy-episodes ${SAIC_GREEDY_EPISODES:-200000}"
   timeout 200 "${compose_cmd[@]}" -p "$project" -f "$compose_file" up --exit-code-from coordinator \
     >"$workdir/up.log" 2>&1 &
   up_pid=$!
   bg_pids+=("$up_pid")
-  await_log "$workdir/out/agent1.log" 'evaluation, trained B: 1 2' 90 ||
-    fail "no evaluation phase: $(tail -n 5 "$workdir/up.log")"
+  await_log "$workdir/out/agent1.log" 'greedy execution, trained B: 1 2' 90 ||
+    fail "no greedy execution: $(tail -n 5 "$workdir/up.log")"
   ctl() { compose run --rm -T ctl "$@" 2>>"$workdir/ctl.err"; }
   t=$(now)
   before=$(ctl channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+') ||
     fail "ctl channel show: $(tail -n 3 "$workdir/ctl.err")"
   echo "ctl channel show (a container started for it): $(secs "$t") s"
   ctl channel set --bits 1 >"$workdir/set1.txt" || fail "ctl channel set --bits 1: $(cat "$workdir/set1.txt") $(tail -n 3 "$workdir/ctl.err")"
-  down=$(grep -oE 'applied from step [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$') ||
+  down=$(grep -oE 'applied from tick [0-9]+' "$workdir/set1.txt" | grep -oE '[0-9]+$') ||
     fail "no step in: $(cat "$workdir/set1.txt")"
   sleep 1
   ctl channel set --bits 2 >"$workdir/set2.txt" || fail "ctl channel set --bits 2: $(cat "$workdir/set2.txt")"
-  up=$(grep -oE 'applied from step [0-9]+' "$workdir/set2.txt" | grep -oE '[0-9]+$') ||
+  up=$(grep -oE 'applied from tick [0-9]+' "$workdir/set2.txt" | grep -oE '[0-9]+$') ||
     fail "no step in: $(cat "$workdir/set2.txt")"
   sleep 1
   after=$(ctl channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+') || fail "ctl channel show"
-  kill -0 "$up_pid" 2>/dev/null || fail "the run ended before the checks: evaluation too short (SAIC_EVAL_EPISODES)"
+  kill -0 "$up_pid" 2>/dev/null || fail "the run ended before the checks: greedy execution too short (SAIC_GREEDY_EPISODES)"
   for a in 1 2; do
     grep -q "B = 1 from tick $((down + 1)) " "$workdir/out/agent$a.log" ||
       fail "agent $a did not switch to B = 1 at step $((down + 1)): $(grep 'B = ' "$workdir/out/agent$a.log")"
@@ -166,8 +166,8 @@ CFG
   rc=0
   wait "$up_pid" || rc=$?
   ((rc == 0)) || fail "docker compose up ended with exit code $rc: $(tail -n 5 "$workdir/up.log")"
-  [[ -s $workdir/out/evaluation_returns.csv ]] || fail "no evaluation_returns.csv"
-  echo "the run ended with exit code 0 ($(($(wc -l <"$workdir/out/evaluation_returns.csv") - 1)) greedy episodes)"
+  [[ -s $workdir/out/greedy_execution_returns.csv ]] || fail "no greedy_execution_returns.csv"
+  echo "the run ended with exit code 0 ($(($(wc -l <"$workdir/out/greedy_execution_returns.csv") - 1)) greedy episodes)"
   ;;
 
 disconnect)

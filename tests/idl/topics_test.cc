@@ -153,12 +153,12 @@ void Fields(msg::ChannelStats& s, V& v) {
 template <class V>
 void Fields(msg::ProcessStatus& s, V& v) {
   F(name), F(role), F(agent_id), F(pid), F(run_id), F(phase_index), F(kind), F(episode),
-      F(steps_per_s), F(state), F(detail), F(incarnation), F(control_index), F(has_checkpoint),
+      F(ticks_per_s), F(state), F(detail), F(incarnation), F(control_index), F(has_checkpoint),
       F(checkpoint_purpose), F(checkpoint_tick);
 }
 template <class V>
 void Fields(msg::PhaseSummary& s, V& v) {
-  F(run_id), F(phase_index), F(ticks), F(steps), F(episodes), F(stuck_episodes),
+  F(run_id), F(phase_index), F(ticks), F(lane_steps), F(episodes), F(stuck_episodes),
       F(truncated_episodes), F(visit_tail_fraction), F(agents), F(cells), F(visits);
 }
 template <class V>

@@ -613,7 +613,7 @@ class CheckpointFiles : public ::testing::Test {
     c.set_tick(kTick);
     c.set_lanes(kLanes);
     c.set_episodes(60);
-    c.set_evaluation(1);
+    c.set_greedy_execution_budget(1);
     return c;
   }
 
@@ -654,7 +654,7 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
     Expect(who, Bytes(r), "");
     Expect(who, Garbage(500, 7), "");
     Change(
-        who, [](pb::Checkpoint& k) { k.set_format_version(2); }, "format version 2");
+        who, [](pb::Checkpoint& k) { k.set_format_version(1); }, "format version 1");
     Change(
         who, [](pb::Checkpoint& k) { k.set_run_id(12); }, "of run 12");
     Change(
@@ -674,7 +674,7 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
     Change(who, hold_four,
            who == "channel" ? "8 streams, the phase has 6" : "4 lanes, the phase has 3");
     Change(
-        who, [](pb::Checkpoint& k) { k.set_evaluation(3); }, "not a");
+        who, [](pb::Checkpoint& k) { k.set_greedy_execution_budget(3); }, "not a");
   }
   // Values out of range, kind by kind.
   auto team = [&](const std::string& who, const std::function<void(pb::TeamState&)>& f,
@@ -762,8 +762,9 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
   phase([](pb::PhaseRunState& s) { s.set_started(61); }, "counters out of range");
   phase([](pb::PhaseRunState& s) { s.set_finished(-1); }, "counters out of range");
   phase([](pb::PhaseRunState& s) { s.set_tick(-1); }, "counters out of range");
-  phase([](pb::PhaseRunState& s) { s.set_steps(-1); }, "counters out of range");
-  phase([](pb::PhaseRunState& s) { s.set_steps(kLanes * kTick + 1); }, "steps in 40 ticks");
+  phase([](pb::PhaseRunState& s) { s.set_lane_steps(-1); }, "counters out of range");
+  phase([](pb::PhaseRunState& s) { s.set_lane_steps(kLanes * kTick + 1); },
+        "lane-steps in 40 ticks");
   phase([](pb::PhaseRunState& s) { s.set_stuck_episodes(s.finished() + 1); }, "stuck");
   phase([](pb::PhaseRunState& s) { s.set_truncated_episodes(-1); }, "truncated");
   phase([](pb::PhaseRunState& s) { s.set_returns(0, std::numeric_limits<float>::quiet_NaN()); },
@@ -802,7 +803,7 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
   good.set_erasure(0.1);
   auto* d = good.add_done();
   d->set_purpose(5);
-  d->set_steps(100);
+  d->set_lane_steps(100);
   for (int k = 0; k < 2 * env.num_cells(); ++k) d->add_visits(1.0);
   auto* t = d->add_tables();
   t->set_agent(1);
@@ -847,7 +848,7 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
     f(s);
     read(Bytes(s), false, want);
   };
-  with([](pb::RunState& s) { s.set_format_version(3); }, "format version 3");
+  with([](pb::RunState& s) { s.set_format_version(1); }, "format version 1");
   with([](pb::RunState& s) { s.set_run_id(99); }, "of run 99");
   with([](pb::RunState& s) { s.set_process("channel"); }, "written by channel");
   with([](pb::RunState& s) { s.mutable_policies(0)->set_code(2, 2); }, "code 2, outside 0..1");
@@ -867,7 +868,7 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
        "visit count 3");
   with([](pb::RunState& s) { s.mutable_done(0)->set_visits(0, kInf); }, "visit count 0");
   with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_agent(3); }, "agent 3");
-  with([](pb::RunState& s) { s.mutable_done(0)->set_steps(-1); }, "-1 steps");
+  with([](pb::RunState& s) { s.mutable_done(0)->set_lane_steps(-1); }, "-1 lane-steps");
   with([](pb::RunState& s) { s.add_done()->CopyFrom(s.done(0)); }, "listed twice");
 }
 

@@ -131,7 +131,7 @@ void PrintSummary(const msg::PhaseSummary& m) {
       "phase summary run %llu phase %u: %llu ticks, %llu lane-steps, %llu episodes "
       "(%llu stuck, %llu truncated); visits over the last %.0f%% of episodes:",
       static_cast<unsigned long long>(m.run_id), m.phase_index,
-      static_cast<unsigned long long>(m.ticks), static_cast<unsigned long long>(m.steps),
+      static_cast<unsigned long long>(m.ticks), static_cast<unsigned long long>(m.lane_steps),
       static_cast<unsigned long long>(m.episodes),
       static_cast<unsigned long long>(m.stuck_episodes),
       static_cast<unsigned long long>(m.truncated_episodes), 100 * m.visit_tail_fraction);
@@ -181,7 +181,7 @@ void PrintCodebook(const msg::Codebook& m) {
 
 void PrintStats(const msg::ChannelStats& s) {
   std::printf(
-      "channel run %llu phase %u step %llu settings version %u (from step %llu): budget %u "
+      "channel run %llu phase %u tick %llu settings version %u (from tick %llu): budget %u "
       "bits, erasure %g, flip %g\n"
       "  messages %llu bits %llu truncated %llu erased %llu flipped_bits %llu\n"
       "  per second: messages %.0f bits %.0f truncated %.0f erased %.0f flipped %.0f\n",
@@ -244,7 +244,7 @@ int main(int argc, char** argv) {
 
   auto* channel = app.add_subcommand("channel", "the rate-limited channel");
   channel->require_subcommand(1);
-  auto* ch_set = channel->add_subcommand("set", "new settings, applied at the next step boundary");
+  auto* ch_set = channel->add_subcommand("set", "new settings, applied from the next tick");
   int budget = -1;
   double erasure = 0.0, flip = 0.0, wait_s = 10.0;
   ch_set->add_option("--bits", budget, "C, bits per step per direction")
@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
       } catch (const Timeout&) {
       }
       std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s  %s\n", "process", "role",
-                  "agent", "pid", "state", "phase", "kind", "episode", "steps/s", "checkpoint",
+                  "agent", "pid", "state", "phase", "kind", "episode", "ticks/s", "checkpoint",
                   "detail");
       // The run's processes in the table's order (saic/dds/processes.h), then any other.
       std::vector<std::string> order;
@@ -290,7 +290,7 @@ int main(int argc, char** argv) {
         const std::string ckpt = s.has_checkpoint ? std::to_string(s.checkpoint_tick) : "-";
         std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f %10s  %s\n", name.c_str(),
                     RoleName(s.role), s.agent_id, s.pid, StateName(s.state), s.phase_index,
-                    KindName(s.kind), static_cast<unsigned long long>(s.episode), s.steps_per_s,
+                    KindName(s.kind), static_cast<unsigned long long>(s.episode), s.ticks_per_s,
                     ckpt.c_str(), s.detail);
       }
       if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
@@ -421,7 +421,7 @@ int main(int argc, char** argv) {
         return kExitPeer;
       }
       std::printf(
-          "channel settings version %u applied from step %llu: budget %u bits, erasure %g, "
+          "channel settings version %u applied from tick %llu: budget %u bits, erasure %g, "
           "flip %g\n",
           latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
           latest.budget, latest.erasure, latest.flip);

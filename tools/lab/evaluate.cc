@@ -136,7 +136,7 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
                 static_cast<unsigned long long>(result->seed()));
     return 0;
   }
-  // The same tables, streams and evaluation as the trainer's: the same double, bit for bit.
+  // The same tables, streams and exact evaluation as the trainer's: the same double, bit for bit.
   if (objective == result->objective()) {
     std::printf("%s: objective %.9f, the same\n", result_path.c_str(), result->objective());
     return 0;

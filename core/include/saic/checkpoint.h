@@ -20,7 +20,7 @@
 
 namespace saic {
 
-inline constexpr std::uint32_t kCheckpointFormat = 1;
+inline constexpr std::uint32_t kCheckpointFormat = 2;
 
 void ToProto(const Rng::State& s, pb::RngState* out);
 Rng::State FromProto(const pb::RngState& s);  // throws InputError unless 4 words, not all 0

@@ -1,7 +1,7 @@
 // Runs one learning phase: K episodes of the rendezvous task with a team of learners, stepping
 // L environments ("lanes") in lockstep.
 //
-// The lockstep step, exactly (the DDS processes reproduce it):
+// The lockstep step of all lanes, a tick, exactly (the DDS processes reproduce it):
 //   1. every active lane observes its joint state; in a decentralized team each agent encodes
 //      its cell and the channel model carries the code to the partner (a stream per lane and
 //      direction);
@@ -52,7 +52,7 @@ struct PhaseOptions {
 struct PhaseRecord {
   std::vector<float> returns;  // discounted return of each episode, by episode number
   std::array<std::vector<double>, kNumAgents> visits;  // per agent, cell visits in the tail
-  std::int64_t steps = 0;
+  std::int64_t lane_steps = 0;                         // environment transitions
   std::int64_t stuck_episodes = 0;
   std::int64_t truncated_episodes = 0;
 };
@@ -385,7 +385,7 @@ class PhaseRun {
         for (int i = 0; i < kNumAgents; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
       const JointState before = ln.s;
       const StepResult r = env_.Step(ln.s, ln.actions);
-      ++rec_.steps;
+      ++rec_.lane_steps;
       ln.ret += ln.discount * r.reward;
       ln.discount *= gamma;
       bool stuck = false;
@@ -447,12 +447,13 @@ class PhaseRun {
       if (s.record.visits[i].size() != rec_.visits[i].size())
         throw InputError("phase state: visits of " + std::to_string(s.record.visits[i].size()) +
                          " cells, the grid has " + std::to_string(rec_.visits[i].size()));
-    if (s.record.steps < 0 || s.record.stuck_episodes < 0 || s.record.truncated_episodes < 0 ||
+    if (s.record.lane_steps < 0 || s.record.stuck_episodes < 0 || s.record.truncated_episodes < 0 ||
         s.record.stuck_episodes + s.record.truncated_episodes > s.finished ||
-        s.record.steps / opt_.lanes > s.tick ||
-        (s.record.steps / opt_.lanes == s.tick && s.record.steps % opt_.lanes != 0))
-      throw InputError("phase state: counters out of range (" + std::to_string(s.record.steps) +
-                       " steps in " + std::to_string(s.tick) + " ticks, " +
+        s.record.lane_steps / opt_.lanes > s.tick ||
+        (s.record.lane_steps / opt_.lanes == s.tick && s.record.lane_steps % opt_.lanes != 0))
+      throw InputError("phase state: counters out of range (" +
+                       std::to_string(s.record.lane_steps) + " lane-steps in " +
+                       std::to_string(s.tick) + " ticks, " +
                        std::to_string(s.record.stuck_episodes) + " stuck and " +
                        std::to_string(s.record.truncated_episodes) + " truncated of " +
                        std::to_string(s.finished) + " finished episodes)");

@@ -48,7 +48,7 @@ class StatusReporter {
   StatusReporter(const Participant& participant, ProcessId process);
   void Report(msg::ProcessState state, const std::string& detail = "");
   // While a phase runs: at most about once a second, with the phase, the episodes finished (or
-  // begun) and the lockstep steps per second since the last report.
+  // begun) and the ticks per second since the last report.
   void Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks);
   // The detail of the progress reports from now on (e.g. the samples dropped so far).
   void SetDetail(std::string detail) {
@@ -185,7 +185,7 @@ struct Phase {
   }
 };
 Phase FromWire(const msg::PhaseControl& c);
-// "none", "centralized", "full_information", "decentralized", "evaluation", "done" ("?").
+// "none", "centralized", "full_information", "decentralized", "greedy_execution", "done" ("?").
 const char* PhaseKindName(int kind);
 
 // Whose checkpoints fit a phase.

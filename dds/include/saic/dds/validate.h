@@ -207,7 +207,7 @@ struct ProcessStatusContext {
   int agents = 2;
 };
 // A non-empty NUL-terminated name, known role, state and kind, agent_id in 1..agents for an
-// agent and 0 otherwise, steps_per_s finite and >= 0, detail NUL-terminated.
+// agent and 0 otherwise, ticks_per_s finite and >= 0, detail NUL-terminated.
 Verdict ValidateProcessStatus(const msg::ProcessStatus& s, const ProcessStatusContext& ctx);
 
 struct PhaseSummaryContext {
