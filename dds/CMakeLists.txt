@@ -28,7 +28,6 @@ add_library(saic_dds STATIC
   src/inbox.cc
   src/qos.cc
   src/statistics.cc
-  src/validate.cc
   src/waitset.cc
   ${CMAKE_CURRENT_BINARY_DIR}/loopback_config.cc)
 add_library(saic::dds ALIAS saic_dds)
@@ -37,8 +36,15 @@ target_link_libraries(saic_dds PUBLIC saic_dds_types CycloneDDS::ddsc Threads::T
                                PRIVATE spdlog::spdlog)
 saic_set_warnings(saic_dds)
 
+# saic_validate: the checks of every received sample (saic/dds/validate.h), the first part of
+# the protocol: pure functions over the topic types and the core's scheme table.
+add_library(saic_validate STATIC src/validate.cc)
+add_library(saic::validate ALIAS saic_validate)
+target_link_libraries(saic_validate PUBLIC saic_dds saic::core)
+saic_set_warnings(saic_validate)
+
 # saic_node: what the saic processes share (phases, inboxes, wire conversions), over the core.
 add_library(saic_node STATIC src/node.cc src/process_main.cc src/processes.cc)
 add_library(saic::node ALIAS saic_node)
-target_link_libraries(saic_node PUBLIC saic_dds saic::core saic::files spdlog::spdlog CLI11::CLI11)
+target_link_libraries(saic_node PUBLIC saic_dds saic_validate saic::core saic::files spdlog::spdlog CLI11::CLI11)
 saic_set_warnings(saic_node)

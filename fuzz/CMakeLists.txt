@@ -41,14 +41,14 @@ if(SAIC_BUILD_DDS)
   set(functions Observations Codes Delivered Actions StepResults PhaseControl Codebook
                 ChannelSettings ChannelStats ProcessStatus PhaseSummary QTable)
   foreach(topic function IN ZIP_LISTS topics functions)
-    saic_add_fuzzer(wire_${topic} wire_fuzz.cc saic::dds)
+    saic_add_fuzzer(wire_${topic} wire_fuzz.cc saic::validate)
     target_compile_definitions(saic_fuzz_wire_${topic} PRIVATE SAIC_WIRE_TOPIC=Fuzz${function})
   endforeach()
 
   # Writes the wire seeds in wire_codec.h's format: saic_fuzz_seeds fuzz/corpus
   add_executable(saic_fuzz_seeds make_seeds.cc)
   target_include_directories(saic_fuzz_seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(saic_fuzz_seeds PRIVATE saic::dds saic::files)
+  target_link_libraries(saic_fuzz_seeds PRIVATE saic::validate saic::files)
   saic_set_warnings(saic_fuzz_seeds)
 endif()
 

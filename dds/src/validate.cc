@@ -445,8 +445,7 @@ Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlConte
   if (kind < saic_msg_PHASE_NONE || kind > saic_msg_PHASE_DONE)
     return Fail(Reason::kBadValue, "phase kind ", kind, " is unknown");
   const long long scheme = EnumValue(c.scheme);
-  if (scheme < saic_msg_SCHEME_CENTRALIZED || scheme > saic_msg_SCHEME_FULL_INFORMATION)
-    return Fail(Reason::kBadValue, "scheme ", scheme, " is unknown");
+  if (!KnownScheme(scheme)) return Fail(Reason::kBadValue, "scheme ", scheme, " is unknown");
   if (!Terminated(c.config)) return Fail(Reason::kBadValue, "config name is not terminated");
   if (kind == saic_msg_PHASE_DONE) return {};
   if (c.episodes < 1 ||
@@ -479,8 +478,7 @@ Verdict ValidateCodebook(const msg::Codebook& m, const CodebookContext& ctx) {
     return Fail(Reason::kWrongPhase, "scheme ", scheme, " B = ", unsigned{m.bits},
                 ", the phase has scheme ", asked);
   }
-  if (scheme < saic_msg_SCHEME_CENTRALIZED || scheme > saic_msg_SCHEME_FULL_INFORMATION)
-    return Fail(Reason::kBadValue, "scheme ", scheme, " is unknown");
+  if (!KnownScheme(scheme)) return Fail(Reason::kBadValue, "scheme ", scheme, " is unknown");
   if (static_cast<int>(m.bits) > ctx.max_bits)
     return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{m.bits}, " is outside 0..",
                 ctx.max_bits);

@@ -24,7 +24,7 @@ gtest_discover_tests(saic_dds_layer_test TEST_PREFIX "dds_layer." NO_PRETTY_VALU
 # The wire-sample validators (saic/dds/validate.h): pure functions, no DDS entity and no domain,
 # so a plain gtest without the dds label (ctest -E dds still runs it).
 add_executable(saic_validate_test validate_test.cc)
-target_link_libraries(saic_validate_test PRIVATE saic::dds saic::core GTest::gtest_main)
+target_link_libraries(saic_validate_test PRIVATE saic::validate GTest::gtest_main)
 saic_set_warnings(saic_validate_test)
 gtest_discover_tests(saic_validate_test TEST_PREFIX "validate." NO_PRETTY_VALUES
                      DISCOVERY_TIMEOUT 60)

@@ -446,15 +446,17 @@ int Sweep(const Common& common, const SweepOptions& opt) {
     ++index;
   }
   std::string hlines;
-  const std::map<Scheme, std::string> line_color = {{Scheme::kCentralized, "#ff7f0e"},
-                                                    {Scheme::kNoComm, "#e6b800"},
-                                                    {Scheme::kFullInformation, "#7f7f7f"}};
-  for (const auto& [k, color] : line_color)
-    if (has(k)) {
-      const Stats st = StatsOf(by[{static_cast<int>(k), 0}]);
-      hlines += ", " + Fmt("%.6f", st.mean) + " with lines dt 2 lw 2 lc rgb '" + color +
-                "' title '" + SchemeName(k) + " (mean)'";
-    }
+  // The schemes whose policy does not depend on B are lines, coloured in the table's order.
+  const char* line_colors[] = {"#ff7f0e", "#e6b800", "#7f7f7f", "#17becf"};
+  int line = 0;
+  for (Scheme k : kAllSchemes) {
+    if (UsesBits(k)) continue;
+    const std::string color = line_colors[line++ % 4];
+    if (!has(k)) continue;
+    const Stats st = StatsOf(by[{static_cast<int>(k), 0}]);
+    hlines += ", " + Fmt("%.6f", st.mean) + " with lines dt 2 lw 2 lc rgb '" + color + "' title '" +
+              SchemeName(k) + " (mean)'";
+  }
   const std::string dat_path = (fs::path(opt.out) / "fig5.dat").string();
   WriteFileAtomically(dat_path, dat.str());
   std::ostringstream gp;
@@ -766,7 +768,7 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
       DecentralizedRun learned;
       const DecentralizedRun* run =
           full[p.seed_index].get();  // full_information: phase 1 is the policy
-      if (p.scheme != Scheme::kFullInformation) {
+      if (p.phase.kind == PhaseKind::kDecentralized) {
         learned = ex.RunDecentralized(p.phase, p.codebooks, seed);
         run = &learned;
       }

@@ -48,6 +48,7 @@
 #include <string_view>
 
 #include "saic/dds/types.h"
+#include "saic/scheme.h"
 
 namespace saic::dds {
 
@@ -71,6 +72,12 @@ enum class Reason : std::uint8_t {
   kBadValue,          // any other field outside its range: NaN, unknown enum, flags, strings
 };
 inline constexpr int kNumReasons = static_cast<int>(Reason::kBadValue) + 1;
+
+// A Scheme value on the wire names a row of the core's scheme table (saic/scheme.h), whose
+// order the IDL's enum follows.
+inline bool KnownScheme(long long value) {
+  return value >= 0 && value < static_cast<long long>(kSchemes.size());
+}
 
 // "ok", "wrong_run", "wrong_phase", ... (for logs and counters).
 std::string_view ReasonName(Reason r);
