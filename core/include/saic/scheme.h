@@ -20,8 +20,7 @@ enum class Scheme { kCentralized, kSaic, kCic, kNoComm, kPac, kFullInformation }
 // Where a scheme's codebooks come from.
 enum class CodebookSource {
   kNone,             // none: the centralized learner acts on the joint state
-  kNoCommunication,  // the one-code codebook: made without any phase
-  kFullCell,         // the code is the cell: made without any phase
+  kTask,             // from the task alone, without any phase (nocomm's one code, the cell)
   kCentralizedQ,     // from the centralized solution: the learned Q, or Q* (q_source EXACT)
   kFullInformation,  // from the full-information phase's tail visits (CIC's Lloyd-Max)
 };
@@ -46,13 +45,12 @@ inline constexpr std::array<SchemeInfo, 6> kSchemes = {{
      ResultPhase::kDecentralized, "the paper's k-median of V*(o) (eq. 14)"},
     {Scheme::kCic, "cic", "cic", true, CodebookSource::kFullInformation,
      ResultPhase::kDecentralized, "the paper's Lloyd-Max quantizer of the cell index"},
-    {Scheme::kNoComm, "nocomm", "nocomm", false, CodebookSource::kNoCommunication,
-     ResultPhase::kDecentralized, "no messages"},
+    {Scheme::kNoComm, "nocomm", "nocomm", false, CodebookSource::kTask, ResultPhase::kDecentralized,
+     "no messages"},
     {Scheme::kPac, "pac", "pac", true, CodebookSource::kCentralizedQ, ResultPhase::kDecentralized,
      "ours: partner-action classes from the centralized Q"},
-    {Scheme::kFullInformation, "full_information", "full_information", false,
-     CodebookSource::kFullCell, ResultPhase::kFullInformation,
-     "independent learners that see the partner's cell"},
+    {Scheme::kFullInformation, "full_information", "full_information", false, CodebookSource::kTask,
+     ResultPhase::kFullInformation, "independent learners that see the partner's cell"},
 }};
 
 inline constexpr std::array<Scheme, kSchemes.size()> kAllSchemes = {
