@@ -38,7 +38,7 @@ struct SchemeInfo {
   std::string_view about;  // one line for help texts
 };
 
-inline constexpr std::array<SchemeInfo, 6> kSchemes = {{
+inline constexpr auto kSchemes = std::to_array<SchemeInfo>({
     {Scheme::kCentralized, "centralized", "centralized", false, CodebookSource::kNone,
      ResultPhase::kCentralized, "one learner over the joint state (the upper bound)"},
     {Scheme::kSaic, "saic", "saic", true, CodebookSource::kCentralizedQ,
@@ -51,11 +51,14 @@ inline constexpr std::array<SchemeInfo, 6> kSchemes = {{
      "ours: partner-action classes from the centralized Q"},
     {Scheme::kFullInformation, "full_information", "full_information", false, CodebookSource::kTask,
      ResultPhase::kFullInformation, "independent learners that see the partner's cell"},
-}};
+});
 
-inline constexpr std::array<Scheme, kSchemes.size()> kAllSchemes = {
-    Scheme::kCentralized, Scheme::kSaic, Scheme::kCic,
-    Scheme::kNoComm,      Scheme::kPac,  Scheme::kFullInformation};
+// The schemes in the table's order.
+inline constexpr auto kAllSchemes = [] {
+  std::array<Scheme, kSchemes.size()> out{};
+  for (std::size_t i = 0; i < kSchemes.size(); ++i) out[i] = kSchemes[i].scheme;
+  return out;
+}();
 
 const SchemeInfo& InfoOf(Scheme s);
 std::string SchemeName(Scheme s);
