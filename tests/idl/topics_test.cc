@@ -7,6 +7,8 @@
 // Domains SAIC_DOMAIN_IDL_TOPICS and SAIC_DOMAIN_IDL_ENUMS (tests/domains.cmake).
 #include "saic/dds/topics.h"
 
+#include <dds/ddsi/ddsi_cdrstream.h>
+#include <dds/ddsi/q_protocol.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -451,7 +453,11 @@ TEST(TopicTypes, EveryFieldOfEveryTopicTypeSurvivesCyclone) {
 }
 
 // Every enumerator the IDL declares travels; one past the last is refused by Cyclone's
-// serializer, so the generated type knows exactly the IDL's enumerators.
+// serializer, so the generated type knows exactly the IDL's enumerators. The refusal is asked of
+// the serializer itself (dds_stream_write over the type's ops, what dds_write runs): when it
+// refuses inside dds_write, Cyclone 0.10.2 leaks the sample's buffer
+// (serdata_default_from_sample_cdr_common returns without freeing it), which LeakSanitizer
+// rightly reports.
 template <class T, class E>
 void EnumeratorsTravel(const sd::Participant& participant, E T::*field) {
   const int count = static_cast<int>(TheIdl().enums.at(EnumName(E{})).size());
@@ -471,9 +477,16 @@ void EnumeratorsTravel(const sd::Participant& participant, E T::*field) {
   T beyond = base;
   static_assert(sizeof(E) == sizeof(int));
   std::memcpy(&(beyond.*field), &count, sizeof(int));
-  auto topic = sd::MakeTopic<T>(participant);
-  sd::Writer<T> writer(participant, topic, sd::TopicSpec<T>::qos());
-  EXPECT_THROW(writer.Write(beyond), sd::Error) << "value " << count << " was written";
+  const auto serializes = [](const T& sample) {
+    dds_ostream_t os;
+    dds_ostream_init(&os, 0, CDR_ENC_VERSION_2);
+    const uint32_t* end = dds_stream_write(&os, reinterpret_cast<const char*>(&sample),
+                                           sd::TypeSupport<T>::descriptor()->m_ops);
+    dds_ostream_fini(&os);
+    return end != nullptr;
+  };
+  EXPECT_TRUE(serializes(base));
+  EXPECT_FALSE(serializes(beyond)) << "value " << count << " was serialized";
 }
 
 TEST(TopicTypes, EveryEnumeratorSurvivesCycloneAndOneMoreIsRefused) {
