@@ -44,10 +44,12 @@ saic_core_test(rng_test)
 saic_core_test(runner_test)
 saic_core_test(scheme_test)
 saic_core_test(streams_test)
-# Area tests: learning by behaviour against the exact optimum, the optimum itself, impairments.
+# Area tests: learning by behaviour against the exact optimum, the optimum itself, impairments,
+# moves that slip.
 saic_core_test(learning_test)
 saic_core_test(optimum_test)
 saic_core_test(impairments_test)
+saic_core_test(slip_test)
 add_subdirectory(idl)
 add_subdirectory(lab)
 if(SAIC_BUILD_DDS)

@@ -78,19 +78,22 @@ PlannerResult PlanDecentralized(const Rendezvous& env,
                     static_cast<std::size_t>(env.num_cells() * codebooks[1 - i].num_codes()));
     }
     JointPolicy jp = ToJointPolicy(env, p);
-    double j = EvaluateTrajectory(env, jp);
+    double j = Evaluate(env, jp);
     ++evaluations;
-    for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
+    const auto spent = [&] {
+      return options.max_evaluations > 0 && evaluations >= options.max_evaluations;
+    };
+    for (int sweep = 0; sweep < options.max_sweeps && !spent(); ++sweep) {
       bool changed = false;
-      for (int i = 0; i < kNumAgents; ++i)
-        for (std::size_t x = 0; x < p.action[i].size(); ++x) {
+      for (int i = 0; i < kNumAgents && !spent(); ++i)
+        for (std::size_t x = 0; x < p.action[i].size() && !spent(); ++x) {
           const int keep = p.action[i][x];
           int best_a = keep;
           double best_j = j;
           for (int a = 0; a < kNumActions; ++a) {
             if (a == keep) continue;
             p.action[i][x] = a;
-            const double v = EvaluateTrajectory(env, ToJointPolicy(env, p));
+            const double v = Evaluate(env, ToJointPolicy(env, p));
             ++evaluations;
             if (v > best_j + 1e-12) best_j = v, best_a = a;
           }

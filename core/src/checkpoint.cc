@@ -215,6 +215,7 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
     l->set_reward(ln.reward);
     Put(l->mutable_actions(), ln.actions);
     ToProto(ln.rng.state(), l->mutable_rng());
+    for (const Rng& r : ln.slip) ToProto(r.state(), l->add_slip());
   }
   // Only the returns of episodes begun so far can be non-zero.
   const auto begun =
@@ -254,6 +255,11 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
     ln.truncated = l.truncated();
     ln.reward = l.reward();
     ln.rng.set_state(FromProto(l.rng()));
+    if (l.slip_size() != kNumAgents)
+      throw InputError("phase state: a lane of " + std::to_string(l.slip_size()) +
+                       " slip streams (" + std::to_string(kNumAgents) + " agents)");
+    for (int i = 0; i < kNumAgents; ++i)
+      ln.slip[static_cast<std::size_t>(i)].set_state(FromProto(l.slip(i)));
     r.lanes.push_back(ln);
   }
   r.record.returns = Vec<float>(s.returns());  // the rest of the phase's are still 0

@@ -20,6 +20,8 @@ void Validate(const EnvironmentParams& p) {
     err << "gamma " << p.gamma << " is outside [0,1)";
   else if (p.step_cap < 0)
     err << "step_cap " << p.step_cap << " is negative";
+  else if (!(p.slip >= 0.0 && p.slip <= 1.0))
+    err << "slip " << p.slip << " is outside [0,1]";
   else if (!std::isfinite(p.reward_one) || !std::isfinite(p.reward_both))
     err << "rewards must be finite";
   else if (!p.start_weights.empty()) {

@@ -27,6 +27,22 @@ double RewardInto(const Rendezvous& env, int c0, int c1) {
   return 0.0;
 }
 
+// Where an agent in `cell` that chose `chosen` ends up, with the probabilities of moves that
+// slip (environment.h): at most five cells; with no slip only NextCell(cell, chosen), with 1.
+void SlipNext(const Rendezvous& env, int cell, int chosen, double p,
+              std::vector<std::pair<int, double>>& out) {
+  for (int actual = 0; actual < kNumActions; ++actual) {
+    const double q = env.SlipProbability(chosen, actual);
+    if (q <= 0.0) continue;
+    const int next = env.NextCell(cell, actual);
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& x) { return x.first == next; });
+    if (it == out.end())
+      out.push_back({next, p * q});
+    else
+      it->second += p * q;
+  }
+}
+
 int Successor(const Rendezvous& env, const JointPolicy& policy, int s, int* c0, int* c1) {
   const int n = env.num_cells();
   const int a = policy.joint_action[s];
@@ -104,17 +120,26 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
   for (int s = 0; s < states; ++s)
     if (!Terminal(env, s)) index[s] = m++;
   std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(static_cast<std::size_t>(2 * m));
+  triplets.reserve(static_cast<std::size_t>(env.slip() > 0.0 ? 26 * m : 2 * m));
   Eigen::VectorXd r = Eigen::VectorXd::Zero(m);
+  std::vector<std::pair<int, double>> next0, next1;
   for (int s = 0; s < states; ++s) {
     if (index[s] < 0) continue;
-    int c0, c1;
-    const int next = Successor(env, policy, s, &c0, &c1);
+    const int a = policy.joint_action[s];
+    SAIC_CHECK(a >= 0 && a < kNumJointActions);
+    next0.clear();
+    next1.clear();
+    SlipNext(env, s / n, JointActionOf(a, 0), 1.0, next0);
+    SlipNext(env, s % n, JointActionOf(a, 1), 1.0, next1);
     triplets.emplace_back(index[s], index[s], 1.0);
-    if (index[next] >= 0)
-      triplets.emplace_back(index[s], index[next], -env.gamma());
-    else
-      r[index[s]] = RewardInto(env, c0, c1);
+    for (const auto& [c0, p0] : next0)
+      for (const auto& [c1, p1] : next1) {
+        const int next = env.JointIndex(c0, c1);
+        if (index[next] >= 0)
+          triplets.emplace_back(index[s], index[next], -env.gamma() * p0 * p1);
+        else
+          r[index[s]] += p0 * p1 * RewardInto(env, c0, c1);
+      }
   }
   return SolveAndAverage(env, m, triplets, r, index, values);
 }
@@ -211,13 +236,7 @@ double EvaluateOverLaw(const Rendezvous& env, const DecentralizedPolicy& policy,
     for (const auto& [code, p] : recv[i][partner]) {
       const int a = policy.action[i][static_cast<std::size_t>(own) * received_codes[i] + code];
       SAIC_CHECK(a >= 0 && a < kNumActions);
-      const int next = env.NextCell(own, a);
-      auto it =
-          std::find_if(out.begin(), out.end(), [&](const auto& x) { return x.first == next; });
-      if (it == out.end())
-        out.push_back({next, p});
-      else
-        it->second += p;
+      SlipNext(env, own, a, p, out);  // (with no slip: NextCell(own, a) with p)
     }
   };
   std::vector<std::pair<int, double>> next0, next1;
@@ -263,6 +282,7 @@ double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& 
 
 double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
                           std::vector<double>* values) {
+  SAIC_CHECK(env.slip() == 0.0 && "the trajectory walk needs one successor per state");
   const int n = env.num_cells();
   const int states = n * n;
   SAIC_CHECK_EQ(static_cast<int>(policy.joint_action.size()), states);
@@ -309,9 +329,89 @@ double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
 }
 
 double Evaluate(const Rendezvous& env, const JointPolicy& policy) {
-  // Both methods are exact (and cross-checked in the tests); the walk is ~100x faster.
-  return EvaluateTrajectory(env, policy);
+  // Both methods are exact (and cross-checked in the tests); the walk is ~100x faster, and
+  // needs the one successor per state that moves without slip give.
+  return env.slip() > 0.0 ? EvaluateLinear(env, policy) : EvaluateTrajectory(env, policy);
 }
+
+std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
+  const int n = env.num_cells();
+  const int states = n * n;
+  std::vector<double> v;
+  if (env.slip() > 0.0)
+    EvaluateLinear(env, policy, &v);
+  else
+    EvaluateTrajectory(env, policy, &v);
+  std::vector<double> q(static_cast<std::size_t>(states) * kNumJointActions, 0.0);
+  std::vector<std::pair<int, double>> next0, next1;
+  for (int s = 0; s < states; ++s) {
+    if (Terminal(env, s)) continue;
+    for (int a = 0; a < kNumJointActions; ++a) {
+      next0.clear();
+      next1.clear();
+      SlipNext(env, s / n, JointActionOf(a, 0), 1.0, next0);
+      SlipNext(env, s % n, JointActionOf(a, 1), 1.0, next1);
+      double acc = 0.0;
+      for (const auto& [c0, p0] : next0)
+        for (const auto& [c1, p1] : next1) {
+          const int next = env.JointIndex(c0, c1);
+          acc += p0 * p1 * (Terminal(env, next) ? RewardInto(env, c0, c1) : env.gamma() * v[next]);
+        }
+      q[static_cast<std::size_t>(s) * kNumJointActions + a] = acc;
+    }
+  }
+  return q;
+}
+
+namespace {
+
+// Value iteration when moves slip: Q(s, a) = sum_{a'} P(a' | a) Qd(s, a'), Qd the backup of the
+// joint action a' carried out, P(a' | a) = P(a0' | a0) P(a1' | a1) (environment.h), mixed one
+// agent at a time.
+ValueIterationResult SlipValueIteration(const Rendezvous& env, double tolerance,
+                                        ValueIterationResult res) {
+  const int n = env.num_cells();
+  const int states = n * n;
+  double mix[kNumActions][kNumActions];  // mix[chosen][actual]
+  for (int c = 0; c < kNumActions; ++c)
+    for (int a = 0; a < kNumActions; ++a) mix[c][a] = env.SlipProbability(c, a);
+  double qd[kNumJointActions], half[kNumJointActions];
+  for (int it = 1; it <= 100000; ++it) {
+    double change = 0.0;
+    for (int s = 0; s < states; ++s) {
+      if (Terminal(env, s)) continue;
+      for (int a = 0; a < kNumJointActions; ++a) {
+        const int c0 = env.NextCell(s / n, JointActionOf(a, 0));
+        const int c1 = env.NextCell(s % n, JointActionOf(a, 1));
+        const int next = env.JointIndex(c0, c1);
+        qd[a] = Terminal(env, next) ? RewardInto(env, c0, c1) : env.gamma() * res.v[next];
+      }
+      // half[a0' * 5 + a1] = sum_{a1'} P(a1' | a1) qd[a0', a1'], then over agent 0.
+      for (int a0 = 0; a0 < kNumActions; ++a0)
+        for (int a1 = 0; a1 < kNumActions; ++a1) {
+          double acc = 0.0;
+          for (int b1 = 0; b1 < kNumActions; ++b1) acc += mix[a1][b1] * qd[JointAction(a0, b1)];
+          half[JointAction(a0, a1)] = acc;
+        }
+      double best = -std::numeric_limits<double>::infinity();
+      for (int a0 = 0; a0 < kNumActions; ++a0)
+        for (int a1 = 0; a1 < kNumActions; ++a1) {
+          double acc = 0.0;
+          for (int b0 = 0; b0 < kNumActions; ++b0) acc += mix[a0][b0] * half[JointAction(b0, a1)];
+          res.q[static_cast<std::size_t>(s) * kNumJointActions + JointAction(a0, a1)] = acc;
+          best = std::max(best, acc);
+        }
+      change = std::max(change, std::abs(best - res.v[s]));
+      res.v[s] = best;  // Gauss-Seidel
+    }
+    res.iterations = it;
+    if (change <= tolerance) break;
+  }
+  res.optimum = AverageOverStart(env, res.v);
+  return res;
+}
+
+}  // namespace
 
 ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance) {
   const int n = env.num_cells();
@@ -319,6 +419,7 @@ ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance) {
   ValueIterationResult res;
   res.q.assign(static_cast<std::size_t>(states) * kNumJointActions, 0.0);
   res.v.assign(states, 0.0);
+  if (env.slip() > 0.0) return SlipValueIteration(env, tolerance, std::move(res));
   for (int it = 1; it <= 100000; ++it) {
     double change = 0.0;
     for (int s = 0; s < states; ++s) {

@@ -161,9 +161,10 @@ std::array<std::vector<double>, kNumAgents> Experiment::CodebookValues(
   return values;
 }
 
-const std::vector<double>& Experiment::CodebookQ(const CentralizedRun* centralized) const {
+std::vector<double> Experiment::CodebookQ(const CentralizedRun* centralized) const {
   if (params_.q_source == QSource::kExact) return exact_.q;
   SAIC_CHECK(centralized != nullptr);
+  if (params_.q_source == QSource::kPolicy) return PolicyQ(env_, centralized->policy);
   return centralized->q;
 }
 
@@ -190,7 +191,7 @@ std::array<Codebook, kNumAgents> Experiment::Codebooks(
       case Scheme::kPac: {
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);
         const std::vector<double> own_p = PartnerDistribution(centralized, 1 - i);
-        const std::vector<double>& q = CodebookQ(centralized);
+        const std::vector<double> q = CodebookQ(centralized);
         cb[i] = PacCodebook(env_, q, i, own_p, partner_p, CellValues(q, i, partner_p), bits,
                             params_.pac_tolerance, params_.pac_gap_fraction);
         break;

@@ -130,6 +130,8 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   if (!std::isfinite(e.reward_both())) at.Fail({"environment", "reward_both"}, "must be finite");
   if (e.step_cap() < 0)
     at.Fail({"environment", "step_cap"}, std::to_string(e.step_cap()) + " must be >= 0");
+  if (!(e.slip() >= 0.0 && e.slip() <= 1.0))
+    at.Fail({"environment", "slip"}, Num(e.slip()) + " is outside [0,1]");
   if (e.start_weights_size() > 0) {
     EnvironmentParams probe;
     probe.grid = e.grid();
@@ -181,7 +183,8 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                    e.reward_both(),
                    e.gamma(),
                    e.step_cap(),
-                   {e.start_weights().begin(), e.start_weights().end()}};
+                   {e.start_weights().begin(), e.start_weights().end()},
+                   e.slip()};
   p.episodes = t.episodes();
   p.lanes = t.lanes();
   p.centralized = ToLearnerParams(c.centralized());
@@ -191,7 +194,9 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                                                                  : ValueDistribution::kUniform;
   p.empirical_tail_fraction = b.empirical_tail_fraction();
   p.cic_tail_fraction = b.cic_tail_fraction();
-  p.q_source = b.q_source() == pb::EXACT ? QSource::kExact : QSource::kLearned;
+  p.q_source = b.q_source() == pb::EXACT    ? QSource::kExact
+               : b.q_source() == pb::POLICY ? QSource::kPolicy
+                                            : QSource::kLearned;
   p.pac_tolerance = b.pac_tolerance();
   p.pac_gap_fraction = b.pac_gap_fraction();
   p.bits = m.bits();
@@ -392,7 +397,9 @@ pb::Result ResultOf(const Plan& plan, const Experiment& experiment, const Outcom
   r.set_episodes(p.episodes);
   r.set_lanes(p.lanes);
   r.set_optimum(experiment.optimum());
-  r.set_closed_form_optimum(experiment.env().ClosedFormOptimum());
+  // (the closed form holds only for moves that never slip; 0 otherwise)
+  if (experiment.env().slip() == 0.0)
+    r.set_closed_form_optimum(experiment.env().ClosedFormOptimum());
   r.set_config_name(config_name);
   r.set_objective(outcome.objective);
   r.set_normalized(outcome.objective / experiment.optimum());

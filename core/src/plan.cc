@@ -108,7 +108,7 @@ Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>&
   plan.bits = info.uses_bits ? bits : 0;
   SAIC_CHECK(!info.uses_bits || (bits >= 1 && bits <= kMaxCodeBits));
   const bool learned_q =
-      info.codebooks == CodebookSource::kCentralizedQ && q_source == QSource::kLearned;
+      info.codebooks == CodebookSource::kCentralizedQ && q_source != QSource::kExact;
   if (info.result == ResultPhase::kCentralized || learned_q) {
     plan.phases.push_back(CentralizedPhase());
     plan.phases.back().result = info.result == ResultPhase::kCentralized;

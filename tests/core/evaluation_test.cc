@@ -183,6 +183,47 @@ TEST(EvaluationTest, GreedyPolicyOfQStarIsOptimal) {
   }
 }
 
+// Q^pi: for the greedy policy of Q* it is Q* (with and without slip); for any policy its entry at
+// the policy's own action is V^pi, and one step of improvement on it does not lose.
+TEST(EvaluationTest, PolicyQOfTheGreedyPolicyOfQStarIsQStar) {
+  for (double slip : {0.0, 0.1}) {
+    EnvironmentParams p = Params(5, 13);
+    p.slip = slip;
+    const Rendezvous env(p);
+    const ValueIterationResult vi = ValueIteration(env);
+    JointPolicy jp;
+    jp.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
+    for (int s = 0; s < env.num_joint_states(); ++s) {
+      const double* q = &vi.q[static_cast<std::size_t>(s) * kNumJointActions];
+      jp.joint_action[s] = static_cast<int>(std::max_element(q, q + kNumJointActions) - q);
+    }
+    const std::vector<double> q = PolicyQ(env, jp);
+    ASSERT_EQ(q.size(), vi.q.size());
+    for (std::size_t k = 0; k < q.size(); ++k) ASSERT_NEAR(q[k], vi.q[k], 1e-9) << slip << " " << k;
+  }
+}
+
+TEST(EvaluationTest, PolicyQAtThePolicysActionIsItsValue) {
+  for (double slip : {0.0, 0.2}) {
+    EnvironmentParams p = Params(4, 6);
+    p.slip = slip;
+    const Rendezvous env(p);
+    Rng rng(17);
+    const JointPolicy jp = RandomPolicy(env, rng, kNumActions);
+    std::vector<double> v;
+    const double j = EvaluateLinear(env, jp, &v);
+    const std::vector<double> q = PolicyQ(env, jp);
+    JointPolicy better = jp;
+    for (int s = 0; s < env.num_joint_states(); ++s) {
+      const double* row = &q[static_cast<std::size_t>(s) * kNumJointActions];
+      ASSERT_NEAR(row[jp.joint_action[s]], v[s], 1e-9) << "state " << s;
+      better.joint_action[s] =
+          static_cast<int>(std::max_element(row, row + kNumJointActions) - row);
+    }
+    EXPECT_GT(EvaluateLinear(env, better), j + 1e-6) << "policy improvement, slip " << slip;
+  }
+}
+
 TEST(EvaluationTest, SuboptimalPolicyIsBelowTheOptimum) {
   const Rendezvous env(Params(4, 6));
   const double optimum = ValueIteration(env).optimum;

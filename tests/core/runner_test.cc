@@ -24,11 +24,12 @@ namespace {
 
 // A 3 x 3 grid with the goal in the middle, a short step cap: random play reaches the goal,
 // hits the cap and stands still, so every way an episode ends happens within a few hundred.
-Rendezvous SmallTask(int step_cap = 5) {
+Rendezvous SmallTask(int step_cap = 5, double slip = 0.0) {
   EnvironmentParams p;
   p.grid = 3;
   p.goal = 5;
   p.step_cap = step_cap;
+  p.slip = slip;
   return Rendezvous(p);
 }
 
@@ -491,8 +492,11 @@ TEST(RunnerTest, TruncationBootstrapsFromTheFinalObservation) {
 
 // --- snapshot and restore ---------------------------------------------------------------------
 
-TEST(RunnerTest, SnapshotAndRestoreEqualAnUninterruptedRun) {
-  const Rendezvous env = SmallTask(6);
+// With moves that slip too: the snapshot carries the lanes' slip streams.
+class SnapshotTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(SnapshotTest, SnapshotAndRestoreEqualAnUninterruptedRun) {
+  const Rendezvous env = SmallTask(6, GetParam());
   LearnerParams lp = PlainParams(env);
   lp.update = UpdateRule::kLenient;
   const PhaseOptions opt = Options(1500, 3);
@@ -543,6 +547,11 @@ TEST(RunnerTest, SnapshotAndRestoreEqualAnUninterruptedRun) {
     EXPECT_EQ(first.learner(0).q_values(), whole.learner(0).q_values());
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Slip, SnapshotTest, ::testing::Values(0.0, 0.2),
+                         [](const ::testing::TestParamInfo<double>& p) {
+                           return p.param > 0.0 ? std::string("Slipping") : std::string("Firm");
+                         });
 
 TEST(RunnerTest, RestoreRefusesInconsistentState) {
   const Rendezvous env = SmallTask();

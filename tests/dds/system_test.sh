@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The distributed system end to end: the five real processes over DDS on loopback, started by
 # launch/run-local.sh. Usage: system_test.sh ROOT BUILD_DIR DOMAIN CASE [EMPTY_DOMAIN (ctl)]
-#   equivalence: small runs of pac, saic, centralized, nocomm, cic, full_information and saic with the
-#                EMPIRICAL p complete, and their Q-tables,
+#   equivalence: small runs of pac, saic, centralized, nocomm, cic, full_information, saic with the
+#                EMPIRICAL p and pac with moves that slip complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
 #   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
@@ -21,9 +21,14 @@ equivalence)
   # saic with the EMPIRICAL p of eq. 14: the visits of phase 1 travel in the PhaseSummary.
   sed 's/^name: "small"/name: "small_empirical"/' "$workdir/small.pbtxt" >"$workdir/empirical.pbtxt"
   echo 'codebook { value_distribution: EMPIRICAL }' >>"$workdir/empirical.pbtxt"
-  for case in pac saic centralized nocomm cic full_information saic:empirical; do
+  # pac where moves slip: the environment draws the slips from the same streams as saic-lab.
+  sed 's/^name: "small"/name: "small_slip"/; s/^environment { grid: 4 goal: 6 }/environment { grid: 4 goal: 6 slip: 0.1 }/' \
+    "$workdir/small.pbtxt" >"$workdir/slip.pbtxt"
+  grep -q 'slip: 0.1' "$workdir/slip.pbtxt" || fail "slip.pbtxt: $(cat "$workdir/slip.pbtxt")"
+  for case in pac saic centralized nocomm cic full_information saic:empirical pac:slip; do
     scheme=${case%%:*} config=$workdir/small.pbtxt name=$scheme
     [[ $case == *:empirical ]] && config=$workdir/empirical.pbtxt name=${scheme}_empirical
+    [[ $case == *:slip ]] && config=$workdir/slip.pbtxt name=${scheme}_slip
     start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$config" \
       --scheme $scheme --bits 1 --seed 3 --domain "$domain" --out "$workdir/dds_$name" --timeout-s 20
     finish run || fail "the distributed $name run failed: $(tail -n 3 "$workdir"/dds_$name/*.log)"
@@ -47,6 +52,9 @@ equivalence)
   # codebooks' per-cell values differ.
   ! cmp -s "$workdir/dds_saic/codebook_agent1.pb" "$workdir/dds_saic_empirical/codebook_agent1.pb" ||
     fail "saic with EMPIRICAL p made the same codebook file as with UNIFORM p"
+  # The slips were drawn: pac's tables differ from the run without them.
+  ! cmp -s "$workdir/dds_pac/qtable_centralized.pb" "$workdir/dds_pac_slip/qtable_centralized.pb" ||
+    fail "pac with slip 0.1 learned the same centralized Q-table as without"
   ;;
 killed)
   start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \

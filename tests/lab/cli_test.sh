@@ -17,6 +17,14 @@ optimum)
     awk -v v="$v" 'BEGIN { exit !(v > 6.1620853 && v < 6.1620854) }' || fail "J* $v"
   done
   "$lab" optimum --grid 5 --goal 13 >/dev/null 2>&1 || fail "5x5 exit code"
+  # Moves that slip: value iteration only (the closed form holds at p = 0), exit 0, and J*
+  # below the deterministic task's.
+  plain=$("$lab" optimum --grid 5 --goal 13 2>/dev/null | awk '$1 == "value_iteration" { print $2 }')
+  out=$("$lab" optimum --grid 5 --goal 13 --slip 0.1 2>/dev/null) || fail "slip exit code"
+  grep -q '^closed_form none' <<<"$out" || fail "slip: $out"
+  slipping=$(awk '$1 == "value_iteration" { print $2 }' <<<"$out")
+  awk -v a="$slipping" -v b="$plain" 'BEGIN { exit !(a > 0 && a < b - 0.01) }' ||
+    fail "slip J* $slipping against $plain"
   ;;
 determinism)
   args=(sweep --config "$configs/best.pbtxt" --bits 1-2 --episodes 3000 --quiet)
@@ -87,6 +95,18 @@ bad-input)
   rc=$?
   set -e
   [[ $rc -eq 2 ]] || fail "exit code $rc for --bits 7-2"
+  printf 'environment {\n  grid: 4\n  goal: 6\n  slip: 1.5\n}\n' >"$work/slip.pbtxt"
+  set +e
+  "$lab" train --config "$work/slip.pbtxt" --scheme saic --bits 1 --out "$work/z" 2>"$work/err3"
+  rc=$?
+  set -e
+  [[ $rc -eq 2 ]] || fail "exit code $rc for slip 1.5"
+  grep -q "slip.pbtxt:4:3: environment.slip" "$work/err3" || fail "message: $(cat "$work/err3")"
+  set +e
+  "$lab" optimum --slip -0.5 >/dev/null 2>"$work/err4"
+  rc=$?
+  set -e
+  [[ $rc -eq 2 ]] || fail "exit code $rc for --slip -0.5: $(cat "$work/err4")"
   ;;
 *)
   fail "unknown case $case_name"

@@ -209,13 +209,19 @@ int Optimum(const ExperimentParams& params) {
   const Rendezvous env(params.environment);
   const auto start = Clock::now();
   const ValueIterationResult vi = ValueIteration(env);
-  const double closed = env.ClosedFormOptimum();
   spdlog::info("value iteration: {} sweeps in {:.3f} s", vi.iterations,
                std::chrono::duration<double>(Clock::now() - start).count());
   std::printf("value_iteration %.9f\n", vi.optimum);
-  std::printf("closed_form %.9f\n", closed);
-  std::printf("grid %d goal %d gamma %g R1 %g R2 %g\n", env.grid(), env.goal() + 1, env.gamma(),
-              params.environment.reward_one, params.environment.reward_both);
+  // The closed form holds only for moves that never slip.
+  const double closed = env.slip() > 0.0 ? 0.0 : env.ClosedFormOptimum();
+  if (env.slip() > 0.0)
+    std::printf("closed_form none (moves slip)\n");
+  else
+    std::printf("closed_form %.9f\n", closed);
+  std::printf("grid %d goal %d gamma %g R1 %g R2 %g slip %g\n", env.grid(), env.goal() + 1,
+              env.gamma(), params.environment.reward_one, params.environment.reward_both,
+              env.slip());
+  if (env.slip() > 0.0) return 0;
   return std::abs(vi.optimum - closed) < 1e-9 ? 0 : 1;
 }
 
@@ -553,7 +559,7 @@ int Map(const Common& common, const MapOptions& opt) {
   if (opt.scheme == Scheme::kCic)
     full = std::make_unique<DecentralizedRun>(
         ex.RunFullInformation(opt.seed, EpisodeProgress("full information", p.episodes)));
-  else if (p.q_source == QSource::kLearned)
+  else if (p.q_source != QSource::kExact)
     central = std::make_unique<CentralizedRun>(
         ex.RunCentralized(opt.seed, EpisodeProgress("centralized", p.episodes)));
   const auto cb = ex.Codebooks(opt.scheme, opt.bits, central.get(), full.get());

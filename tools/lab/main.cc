@@ -31,6 +31,7 @@ struct Overrides {
   int lanes = 0;
   int grid = 0;
   int goal = 0;
+  double slip = -1.0;  // < 0: the config's
 };
 
 void AddCommon(CLI::App* cmd, Overrides& o, bool with_lanes = true) {
@@ -43,6 +44,8 @@ void AddCommon(CLI::App* cmd, Overrides& o, bool with_lanes = true) {
         ->check(CLI::Range(1, 4096));
   cmd->add_option("--grid", o.grid, "override the grid size N")->check(CLI::Range(2, 64));
   cmd->add_option("--goal", o.goal, "override the goal cell (1..N*N)")->check(CLI::PositiveNumber);
+  cmd->add_option("--slip", o.slip, "override the probability p that a move slips")
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 saic::lab::Common Resolve(const Overrides& o) {
@@ -58,6 +61,7 @@ saic::lab::Common Resolve(const Overrides& o) {
   if (o.lanes > 0) c.params.lanes = o.lanes;
   if (o.grid > 0) c.params.environment.grid = o.grid;
   if (o.goal > 0) c.params.environment.goal = o.goal;
+  if (o.slip >= 0.0) c.params.environment.slip = o.slip;
   saic::Validate(c.params.environment);
   return c;
 }
@@ -87,6 +91,9 @@ int main(int argc, char** argv) {
   optimum->add_option("--grid", grid, "grid size N")->check(CLI::Range(2, 64));
   optimum->add_option("--goal", goal, "goal cell (1..N*N)")->check(CLI::PositiveNumber);
   optimum->add_option("--gamma", gamma, "discount factor")->check(CLI::Range(0.0, 0.999999));
+  double optimum_slip = 0.0;
+  optimum->add_option("--slip", optimum_slip, "the probability p that a move slips")
+      ->check(CLI::Range(0.0, 1.0));
 
   // train
   auto* train = app.add_subcommand("train", "train one scheme at one bit width and seed");
@@ -206,7 +213,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the message (or the help); a bad command line is bad input: exit 2.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (verbose) spdlog::set_level(spdlog::level::debug);
   try {
@@ -215,6 +223,7 @@ int main(int argc, char** argv) {
       p.environment.grid = grid;
       p.environment.goal = goal;
       p.environment.gamma = gamma;
+      p.environment.slip = optimum_slip;
       saic::Validate(p.environment);
       return saic::lab::Optimum(p);
     }
@@ -256,7 +265,7 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const std::exception& e) {
     spdlog::critical("internal error: {}", e.what());
-    return 70;
+    return 1;
   }
   return 0;
 }

@@ -8,11 +8,14 @@
 // the policy class, and then the minimum of the loss term separates over agent i's information
 // (o_i, c): loss_i = sum_{o_i, c} min_{a_i} sum_{o_j: c_j(o_j) = c} p0(o_i) p0(o_j)
 // min_{a_j} gap. Hence J^pi <= J* - max(loss_0, loss_1) for every decentralized policy,
-// stationary or not.
+// stationary or not. Moves that slip change nothing in the argument (V^pi(s) = E[r + gamma
+// V^pi(s')] <= Q*(s, pi(s)) with the expectation over the slips, and Q* their value iteration's).
 //
 // Planner: coordinate ascent over the two action tables, each entry set to the action that
 // maximises the exactly evaluated J with everything else fixed, sweeping until no entry
-// changes, from the given start policies and from seeded random restarts.
+// changes, from the given start policies and from seeded random restarts. Each evaluation is
+// the exact one of evaluation.h: the trajectory walk without slip, a sparse LU solve with it
+// (about 100x slower), which max_evaluations bounds.
 #pragma once
 
 #include <cstdint>
@@ -32,6 +35,7 @@ CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult&
 struct PlannerOptions {
   int restarts = 2;  // random starts besides the given ones
   int max_sweeps = 20;
+  int max_evaluations = 0;  // > 0: stop sweeping once this many evaluations were made
   std::uint64_t seed = 1;
 };
 struct PlannerResult {

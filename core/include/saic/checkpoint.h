@@ -20,7 +20,8 @@
 
 namespace saic {
 
-inline constexpr std::uint32_t kCheckpointFormat = 2;
+// 3: a lane carries the streams its agents' moves slip by.
+inline constexpr std::uint32_t kCheckpointFormat = 3;
 
 void ToProto(const Rng::State& s, pb::RngState* out);
 Rng::State FromProto(const pb::RngState& s);  // throws InputError unless 4 words, not all 0

@@ -5,6 +5,9 @@
 // (cell - 1). Two agents move at once (0 right, 1 left, 2 up, 3 down, 4 stay); a move off the
 // grid leaves the agent where it is. Both on the goal: reward R2 and the episode ends; exactly
 // one on the goal: R1 and the episode ends; otherwise 0. A safety cap truncates an episode.
+// Moves may slip (rendezvous-spec.md section 7): each agent's chosen action is carried out with
+// probability 1 - p, otherwise one drawn uniformly from the five (the chosen one included),
+// independently per agent; Slip() draws it, Step() applies the actions carried out.
 // Objective J = E[sum_t gamma^(t-1) r_t] (the paper's eq. 4).
 //
 // The environment is a value type with explicit state, stepped one step at a time, so an
@@ -43,6 +46,7 @@ struct EnvironmentParams {
   // per cell (0-based), normalized here; the goal's must be 0. Empty: uniform over the
   // non-goal cells (the spec's).
   std::vector<double> start_weights;
+  double slip = 0.0;  // p: the probability that an agent's move is replaced by a uniform one
 };
 
 // Throws InputError if the parameters do not define a valid task.
@@ -85,6 +89,20 @@ class Rendezvous {
   int SampleStartCell(Rng& rng) const;
   // Probability of a starting cell under the initial distribution.
   double StartProbability(int cell) const { return start_p_[cell]; }
+
+  double slip() const { return params_.slip; }
+  // The probability that `actual` is carried out when `chosen` is: (1 - p)[actual = chosen] +
+  // p / 5.
+  double SlipProbability(int chosen, int actual) const {
+    return (actual == chosen ? 1.0 - params_.slip : 0.0) + params_.slip / kNumActions;
+  }
+  // The action carried out for `chosen`: with probability p one drawn from `rng`, uniform over
+  // the five; with p = 0 nothing is drawn.
+  int Slip(int chosen, Rng& rng) const {
+    if (params_.slip <= 0.0) return chosen;
+    if (!(rng.Uniform() < params_.slip)) return chosen;
+    return static_cast<int>(rng.Below(kNumActions));
+  }
 
   // Applies one joint action to s in place and returns what happened.
   StepResult Step(JointState& s, const std::array<int, kNumAgents>& actions) const {

@@ -73,6 +73,11 @@ double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& 
 // J of an arbitrary per-state value vector under the initial distribution.
 double AverageOverStart(const Rendezvous& env, const std::vector<double>& values);
 
+// Q^pi[joint_state * 25 + joint_action] of a deterministic joint policy: the expected reward of
+// the joint action plus gamma V^pi of where it leads (moves that slip included), V^pi by exact
+// evaluation; 0 at states on the goal, as Q* is.
+std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy);
+
 struct ValueIterationResult {
   std::vector<double> q;  // Q*[joint_state * 25 + joint_action], 0 at states on the goal
   std::vector<double> v;  // V*[joint_state]

@@ -39,7 +39,11 @@ namespace saic {
 struct PlannedPhase;  // plan.h
 
 enum class ValueDistribution { kUniform, kEmpirical };
-enum class QSource { kLearned, kExact };
+// Where the codebooks of SAIC and pac take their Q from: the learned centralized Q; Q* by value
+// iteration; or Q^pi of the learned centralized greedy policy pi, by exact evaluation (its values
+// follow from its decisions, so a Q whose values are off while its decisions are right gives
+// codebooks as if its values were right).
+enum class QSource { kLearned, kExact, kPolicy };
 
 struct ExperimentParams {
   EnvironmentParams environment;
@@ -51,7 +55,7 @@ struct ExperimentParams {
   ValueDistribution value_distribution = ValueDistribution::kUniform;  // p in eq. 14
   double empirical_tail_fraction = 0.1;  // the centralized episodes whose visits give p
   double cic_tail_fraction = 0.15;       // CIC: visits over the last 15% of phase 1
-  QSource q_source = QSource::kLearned;  // codebooks from the learned Q or the exact Q*
+  QSource q_source = QSource::kLearned;  // see QSource
   double pac_tolerance = 1e-3;  // a merge losing <= this fraction of one cell's mean value is free
   double pac_gap_fraction = 0.5;       // near-optimal: within this fraction of (1 - gamma) V(s)
   int bits = 2;                        // B (the lab sets B = C)
@@ -127,7 +131,7 @@ class Experiment {
  private:
   PhaseOptions Options(std::uint64_t purpose, std::uint64_t seed, const Progress& p,
                        double visit_tail) const;
-  const std::vector<double>& CodebookQ(const CentralizedRun* centralized) const;
+  std::vector<double> CodebookQ(const CentralizedRun* centralized) const;
 
   ExperimentParams params_;
   Rendezvous env_;

@@ -8,7 +8,9 @@
 //   2. each learner applies the pending update of the previous step, lane by lane in lane
 //      order (the bootstrap uses the state just observed);
 //   3. each learner acts for every active lane, in lane order;
-//   4. every active lane steps; a lane whose episode ended (goal, step cap or the stuck rule)
+//   4. every active lane steps (each agent's chosen action slips with the environment's slip
+//      probability, drawn from the lane's stream of that agent; with 0 nothing is drawn); a
+//      lane whose episode ended (goal, step cap or the stuck rule)
 //      starts the next unstarted episode, lanes taking episode numbers in lane order, or goes
 //      idle when all K have started. The run ends when every lane is idle (after a last round of
 //      pending updates).
@@ -318,8 +320,9 @@ struct PhaseLane {
   int still = 0;
   bool pending = false, terminal = false, stuck = false, truncated = false;
   double reward = 0.0;
-  std::array<int, kNumAgents> actions{};
+  std::array<int, kNumAgents> actions{};  // as chosen (the learners' update is for these)
   Rng rng;
+  std::array<Rng, kNumAgents> slip;  // per agent: the draws of moves that slip
 };
 
 // The loop's own state between two ticks (a checkpoint of the environment's side).
@@ -348,9 +351,14 @@ class PhaseRun {
     tail_from_ = static_cast<std::int64_t>(
         std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
     stuck_limit_ = team.stuck_steps();
+    slip_ = env.slip() > 0.0;
     for (int l = 0; l < opt.lanes; ++l) {
       lane_[l].rng =
           Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
+      for (int i = 0; i < kNumAgents; ++i)
+        lane_[l].slip[static_cast<std::size_t>(i)] =
+            Rng::Stream(opt.seed, opt.purpose, kRoleSlip + static_cast<std::uint64_t>(i),
+                        static_cast<std::uint64_t>(l));
       if (started_ < opt.episodes) {
         lane_[l].s = env.Reset(lane_[l].rng);
         lane_[l].episode = started_++;
@@ -384,7 +392,11 @@ class PhaseRun {
       if (ln.episode >= tail_from_)
         for (int i = 0; i < kNumAgents; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
       const JointState before = ln.s;
-      const StepResult r = env_.Step(ln.s, ln.actions);
+      std::array<int, kNumAgents> carried = ln.actions;  // moves may slip (environment.h)
+      if (slip_)
+        for (int i = 0; i < kNumAgents; ++i)
+          carried[i] = env_.Slip(ln.actions[i], ln.slip[static_cast<std::size_t>(i)]);
+      const StepResult r = env_.Step(ln.s, carried);
       ++rec_.lane_steps;
       ln.ret += ln.discount * r.reward;
       ln.discount *= gamma;
@@ -517,6 +529,7 @@ class PhaseRun {
   PhaseRecord rec_;
   std::int64_t tail_from_ = 0;
   int stuck_limit_ = 0;
+  bool slip_ = false;
   std::int64_t tick_ = 0;
   std::int64_t started_ = 0, finished_ = 0;
   int active_ = 0;

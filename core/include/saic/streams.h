@@ -39,5 +39,6 @@ inline constexpr std::uint64_t kRoleEnvironment = 0;  // per lane: starts
 inline constexpr std::uint64_t kRoleLearner = 1;      // + agent index (0: the centralized one)
 inline constexpr std::uint64_t kRoleChannel = 100;    // + sender agent index, per lane
 inline constexpr std::uint64_t kRoleExtract = 200;    // + agent index: greedy policy extraction
+inline constexpr std::uint64_t kRoleSlip = 300;       // + agent index, per lane: moves that slip
 
 }  // namespace saic
