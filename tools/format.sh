@@ -10,7 +10,8 @@ command -v clang-format >/dev/null || {
   echo "format: clang-format is missing (tools/setup.sh installs it)" >&2
   exit 2
 }
-mapfile -t files < <(git ls-files '*.cc' '*.h' '*.proto')
+# Tracked files and new ones not yet added (but not ignored ones).
+mapfile -t files < <(git ls-files --cached --others --exclude-standard '*.cc' '*.h' '*.proto')
 if [[ ${1:-} == --check ]]; then
   bad=()
   for f in "${files[@]}"; do

@@ -87,18 +87,53 @@ namespace {
 // Solves (I - gamma P) v = r over the m non-terminal states (`index` maps a joint state to
 // its row, -1 for terminal ones), fills *values (if given) with v over every joint state
 // (0 on terminal ones) and returns J, v averaged over the start distribution.
+// Gauss-Seidel on a = I - gamma P (row i: v_i = (r_i - sum_{j != i} a_ij v_j) / a_ii). Each sweep
+// is a sup-norm contraction with factor beta <= gamma, so |v - v*| <= beta / (1 - beta) times the
+// last sweep's largest change: it stops once that is below kGaussSeidelTolerance.
+Eigen::VectorXd GaussSeidel(const Eigen::SparseMatrix<double, Eigen::RowMajor>& a,
+                            const Eigen::VectorXd& r, double gamma) {
+  const Eigen::Index m = a.rows();
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m);
+  std::vector<double> diagonal(static_cast<std::size_t>(m), 0.0);
+  for (Eigen::Index i = 0; i < m; ++i)
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator e(a, i); e; ++e)
+      if (e.col() == i) diagonal[static_cast<std::size_t>(i)] = e.value();
+  const double stop = kGaussSeidelTolerance * (1.0 - gamma) / std::max(gamma, 1e-300);
+  for (int sweep = 0; sweep < 10000000; ++sweep) {
+    double change = 0.0;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      double acc = r[i];
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator e(a, i); e; ++e)
+        if (e.col() != i) acc -= e.value() * v[e.col()];
+      const double next = acc / diagonal[static_cast<std::size_t>(i)];
+      change = std::max(change, std::abs(next - v[i]));
+      v[i] = next;
+    }
+    if (change <= stop) return v;
+  }
+  SAIC_CHECK(false && "Gauss-Seidel did not converge");
+  return v;
+}
+
 double SolveAndAverage(const Rendezvous& env, int m,
                        const std::vector<Eigen::Triplet<double>>& triplets,
                        const Eigen::VectorXd& r, const std::vector<int>& index,
-                       std::vector<double>* values) {
+                       std::vector<double>* values, Solver method) {
   const int states = static_cast<int>(index.size());
-  Eigen::SparseMatrix<double> a(m, m);
-  a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
-  solver.compute(a);
-  SAIC_CHECK(solver.info() == Eigen::Success);
-  const Eigen::VectorXd v = solver.solve(r);
-  SAIC_CHECK(solver.info() == Eigen::Success);
+  Eigen::VectorXd v;
+  if (method == Solver::kGaussSeidel) {
+    Eigen::SparseMatrix<double, Eigen::RowMajor> a(m, m);
+    a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
+    v = GaussSeidel(a, r, env.gamma());
+  } else {
+    Eigen::SparseMatrix<double> a(m, m);
+    a.setFromTriplets(triplets.begin(), triplets.end());
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
+    solver.compute(a);
+    SAIC_CHECK(solver.info() == Eigen::Success);
+    v = solver.solve(r);
+    SAIC_CHECK(solver.info() == Eigen::Success);
+  }
   std::vector<double> full(states, 0.0);
   for (int s = 0; s < states; ++s)
     if (index[s] >= 0) full[s] = v[index[s]];
@@ -109,8 +144,8 @@ double SolveAndAverage(const Rendezvous& env, int m,
 
 }  // namespace
 
-double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
-                      std::vector<double>* values) {
+double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy, std::vector<double>* values,
+                      Solver solver) {
   const int n = env.num_cells();
   const int states = n * n;
   SAIC_CHECK_EQ(static_cast<int>(policy.joint_action.size()), states);
@@ -141,7 +176,7 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
           r[index[s]] += p0 * p1 * RewardInto(env, c0, c1);
       }
   }
-  return SolveAndAverage(env, m, triplets, r, index, values);
+  return SolveAndAverage(env, m, triplets, r, index, values, solver);
 }
 
 namespace {
@@ -255,7 +290,8 @@ double EvaluateOverLaw(const Rendezvous& env, const DecentralizedPolicy& policy,
           r[index[s]] += p0 * p1 * RewardInto(env, c0, c1);
       }
   }
-  return SolveAndAverage(env, m, triplets, r, index, values);
+  return SolveAndAverage(env, m, triplets, r, index, values,
+                         env.slip() > 0.0 ? Solver::kGaussSeidel : Solver::kLU);
 }
 
 }  // namespace
@@ -331,7 +367,8 @@ double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
 double Evaluate(const Rendezvous& env, const JointPolicy& policy) {
   // Both methods are exact (and cross-checked in the tests); the walk is ~100x faster, and
   // needs the one successor per state that moves without slip give.
-  return env.slip() > 0.0 ? EvaluateLinear(env, policy) : EvaluateTrajectory(env, policy);
+  return env.slip() > 0.0 ? EvaluateLinear(env, policy, nullptr, Solver::kGaussSeidel)
+                          : EvaluateTrajectory(env, policy);
 }
 
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
@@ -339,7 +376,7 @@ std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
   const int states = n * n;
   std::vector<double> v;
   if (env.slip() > 0.0)
-    EvaluateLinear(env, policy, &v);
+    EvaluateLinear(env, policy, &v, Solver::kGaussSeidel);
   else
     EvaluateTrajectory(env, policy, &v);
   std::vector<double> q(static_cast<std::size_t>(states) * kNumJointActions, 0.0);

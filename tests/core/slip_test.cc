@@ -173,8 +173,8 @@ TEST(SlipEvaluation, SparseSolveAgreesWithBellmanIteration) {
     int grid, goal;
     double slip;
   };
-  for (const Case& c : {Case{2, 1, 0.5}, Case{3, 5, 0.05}, Case{4, 6, 0.3}, Case{5, 13, 1.0},
-                        Case{5, 2, 0.1}}) {
+  for (const Case& c :
+       {Case{2, 1, 0.5}, Case{3, 5, 0.05}, Case{4, 6, 0.3}, Case{5, 13, 1.0}, Case{5, 2, 0.1}}) {
     const Rendezvous env(SlipParams(c.grid, c.goal, c.slip));
     Rng rng(300 + static_cast<std::uint64_t>(c.grid));
     for (int trial = 0; trial < 3; ++trial) {
@@ -184,10 +184,15 @@ TEST(SlipEvaluation, SparseSolveAgreesWithBellmanIteration) {
       const std::vector<double> bellman = SlipBellman(env.params(), jp.joint_action, 3000);
       ASSERT_EQ(v.size(), bellman.size());
       for (std::size_t s = 0; s < v.size(); ++s)
-        ASSERT_NEAR(v[s], bellman[s], 1e-9) << "grid " << c.grid << " p " << c.slip << " state "
-                                            << s;
+        ASSERT_NEAR(v[s], bellman[s], 1e-9)
+            << "grid " << c.grid << " p " << c.slip << " state " << s;
       EXPECT_NEAR(AverageOverStart(env, bellman), j, 1e-9);
-      EXPECT_DOUBLE_EQ(Evaluate(env, jp), j) << "Evaluate must take the solve when moves slip";
+      // Gauss-Seidel (what Evaluate takes when moves slip) within its bound of the LU solve.
+      std::vector<double> v_gs;
+      EXPECT_NEAR(EvaluateLinear(env, jp, &v_gs, Solver::kGaussSeidel), j, kGaussSeidelTolerance);
+      for (std::size_t s = 0; s < v.size(); ++s)
+        ASSERT_NEAR(v_gs[s], v[s], kGaussSeidelTolerance) << "state " << s;
+      EXPECT_EQ(Evaluate(env, jp), EvaluateLinear(env, jp, nullptr, Solver::kGaussSeidel));
     }
   }
 }
@@ -200,8 +205,8 @@ TEST(SlipEvaluation, MatchesMonteCarlo) {
   for (std::size_t k = 0; k < policies.size(); ++k) {
     const double exact = Evaluate(env, policies[k]);
     const Estimate mc = MonteCarlo(env, policies[k], 60000, 20 + k);
-    EXPECT_NEAR(mc.mean, exact, 4 * mc.se) << "policy " << k << ": exact " << exact << ", MC "
-                                           << mc.mean << " +- " << mc.se;
+    EXPECT_NEAR(mc.mean, exact, 4 * mc.se)
+        << "policy " << k << ": exact " << exact << ", MC " << mc.mean << " +- " << mc.se;
     EXPECT_LT(mc.se, 0.03);
   }
   // Slip matters here, so the agreement is not the deterministic one in disguise.
@@ -286,7 +291,8 @@ TEST(SlipImpaired, ExactOverTheChannelMatchesMonteCarlo) {
       for (int i = 0; i < kNumAgents; ++i) {
         const int j = 1 - i;
         const Delivery d = model.Carry(dp.codebook[j].Encode(s.cell[j]), 2, wire[j]);
-        carried[i] = env.Slip(dp.action[i][static_cast<std::size_t>(s.cell[i]) * 4 + d.code], slips);
+        carried[i] =
+            env.Slip(dp.action[i][static_cast<std::size_t>(s.cell[i]) * 4 + d.code], slips);
       }
       const StepResult r = env.Step(s, carried);
       ret += discount * r.reward;

@@ -37,13 +37,21 @@ struct DecentralizedPolicy {
 
 JointPolicy ToJointPolicy(const Rendezvous& env, const DecentralizedPolicy& policy);
 
+// How the linear system (I - gamma P) V = r of a policy is solved. Sparse LU is exact; when moves
+// slip each state has up to 25 successors and LU's fill-in makes it ~1000x slower than
+// Gauss-Seidel (1.9 s against 1.4 ms at 8 x 8), which sweeps until the sup-norm contraction
+// bound (factor <= gamma) puts every V within 1e-12 of the solution.
+enum class Solver { kLU, kGaussSeidel };
+inline constexpr double kGaussSeidelTolerance = 1e-12;
+
 // J^pi by the sparse linear system; `values` (optional) gets V^pi per joint state.
 double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy,
-                      std::vector<double>* values = nullptr);
+                      std::vector<double>* values = nullptr, Solver solver = Solver::kLU);
 // J^pi by following each state's single trajectory.
 double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
                           std::vector<double>* values = nullptr);
-double Evaluate(const Rendezvous& env, const JointPolicy& policy);  // the trajectory walk
+// The trajectory walk; when moves slip, the linear system by Gauss-Seidel.
+double Evaluate(const Rendezvous& env, const JointPolicy& policy);
 
 // The law of the channel on one direction, as ChannelModel::Carry delivers it: for a code of
 // `bits` bits, w = min(bits, C) bits are carried (truncation keeps the w most significant ones);
