@@ -1,13 +1,17 @@
 #include "saic/files.h"
 
+#include <fcntl.h>
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 #include <google/protobuf/util/json_util.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -420,29 +424,129 @@ std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+namespace {
+
+// SAIC_BENCH_NO_FSYNC=1: the bench's switch (see files.h), read once.
+bool Flushes() {
+  static const bool on = [] {
+    const char* v = std::getenv("SAIC_BENCH_NO_FSYNC");
+    return !(v && std::string(v) == "1");
+  }();
+  return on;
+}
+
+[[noreturn]] void Fail(const std::string& path, const std::string& what, int error) {
+  throw InputError(path + ": " + what + ": " + std::strerror(error));
+}
+
+// The folder a rename into `path` changes ("." for a bare name).
+std::string FolderOf(const std::string& path) {
+  const std::string parent = std::filesystem::path(path).parent_path().string();
+  return parent.empty() ? std::string(".") : parent;
+}
+
+void FlushFolder(const std::string& folder) {
+  if (!Flushes()) return;
+  const int fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) Fail(folder, "cannot open the folder to flush it", errno);
+  if (::fsync(fd) != 0) {
+    const int error = errno;
+    ::close(fd);
+    Fail(folder, "cannot flush the folder", error);
+  }
+  ::close(fd);
+}
+
+// Renames `tmp` onto `path` and flushes the folder; `tmp` goes on failure.
+void RenameIntoPlace(const std::string& tmp, const std::string& path) {
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    ::unlink(tmp.c_str());
+    Fail(path, "cannot rename " + tmp + " into place", error);
+  }
+  FlushFolder(FolderOf(path));
+}
+
+// "<name>.tmp.<digits>" after a leading dot: the pid of the writer, else 0.
+long TemporaryPid(const std::string& name) {
+  static const std::string kMark = ".tmp.";
+  if (name.size() < 2 || name[0] != '.') return 0;
+  const auto at = name.rfind(kMark);
+  if (at == std::string::npos || at < 2 || at + kMark.size() == name.size()) return 0;
+  long pid = 0;
+  for (std::size_t i = at + kMark.size(); i < name.size(); ++i) {
+    if (name[i] < '0' || name[i] > '9' || pid > 100000000) return 0;
+    pid = pid * 10 + (name[i] - '0');
+  }
+  return pid;
+}
+
+}  // namespace
+
+bool DurableWrites() { return Flushes(); }
+
+std::string TemporaryPath(const std::string& path) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   std::string name(".");  // built up in place: GCC 12 warns (-Wrestrict) on "." + string
   name.append(target.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
-  const fs::path tmp = target.parent_path() / name;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(tmp.string() + ": cannot create: " + std::strerror(errno));
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw InputError(tmp.string() + ": write failed");
+  return (target.parent_path() / name).string();
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+  const std::string tmp = TemporaryPath(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) Fail(tmp, "cannot create", errno);
+  auto fail = [&](const std::string& what, int error) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    Fail(tmp, what, error);
+  };
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ::ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail("write failed", errno);
+    done += static_cast<std::size_t>(n);
+  }
+  if (Flushes() && ::fsync(fd) != 0) fail("cannot flush", errno);
+  if (::close(fd) != 0) {
+    const int error = errno;
+    ::unlink(tmp.c_str());
+    Fail(tmp, "cannot close", error);
+  }
+  RenameIntoPlace(tmp, path);
+}
+
+void CommitFile(const std::string& tmp, const std::string& path) {
+  if (Flushes()) {
+    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) Fail(tmp, "cannot open to flush it", errno);
+    if (::fsync(fd) != 0) {
+      const int error = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      Fail(tmp, "cannot flush", error);
     }
+    ::close(fd);
   }
+  RenameIntoPlace(tmp, path);
+}
+
+std::vector<std::string> RemoveStaleTemporaries(const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> removed;
   std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError(path + ": cannot rename into place: " + ec.message());
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const long pid = TemporaryPid(it->path().filename().string());
+    if (pid <= 0 || !it->is_regular_file(ec)) continue;
+    // A writer that still runs (another process sharing the folder) keeps its file.
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
+    std::error_code gone;
+    if (fs::remove(it->path(), gone)) removed.push_back(it->path().string());
   }
+  if (ec) throw InputError(folder + ": cannot list the folder: " + ec.message());
+  std::sort(removed.begin(), removed.end());
+  return removed;
 }
 
 void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
@@ -459,8 +563,8 @@ void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
 void WriteMessage(const std::string& base, const google::protobuf::Message& msg) {
   std::string bytes;
   SAIC_CHECK(msg.SerializeToString(&bytes));
+  WriteJson(base + ".json", msg);  // the view first, the truth last (files.h)
   WriteFileAtomically(base + ".pb", bytes);
-  WriteJson(base + ".json", msg);
 }
 
 void ReadMessage(const std::string& path, google::protobuf::Message* msg) {

@@ -1,17 +1,24 @@
 // Tests of the files layer (core/include/saic/files.h). Configs: defaults are the spec's values,
 // every error names the file, the line and the field, every preset in launch/configs is a valid
-// lab config. Codebook, Q-table and result files: round trips, atomic writes, and a clear error
-// for every kind of bad file (truncated, wrong type, wrong version, another grid, out-of-range
-// codes).
+// lab config. Codebook, Q-table and result files: round trips, durable atomic writes (and the
+// removal of the temporary files a killed writer leaves), and a clear error for every kind of bad
+// file (truncated, wrong type, wrong version, another grid, out-of-range codes).
 #include "saic/files.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "saic/check.h"
 
@@ -268,6 +275,74 @@ TEST_F(Files, AtomicWriteLeavesNoTemporaryAndReplacesWhole) {
   // A folder that does not exist: an error, and nothing is created.
   EXPECT_THROW(WriteFileAtomically(Path("no/such/dir/b.txt"), "x"), InputError);
   EXPECT_FALSE(fs::exists(Path("no")));
+}
+
+// The names in the test folder, sorted.
+std::vector<std::string> Names(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+TEST_F(Files, DurableWriteIsOnByDefault) { EXPECT_TRUE(DurableWrites()); }
+
+TEST_F(Files, TemporaryIsBesideTheTargetAndNamedByThePid) {
+  EXPECT_EQ(TemporaryPath(Path("r.pb")),
+            (dir_ / (".r.pb.tmp." + std::to_string(::getpid()))).string());
+}
+
+TEST_F(Files, WriteMessageWritesTheJsonAndThePb) {
+  pb::Result r;
+  r.set_scheme("pac");
+  WriteMessage(Path("result"), r);
+  EXPECT_EQ(Names(dir_), (std::vector<std::string>{"result.json", "result.pb"}));
+  pb::Result back;
+  ReadMessage(Path("result.pb"), &back);
+  EXPECT_EQ(back.scheme(), "pac");
+  EXPECT_NE(ReadFile(Path("result.json")).find("\"pac\""), std::string::npos);
+}
+
+TEST_F(Files, WriteErrorsNameThePathAndTheReason) {
+  // A folder that is a file: refused for root too.
+  WriteFileAtomically(Path("plain"), "x");
+  const std::string e = ErrorOf([&] { WriteFileAtomically(Path("plain/b.txt"), "x"); });
+  EXPECT_NE(e.find(Path("plain/.b.txt.tmp.")), std::string::npos) << e;
+  EXPECT_NE(e.find(std::strerror(ENOTDIR)), std::string::npos) << e;
+  // A folder without write permission (root writes anyway, so only checked for a user).
+  fs::create_directories(Path("locked"));
+  ::chmod(Path("locked").c_str(), 0500);
+  if (::geteuid() != 0) {
+    const std::string l = ErrorOf([&] { WriteFileAtomically(Path("locked/c.txt"), "x"); });
+    EXPECT_NE(l.find(Path("locked/.c.txt.tmp.")), std::string::npos) << l;
+    EXPECT_NE(l.find(std::strerror(EACCES)), std::string::npos) << l;
+    EXPECT_TRUE(fs::is_empty(Path("locked")));
+  }
+  ::chmod(Path("locked").c_str(), 0700);
+  // A target that is a folder: the rename fails, named, and the temporary file goes.
+  fs::create_directories(Path("taken/inside"));
+  const std::string t = ErrorOf([&] { WriteFileAtomically(Path("taken"), "x"); });
+  EXPECT_NE(t.find(Path("taken") + ": cannot rename"), std::string::npos) << t;
+  EXPECT_EQ(Names(dir_), (std::vector<std::string>{"locked", "plain", "taken"}));
+}
+
+TEST_F(Files, StaleTemporariesOfWritersThatEndedAreRemoved) {
+  // A pid that no longer runs: a child that has ended and been reaped.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);
+  const std::string dead = std::to_string(child), mine = std::to_string(::getpid());
+  for (const std::string& name : std::vector<std::string>{
+           ".a.pb.tmp." + dead, ".b.ckpt.tmp." + mine, "c.txt", ".tmp." + dead, ".d.tmp.x1"})
+    WriteFileAtomically(Path(name), "x");
+  const auto removed = RemoveStaleTemporaries(dir_.string());
+  EXPECT_EQ(removed, (std::vector<std::string>{Path(".a.pb.tmp." + dead)}));
+  EXPECT_EQ(Names(dir_), (std::vector<std::string>{".b.ckpt.tmp." + mine, ".d.tmp.x1",
+                                                   ".tmp." + dead, "c.txt"}));
+  EXPECT_TRUE(RemoveStaleTemporaries(dir_.string()).empty());
+  EXPECT_NE(ErrorOf([&] { RemoveStaleTemporaries(Path("none")); }).find(Path("none")),
+            std::string::npos);
 }
 
 }  // namespace

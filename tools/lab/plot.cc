@@ -19,9 +19,7 @@ bool RunGnuplot(const std::string& png_path, const std::string& script, const st
   namespace fs = std::filesystem;
   fs::path gp(png_path);
   gp.replace_extension(".gp");
-  std::string tmp_name(".");
-  tmp_name.append(fs::path(png_path).filename().string()).append(".tmp.png");
-  const fs::path tmp_png = fs::path(png_path).parent_path() / tmp_name;
+  const fs::path tmp_png = TemporaryPath(png_path);  // gnuplot writes it, CommitFile moves it
   WriteFileAtomically(gp.string(), "set terminal pngcairo size " + size +
                                        " font 'Sans,11'\nset output " + GpQuote(tmp_png.string()) +
                                        "\n" + script);
@@ -33,10 +31,10 @@ bool RunGnuplot(const std::string& png_path, const std::string& script, const st
         gp.string(), rc);
     return false;
   }
-  std::error_code ec;
-  fs::rename(tmp_png, png_path, ec);
-  if (ec) {
-    spdlog::warn("cannot move {} into place: {}", png_path, ec.message());
+  try {
+    CommitFile(tmp_png.string(), png_path);
+  } catch (const InputError& e) {
+    spdlog::warn("cannot move {} into place: {}", png_path, e.what());
     return false;
   }
   return true;

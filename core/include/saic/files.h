@@ -4,11 +4,12 @@
 //
 // Error policy: anything read from a file is outside input. A bad file raises InputError with
 // one message that names the file, the line where one exists, the field and what is wrong;
-// nothing is written half (write to a temporary file in the same folder, then rename).
+// nothing is written half, and a file written is durable (WriteFileAtomically below).
 #pragma once
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "artifacts.pb.h"
 #include "config.pb.h"
@@ -81,9 +82,35 @@ void CheckResult(const pb::Result& msg, const std::string& path);
 pb::Result ResultOf(const Plan& plan, const Experiment& experiment, const Outcome& outcome,
                     std::uint64_t seed, const std::string& config_name);
 
-// Atomic writes: `path` appears complete or not at all.
+// Durable atomic writes, the one way saic writes a file: `path` appears complete or not at all,
+// and once the call returns it survives a crash of the host, not only of the process. The bytes
+// go to TemporaryPath(path) in the same folder, which is fsynced, renamed onto `path`, and then
+// the folder is fsynced (the rename itself is on disk). Throws InputError "<file>: <what>:
+// <strerror>" naming the temporary file, the target or the folder that failed; a failed write
+// leaves no temporary file behind.
+//
+// Bench only: SAIC_BENCH_NO_FSYNC=1 in the environment (read once, at the first write) skips
+// both fsyncs, so that bench/checkpoint_cost.sh can measure what they cost. Never set it for a
+// run whose files matter: they then survive a killed process but not a host that loses power.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
-// Writes base + ".pb" (binary) and base + ".json" (proto3 JSON mapping).
+// The same for a file another program wrote at `tmp` (in path's folder, e.g. gnuplot's PNG):
+// fsync it, rename it onto `path`, fsync the folder.
+void CommitFile(const std::string& tmp, const std::string& path);
+// "<folder>/.<name>.tmp.<pid>": the temporary file this process writes `path` through.
+std::string TemporaryPath(const std::string& path);
+// False when SAIC_BENCH_NO_FSYNC=1 turned the fsyncs off.
+bool DurableWrites();
+// Removes the temporary files (".<name>.tmp.<pid>") that writers which no longer run left in
+// `folder` (a process killed between its write and its rename); a running process's stay, so
+// that processes sharing a folder can call it at start. Returns the removed paths, for the
+// caller to log. Throws InputError if the folder cannot be listed.
+std::vector<std::string> RemoveStaleTemporaries(const std::string& folder);
+// Writes base + ".json" (proto3 JSON mapping, the view for people and scripts) and then
+// base + ".pb" (binary, the truth every reader here reads), each with WriteFileAtomically.
+// The rule for the pair: the .json first, the .pb last. Both are durable before the next write
+// begins, so after a crash at any point the .json is as new as the .pb or newer, never older: a
+// reader never pairs a new .pb with an old .json. (A .json newer than its .pb is a write that
+// did not finish; the .pb is the run's file.)
 void WriteMessage(const std::string& base, const google::protobuf::Message& msg);
 void WriteJson(const std::string& path, const google::protobuf::Message& msg);
 // Reads a binary message; throws InputError naming the file if it cannot be parsed.
