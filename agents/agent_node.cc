@@ -31,6 +31,7 @@ AgentNode::AgentNode(const AgentOptions& options)
       status_(participant_, AgentProcess(options.id)),
       drops_(AgentProcess(options.id).name, status_),
       store_(options.checkpoint_dir, AgentProcess(options.id).name) {
+  LogRemoved(store_.process(), store_.removed());
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   observations_ =

@@ -21,6 +21,7 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       status_(participant_, Process(saic_msg_ROLE_CHANNEL)),
       drops_(Process(saic_msg_ROLE_CHANNEL).name, status_),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_CHANNEL).name) {
+  LogRemoved(store_.process(), store_.removed());
   settings_inbox_ =
       std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);

@@ -47,6 +47,7 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       waitset_(participant_),
       watchdog_(participant_, PeerNames(), drops_, options.grace),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name) {
+  LogRemoved(store_.process(), store_.removed());
   // (the config name as the phase controls carry it: at most 63 characters)
   identity_ = {options_.run_id, options_.seed,
                options_.config.substr(0, sizeof(msg::PhaseControl{}.config) - 1)};
@@ -650,6 +651,8 @@ void CoordinatorNode::RunGreedyExecution(const PlannedPhase& planned) {
 int CoordinatorNode::Run() {
   start_ = std::chrono::steady_clock::now();
   fs::create_directories(options_.out);
+  // (the result folder, which the agents and the environment may share: their running writes stay)
+  LogRemoved("coordinator", RemoveStaleTemporaries(options_.out));
   if (auto rs = store_.ReadRun(identity_, [&](const pb::RunState& s) {
         CheckRunState(s, experiment_->env());
       })) {  // restarted: the finished phases stay finished

@@ -244,6 +244,7 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       status_(participant_, Process(saic_msg_ROLE_ENVIRONMENT)),
       drops_(Process(saic_msg_ROLE_ENVIRONMENT).name, status_),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name) {
+  LogRemoved(store_.process(), store_.removed());
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
     publishers_.push_back(

@@ -52,7 +52,7 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
                      ", config " + run.config + "): use another --checkpoint-dir");
 }
 
-// Fills in that header and writes the message to `path` atomically.
+// Fills in that header and writes the message to `path` (durably: WriteFileAtomically).
 template <class Message>
 void WriteStamped(const std::string& path, const std::string& process, const RunIdentity& run,
                   Message& m) {
@@ -282,6 +282,7 @@ CheckpointStore::CheckpointStore(const std::string& dir, std::string process)
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw InputError(dir_ + ": cannot create the checkpoint folder: " + ec.message());
+  removed_ = RemoveStaleTemporaries(dir_);  // a write a kill cut short; the caller logs them
   for (const auto& e : fs::directory_iterator(dir_)) {
     std::uint64_t purpose = 0, tick = 0;
     if (e.is_regular_file() && ParseName(e.path().filename().string(), &purpose, &tick))

@@ -14,6 +14,10 @@ namespace saic::dds {
 
 // The IDL's Scheme enum is in the order of the core's scheme table (scheme.h; the IDL test
 // checks it), so a scheme crosses the wire as its index.
+void LogRemoved(const std::string& who, const std::vector<std::string>& removed) {
+  for (const auto& f : removed) spdlog::info("{}: removed {}, a write cut short", who, f);
+}
+
 msg::Scheme ToWire(Scheme s) { return static_cast<msg::Scheme>(static_cast<int>(s)); }
 
 Scheme FromWire(msg::Scheme s) {

@@ -37,6 +37,8 @@ void MakeDir(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir + ": cannot create the output folder: " + ec.message());
+  for (const auto& f : RemoveStaleTemporaries(dir))
+    spdlog::info("removed {}, a write cut short", f);
 }
 
 // Runs tasks on `threads` threads; each task writes only its own result slot, so the outcome

@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "checkpoint.pb.h"
 #include "saic/runner.h"
@@ -53,14 +54,19 @@ struct RunIdentity {
   std::string config;
 };
 
-// One process's checkpoints, in <dir>/<process>/: "<purpose>-<tick>.ckpt" (binary protobuf,
-// written atomically) and "run.pb" (what it keeps across phases). An empty dir: disabled.
+// One process's checkpoints, in <dir>/<process>/: "<purpose>-<tick>.ckpt" (binary protobuf)
+// and "run.pb" (what it keeps across phases), each written with WriteFileAtomically: complete
+// or absent, and on disk (data and folder fsynced) once Write or WriteRun returns. There is no
+// .json beside them. Opening the store removes the temporary files a killed writer left in the
+// folder (removed() lists them, for the process to log). An empty dir: disabled.
 class CheckpointStore {
  public:
   CheckpointStore() = default;
   CheckpointStore(const std::string& dir, std::string process);
   bool enabled() const { return !dir_.empty(); }
   const std::string& process() const { return process_; }
+  // The stale temporary files the constructor removed.
+  const std::vector<std::string>& removed() const { return removed_; }
 
   // Fills in format, process and identity, writes, and keeps only the two newest checkpoints
   // of this purpose (older ones and other purposes' go).
@@ -90,6 +96,7 @@ class CheckpointStore {
   std::string dir_;
   std::string process_;
   std::map<std::uint64_t, std::map<std::uint64_t, std::string>> held_;  // purpose -> tick -> file
+  std::vector<std::string> removed_;
 };
 
 }  // namespace saic

@@ -39,6 +39,10 @@ msg::PhaseKind ToWire(PhaseKind kind);
 // The core's kind of a phase control's kind (none for a hold and the end).
 std::optional<PhaseKind> CoreKind(msg::PhaseKind kind);
 
+// Logs the stale temporary files a process removed at start (RemoveStaleTemporaries), one line
+// each: "<who>: removed <file>, a write cut short".
+void LogRemoved(const std::string& who, const std::vector<std::string>& removed);
+
 struct Phase;
 
 // A process's status on saic_process_status (reliable, transient-local, keep-last 1): the
