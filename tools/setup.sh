@@ -18,6 +18,8 @@ packages=(
   clang-format
   # the multi-host test: network namespaces, loss (nftables) and rate limits (tc)
   iproute2 nftables
+  # the durable-files test (tests/dds/durable_test.sh): the fsyncs and renames, traced
+  strace
 )
 
 missing=()

@@ -84,6 +84,13 @@ add_test(NAME dds_system_chaos
                  ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_CHAOS} 20 1)
 set_tests_properties(dds_system_chaos PROPERTIES TIMEOUT 600 LABELS dds)
 
+# Durable files: a short resumable run under strace; every checkpoint, run state and result file
+# is fsynced before its rename and its folder after; with SAIC_BENCH_NO_FSYNC=1 the check fails.
+add_test(NAME dds_durable_files
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/durable_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_DURABLE})
+set_tests_properties(dds_durable_files PROPERTIES TIMEOUT 240 LABELS dds)
+
 # 10 % packet loss on loopback (Cyclone's XmitLossiness, tests/dds/lossy.xml): the five
 # processes' result is byte-identical to saic-lab's, and every process retransmitted.
 add_test(NAME dds_loss10
