@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The cost of resumable runs, measured side by side: the same run (8x8, pac B = 1: phase 0
-# centralized, phase 1 decentralized) with and without --checkpoint-dir, in interleaved rounds;
-# medians of each phase's lane-steps/s (the environment's own figure) and their ratio.
+# centralized, phase 1 decentralized) without --checkpoint-dir (plain), with it (durable: every
+# checkpoint fsynced, core/include/saic/files.h) and with it but the fsyncs off (unflushed: the
+# bench-only SAIC_BENCH_NO_FSYNC=1), in interleaved rounds; medians of each phase's lane-steps/s
+# (the environment's own figure) and their ratios: durable / plain, unflushed / plain, and
+# durable / unflushed (what the fsyncs cost).
 # Usage: bench/checkpoint_cost.sh [--build DIR] [--episodes K] [--rounds 3] [--every 2000]
 #                                 [--lanes "64 1"] [--domain 147]
 set -euo pipefail
@@ -35,12 +38,14 @@ for lanes in $lanes_list; do
   k=$episodes
   ((lanes == 1)) && k=$((episodes / 10))
   for ((r = 1; r <= rounds; r++)); do
-    for mode in plain resumable; do
-      extra=()
-      [[ $mode == resumable ]] && extra=(--checkpoint-dir "$work/ckpt_${lanes}_$r" --checkpoint-every "$every")
+    for mode in plain durable unflushed; do
+      extra=() flush=()
+      [[ $mode != plain ]] && extra=(--checkpoint-dir "$work/ckpt_${lanes}_${mode}_$r" --checkpoint-every "$every")
+      [[ $mode == unflushed ]] && flush=(SAIC_BENCH_NO_FSYNC=1)
       out=$work/run_${lanes}_${mode}_$r
-      "$root/launch/run-local.sh" --build "$build" --config "$work/perf.pbtxt" --scheme pac --bits 1 \
-        --lanes "$lanes" --episodes "$k" --domain "$domain" --out "$out" --timeout-s 60 "${extra[@]}" >/dev/null
+      env "${flush[@]}" "$root/launch/run-local.sh" --build "$build" --config "$work/perf.pbtxt" \
+        --scheme pac --bits 1 --lanes "$lanes" --episodes "$k" --domain "$domain" --out "$out" \
+        --timeout-s 60 "${extra[@]}" >/dev/null
       for phase in 0 1; do
         grep -h "phase $phase done" "$out/environment.log" | grep -oE '[0-9]+ lane-steps/s' |
           awk '{ print $1 }' >>"$work/${lanes}_${mode}_$phase"
@@ -48,9 +53,10 @@ for lanes in $lanes_list; do
     done
   done
   for phase in 0 1; do
-    p=$(median <"$work/${lanes}_plain_$phase") c=$(median <"$work/${lanes}_resumable_$phase")
-    awk -v l="$lanes" -v ph="$phase" -v p="$p" -v c="$c" -v n="$rounds" 'BEGIN {
-      printf "L = %2d, %-13s plain %8.0f, resumable %8.0f lane-steps/s: ratio %.2f (medians of %d)\n",
-             l, ph == 0 ? "centralized" : "decentralized", p, c, c / p, n }'
+    p=$(median <"$work/${lanes}_plain_$phase") d=$(median <"$work/${lanes}_durable_$phase")
+    u=$(median <"$work/${lanes}_unflushed_$phase")
+    awk -v l="$lanes" -v ph="$phase" -v p="$p" -v d="$d" -v u="$u" -v n="$rounds" 'BEGIN {
+      printf "L = %2d, %-13s plain %8.0f, durable %8.0f, unflushed %8.0f lane-steps/s: durable/plain %.2f, unflushed/plain %.2f, durable/unflushed %.2f (medians of %d)\n",
+             l, ph == 0 ? "centralized" : "decentralized", p, d, u, d / p, u / p, d / u, n }'
   done
 done
