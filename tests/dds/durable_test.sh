@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Durable files: a short resumable run of the five processes (launch/run-local.sh
 # --checkpoint-dir) under strace, which records every fsync and rename of every thread. Each
-# checkpoint, run state and result file must be fsynced (as its temporary file) before its rename,
-# and its folder fsynced after the rename, before the thread renames anything else; result.json is
-# renamed before result.pb (files.h: the .pb last). The same run
-# with the bench-only SAIC_BENCH_NO_FSYNC=1 must fail the same check: the check can fail.
+# checkpoint, run state and result file must be fsynced (as its temporary file) before its
+# rename, and its folder fsynced after the rename, before the thread renames anything else;
+# result.json is renamed before result.pb (files.h: the .pb last). The same run with the
+# bench-only SAIC_BENCH_NO_FSYNC=1 must fail the same check: the check can fail. Stale temporary
+# files planted before the run are removed at start and logged.
 #   durable_test.sh ROOT BUILD_DIR DOMAIN
 root=$1 build=$2 domain=$3
 source "$(dirname "$0")/lib.sh"
@@ -69,8 +70,20 @@ check() {
     }' "$workdir/$name"/trace.*
 }
 
+# Temporary files a killed writer left (pid $dead ran and ended): removed at start, and logged.
+true &
+dead=$!
+wait "$dead"
+mkdir -p "$workdir/flushed/ckpt/environment" "$workdir/flushed/out"
+stale=("$workdir/flushed/ckpt/environment/.run.pb.tmp.$dead" "$workdir/flushed/out/.result.pb.tmp.$dead")
+for f in "${stale[@]}"; do echo x >"$f"; done
 run flushed
 check flushed || fail "the durable run: see above"
+for f in "${stale[@]}"; do
+  [[ ! -e $f ]] || fail "the stale $f is still there"
+  grep -q "removed $f" "$workdir"/flushed/out/*.log || fail "no log of the removal of $f"
+done
+echo "the stale temporary files were removed and logged"
 run unflushed SAIC_BENCH_NO_FSYNC=1
 if why=$(check unflushed); then fail "the check passed without fsyncs: $why"; fi
 echo "without fsyncs the check fails, as it must: $why"
