@@ -555,6 +555,53 @@ Verdict ValidateProcessStatus(const msg::ProcessStatus& s, const ProcessStatusCo
     return Fail(Reason::kWrongAgent, "agent id ", s.agent_id, " for role ", role);
   if (!NonNegative(s.ticks_per_s))
     return Fail(Reason::kBadValue, "ticks_per_s ", s.ticks_per_s, " is negative or not finite");
+  if (role == saic_msg_ROLE_AGENT ? static_cast<int>(s.bits) > ctx.max_bits : s.bits != 0)
+    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{s.bits}, " for role ", role);
+  if (s.drops[0] != 0)
+    return Fail(Reason::kBadValue, "drops[0] = ", s.drops[0], ": ok is not a drop");
+  return {};
+}
+
+Verdict ValidateProgress(const msg::Progress& p, const ProgressContext& ctx) {
+  if (p.run_id == 0 || (ctx.run_id != 0 && p.run_id != ctx.run_id))
+    return Fail(Reason::kWrongRun, "run ", p.run_id, ", expected ",
+                ctx.run_id != 0 ? ctx.run_id : std::uint64_t{1}, ctx.run_id != 0 ? "" : " or more");
+  const long long kind = EnumValue(p.kind);
+  if (kind < saic_msg_PHASE_CENTRALIZED || kind > saic_msg_PHASE_GREEDY_EXECUTION)
+    return Fail(Reason::kBadValue, "phase kind ", kind, " does not step");
+  if (!KnownScheme(EnumValue(p.scheme)))
+    return Fail(Reason::kBadValue, "scheme ", EnumValue(p.scheme), " is unknown");
+  if (static_cast<int>(p.bits) > ctx.max_bits)
+    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{p.bits}, " is over ", ctx.max_bits);
+  if (p.episodes < 1 || p.episodes_done > p.episodes)
+    return Fail(Reason::kBadValue, p.episodes_done, " of ", p.episodes, " episodes done");
+  if (p.window_episodes > p.episodes_done)
+    return Fail(Reason::kBadValue, p.window_episodes, " episodes ended in the window, ",
+                p.episodes_done, " in all");
+  if (!NonNegative(p.window_s) || !NonNegative(p.lane_steps_per_s))
+    return Fail(Reason::kBadValue, "window ", p.window_s, " s or ", p.lane_steps_per_s,
+                " lane-steps/s is negative or not finite");
+  if (!std::isfinite(p.window_mean_return) ||
+      (p.window_episodes == 0 && p.window_mean_return != 0.0))
+    return Fail(Reason::kBadValue, "mean return ", p.window_mean_return, " of ", p.window_episodes,
+                " episodes");
+  return {};
+}
+
+Verdict ValidateResult(const msg::Result& r, const ResultContext& ctx) {
+  if (r.run_id == 0 || (ctx.run_id != 0 && r.run_id != ctx.run_id))
+    return Fail(Reason::kWrongRun, "run ", r.run_id, ", expected ",
+                ctx.run_id != 0 ? ctx.run_id : std::uint64_t{1}, ctx.run_id != 0 ? "" : " or more");
+  if (!KnownScheme(EnumValue(r.scheme)))
+    return Fail(Reason::kBadValue, "scheme ", EnumValue(r.scheme), " is unknown");
+  if (static_cast<int>(r.bits) > ctx.max_bits)
+    return Fail(Reason::kCodeOutOfRange, "bits ", unsigned{r.bits}, " is over ", ctx.max_bits);
+  if (!std::isfinite(r.objective) || !std::isfinite(r.optimum) || !(r.optimum > 0.0))
+    return Fail(Reason::kBadValue, "J ", r.objective, ", J* ", r.optimum);
+  const double n = r.objective / r.optimum;
+  if (!std::isfinite(r.normalized) ||
+      !(std::abs(r.normalized - n) <= 1e-9 * std::max(1.0, std::abs(n))))
+    return Fail(Reason::kBadValue, "normalized ", r.normalized, " is not J / J* = ", n);
   return {};
 }
 

@@ -851,11 +851,107 @@ TEST(ProcessStatusTest, AcceptsAndChecksEveryField) {
   reject([](P& x) { x.role = saic_msg_ROLE_CHANNEL; }, Reason::kWrongAgent);  // agent_id 1
   reject([](P& x) { x.ticks_per_s = kNaN; }, Reason::kBadValue);
   reject([](P& x) { x.ticks_per_s = -1.0; }, Reason::kBadValue);
+  // The width in use and the drops by reason.
+  s.bits = 16;
+  s.drops[static_cast<int>(Reason::kStale)] = 58;
+  s.drops[kNumReasons - 1] = 3;
+  EXPECT_OK(ValidateProcessStatus(s, ctx));
+  reject([](P& x) { x.bits = 17; }, Reason::kCodeOutOfRange, {"bits 17"});
+  reject([](P& x) { x.drops[0] = 1; }, Reason::kBadValue, {"drops[0]"});
   msg::ProcessStatus env = s;
   std::strcpy(env.name, "environment");
   env.role = saic_msg_ROLE_ENVIRONMENT;
   env.agent_id = 0;
+  env.bits = 0;
   EXPECT_OK(ValidateProcessStatus(env, ctx));
+  env.bits = 1;  // only an agent has a width
+  ExpectReject(ValidateProcessStatus(env, ctx), Reason::kCodeOutOfRange, {"bits 1"});
+}
+
+TEST(ProgressTest, AcceptsAndChecksEveryField) {
+  msg::Progress p{};
+  p.run_id = 42;
+  p.phase_index = 3;
+  p.kind = saic_msg_PHASE_DECENTRALIZED;
+  p.scheme = saic_msg_SCHEME_PAC;
+  p.bits = 1;
+  p.episodes = 20000;
+  p.episodes_done = 1200;
+  p.tick = 9000;
+  p.lane_steps = 140000;
+  p.window_s = 0.25;
+  p.window_episodes = 80;
+  p.window_mean_return = 4.3;
+  p.lane_steps_per_s = 310000.0;
+  ProgressContext ctx;
+  EXPECT_OK(ValidateProgress(p, ctx));
+  ctx.run_id = 41;
+  ExpectReject(ValidateProgress(p, ctx), Reason::kWrongRun);
+  ctx.run_id = 42;
+  EXPECT_OK(ValidateProgress(p, ctx));
+  auto reject = [&](auto edit, Reason r, std::initializer_list<const char*> words = {}) {
+    msg::Progress x = p;
+    edit(x);
+    ExpectReject(ValidateProgress(x, ctx), r, words);
+  };
+  using P = msg::Progress;
+  reject([](P& x) { x.run_id = 0; }, Reason::kWrongRun);
+  reject([](P& x) { x.kind = saic_msg_PHASE_NONE; }, Reason::kBadValue, {"kind 0"});
+  reject([](P& x) { x.kind = saic_msg_PHASE_DONE; }, Reason::kBadValue, {"kind 5"});
+  reject([](P& x) { SetRaw(x.kind, -1); }, Reason::kBadValue, {"kind -1"});
+  reject([](P& x) { SetRaw(x.scheme, 6); }, Reason::kBadValue, {"scheme 6"});
+  reject([](P& x) { x.bits = 17; }, Reason::kCodeOutOfRange, {"bits 17"});
+  reject([](P& x) { x.episodes = 0; }, Reason::kBadValue);
+  reject([](P& x) { x.episodes_done = 20001; }, Reason::kBadValue, {"20001 of 20000"});
+  reject([](P& x) { x.window_episodes = 1201; }, Reason::kBadValue, {"1201"});
+  reject([](P& x) { x.window_s = kNaN; }, Reason::kBadValue);
+  reject([](P& x) { x.window_s = -0.25; }, Reason::kBadValue);
+  reject([](P& x) { x.lane_steps_per_s = kInf; }, Reason::kBadValue);
+  reject([](P& x) { x.window_mean_return = kNaN; }, Reason::kBadValue, {"mean return"});
+  reject([](P& x) { x.window_episodes = 0; }, Reason::kBadValue, {"of 0 episodes"});
+  p.window_episodes = 0;  // a window without episodes: mean 0
+  p.window_mean_return = 0.0;
+  EXPECT_OK(ValidateProgress(p, ctx));
+  p.episodes_done = p.episodes;  // the phase's last sample
+  p.kind = saic_msg_PHASE_GREEDY_EXECUTION;
+  EXPECT_OK(ValidateProgress(p, ctx));
+}
+
+TEST(ResultTest, AcceptsAndChecksEveryField) {
+  msg::Result r{};
+  r.run_id = 42;
+  r.scheme = saic_msg_SCHEME_SAIC;
+  r.bits = 2;
+  r.objective = 4.5;
+  r.optimum = 5.0;
+  r.normalized = r.objective / r.optimum;
+  r.is_run_result = true;
+  ResultContext ctx;
+  EXPECT_OK(ValidateResult(r, ctx));
+  ctx.run_id = 41;
+  ExpectReject(ValidateResult(r, ctx), Reason::kWrongRun);
+  ctx.run_id = 42;
+  auto reject = [&](auto edit, Reason r2, std::initializer_list<const char*> words = {}) {
+    msg::Result x = r;
+    edit(x);
+    ExpectReject(ValidateResult(x, ctx), r2, words);
+  };
+  using R = msg::Result;
+  reject([](R& x) { x.run_id = 0; }, Reason::kWrongRun);
+  reject([](R& x) { SetRaw(x.scheme, 6); }, Reason::kBadValue, {"scheme 6"});
+  reject([](R& x) { SetRaw(x.scheme, -1); }, Reason::kBadValue, {"scheme -1"});
+  reject([](R& x) { x.bits = 17; }, Reason::kCodeOutOfRange, {"bits 17"});
+  reject([](R& x) { x.objective = kNaN; }, Reason::kBadValue);
+  reject([](R& x) { x.optimum = 0.0; }, Reason::kBadValue);
+  reject([](R& x) { x.optimum = -5.0; }, Reason::kBadValue);
+  reject([](R& x) { x.optimum = kInf; }, Reason::kBadValue);
+  reject([](R& x) { x.normalized = 0.91; }, Reason::kBadValue, {"normalized"});
+  reject([](R& x) { x.normalized = kNaN; }, Reason::kBadValue, {"normalized"});
+  r.scheme = saic_msg_SCHEME_CENTRALIZED;  // a policy that does not depend on B
+  r.bits = 0;
+  r.objective = 5.0;
+  r.normalized = 1.0;
+  EXPECT_OK(ValidateResult(r, ctx));
 }
 
 // --- end-of-phase reports -----------------------------------------------------------------------

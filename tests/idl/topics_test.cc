@@ -156,7 +156,7 @@ template <class V>
 void Fields(msg::ProcessStatus& s, V& v) {
   F(name), F(role), F(agent_id), F(pid), F(run_id), F(phase_index), F(kind), F(episode),
       F(ticks_per_s), F(state), F(detail), F(incarnation), F(control_index), F(has_checkpoint),
-      F(checkpoint_purpose), F(checkpoint_tick);
+      F(checkpoint_purpose), F(checkpoint_tick), F(bits), F(drops);
 }
 template <class V>
 void Fields(msg::PhaseSummary& s, V& v) {
@@ -167,6 +167,15 @@ template <class V>
 void Fields(msg::QTable& s, V& v) {
   F(run_id), F(phase_index), F(agent_id), F(scheme), F(bits), F(num_states), F(num_actions),
       F(received_codes), F(q), F(visits);
+}
+template <class V>
+void Fields(msg::Progress& s, V& v) {
+  F(run_id), F(phase_index), F(kind), F(scheme), F(bits), F(episodes), F(episodes_done), F(tick),
+      F(lane_steps), F(window_s), F(window_episodes), F(window_mean_return), F(lane_steps_per_s);
+}
+template <class V>
+void Fields(msg::Result& s, V& v) {
+  F(run_id), F(scheme), F(bits), F(objective), F(optimum), F(normalized), F(is_run_result);
 }
 
 #undef F
@@ -247,6 +256,8 @@ struct Filler {
           (*this)(name, e);
       }
       sd::Borrow(field, *buffer);
+    } else if constexpr (std::is_array_v<T>) {  // a fixed array of integers (drops)
+      for (auto& e : field) (*this)(name, e);
     } else {
       static_assert(sizeof(T) == 0, "a field type the test does not fill");
     }
@@ -286,6 +297,10 @@ struct Recorder {
         }
       }
       prefix = outer;
+      return;
+    } else if constexpr (std::is_array_v<T>) {
+      for (std::size_t i = 0; i < std::extent_v<T>; ++i)
+        (*this)((std::string(name) + "[" + std::to_string(i) + "]").c_str(), field[i]);
       return;
     }
     values.emplace_back(path, os.str());
@@ -372,6 +387,8 @@ const std::vector<Covered>& CoveredStructs() {
       Topic<msg::ProcessStatus>("ProcessStatus"),
       Topic<msg::PhaseSummary>("PhaseSummary"),
       Topic<msg::QTable>("QTable"),
+      Topic<msg::Progress>("Progress"),
+      Topic<msg::Result>("Result"),
   };
   return covered;
 }
@@ -407,8 +424,9 @@ TEST(TopicTypes, EveryEnumOfTheIdlIsCovered) {
 
 TEST(TopicTypes, ConstantsAreTheGeneratedOnes) {
   const auto& c = TheIdl().constants;
-  ASSERT_EQ(c.size(), 3u);
+  ASSERT_EQ(c.size(), 4u);
   EXPECT_EQ(c.at("MAX_LANES"), msg::kMaxLanes);
+  EXPECT_EQ(c.at("DROP_REASONS"), msg::kDropReasons);
   EXPECT_EQ(c.at("MAX_LANE_ENTRIES"), msg::kMaxLaneEntries);
   EXPECT_EQ(c.at("MAX_CELLS"), msg::kMaxCells);
 }
@@ -449,7 +467,7 @@ TEST(TopicTypes, EveryFieldOfEveryTopicTypeSurvivesCyclone) {
     c.round_trip(participant);
     ++topics;
   }
-  EXPECT_EQ(topics, 12);
+  EXPECT_EQ(topics, 14);
 }
 
 // Every enumerator the IDL declares travels; one past the last is refused by Cyclone's
@@ -495,6 +513,8 @@ TEST(TopicTypes, EveryEnumeratorSurvivesCycloneAndOneMoreIsRefused) {
   EnumeratorsTravel(participant, &msg::PhaseControl::scheme);
   EnumeratorsTravel(participant, &msg::ProcessStatus::role);
   EnumeratorsTravel(participant, &msg::ProcessStatus::state);
+  EnumeratorsTravel(participant, &msg::Progress::kind);
+  EnumeratorsTravel(participant, &msg::Result::scheme);
 }
 
 }  // namespace

@@ -50,6 +50,8 @@ SAIC_DDS_TOPIC_SPEC(msg::ChannelStats,     "saic_channel_stats",    false, Qos::
 SAIC_DDS_TOPIC_SPEC(msg::ProcessStatus,    "saic_process_status",   false, Qos::Status());
 SAIC_DDS_TOPIC_SPEC(msg::PhaseSummary,     "saic_phase_summary",    false, Qos::LateJoiner());
 SAIC_DDS_TOPIC_SPEC(msg::QTable,           "saic_qtable",           true,  Qos::LateJoiner());
+SAIC_DDS_TOPIC_SPEC(msg::Progress,         "saic_progress",         false, Qos::Monitor());
+SAIC_DDS_TOPIC_SPEC(msg::Result,           "saic_result",           false, Qos::LateJoiner());
 // clang-format on
 
 #undef SAIC_DDS_TOPIC_SPEC

@@ -33,10 +33,13 @@ using ChannelStats = ::saic_msg_ChannelStats;
 using ProcessStatus = ::saic_msg_ProcessStatus;
 using PhaseSummary = ::saic_msg_PhaseSummary;
 using QTable = ::saic_msg_QTable;
+using Progress = ::saic_msg_Progress;
+using Result = ::saic_msg_Result;
 
 inline constexpr int kMaxLanes = saic_msg_MAX_LANES;
 inline constexpr int kMaxLaneEntries = saic_msg_MAX_LANE_ENTRIES;
 inline constexpr int kMaxCells = saic_msg_MAX_CELLS;
+inline constexpr int kDropReasons = saic_msg_DROP_REASONS;
 }  // namespace saic::msg
 
 SAIC_DDS_TYPE_SUPPORT(saic_msg_ObservationBatch);
@@ -51,3 +54,5 @@ SAIC_DDS_TYPE_SUPPORT(saic_msg_ChannelStats);
 SAIC_DDS_TYPE_SUPPORT(saic_msg_ProcessStatus);
 SAIC_DDS_TYPE_SUPPORT(saic_msg_PhaseSummary);
 SAIC_DDS_TYPE_SUPPORT(saic_msg_QTable);
+SAIC_DDS_TYPE_SUPPORT(saic_msg_Progress);
+SAIC_DDS_TYPE_SUPPORT(saic_msg_Result);

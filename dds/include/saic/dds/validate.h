@@ -72,6 +72,8 @@ enum class Reason : std::uint8_t {
   kBadValue,          // any other field outside its range: NaN, unknown enum, flags, strings
 };
 inline constexpr int kNumReasons = static_cast<int>(Reason::kBadValue) + 1;
+// ProcessStatus.drops has one count per Reason, indexed by its value.
+static_assert(kNumReasons == msg::kDropReasons);
 
 // A Scheme value on the wire names a row of the core's scheme table (saic/scheme.h), whose
 // order the IDL's enum follows.
@@ -212,10 +214,30 @@ Verdict ValidateChannelStats(const msg::ChannelStats& s, const ChannelStatsConte
 
 struct ProcessStatusContext {
   int agents = 2;
+  int max_bits = 16;
 };
 // A non-empty NUL-terminated name, known role, state and kind, agent_id in 1..agents for an
-// agent and 0 otherwise, ticks_per_s finite and >= 0, detail NUL-terminated.
+// agent and 0 otherwise, ticks_per_s finite and >= 0, detail NUL-terminated, bits <= max_bits
+// for an agent and 0 otherwise (kCodeOutOfRange), no drops counted as ok (drops[0] = 0).
 Verdict ValidateProcessStatus(const msg::ProcessStatus& s, const ProcessStatusContext& ctx);
+
+struct ProgressContext {
+  std::uint64_t run_id = 0;  // the run watched; 0: any (run 0 itself is never used)
+  int max_bits = 16;
+};
+// The run (never 0), a phase kind that steps (centralized .. greedy execution), a known scheme,
+// bits <= max_bits, K >= 1 with episodes_done <= K and window_episodes <= episodes_done,
+// window_s and lane_steps_per_s finite and >= 0, window_mean_return finite and 0 without
+// episodes in the window.
+Verdict ValidateProgress(const msg::Progress& p, const ProgressContext& ctx);
+
+struct ResultContext {
+  std::uint64_t run_id = 0;  // the run watched; 0: any (run 0 itself is never used)
+  int max_bits = 16;
+};
+// The run (never 0), a known scheme, bits <= max_bits, J finite, J* finite and > 0, and
+// normalized = J / J* (to 1e-9 relative).
+Verdict ValidateResult(const msg::Result& r, const ResultContext& ctx);
 
 struct PhaseSummaryContext {
   std::uint64_t run_id = 0;
