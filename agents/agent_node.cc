@@ -250,6 +250,7 @@ void AgentNode::RunActive(const Phase& phase) {
                  SchemeName(phase.scheme), own.bits);
   }
   if (phase.first_tick > 0) Resume(phase);
+  status_.SetBits(greedy ? in_use_ : own_.bits);
   tick_ = 0;
   codes_sent_ = expect_codes_ = done_ = false;
   obs_by_tick_.clear();
@@ -408,6 +409,7 @@ void AgentNode::Advance() {
           spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick_,
                        budget_);
           in_use_ = want;
+          status_.SetBits(in_use_);
         }
       }
       SendCodes(greedy_ ? policies_.at(in_use_).codebook : own_);

@@ -129,6 +129,19 @@ void StatusReporter::Fill(msg::ProcessStatus& st) const {
   st.has_checkpoint = checkpoint_tick_.has_value();
   st.checkpoint_purpose = checkpoint_purpose_;
   st.checkpoint_tick = checkpoint_tick_.value_or(0);
+  st.bits = bits_;
+  std::copy(drops_.begin(), drops_.end(), st.drops);
+}
+
+void StatusReporter::SetBits(int bits) {
+  std::lock_guard lock(mutex_);
+  bits_ = static_cast<std::uint8_t>(bits);
+}
+
+void StatusReporter::SetDrops(const DropCounter& counter) {
+  std::lock_guard lock(mutex_);
+  for (int r = 1; r < kNumReasons; ++r)
+    drops_[static_cast<std::size_t>(r)] = counter.count(static_cast<Reason>(r));
 }
 
 void StatusReporter::Send(const msg::ProcessStatus& st) {
@@ -254,7 +267,6 @@ void StatusReporter::Progress(const Phase& phase, std::uint64_t episode, std::ui
                        ? static_cast<double>(ticks - last_ticks_) / dt
                        : 0.0;
   st.state = saic_msg_STATE_RUNNING;
-  std::strncpy(st.detail, detail_.c_str(), sizeof st.detail - 1);
   Send(st);
   last_ = now;
   last_ticks_ = ticks;
@@ -268,8 +280,7 @@ bool DropLog::Keep(const Verdict& v, std::string_view what) {
   if (it == by_what_.end()) it = by_what_.emplace(std::string(what), DropCounter()).first;
   if (it->second.Count(v.reason))
     spdlog::warn("{}: dropped {}: {} ({})", who_, what, v.text, it->second.Describe(v.reason));
-  if (status_ != nullptr)
-    status_->SetDetail("dropped " + std::to_string(counter_.total()) + ": " + counter_.Summary());
+  if (status_ != nullptr) status_->SetDrops(counter_);
   return false;
 }
 

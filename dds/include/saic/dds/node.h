@@ -9,6 +9,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -50,11 +51,10 @@ class StatusReporter {
   // While a phase runs: at most about once a second, with the phase, the episodes finished (or
   // begun) and the ticks per second since the last report.
   void Progress(const Phase& phase, std::uint64_t episode, std::uint64_t ticks);
-  // The detail of the progress reports from now on (e.g. the samples dropped so far).
-  void SetDetail(std::string detail) {
-    std::lock_guard lock(mutex_);
-    detail_ = std::move(detail);
-  }
+  // What every report from now on says of the width B the process's codes have (agents) and of
+  // the samples it dropped, by reason (ProcessStatus.bits, .drops).
+  void SetBits(int bits);
+  void SetDrops(const DropCounter& counter);
   // What every report from now on says of the process's place in the run: the last phase
   // control taken and the newest checkpoint held of the phase `purpose` (tick: none held).
   void SetCheckpoint(std::uint32_t control_index, std::uint64_t purpose,
@@ -72,7 +72,8 @@ class StatusReporter {
   msg::ProcessStatus sent_{};
   bool have_sent_ = false;
   std::chrono::steady_clock::time_point sent_at_{};
-  std::string detail_;
+  std::uint8_t bits_ = 0;
+  std::array<std::uint64_t, kNumReasons> drops_{};
   std::uint64_t incarnation_;
   std::uint32_t control_index_ = 0;
   std::uint64_t checkpoint_purpose_ = 0;
@@ -87,8 +88,8 @@ class StatusReporter {
 
 // The samples a process refuses (saic/dds/validate.h): counted by reason, logged without
 // flooding (for each kind of sample, the first of each reason, then a line per reason at most
-// every 10 s), and shown in the process's status detail ("dropped 12: lane_out_of_range 12"),
-// which `saic-ctl status` prints. Thread-safe: a process's listeners and its main thread share one
+// every 10 s), and reported by reason in the process's status (ProcessStatus.drops), which
+// `saic-ctl status` prints. Thread-safe: a process's listeners and its main thread share one
 // (a sample that is kept costs no lock).
 class DropLog {
  public:
