@@ -41,7 +41,9 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       result_topic_(MakeTopic<msg::StepResultBatch>(participant_)),
       summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
+      evaluated_topic_(MakeTopic<msg::Result>(participant_)),
       phases_(participant_, phase_topic_),
+      evaluated_(participant_, evaluated_topic_),
       status_(participant_, Process(saic_msg_ROLE_COORDINATOR)),
       drops_(Process(saic_msg_ROLE_COORDINATOR).name, status_),
       waitset_(participant_),
@@ -262,6 +264,7 @@ CentralizedRun CoordinatorNode::RunCentralized(const PlannedPhase& planned) {
   CentralizedRun run = CentralizedPhaseOf(NewPhase(planned));
   spdlog::info("coordinator: centralized J = {:.6f} ({:.4f} of J*)", run.objective,
                run.objective / experiment_->optimum());
+  PublishResult(planned, run.objective);
   const Rendezvous& env = experiment_->env();
   const int n = env.num_cells();
   WriteMessage((fs::path(options_.out) / "qtable_centralized").string(),
@@ -453,6 +456,7 @@ DecentralizedRun CoordinatorNode::RunDecentralized(
   spdlog::info("coordinator: {}{}: J = {:.6f} ({:.4f} of J*)", SchemeName(planned.scheme),
                planned.bits > 0 ? " B = " + std::to_string(planned.bits) : std::string(),
                run.objective, run.objective / experiment_->optimum());
+  PublishResult(planned, run.objective);
   return run;
 }
 
@@ -553,6 +557,7 @@ DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned
   }
   spdlog::info("coordinator: full information J = {:.6f} ({:.4f} of J*)", run.objective,
                run.objective / experiment_->optimum());
+  PublishResult(planned, run.objective);
   return run;
 }
 
@@ -611,6 +616,18 @@ void CoordinatorNode::Codebooks(const PlannedPhase& planned,
     WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
                  CodebookToProto(codebooks[i], experiment_->env(), SchemeName(planned.scheme),
                                  i + 1, values[i]));
+}
+
+void CoordinatorNode::PublishResult(const PlannedPhase& planned, double objective) {
+  msg::Result r{};
+  r.run_id = options_.run_id;
+  r.scheme = ToWire(planned.scheme);
+  r.bits = static_cast<std::uint8_t>(planned.bits);
+  r.objective = objective;
+  r.optimum = experiment_->optimum();
+  r.normalized = objective / r.optimum;
+  r.is_run_result = planned.result;
+  evaluated_.Write(r);
 }
 
 void CoordinatorNode::Begin() {

@@ -108,6 +108,8 @@ class CoordinatorNode : private PlanExecutor {
   // objective of the pair.
   DecentralizedRun CollectTables(const PlannedPhase& planned, const Phase& phase,
                                  const std::array<Codebook, kNumAgents>& codebooks);
+  // Publishes the exact objective of the policy of `planned` (saic_result).
+  void PublishResult(const PlannedPhase& planned, double objective);
   // The DDS phase of a planned one (its index comes when it starts).
   Phase NewPhase(const PlannedPhase& planned) const;
 
@@ -122,7 +124,11 @@ class CoordinatorNode : private PlanExecutor {
   Topic<msg::StepResultBatch> result_topic_;
   Topic<msg::PhaseSummary> summary_topic_;
   Topic<msg::QTable> qtable_topic_;
+  Topic<msg::Result> evaluated_topic_;
   Writer<msg::PhaseControl> phases_;
+  // saic_result: J and J / J* of every policy as it is evaluated (durable, one instance per
+  // scheme and width, for late readers).
+  Writer<msg::Result> evaluated_;
   // Its own status, like every process's: READY once the others are, RUNNING with the phase
   // under way (its own ticks in the centralized phase; the environment's episode in the
   // others), DONE or FAILED at the end.

@@ -101,6 +101,7 @@ class EnvironmentNode::WireTeam {
     if (terminal || stuck || slot == kFinal) {  // the episode ended with the last exchange
       if (const auto e = static_cast<std::size_t>(ln.episode); e < end_tick_.size())
         end_tick_[e] = base_ + tick_ - 1;
+      ended_.push_back(ln.episode);
     }
     ln.pending = true;
     ln.reward = reward;
@@ -120,6 +121,8 @@ class EnvironmentNode::WireTeam {
     if (any) Exchange();
   }
   std::uint64_t ticks() const { return tick_; }  // this control's ticks (from first_tick)
+  // The episodes that ended since the last call (their returns are in RunPhase's record).
+  std::vector<std::int64_t> TakeEnded() { return std::exchange(ended_, {}); }
   // The step (tick of the phase) in which each episode ended (greedy execution only; empty
   // otherwise).
   const std::vector<std::uint64_t>& end_ticks() const { return end_tick_; }
@@ -227,6 +230,58 @@ class EnvironmentNode::WireTeam {
   std::uint64_t base_ = 0;  // the phase's tick this control started at
   bool exchanged_ = false;
   std::vector<std::uint64_t> end_tick_;
+  std::vector<std::int64_t> ended_;  // for the progress samples
+};
+
+// The phase's progress (saic_progress), a few times a second of wall time. Output only: it reads
+// the run's counts and returns and draws nothing from the seeded streams.
+class EnvironmentNode::ProgressReporter {
+ public:
+  static constexpr std::chrono::milliseconds kEvery{250};
+
+  ProgressReporter(Writer<msg::Progress>& writer, const Phase& phase)
+      : writer_(writer), phase_(phase), last_(std::chrono::steady_clock::now()) {}
+
+  // After a tick: publishes when kEvery passed since the last sample (`final`: now).
+  template <class Run>
+  void AfterTick(const Run& run, WireTeam& team, bool final = false) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!final && now - last_ < kEvery) return;
+    const double window = std::chrono::duration<double>(now - last_).count();
+    const PhaseRecord& rec = run.record();
+    double sum = 0.0;
+    std::uint32_t count = 0;
+    for (const std::int64_t e : team.TakeEnded())
+      if (e >= 0 && static_cast<std::size_t>(e) < rec.returns.size()) {
+        sum += static_cast<double>(rec.returns[static_cast<std::size_t>(e)]);
+        ++count;
+      }
+    msg::Progress p{};
+    p.run_id = phase_.run_id;
+    p.phase_index = phase_.index;
+    p.kind = phase_.kind;
+    p.scheme = ToWire(phase_.scheme);
+    p.bits = static_cast<std::uint8_t>(phase_.bits);
+    p.episodes = static_cast<std::uint64_t>(phase_.episodes);
+    p.episodes_done = static_cast<std::uint64_t>(run.finished());
+    p.tick = static_cast<std::uint64_t>(run.tick());
+    p.lane_steps = static_cast<std::uint64_t>(rec.lane_steps);
+    p.window_s = window;
+    p.window_episodes = count;
+    p.window_mean_return = count > 0 ? sum / count : 0.0;
+    p.lane_steps_per_s = window > 0.0 && rec.lane_steps >= last_lane_steps_
+                             ? static_cast<double>(rec.lane_steps - last_lane_steps_) / window
+                             : 0.0;
+    writer_.Write(p);
+    last_ = now;
+    last_lane_steps_ = rec.lane_steps;
+  }
+
+ private:
+  Writer<msg::Progress>& writer_;
+  Phase phase_;
+  std::chrono::steady_clock::time_point last_;
+  std::int64_t last_lane_steps_ = 0;
 };
 
 EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
@@ -241,6 +296,8 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       summary_topic_(MakeTopic<msg::PhaseSummary>(participant_)),
       results_(participant_, result_topic_),
       summaries_(participant_, summary_topic_),
+      progress_topic_(MakeTopic<msg::Progress>(participant_)),
+      progress_(participant_, progress_topic_),
       status_(participant_, Process(saic_msg_ROLE_ENVIRONMENT)),
       drops_(Process(saic_msg_ROLE_ENVIRONMENT).name, status_),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name) {
@@ -409,6 +466,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   const auto start = std::chrono::steady_clock::now();
   auto logged_at = start;
   auto logged_tick = run.tick();
+  ProgressReporter progress(progress_, phase);
   while (true) {
     const auto step = static_cast<std::uint64_t>(run.tick());
     if (store_.enabled() && phase.CheckpointDue(step)) {
@@ -419,6 +477,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       status_.SetCheckpoint(phase.index, phase.purpose, step);
     }
     if (!run.Step()) break;
+    progress.AfterTick(run, team);
     if (options_.progress.count() > 0) {
       const auto now = std::chrono::steady_clock::now();
       if (now - logged_at >= options_.progress) {
@@ -434,6 +493,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       }
     }
   }
+  progress.AfterTick(run, team, /*final=*/true);
   const PhaseRecord rec = run.TakeRecord();
   team.Flush();
   const double seconds =

@@ -38,6 +38,7 @@ class EnvironmentNode {
 
  private:
   class WireTeam;
+  class ProgressReporter;
   void RunOnePhase(const Phase& phase);
   // Waits for the coordinator's observations reader of the centralized `phase` in agent
   // partition `agent` (0-based; CentralObservationsTag); throws Superseded when a newer
@@ -64,6 +65,8 @@ class EnvironmentNode {
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
   Writer<msg::StepResultBatch> results_;
   Writer<msg::PhaseSummary> summaries_;
+  Topic<msg::Progress> progress_topic_;
+  Writer<msg::Progress> progress_;  // saic_progress (Monitor: never slows the run)
   StatusReporter status_;
   DropLog drops_;  // what its readers refuse
   CheckpointStore store_;
