@@ -11,6 +11,11 @@
 #   late:        agent 2 starts after its codebooks were published and gets them (durable);
 #   killed:      kill -9 of an agent mid-run: the coordinator names it (liveliness of its
 #                status) and the run ends non-zero within seconds, nothing left running.
+#   progress:    what a live view reads: the environment's progress during the phases
+#                (episodes done non-decreasing, windows with episodes, mean returns in
+#                [0, 10]), each agent's width in saic-ctl status (the trained B in use, and 1
+#                after the budget drops to 1), and saic-ctl results: J and J/J* of every
+#                scheme and width, the run's result as the coordinator's result line says.
 root=$1 build=$2 domain=$3 case_name=$4 empty_domain=${5:-}
 source "$(dirname "$0")/lib.sh"
 
@@ -176,7 +181,8 @@ intruder)
   seen=
   for _ in $(seq 1 30); do
     "$build/tools/ctl/saic-ctl" --domain "$domain" status --seconds 1 >"$workdir/status.txt" 2>&1 || true
-    grep -qE 'dropped [0-9]+' "$workdir/status.txt" && { seen=1; break; }
+    # the drops column: reason=count[,reason=count...]
+    grep -qE ' [a-z_]+=[0-9]+' "$workdir/status.txt" && { seen=1; break; }
     kill -0 "${pid[run]}" 2>/dev/null || break
   done
   [[ -n $seen ]] || fail "no drops in status while the run was on: $(cat "$workdir/status.txt")"
@@ -198,7 +204,7 @@ intruder)
     grep -q "${expect#*:}" "$workdir/dds/${expect%%:*}.log" ||
       fail "${expect%%:*} did not drop the control intruder's ${expect#*dropped }: $(grep dropped "$workdir/dds/${expect%%:*}.log" | head -n 5)"
   done
-  echo "intruder: $(grep -E 'dropped' "$workdir/status.txt" | awk '{ print $1 }' | tr '\n' ' ')show drops in status; results equal saic-lab's"
+  echo "intruder: $(grep -E ' [a-z_]+=[0-9]+' "$workdir/status.txt" | awk '{ print $1 }' | tr '\n' ' ')show drops in status; results equal saic-lab's"
   ;;
 pcap)
   command -v tshark >/dev/null || fail "tshark is not installed (tools/setup.sh installs it)"
@@ -298,6 +304,70 @@ CFG
   n=$((after - before))
   ((n >= 1 && n <= 16)) || fail "$n truncations counted around the change (expected 1..16)"
   echo "switch: down at tick $down, agents at $((down + 1)); up at $up, agents at $((up + 1)); $n truncations"
+  ;;
+progress)
+  ctl="$build/tools/ctl/saic-ctl"
+  # pac B = 1 and 2 (the run's result: B = 2), then greedy execution with both.
+  start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+    --scheme pac --bits 2 --rate-set "1 2" --episodes 4000 --greedy-episodes 3000000 --seed 3 \
+    --domain "$domain" --out "$workdir/dds" --timeout-s 20
+  # Every progress sample from the start to greedy execution (best effort: from when it matched).
+  start progress 60 "$ctl" --domain "$domain" echo saic_progress --count 0 --seconds 25
+  await_log "$workdir/dds/agent1.log" 'greedy execution, trained B: 1 2' 90 "${pid[run]}" ||
+    fail "no greedy execution: $(tail -n 3 "$workdir"/dds/*.log)"
+  sleep 1.5  # a status report of the phase (about once a second)
+  # The width each agent uses: B = 2 (the largest trained <= the budget 2), then 1.
+  agent_bits() {  # agent_bits FILE: "agent1=B agent2=B" from the status table's bits column
+    awk 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "bits") c = i }
+         $1 ~ /^agent[12]$/ { printf "%s=%s ", $1, $c }' "$1"
+  }
+  "$ctl" --domain "$domain" status >"$workdir/status2.txt" || fail "status"
+  [[ $(agent_bits "$workdir/status2.txt") == "agent1=2 agent2=2 " ]] ||
+    fail "status widths '$(agent_bits "$workdir/status2.txt")', expected 2: $(cat "$workdir/status2.txt")"
+  "$ctl" --domain "$domain" channel set --bits 1 >/dev/null || fail "channel set --bits 1"
+  await_log "$workdir/dds/agent2.log" 'B = 1 from tick' 20 || fail "agent 2 did not switch to B = 1"
+  sleep 1.5
+  "$ctl" --domain "$domain" status >"$workdir/status1.txt" || fail "status"
+  [[ $(agent_bits "$workdir/status1.txt") == "agent1=1 agent2=1 " ]] ||
+    fail "status widths '$(agent_bits "$workdir/status1.txt")', expected 1: $(cat "$workdir/status1.txt")"
+  grep -q '^progress run 1 phase [0-9]* kind greedy_execution ' "$workdir/status1.txt" ||
+    fail "status shows no progress of greedy execution: $(cat "$workdir/status1.txt")"
+  # The results (durable: all of them, though written before this reader existed).
+  "$ctl" --domain "$domain" results >"$workdir/results.txt" || fail "results: $(cat "$workdir/results.txt")"
+  for row in "centralized 0" "pac 1" "pac 2"; do
+    awk -v s="${row% *}" -v b="${row#* }" '$2 == s && $3 == b { ok = 1 } END { exit !ok }' \
+      "$workdir/results.txt" || fail "results lack $row: $(cat "$workdir/results.txt")"
+  done
+  # The run's result as the coordinator's result line (and its result file) says it.
+  line=$(grep -E '^scheme pac bits 2 seed 3: objective' "$workdir/dds/coordinator.log") ||
+    fail "no result line in coordinator.log"
+  want=$(sed -E 's/.*objective ([0-9.]+) normalized ([0-9.]+) .*/\1 \2/' <<<"$line")
+  got=$(awk '$2 == "pac" && $3 == 2 && /the run.s result/ { print $4, $6 }' "$workdir/results.txt")
+  [[ -n $got && $got == "$want" ]] || fail "results say J, J/J* '$got', the result line '$want'"
+  json=$(tr -d ' \n' <"$workdir/dds/result.json")
+  jf=$(grep -oE '"objective":[0-9.e+-]+' <<<"$json" | cut -d: -f2)
+  awk -v a="$jf" -v b="${want% *}" 'BEGIN { exit !(a - b < 1e-9 && b - a < 1e-9) }' ||
+    fail "result.json's objective $jf, saic_result's ${want% *}"
+  finish progress >/dev/null || fail "no progress samples: $(cat "$workdir/progress.log")"
+  # Per phase: episodes done never decrease, mean returns within [0, R2 = 10], and windows
+  # with ended episodes; at least one learning phase seen with several samples.
+  awk '/^progress run 1 phase/ {
+         for (i = 1; i < NF; ++i) v[$i] = $(i + 1)
+         phase = v["phase"]; kind = v["kind"]; done = v["episodes_done"]; n = v["ended"] + 0
+         mean = v["mean_return"] + 0; ++samples[phase]
+         if (phase in last && done + 0 < last[phase]) { print "episodes done fell in phase " phase; bad = 1 }
+         last[phase] = done + 0
+         if (mean < 0 || mean > 10) { print "mean return " mean " in phase " phase; bad = 1 }
+         if (n > 0) ++windows[phase]
+         if (kind != "greedy_execution" && samples[phase] >= 3) learning = 1
+       }
+       END { for (p in samples) printf "phase %s: %d samples, %d windows with episodes\n", p, samples[p], windows[p]
+             if (!learning) print "no learning phase with 3 samples"
+             for (p in samples) if (windows[p] == 0 && samples[p] >= 3) { print "phase " p ": no episodes ended"; bad = 1 }
+             exit bad || !learning }' "$workdir/progress.log" >"$workdir/progress_check.txt" ||
+    fail "progress: $(cat "$workdir/progress_check.txt"); $(head -n 5 "$workdir/progress.log")"
+  echo "progress: $(tr '\n' ';' <"$workdir/progress_check.txt") widths 2 then 1 in status;" \
+    "results: $(grep -c . "$workdir/results.txt") lines, the run's J/J* $got"
   ;;
 *)
   fail "unknown case $case_name"

@@ -1,5 +1,6 @@
 // saic-ctl: look at a running saic system and steer its channel.
-//   saic-ctl [--domain D] status                 every process: role, pid, state
+//   saic-ctl [--domain D] status                 every process: state, width, drops; progress
+//   saic-ctl [--domain D] results                the coordinator's results: J, J* per scheme, B
 //   saic-ctl [--domain D] topics                 the topics on the domain (discovery)
 //   saic-ctl [--domain D] echo TOPIC [--agent I] [--count N] [--seconds S]   samples as text
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
@@ -7,7 +8,8 @@
 //   saic-ctl [--domain D] channel show                              what the channel applies
 // It reads, and writes nothing but the channel settings (`channel set`); it uses the project's
 // loopback configuration like every saic process. What it reads is checked with the validators
-// of saic/dds/validate.h: a status, codebook or statistics sample that fails is dropped (logged).
+// of saic/dds/validate.h: a status, progress, result, codebook or statistics sample that fails
+// is dropped (logged).
 // --timeout-s S (5): how long `channel set` and `channel show` wait for the channel. Exit codes
 // (saic/dds/process_main.h): 0 ok, 2 bad input, 3 nothing came in the time asked (no process,
 // topic, sample or channel), 130 a signal, 1 anything else.
@@ -19,8 +21,10 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "saic/codebook.h"
 #include "saic/dds/discovery.h"
@@ -81,11 +85,33 @@ void PrintPhase(const msg::PhaseControl& c) {
       static_cast<unsigned long long>(c.episodes), c.lanes, static_cast<unsigned long long>(c.seed),
       c.config);
 }
-void PrintStatus(const msg::ProcessStatus& s) {
-  std::printf("process_status %s role %s agent %u pid %u run %llu phase %u state %s %s\n", s.name,
-              RoleName(s.role), s.agent_id, s.pid, static_cast<unsigned long long>(s.run_id),
-              s.phase_index, StateName(s.state), s.detail);
+
+// "wrong_phase=3,stale=1" (one word, for a table column; "-" without drops).
+std::string DropsOf(const msg::ProcessStatus& s) {
+  std::string out;
+  for (int r = 1; r < kNumReasons; ++r)
+    if (s.drops[r] > 0)
+      out += (out.empty() ? "" : ",") + std::string(ReasonName(static_cast<Reason>(r))) + "=" +
+             std::to_string(s.drops[r]);
+  return out.empty() ? "-" : out;
 }
+void PrintProgress(const msg::Progress& p) {
+  std::printf(
+      "progress run %llu phase %u kind %s scheme %s bits %u episodes_done %llu of %llu tick %llu "
+      "lane_steps %llu window %.3f s: ended %u mean_return %.4f lane_steps_per_s %.0f\n",
+      static_cast<unsigned long long>(p.run_id), p.phase_index, KindName(p.kind),
+      saic::SchemeName(FromWire(p.scheme)).c_str(), p.bits,
+      static_cast<unsigned long long>(p.episodes_done), static_cast<unsigned long long>(p.episodes),
+      static_cast<unsigned long long>(p.tick), static_cast<unsigned long long>(p.lane_steps),
+      p.window_s, p.window_episodes, p.window_mean_return, p.lane_steps_per_s);
+}
+void PrintEvaluated(const msg::Result& r) {
+  std::printf("result run %llu scheme %s bits %u objective %.9f optimum %.9f normalized %.6f%s\n",
+              static_cast<unsigned long long>(r.run_id),
+              saic::SchemeName(FromWire(r.scheme)).c_str(), r.bits, r.objective, r.optimum,
+              r.normalized, r.is_run_result ? " (the run's result)" : "");
+}
+
 void PrintResult(const msg::StepResultBatch& b) {
   std::printf("step_result run %llu phase %u tick %llu episodes_finished %llu lanes %u\n",
               static_cast<unsigned long long>(b.run_id), b.phase_index,
@@ -153,6 +179,14 @@ void PrintQTable(const msg::QTable& t) {
       static_cast<unsigned long long>(t.run_id), t.phase_index, t.agent_id, t.scheme, t.bits,
       t.num_states, t.num_actions, t.received_codes, q.size(), max, seen, visits.size());
 }
+void PrintStatus(const msg::ProcessStatus& s) {
+  std::printf(
+      "process_status %s role %s agent %u pid %u run %llu phase %u state %s bits %u drops %s "
+      "%s\n",
+      s.name, RoleName(s.role), s.agent_id, s.pid, static_cast<unsigned long long>(s.run_id),
+      s.phase_index, StateName(s.state), s.bits, DropsOf(s).c_str(), s.detail);
+}
+
 // Any run's, scheme's, width's and grid's codebook of `agent` (saic-ctl has no config).
 CodebookContext AnyCodebookOf(int agent) {
   CodebookContext ctx;
@@ -211,9 +245,14 @@ int main(int argc, char** argv) {
   int timeout_s = 5;  // how long `channel set` and `channel show` wait for the channel
   AddTimeoutOption(app, timeout_s);
 
-  auto* status = app.add_subcommand("status", "every process: role, pid, state");
+  auto* status = app.add_subcommand(
+      "status", "every process: role, pid, state, width, drops by reason; the phase's progress");
   double status_s = 2.0;
   status->add_option("--seconds", status_s, "how long to listen");
+
+  auto* results = app.add_subcommand("results", "the coordinator's results: J, J* per scheme, B");
+  double results_s = 2.0;
+  results->add_option("--seconds", results_s, "how long to listen");
 
   auto* topics = app.add_subcommand("topics", "the topics on the domain, from discovery");
   double topics_s = 2.0;
@@ -226,7 +265,8 @@ int main(int argc, char** argv) {
   echo->add_option("topic", topic,
                    "saic_phase_control, saic_process_status, saic_step_result, "
                    "saic_observation, saic_code, saic_delivered, saic_action, "
-                   "saic_codebook, saic_qtable, saic_phase_summary")
+                   "saic_codebook, saic_qtable, saic_phase_summary, saic_progress, "
+                   "saic_result")
       ->required();
   echo->add_option("--agent", agent, "only this agent's partition (per-agent topics)")
       ->check(CLI::Range(1, saic::kNumAgents));
@@ -267,6 +307,9 @@ int main(int argc, char** argv) {
       std::map<std::string, msg::ProcessStatus> latest;
       Topic<msg::ProcessStatus> t = MakeTopic<msg::ProcessStatus>(p);
       Inbox<msg::ProcessStatus> inbox(p, p, t);
+      // The environment's progress, read while the status comes in (Monitor: best effort).
+      Topic<msg::Progress> pt = MakeTopic<msg::Progress>(p);
+      Inbox<msg::Progress> progress(p, p, pt, Qos::Monitor());
       try {
         inbox.Pump(
             [&](const msg::ProcessStatus& s) {
@@ -275,9 +318,13 @@ int main(int argc, char** argv) {
             [] { return false; }, Ms(static_cast<long>(status_s * 1000)), "status");
       } catch (const Timeout&) {
       }
-      std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s  %s\n", "process", "role",
-                  "agent", "pid", "state", "phase", "kind", "episode", "ticks/s", "checkpoint",
-                  "detail");
+      std::optional<msg::Progress> last;
+      progress.Drain([&](const msg::Progress& s) {
+        if (Drops().Keep(ValidateProgress(s, {}), "progress")) last = s;
+      });
+      std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s %4s  %-24s %s\n", "process",
+                  "role", "agent", "pid", "state", "phase", "kind", "episode", "ticks/s",
+                  "checkpoint", "bits", "drops", "detail");
       // The run's processes in the table's order (saic/dds/processes.h), then any other.
       std::vector<std::string> order;
       for (const ProcessId& id : RunProcesses())
@@ -288,13 +335,43 @@ int main(int argc, char** argv) {
         const msg::ProcessStatus& s = latest.at(name);
         // The newest checkpoint held of the phase (a resumable run), by its step.
         const std::string ckpt = s.has_checkpoint ? std::to_string(s.checkpoint_tick) : "-";
-        std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f %10s  %s\n", name.c_str(),
-                    RoleName(s.role), s.agent_id, s.pid, StateName(s.state), s.phase_index,
-                    KindName(s.kind), static_cast<unsigned long long>(s.episode), s.ticks_per_s,
-                    ckpt.c_str(), s.detail);
+        // Width: an agent's codes (0 without communication); "-" for the other roles.
+        const std::string bits = s.role == saic_msg_ROLE_AGENT ? std::to_string(s.bits) : "-";
+        std::printf("%-12s %-12s %5u %8u %8s %5u %-16s %9llu %9.0f %10s %4s  %-24s %s\n",
+                    name.c_str(), RoleName(s.role), s.agent_id, s.pid, StateName(s.state),
+                    s.phase_index, KindName(s.kind), static_cast<unsigned long long>(s.episode),
+                    s.ticks_per_s, ckpt.c_str(), bits.c_str(), DropsOf(s).c_str(), s.detail);
       }
       if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
+      if (last)
+        PrintProgress(*last);
+      else if (!latest.empty())
+        std::printf("progress: none (no phase stepping)\n");
       return latest.empty() ? kExitPeer : kExitOk;
+    }
+    if (*results) {
+      // Durable (one instance per scheme and width): every result of the run arrives at once.
+      std::map<std::tuple<unsigned long long, int, int>, msg::Result> all;
+      Topic<msg::Result> t = MakeTopic<msg::Result>(p);
+      Inbox<msg::Result> inbox(p, p, t);
+      try {
+        inbox.Pump(
+            [&](const msg::Result& r) {
+              if (Drops().Keep(ValidateResult(r, {}), "result"))
+                all[{r.run_id, static_cast<int>(r.scheme), r.bits}] = r;
+            },
+            [] { return false; }, Ms(static_cast<long>(results_s * 1000)), "results");
+      } catch (const Timeout&) {
+      }
+      std::printf("%6s %-18s %4s %14s %14s %9s  %s\n", "run", "scheme", "bits", "J", "J*", "J/J*",
+                  "");
+      for (const auto& [key, r] : all)
+        std::printf("%6llu %-18s %4u %14.9f %14.9f %9.6f  %s\n",
+                    static_cast<unsigned long long>(r.run_id),
+                    saic::SchemeName(FromWire(r.scheme)).c_str(), r.bits, r.objective, r.optimum,
+                    r.normalized, r.is_run_result ? "the run's result" : "");
+      if (all.empty()) std::printf("(no results on domain %d)\n", domain);
+      return all.empty() ? kExitPeer : kExitOk;
     }
     if (*topics) {
       const auto eps = DiscoverEndpoints(p, Ms(static_cast<long>(topics_s * 1000)));
@@ -338,6 +415,15 @@ int main(int argc, char** argv) {
       if (topic == "saic_qtable") return Echo<msg::QTable>(p, parts, count, echo_s, PrintQTable);
       if (topic == "saic_phase_summary")
         return Echo<msg::PhaseSummary>(p, {}, count, echo_s, PrintSummary);
+      if (topic == "saic_progress")
+        return Echo<msg::Progress>(p, {}, count, echo_s, PrintProgress, true,
+                                   [](const msg::Progress& s) {
+                                     return Drops().Keep(ValidateProgress(s, {}), "progress");
+                                   });
+      if (topic == "saic_result")
+        return Echo<msg::Result>(
+            p, {}, count, echo_s, PrintEvaluated, false,
+            [](const msg::Result& r) { return Drops().Keep(ValidateResult(r, {}), "result"); });
       spdlog::error("echo: unknown topic '{}'", topic);
       return kExitBadInput;
     }
