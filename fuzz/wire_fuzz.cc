@@ -326,7 +326,7 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
   PROMISE(c.run_id != 0 && (ctx.run_id == 0 || c.run_id == ctx.run_id));
   PROMISE(!ctx.have_phase || c.phase_index > ctx.last_phase);
   PROMISE(Raw(c.kind) >= saic_msg_PHASE_NONE && Raw(c.kind) <= saic_msg_PHASE_DONE);
-  PROMISE(KnownScheme(Raw(c.scheme)));
+  PROMISE(dds::KnownScheme(Raw(c.scheme)));
   PROMISE(Terminated(c.config));
   if (Raw(c.kind) != saic_msg_PHASE_DONE) {
     PROMISE(c.episodes >= 1 && c.lanes >= 1 && static_cast<int>(c.lanes) <= ctx.max_lanes);
