@@ -37,9 +37,9 @@ endforeach()
 
 if(SAIC_BUILD_DDS)
   set(topics observations codes delivered actions step_results phase_control codebook
-             channel_settings channel_stats process_status phase_summary qtable)
+             channel_settings channel_stats process_status phase_summary qtable progress result)
   set(functions Observations Codes Delivered Actions StepResults PhaseControl Codebook
-                ChannelSettings ChannelStats ProcessStatus PhaseSummary QTable)
+                ChannelSettings ChannelStats ProcessStatus PhaseSummary QTable Progress Result)
   foreach(topic function IN ZIP_LISTS topics functions)
     saic_add_fuzzer(wire_${topic} wire_fuzz.cc saic::validate)
     target_compile_definitions(saic_fuzz_wire_${topic} PRIVATE SAIC_WIRE_TOPIC=Fuzz${function})

@@ -291,6 +291,9 @@ void ProcessStatus() {
   s.has_checkpoint = true;
   s.checkpoint_purpose = 0x9e3779b97f4a7c15ull;
   s.checkpoint_tick = 20000;
+  s.bits = 2;
+  s.drops[static_cast<int>(dds::Reason::kStale)] = 58;
+  s.drops[static_cast<int>(dds::Reason::kWrongPhase)] = 3;
   Save("process_status", "agent1", Ctx(), s);
   msg::ProcessStatus f{};
   std::strcpy(f.name, "environment");
@@ -298,6 +301,46 @@ void ProcessStatus() {
   f.state = saic_msg_STATE_FAILED;
   std::strcpy(f.detail, "actions of tick 7: no sample within 10 s");
   Save("process_status", "failed", Ctx(), f);
+}
+
+void Progress() {
+  msg::Progress p{};
+  p.run_id = 42;
+  p.phase_index = 2;
+  p.kind = saic_msg_PHASE_DECENTRALIZED;
+  p.scheme = saic_msg_SCHEME_PAC;
+  p.bits = 1;
+  p.episodes = 20000;
+  p.episodes_done = 1200;
+  p.tick = 9000;
+  p.lane_steps = 140000;
+  p.window_s = 0.25;
+  p.window_episodes = 80;
+  p.window_mean_return = 4.3;
+  p.lane_steps_per_s = 310000.0;
+  Save("progress", "decentralized", Ctx(), p);
+  p.window_episodes = 0;  // a window in which no episode ended
+  p.window_mean_return = 0.0;
+  p.episodes_done = p.episodes;
+  Save("progress", "end", Ctx(), p);
+}
+
+void Result() {
+  msg::Result r{};
+  r.run_id = 42;
+  r.scheme = saic_msg_SCHEME_SAIC;
+  r.bits = 2;
+  r.objective = 4.5;
+  r.optimum = 5.0;
+  r.normalized = r.objective / r.optimum;
+  r.is_run_result = true;
+  Save("result", "saic_b2", Ctx(), r);
+  r.scheme = saic_msg_SCHEME_CENTRALIZED;
+  r.bits = 0;
+  r.objective = r.optimum;
+  r.normalized = 1.0;
+  r.is_run_result = false;
+  Save("result", "centralized", Ctx(), r);
 }
 
 void PhaseSummary() {
@@ -423,6 +466,8 @@ int main(int argc, char** argv) {
   ChannelSettings();
   ChannelStats();
   ProcessStatus();
+  Progress();
+  Result();
   PhaseSummary();
   QTable();
   Checkpoints();

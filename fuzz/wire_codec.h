@@ -304,6 +304,34 @@ void Fields(IO& io, msg::ProcessStatus& s) {
   io.Raw(s.has_checkpoint);
   io.Raw(s.checkpoint_purpose);
   io.Raw(s.checkpoint_tick);
+  io.Raw(s.bits);
+  io.Raw(s.drops);
+}
+template <class IO>
+void Fields(IO& io, msg::Progress& s) {
+  io.Raw(s.run_id);
+  io.Raw(s.phase_index);
+  io.Enum(s.kind);
+  io.Enum(s.scheme);
+  io.Raw(s.bits);
+  io.Raw(s.episodes);
+  io.Raw(s.episodes_done);
+  io.Raw(s.tick);
+  io.Raw(s.lane_steps);
+  io.Raw(s.window_s);
+  io.Raw(s.window_episodes);
+  io.Raw(s.window_mean_return);
+  io.Raw(s.lane_steps_per_s);
+}
+template <class IO>
+void Fields(IO& io, msg::Result& s) {
+  io.Raw(s.run_id);
+  io.Enum(s.scheme);
+  io.Raw(s.bits);
+  io.Raw(s.objective);
+  io.Raw(s.optimum);
+  io.Raw(s.normalized);
+  io.Bool(s.is_run_result);
 }
 
 // PhaseSummary and QTable carry unbounded sequences: the fuzz input gives them at most

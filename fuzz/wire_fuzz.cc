@@ -443,6 +443,49 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
   else
     PROMISE(s.agent_id == 0);
   PROMISE(Rate(s.ticks_per_s));
+  PROMISE(Raw(s.role) == saic_msg_ROLE_AGENT ? static_cast<int>(s.bits) <= ctx.max_bits
+                                             : s.bits == 0);
+  PROMISE(s.drops[0] == 0);
+}
+
+[[maybe_unused]] void FuzzProgress(ByteReader& in) {
+  ContextBytes cb;
+  Fields(in, cb);
+  msg::Progress p{};
+  Fields(in, p);
+  dds::ProgressContext ctx;
+  ctx.run_id = cb.match & kMatchRun ? p.run_id : cb.run_id;
+  ctx.max_bits = cb.max_bits % 17;
+  const Verdict v = dds::ValidateProgress(p, ctx);
+  Account(v, cb.first_tick);
+  if (!v.ok()) return;
+  PROMISE(p.run_id != 0 && (ctx.run_id == 0 || p.run_id == ctx.run_id));
+  PROMISE(Raw(p.kind) >= saic_msg_PHASE_CENTRALIZED &&
+          Raw(p.kind) <= saic_msg_PHASE_GREEDY_EXECUTION);
+  PROMISE(dds::KnownScheme(Raw(p.scheme)) && static_cast<int>(p.bits) <= ctx.max_bits);
+  PROMISE(p.episodes >= 1 && p.episodes_done <= p.episodes);
+  PROMISE(p.window_episodes <= p.episodes_done);
+  PROMISE(Rate(p.window_s) && Rate(p.lane_steps_per_s) && std::isfinite(p.window_mean_return));
+  PROMISE(p.window_episodes > 0 || p.window_mean_return == 0.0);
+}
+
+[[maybe_unused]] void FuzzResult(ByteReader& in) {
+  ContextBytes cb;
+  Fields(in, cb);
+  msg::Result r{};
+  Fields(in, r);
+  dds::ResultContext ctx;
+  ctx.run_id = cb.match & kMatchRun ? r.run_id : cb.run_id;
+  ctx.max_bits = cb.max_bits % 17;
+  const Verdict v = dds::ValidateResult(r, ctx);
+  Account(v, cb.first_tick);
+  if (!v.ok()) return;
+  PROMISE(r.run_id != 0 && (ctx.run_id == 0 || r.run_id == ctx.run_id));
+  PROMISE(dds::KnownScheme(Raw(r.scheme)) && static_cast<int>(r.bits) <= ctx.max_bits);
+  PROMISE(std::isfinite(r.objective) && std::isfinite(r.optimum) && r.optimum > 0.0);
+  PROMISE(std::isfinite(r.normalized));
+  PROMISE(std::abs(r.normalized - r.objective / r.optimum) <=
+          1e-9 * std::max(1.0, std::abs(r.objective / r.optimum)));
 }
 
 // --- end-of-phase reports -----------------------------------------------------------------------
