@@ -7,13 +7,14 @@
 //                       lockstep protocol keeps every writer within a step of its in-loop
 //                       readers, so nothing they need leaves the history; a reader outside the
 //                       loop that lags by more than `depth` steps loses samples, never the run.
-//   Monitor(depth)      tools watching per-step traffic (saic-ctl echo): best-effort, keep-last,
-//                       so a slow watcher never slows the run down.
-//   LateJoiner(depth)   codebooks, phase control, channel settings: reliable + transient-local
-//                       on both sides and the writer's durability service history keep-last
-//                       `depth` per instance: a process that starts (or restarts) late receives
-//                       the latest `depth` samples of every instance. The history lives only as
-//                       long as the writer (Cyclone has no durability service process here).
+//   Monitor(depth)      tools watching per-step traffic (saic-ctl echo), and the progress:
+//                       best-effort, keep-last, so a slow watcher never slows the run down.
+//   LateJoiner(depth)   codebooks, phase control, channel settings, results: reliable +
+//                       transient-local on both sides and the writer's durability service
+//                       history keep-last `depth` per instance: a process that starts (or
+//                       restarts) late receives the latest `depth` samples of every instance.
+//                       The history lives only as long as the writer (Cyclone has no
+//                       durability service process here).
 //   Status(lease)       process status: reliable, transient-local, keep-last 1 and automatic
 //                       liveliness with `lease`, so a reader learns when a process died
 //                       (DDS_LIVELINESS_CHANGED_STATUS) and a late saic-ctl sees everyone.
