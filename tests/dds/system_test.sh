@@ -85,7 +85,7 @@ ctl)
   await_log "$workdir/dds/agent2.log" 'phase 0 is centralized' || fail "the run did not start"
   "$ctl" --domain "$domain" status >"$workdir/status.txt" || fail "status: $(cat "$workdir/status.txt")"
   # All five, in the order of saic/dds/processes.h, and nothing else.
-  names=$(awk 'NR > 1 { printf "%s ", $1 }' "$workdir/status.txt")
+  names=$(awk 'NR > 1 && NF == 0 { exit } NR > 1 { printf "%s ", $1 }' "$workdir/status.txt")
   [[ $names == "environment channel agent1 agent2 coordinator " ]] ||
     fail "status lists '$names', not the five processes: $(cat "$workdir/status.txt")"
   for p in environment channel agent1 agent2 coordinator; do
@@ -99,6 +99,9 @@ ctl)
          END { exit !ok }' "$workdir/status2.txt" ||
       fail "no running $p with ticks/s: $(cat "$workdir/status2.txt")"
   done
+  # Below the table, the environment's progress of phase 0.
+  grep -qE '^progress run 1 phase 0 kind centralized .* episodes_done [0-9]+ of 500000 ' \
+    "$workdir/status2.txt" || fail "status shows no progress: $(cat "$workdir/status2.txt")"
   "$ctl" --domain "$domain" topics >"$workdir/topics.txt" || fail "topics"
   for t in saic_observation saic_code saic_delivered saic_action saic_phase_control saic_codebook \
            saic_phase_summary saic_qtable; do

@@ -343,10 +343,13 @@ int main(int argc, char** argv) {
                     s.ticks_per_s, ckpt.c_str(), bits.c_str(), DropsOf(s).c_str(), s.detail);
       }
       if (latest.empty()) std::printf("(no saic process on domain %d)\n", domain);
-      if (last)
+      // Below the table, after an empty line: the environment's latest progress.
+      if (last) {
+        std::printf("\n");
         PrintProgress(*last);
-      else if (!latest.empty())
-        std::printf("progress: none (no phase stepping)\n");
+      } else if (!latest.empty()) {
+        std::printf("\nprogress: none (no phase stepping)\n");
+      }
       return latest.empty() ? kExitPeer : kExitOk;
     }
     if (*results) {
