@@ -392,11 +392,7 @@ class PhaseRun {
       if (ln.episode >= tail_from_)
         for (int i = 0; i < kNumAgents; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
       const JointState before = ln.s;
-      std::array<int, kNumAgents> carried = ln.actions;  // moves may slip (environment.h)
-      if (slip_)
-        for (int i = 0; i < kNumAgents; ++i)
-          carried[i] = env_.Slip(ln.actions[i], ln.slip[static_cast<std::size_t>(i)]);
-      const StepResult r = env_.Step(ln.s, carried);
+      const StepResult r = slip_ ? SlipStep(ln) : env_.Step(ln.s, ln.actions);
       ++rec_.lane_steps;
       ln.ret += ln.discount * r.reward;
       ln.discount *= gamma;
@@ -526,6 +522,14 @@ class PhaseRun {
   Team& team_;
   PhaseOptions opt_;
   std::vector<PhaseLane> lane_;
+  // A step whose moves may slip (environment.h): each agent's from its own stream of the lane.
+  StepResult SlipStep(PhaseLane& ln) {
+    std::array<int, kNumAgents> carried{};
+    for (int i = 0; i < kNumAgents; ++i)
+      carried[i] = env_.Slip(ln.actions[i], ln.slip[static_cast<std::size_t>(i)]);
+    return env_.Step(ln.s, carried);
+  }
+
   PhaseRecord rec_;
   std::int64_t tail_from_ = 0;
   int stuck_limit_ = 0;
