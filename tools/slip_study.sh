@@ -82,12 +82,23 @@ done
   fi
 } >"$out/table.md"
 
-# The figure: one panel per width, a line per scheme, the limits of pac as a band.
+# The figure: one panel per width, a line per scheme, pac's limits dashed. One data file per
+# line (gnuplot breaks a line at every row it skips).
 gp=$out/slip.gp
+mkdir -p "$out/lines"
+for b in 1 2; do
+  for s in centralized full_information pac saic cic nocomm; do
+    w=$b
+    [[ $s == centralized || $s == full_information || $s == nocomm ]] && w=0
+    awk -F, -v s="$s" -v w="$w" 'NR > 1 && $1 == s && $2 == w { print $3, $4, $5 }' \
+      "$out/slip.csv" >"$out/lines/${s}_b$b.dat"
+  done
+  awk -F, -v b="$b" 'NR > 1 && $1 == "pac" && $2 == b { print $3, $5, $6 }' "$out/limits.csv" \
+    >"$out/lines/pac_limits_b$b.dat"
+done
 {
-  echo "set terminal pngcairo size 1200,480 font ',10'"
+  echo "set terminal pngcairo size 1200,480 font ',10' noenhanced"
   echo "set output '$out/slip.png'"
-  echo "set datafile separator ','"
   echo "set multiplot layout 1,2 title 'J / J*(p) against the slip probability p ($(basename "$config"), $seeds seeds)'"
   echo "set key bottom left"
   echo "set xlabel 'p (a move slips)'"
@@ -98,13 +109,11 @@ gp=$out/slip.gp
     echo "set title 'B = $b'"
     plot="plot"
     for s in centralized full_information pac saic cic nocomm; do
-      w=$b
-      [[ $s == centralized || $s == full_information || $s == nocomm ]] && w=0
-      plot+=" '$out/slip.csv' using (\$1 eq '$s' && \$2 == $w ? \$3 : 1/0):4:5 with yerrorlines title '$s',"
+      plot+=" '$out/lines/${s}_b$b.dat' using 1:2:3 with yerrorlines title '$s',"
     done
     if ((limits)); then
-      plot+=" '$out/limits.csv' using (\$1 eq 'pac' && \$2 == $b ? \$3 : 1/0):6 with lines dt 2 lc 'black' title 'pac bound',"
-      plot+=" '$out/limits.csv' using (\$1 eq 'pac' && \$2 == $b ? \$3 : 1/0):5 with lines dt 3 lc 'black' title 'pac planner',"
+      plot+=" '$out/lines/pac_limits_b$b.dat' using 1:3 with lines dt 2 lc 'black' title 'pac bound (seed 1)',"
+      plot+=" '$out/lines/pac_limits_b$b.dat' using 1:2 with lines dt 3 lc 'black' title 'pac planner (seed 1)',"
     fi
     echo "${plot%,}"
   done
