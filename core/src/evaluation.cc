@@ -115,6 +115,18 @@ Eigen::VectorXd GaussSeidel(const Eigen::SparseMatrix<double, Eigen::RowMajor>& 
   return v;
 }
 
+Eigen::VectorXd SolveLU(int m, const std::vector<Eigen::Triplet<double>>& triplets,
+                        const Eigen::VectorXd& r) {
+  Eigen::SparseMatrix<double> a(m, m);
+  a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
+  solver.compute(a);
+  SAIC_CHECK(solver.info() == Eigen::Success);
+  Eigen::VectorXd v = solver.solve(r);
+  SAIC_CHECK(solver.info() == Eigen::Success);
+  return v;
+}
+
 double SolveAndAverage(const Rendezvous& env, int m,
                        const std::vector<Eigen::Triplet<double>>& triplets,
                        const Eigen::VectorXd& r, const std::vector<int>& index,
@@ -126,13 +138,7 @@ double SolveAndAverage(const Rendezvous& env, int m,
     a.setFromTriplets(triplets.begin(), triplets.end());  // duplicates (self loops) are summed
     v = GaussSeidel(a, r, env.gamma());
   } else {
-    Eigen::SparseMatrix<double> a(m, m);
-    a.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
-    solver.compute(a);
-    SAIC_CHECK(solver.info() == Eigen::Success);
-    v = solver.solve(r);
-    SAIC_CHECK(solver.info() == Eigen::Success);
+    v = SolveLU(m, triplets, r);
   }
   std::vector<double> full(states, 0.0);
   for (int s = 0; s < states; ++s)
@@ -157,6 +163,19 @@ double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy, std::vec
   std::vector<Eigen::Triplet<double>> triplets;
   triplets.reserve(static_cast<std::size_t>(env.slip() > 0.0 ? 26 * m : 2 * m));
   Eigen::VectorXd r = Eigen::VectorXd::Zero(m);
+  if (env.slip() == 0.0) {  // one successor per state
+    for (int s = 0; s < states; ++s) {
+      if (index[s] < 0) continue;
+      int c0, c1;
+      const int next = Successor(env, policy, s, &c0, &c1);
+      triplets.emplace_back(index[s], index[s], 1.0);
+      if (index[next] >= 0)
+        triplets.emplace_back(index[s], index[next], -env.gamma());
+      else
+        r[index[s]] = RewardInto(env, c0, c1);
+    }
+    return SolveAndAverage(env, m, triplets, r, index, values, solver);
+  }
   std::vector<std::pair<int, double>> next0, next1;
   for (int s = 0; s < states; ++s) {
     if (index[s] < 0) continue;
