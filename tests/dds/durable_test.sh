@@ -20,12 +20,18 @@ centralized { alpha: 1.0 }
 decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 CFG
 
+# Under the sanitizers (tools/sanitize.sh sets ASAN_OPTIONS) the traced processes run without
+# LeakSanitizer, which cannot work under ptrace and ends every process with a fatal error; the
+# other tests check leaks.
+asan=()
+[[ -n ${ASAN_OPTIONS:-} ]] && asan=("ASAN_OPTIONS=$ASAN_OPTIONS:detect_leaks=0")
+
 # run NAME [ENV...]: the run under strace, one trace file per thread in $workdir/NAME/trace.<tid>.
 run() {
   local name=$1
   shift
   mkdir -p "$workdir/$name"
-  start "$name" 120 env "$@" strace -f -ff --seccomp-bpf -qq -y -e signal=none \
+  start "$name" 120 env "${asan[@]}" "$@" strace -f -ff --seccomp-bpf -qq -y -e signal=none \
     -e trace=fsync,fdatasync,rename,renameat,renameat2 -o "$workdir/$name/trace" \
     bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/durable.pbtxt" \
     --scheme pac --bits 1 --seed 1 --domain "$domain" --timeout-s 20 --checkpoint-every 100 \
