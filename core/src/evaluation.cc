@@ -84,9 +84,6 @@ double AverageOverStart(const Rendezvous& env, const std::vector<double>& values
 
 namespace {
 
-// Solves (I - gamma P) v = r over the m non-terminal states (`index` maps a joint state to
-// its row, -1 for terminal ones), fills *values (if given) with v over every joint state
-// (0 on terminal ones) and returns J, v averaged over the start distribution.
 // Gauss-Seidel on a = I - gamma P (row i: v_i = (r_i - sum_{j != i} a_ij v_j) / a_ii). Each sweep
 // is a sup-norm contraction with factor beta <= gamma, so |v - v*| <= beta / (1 - beta) times the
 // last sweep's largest change: it stops once that is below kGaussSeidelTolerance.
@@ -127,6 +124,9 @@ Eigen::VectorXd SolveLU(int m, const std::vector<Eigen::Triplet<double>>& triple
   return v;
 }
 
+// Solves (I - gamma P) v = r over the m non-terminal states (`index` maps a joint state to
+// its row, -1 for terminal ones), fills *values (if given) with v over every joint state
+// (0 on terminal ones) and returns J, v averaged over the start distribution; by `method`.
 double SolveAndAverage(const Rendezvous& env, int m,
                        const std::vector<Eigen::Triplet<double>>& triplets,
                        const Eigen::VectorXd& r, const std::vector<int>& index,
