@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak (issue 4 section 5): one long decentralized phase of the five processes over DDS on
+# Soak: one long decentralized phase of the five processes over DDS on
 # loopback (launch/run-local.sh, 64 lanes, 8x8), sampled every --interval-s: each process's RSS
 # (VmRSS in /proc/PID/status) and its lockstep steps/s (saic-ctl status, the rate of the
 # process's last progress report, about a 1 s window). The environment also logs its own rate
