@@ -7,6 +7,7 @@ add_library(saic_core STATIC
   src/environment.cc
   src/evaluation.cc
   src/experiment.cc
+  src/joint.cc
   src/learner.cc
   src/plan.cc
   src/quantizer.cc)

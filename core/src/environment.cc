@@ -24,6 +24,12 @@ void Validate(const EnvironmentParams& p) {
     err << "slip " << p.slip << " is outside [0,1]";
   else if (!std::isfinite(p.reward_one) || !std::isfinite(p.reward_both))
     err << "rewards must be finite";
+  else if (p.agents < 2 || p.agents > kMaxAgents)
+    err << "agents " << p.agents << " is outside 2.." << kMaxAgents;
+  else if (std::pow(static_cast<double>(p.grid) * p.grid, p.agents) >= 2147483648.0)
+    err << p.agents << " agents on the " << p.grid << "x" << p.grid << " grid have "
+        << std::pow(static_cast<double>(p.grid) * p.grid, p.agents)
+        << " joint states, more than 2^31 - 1";
   else if (!p.start_weights.empty()) {
     double sum = 0.0;
     if (static_cast<int>(p.start_weights.size()) != p.grid * p.grid)
@@ -46,8 +52,16 @@ void Validate(const EnvironmentParams& p) {
 }
 
 Rendezvous::Rendezvous(const EnvironmentParams& params)
-    : params_(params), num_cells_(params.grid * params.grid), goal_(params.goal - 1) {
+    : params_(params),
+      num_cells_(params.grid * params.grid),
+      goal_(params.goal - 1),
+      num_joint_states_(1),
+      num_joint_actions_(1) {
   Validate(params_);
+  for (int i = 0; i < params_.agents; ++i) {
+    num_joint_states_ *= num_cells_;
+    num_joint_actions_ *= kNumActions;
+  }
   const int n = params_.grid;
   next_.resize(static_cast<size_t>(num_cells_) * kNumActions);
   for (int c = 0; c < num_cells_; ++c) {
@@ -99,6 +113,7 @@ JointState Rendezvous::Reset(Rng& rng) const {
 }
 
 double Rendezvous::ClosedFormOptimum() const {
+  if (agents() != 2) return ClosedFormOptimumByDistance(agents());
   double sum = 0.0;
   for (int c0 = 0; c0 < num_cells_; ++c0) {
     if (start_p_[c0] <= 0.0) continue;
@@ -114,6 +129,35 @@ double Rendezvous::ClosedFormOptimum() const {
       sum += start_p_[c0] * start_p_[c1] * std::max({together, alone, 0.0});  // 0: never arriving
     }
   }
+  return sum;
+}
+
+double Rendezvous::ClosedFormOptimumByDistance(int agents) const {
+  SAIC_CHECK_GE(agents, 1);
+  // f[d]: the probability that one agent starts at distance d; cdf[d + 1] = F(d) = P(D <= d).
+  int far_end = 0;
+  for (int c = 0; c < num_cells_; ++c) far_end = std::max(far_end, Distance(c));
+  std::vector<double> cdf(static_cast<std::size_t>(far_end) + 2, 0.0);
+  for (int c = 0; c < num_cells_; ++c)
+    cdf[static_cast<std::size_t>(Distance(c)) + 1] += start_p_[c];
+  for (std::size_t d = 1; d < cdf.size(); ++d) cdf[d] += cdf[d - 1];
+  auto within = [&](int lo, int hi) {  // P(lo <= D <= hi)^K, 0 for an empty range
+    if (hi < lo) return 0.0;
+    const double p =
+        std::max(0.0, cdf[static_cast<std::size_t>(hi) + 1] - cdf[static_cast<std::size_t>(lo)]);
+    return std::pow(p, agents);
+  };
+  double sum = 0.0;
+  for (int lo = 1; lo <= far_end; ++lo)
+    for (int hi = lo; hi <= far_end; ++hi) {
+      // P(min = lo, max = hi) by inclusion and exclusion over the ranges' ends.
+      const double p =
+          within(lo, hi) - within(lo + 1, hi) - within(lo, hi - 1) + within(lo + 1, hi - 1);
+      if (p <= 0.0) continue;
+      const double together = params_.reward_both * std::pow(params_.gamma, hi - 1);
+      const double alone = params_.reward_one * std::pow(params_.gamma, lo - 1);
+      sum += p * std::max({together, alone, 0.0});
+    }
   return sum;
 }
 

@@ -55,6 +55,7 @@ int Successor(const Rendezvous& env, const JointPolicy& policy, int s, int* c0, 
 }  // namespace
 
 JointPolicy ToJointPolicy(const Rendezvous& env, const DecentralizedPolicy& policy) {
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   const int n = env.num_cells();
   for (int i = 0; i < kNumAgents; ++i) {
     Validate(policy.codebook[i], env);
@@ -74,11 +75,24 @@ JointPolicy ToJointPolicy(const Rendezvous& env, const DecentralizedPolicy& poli
 }
 
 double AverageOverStart(const Rendezvous& env, const std::vector<double>& values) {
+  SAIC_CHECK_EQ(values.size(), static_cast<std::size_t>(env.num_joint_states()));
   const int n = env.num_cells();
   double j = 0.0;
-  for (int c0 = 0; c0 < n; ++c0)
-    for (int c1 = 0; c1 < n; ++c1)
-      j += env.StartProbability(c0) * env.StartProbability(c1) * values[env.JointIndex(c0, c1)];
+  if (env.agents() == 2) {
+    for (int c0 = 0; c0 < n; ++c0)
+      for (int c1 = 0; c1 < n; ++c1)
+        j += env.StartProbability(c0) * env.StartProbability(c1) * values[env.JointIndex(c0, c1)];
+    return j;
+  }
+  // K agents: the product of the starting probabilities, kept per agent prefix.
+  const int k = env.agents(), states = env.num_joint_states();
+  std::array<int, kMaxAgents> cells{};
+  for (int s = 0; s < states; ++s) {
+    env.CellsOf(s, cells);
+    double p = 1.0;
+    for (int i = 0; i < k && p > 0.0; ++i) p *= env.StartProbability(cells[i]);
+    if (p > 0.0) j += p * values[static_cast<std::size_t>(s)];
+  }
   return j;
 }
 
@@ -152,6 +166,7 @@ double SolveAndAverage(const Rendezvous& env, int m,
 
 double EvaluateLinear(const Rendezvous& env, const JointPolicy& policy, std::vector<double>* values,
                       Solver solver) {
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   const int n = env.num_cells();
   const int states = n * n;
   SAIC_CHECK_EQ(static_cast<int>(policy.joint_action.size()), states);
@@ -257,6 +272,7 @@ std::vector<double> Reception(int bits, const Law& law) {
 
 double EvaluateOverLaw(const Rendezvous& env, const DecentralizedPolicy& policy, const Law& law,
                        std::vector<double>* values) {
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   const int n = env.num_cells();
   const int states = n * n;
   // recv[i][o_j]: the codes agent i can read when its partner is in cell o_j, with their
@@ -338,6 +354,7 @@ double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& 
 double EvaluateTrajectory(const Rendezvous& env, const JointPolicy& policy,
                           std::vector<double>* values) {
   SAIC_CHECK(env.slip() == 0.0 && "the trajectory walk needs one successor per state");
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   const int n = env.num_cells();
   const int states = n * n;
   SAIC_CHECK_EQ(static_cast<int>(policy.joint_action.size()), states);
@@ -391,6 +408,7 @@ double Evaluate(const Rendezvous& env, const JointPolicy& policy) {
 }
 
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   const int n = env.num_cells();
   const int states = n * n;
   std::vector<double> v;
@@ -421,76 +439,87 @@ std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
 
 namespace {
 
-// Value iteration when moves slip: Q(s, a) = sum_{a'} P(a' | a) Qd(s, a'), Qd the backup of the
-// joint action a' carried out, P(a' | a) = P(a0' | a0) P(a1' | a1) (environment.h), mixed one
-// agent at a time.
-ValueIterationResult SlipValueIteration(const Rendezvous& env, double tolerance,
-                                        ValueIterationResult res) {
-  const int n = env.num_cells();
-  const int states = n * n;
+// One agent's next cell for each of the five actions.
+using NextCells = std::array<std::array<int, kNumActions>, kMaxAgents>;
+
+// The backup of every joint action carried out, qd[a] = r(s, a) + gamma [s' not terminal]
+// V(s'), joint actions agent 0 major (for two agents a = JointAction(a0, a1)).
+void Backups(const Rendezvous& env, const NextCells& next, const std::vector<double>& v,
+             double* qd) {
+  const int k = env.agents(), actions = env.num_joint_actions();
+  std::array<int, kMaxAgents> digit{}, cells{};
+  for (int a = 0; a < actions; ++a) {
+    for (int i = 0; i < k; ++i) cells[i] = next[i][digit[i]];
+    qd[a] = env.AnyOnGoal(cells)
+                ? env.ArrivalReward(cells)
+                : env.gamma() * v[static_cast<std::size_t>(env.JointIndexOf(cells))];
+    for (int i = k - 1; i >= 0 && ++digit[i] == kNumActions; --i) digit[i] = 0;  // next a
+  }
+}
+
+// Moves that slip: q(s, a) = sum_{a'} P(a' | a) qd(s, a'), P(a' | a) = prod_i P(a_i' | a_i)
+// (environment.h), mixed one agent at a time from the last to the first, between the buffers
+// `in` (the backups of the actions carried out) and `out`; returns the one that holds q.
+double* MixSlips(const Rendezvous& env, double* in, double* out) {
+  const int k = env.agents(), actions = env.num_joint_actions();
   double mix[kNumActions][kNumActions];  // mix[chosen][actual]
   for (int c = 0; c < kNumActions; ++c)
     for (int a = 0; a < kNumActions; ++a) mix[c][a] = env.SlipProbability(c, a);
-  double qd[kNumJointActions], half[kNumJointActions];
-  for (int it = 1; it <= 100000; ++it) {
-    double change = 0.0;
-    for (int s = 0; s < states; ++s) {
-      if (Terminal(env, s)) continue;
-      for (int a = 0; a < kNumJointActions; ++a) {
-        const int c0 = env.NextCell(s / n, JointActionOf(a, 0));
-        const int c1 = env.NextCell(s % n, JointActionOf(a, 1));
-        const int next = env.JointIndex(c0, c1);
-        qd[a] = Terminal(env, next) ? RewardInto(env, c0, c1) : env.gamma() * res.v[next];
-      }
-      // half[a0' * 5 + a1] = sum_{a1'} P(a1' | a1) qd[a0', a1'], then over agent 0.
-      for (int a0 = 0; a0 < kNumActions; ++a0)
-        for (int a1 = 0; a1 < kNumActions; ++a1) {
-          double acc = 0.0;
-          for (int b1 = 0; b1 < kNumActions; ++b1) acc += mix[a1][b1] * qd[JointAction(a0, b1)];
-          half[JointAction(a0, a1)] = acc;
-        }
-      double best = -std::numeric_limits<double>::infinity();
-      for (int a0 = 0; a0 < kNumActions; ++a0)
-        for (int a1 = 0; a1 < kNumActions; ++a1) {
-          double acc = 0.0;
-          for (int b0 = 0; b0 < kNumActions; ++b0) acc += mix[a0][b0] * half[JointAction(b0, a1)];
-          res.q[static_cast<std::size_t>(s) * kNumJointActions + JointAction(a0, a1)] = acc;
-          best = std::max(best, acc);
-        }
-      change = std::max(change, std::abs(best - res.v[s]));
-      res.v[s] = best;  // Gauss-Seidel
+  int stride = 1;  // of agent i's digit
+  for (int i = k - 1; i >= 0; --i, stride *= kNumActions) {
+    for (int a = 0; a < actions; ++a) {
+      const int own = a / stride % kNumActions, base = a - own * stride;
+      double acc = 0.0;
+      for (int b = 0; b < kNumActions; ++b) acc += mix[own][b] * in[base + b * stride];
+      out[a] = acc;
     }
-    res.iterations = it;
-    if (change <= tolerance) break;
+    std::swap(in, out);
   }
-  res.optimum = AverageOverStart(env, res.v);
-  return res;
+  return in;
 }
 
 }  // namespace
 
+std::size_t ValueIterationBytes(const Rendezvous& env) {
+  return static_cast<std::size_t>(env.num_joint_states()) *
+         (static_cast<std::size_t>(env.num_joint_actions()) + 1) * sizeof(double);
+}
+
 ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance) {
-  const int n = env.num_cells();
-  const int states = n * n;
+  const std::size_t bytes = ValueIterationBytes(env);
+  if (bytes > kValueIterationMaxBytes)
+    throw InputError("value iteration for " + std::to_string(env.agents()) + " agents on the " +
+                     std::to_string(env.grid()) + "x" + std::to_string(env.grid()) + " grid (" +
+                     std::to_string(env.num_joint_states()) + " joint states x " +
+                     std::to_string(env.num_joint_actions()) + " joint actions) needs " +
+                     std::to_string(bytes >> 20) + " MiB, more than the " +
+                     std::to_string(kValueIterationMaxBytes >> 20) + " MiB it may take");
+  const int k = env.agents(), states = env.num_joint_states(), actions = env.num_joint_actions();
   ValueIterationResult res;
-  res.q.assign(static_cast<std::size_t>(states) * kNumJointActions, 0.0);
-  res.v.assign(states, 0.0);
-  if (env.slip() > 0.0) return SlipValueIteration(env, tolerance, std::move(res));
+  res.q.assign(static_cast<std::size_t>(states) * static_cast<std::size_t>(actions), 0.0);
+  res.v.assign(static_cast<std::size_t>(states), 0.0);
+  const bool slip = env.slip() > 0.0;
+  std::vector<double> qd(static_cast<std::size_t>(actions)), mixed(qd.size());
+  std::array<int, kMaxAgents> cells{};
+  NextCells next{};
   for (int it = 1; it <= 100000; ++it) {
     double change = 0.0;
     for (int s = 0; s < states; ++s) {
-      if (Terminal(env, s)) continue;
-      double best = -std::numeric_limits<double>::infinity();
-      for (int a = 0; a < kNumJointActions; ++a) {
-        const int c0 = env.NextCell(s / n, JointActionOf(a, 0));
-        const int c1 = env.NextCell(s % n, JointActionOf(a, 1));
-        const int next = env.JointIndex(c0, c1);
-        const double q = Terminal(env, next) ? RewardInto(env, c0, c1) : env.gamma() * res.v[next];
-        res.q[static_cast<std::size_t>(s) * kNumJointActions + a] = q;
-        best = std::max(best, q);
+      env.CellsOf(s, cells);
+      if (env.AnyOnGoal(cells)) continue;
+      for (int i = 0; i < k; ++i)
+        for (int b = 0; b < kNumActions; ++b) next[i][b] = env.NextCell(cells[i], b);
+      double* q = &res.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+      if (slip) {
+        Backups(env, next, res.v, qd.data());
+        const double* mix = MixSlips(env, qd.data(), mixed.data());
+        std::copy(mix, mix + actions, q);
+      } else {
+        Backups(env, next, res.v, q);
       }
-      change = std::max(change, std::abs(best - res.v[s]));
-      res.v[s] = best;  // Gauss-Seidel
+      const double best = *std::max_element(q, q + actions);
+      change = std::max(change, std::abs(best - res.v[static_cast<std::size_t>(s)]));
+      res.v[static_cast<std::size_t>(s)] = best;  // Gauss-Seidel
     }
     res.iterations = it;
     if (change <= tolerance) break;

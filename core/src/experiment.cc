@@ -15,7 +15,10 @@ namespace saic {
 void Validate(const ExperimentParams& p) {
   Validate(p.environment);
   std::ostringstream err;
-  if (p.episodes < 1)
+  if (p.environment.agents != kNumAgents)
+    err << "agents " << p.environment.agents << ": training runs " << kNumAgents
+        << " agents so far (saic-lab optimum and exact evaluation take up to " << kMaxAgents << ")";
+  else if (p.episodes < 1)
     err << "episodes " << p.episodes << " must be >= 1";
   else if (p.lanes < 1 || p.lanes > 4096)
     err << "lanes " << p.lanes << " is outside 1..4096";

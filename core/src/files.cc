@@ -136,6 +136,9 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
     at.Fail({"environment", "step_cap"}, std::to_string(e.step_cap()) + " must be >= 0");
   if (!(e.slip() >= 0.0 && e.slip() <= 1.0))
     at.Fail({"environment", "slip"}, Num(e.slip()) + " is outside [0,1]");
+  if (e.agents() < 2 || e.agents() > kMaxAgents)
+    at.Fail({"environment", "agents"},
+            std::to_string(e.agents()) + " is outside 2.." + std::to_string(kMaxAgents));
   if (e.start_weights_size() > 0) {
     EnvironmentParams probe;
     probe.grid = e.grid();
@@ -188,7 +191,8 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                    e.gamma(),
                    e.step_cap(),
                    {e.start_weights().begin(), e.start_weights().end()},
-                   e.slip()};
+                   e.slip(),
+                   e.agents()};
   p.episodes = t.episodes();
   p.lanes = t.lanes();
   p.centralized = ToLearnerParams(c.centralized());

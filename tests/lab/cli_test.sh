@@ -25,6 +25,17 @@ optimum)
   slipping=$(awk '$1 == "value_iteration" { print $2 }' <<<"$out")
   awk -v a="$slipping" -v b="$plain" 'BEGIN { exit !(a > 0 && a < b - 0.01) }' ||
     fail "slip J* $slipping against $plain"
+  # K agents: value iteration where it fits (three on 8 x 8: 262144 joint states), else the
+  # closed form alone (four: 16.7 M x 625), exit 0 both ways; J* falls with K.
+  out=$("$lab" optimum --agents 3 2>/dev/null) || fail "3 agents exit code"
+  three=$(awk '$1 == "value_iteration" { print $2 }' <<<"$out")
+  [[ $(awk '$1 == "closed_form" { print $2 }' <<<"$out") == "$three" ]] || fail "3 agents: $out"
+  out=$("$lab" optimum --agents 4 2>/dev/null) || fail "4 agents exit code"
+  grep -q '^value_iteration none (16777216 joint states x 625 joint actions' <<<"$out" ||
+    fail "4 agents: $out"
+  four=$(awk '$1 == "closed_form" { print $2 }' <<<"$out")
+  awk -v a="$four" -v b="$three" 'BEGIN { exit !(a > 5 && a < b && b < 6.1620853) }' ||
+    fail "J* of 4 agents $four, of 3 $three"
   ;;
 determinism)
   args=(sweep --config "$configs/best.pbtxt" --bits 1-2 --episodes 3000 --quiet)
@@ -107,6 +118,21 @@ bad-input)
   rc=$?
   set -e
   [[ $rc -eq 2 ]] || fail "exit code $rc for --slip -0.5: $(cat "$work/err4")"
+  printf 'environment {\n  grid: 4\n  goal: 6\n  agents: 5\n}\n' >"$work/agents.pbtxt"
+  set +e
+  "$lab" train --config "$work/agents.pbtxt" --scheme saic --bits 1 --out "$work/z" 2>"$work/err5"
+  rc=$?
+  set -e
+  [[ $rc -eq 2 ]] || fail "exit code $rc for agents 5"
+  grep -q "agents.pbtxt:4:3: environment.agents" "$work/err5" || fail "message: $(cat "$work/err5")"
+  # Three agents are a valid task, but training runs two so far: a clear refusal, exit 2.
+  sed -i 's/agents: 5/agents: 3/' "$work/agents.pbtxt"
+  set +e
+  "$lab" train --config "$work/agents.pbtxt" --scheme saic --bits 1 --out "$work/z" 2>"$work/err6"
+  rc=$?
+  set -e
+  [[ $rc -eq 2 ]] || fail "exit code $rc for agents 3"
+  grep -q "training runs 2 agents so far" "$work/err6" || fail "message: $(cat "$work/err6")"
   ;;
 *)
   fail "unknown case $case_name"

@@ -209,22 +209,39 @@ std::vector<double> ParseProbabilities(const std::string& text, const std::strin
 
 int Optimum(const ExperimentParams& params) {
   const Rendezvous env(params.environment);
-  const auto start = Clock::now();
-  const ValueIterationResult vi = ValueIteration(env);
-  spdlog::info("value iteration: {} sweeps in {:.3f} s", vi.iterations,
-               std::chrono::duration<double>(Clock::now() - start).count());
-  std::printf("value_iteration %.9f\n", vi.optimum);
+  // Value iteration where it fits (saic/evaluation.h); beyond that J* is the closed form's.
+  const bool fits = ValueIterationBytes(env) <= kValueIterationMaxBytes;
+  double vi_optimum = 0.0;
+  if (fits) {
+    const auto start = Clock::now();
+    const ValueIterationResult vi = ValueIteration(env);
+    spdlog::info("value iteration: {} sweeps over {} joint states in {:.3f} s", vi.iterations,
+                 env.num_joint_states(),
+                 std::chrono::duration<double>(Clock::now() - start).count());
+    vi_optimum = vi.optimum;
+    std::printf("value_iteration %.9f\n", vi.optimum);
+  } else {
+    std::printf("value_iteration none (%d joint states x %d joint actions: %zu MiB, over %zu)\n",
+                env.num_joint_states(), env.num_joint_actions(), ValueIterationBytes(env) >> 20,
+                kValueIterationMaxBytes >> 20);
+  }
   // The closed form holds only for moves that never slip.
   const double closed = env.slip() > 0.0 ? 0.0 : env.ClosedFormOptimum();
   if (env.slip() > 0.0)
     std::printf("closed_form none (moves slip)\n");
   else
     std::printf("closed_form %.9f\n", closed);
-  std::printf("grid %d goal %d gamma %g R1 %g R2 %g slip %g\n", env.grid(), env.goal() + 1,
-              env.gamma(), params.environment.reward_one, params.environment.reward_both,
-              env.slip());
-  if (env.slip() > 0.0) return 0;
-  return std::abs(vi.optimum - closed) < 1e-9 ? 0 : 1;
+  std::printf("grid %d goal %d gamma %g R1 %g R2 %g slip %g agents %d\n", env.grid(),
+              env.goal() + 1, env.gamma(), params.environment.reward_one,
+              params.environment.reward_both, env.slip(), env.agents());
+  if (env.slip() > 0.0) {
+    if (fits) return 0;
+    spdlog::error(
+        "no J*: value iteration does not fit, and the closed form needs moves that "
+        "never slip");
+    return 2;
+  }
+  return !fits || std::abs(vi_optimum - closed) < 1e-9 ? 0 : 1;
 }
 
 namespace {

@@ -94,6 +94,9 @@ int main(int argc, char** argv) {
   double optimum_slip = 0.0;
   optimum->add_option("--slip", optimum_slip, "the probability p that a move slips")
       ->check(CLI::Range(0.0, 1.0));
+  int optimum_agents = saic::kNumAgents;
+  optimum->add_option("--agents", optimum_agents, "K, the agents of the team")
+      ->check(CLI::Range(2, saic::kMaxAgents));
 
   // train
   auto* train = app.add_subcommand("train", "train one scheme at one bit width and seed");
@@ -224,6 +227,7 @@ int main(int argc, char** argv) {
       p.environment.goal = goal;
       p.environment.gamma = gamma;
       p.environment.slip = optimum_slip;
+      p.environment.agents = optimum_agents;
       saic::Validate(p.environment);
       return saic::lab::Optimum(p);
     }

@@ -2,9 +2,10 @@
 //
 // N x N grid, cells numbered row-wise from the bottom-left, x fastest. The public numbering in
 // files, logs and on the wire is the spec's 1..N*N; inside the core a cell is its 0-based index
-// (cell - 1). Two agents move at once (0 right, 1 left, 2 up, 3 down, 4 stay); a move off the
-// grid leaves the agent where it is. Both on the goal: reward R2 and the episode ends; exactly
-// one on the goal: R1 and the episode ends; otherwise 0. A safety cap truncates an episode.
+// (cell - 1). K agents (2 by default; rendezvous-spec.md section 7) move at once (0 right,
+// 1 left, 2 up, 3 down, 4 stay); a move off the grid leaves the agent where it is. All K on the
+// goal: reward R2 and the episode ends; at least one but not all: R1 and the episode ends;
+// otherwise 0. A safety cap truncates an episode.
 // Moves may slip (rendezvous-spec.md section 7): each agent's chosen action is carried out with
 // probability 1 - p, otherwise one drawn uniformly from the five (the chosen one included),
 // independently per agent; Slip() draws it, Step() applies the actions carried out.
@@ -24,8 +25,9 @@
 namespace saic {
 
 inline constexpr int kNumAgents = 2;   // the paper's team; types and files carry agent ids
+inline constexpr int kMaxAgents = 4;   // the largest team EnvironmentParams::agents allows
 inline constexpr int kNumActions = 5;  // per agent
-inline constexpr int kNumJointActions = kNumActions * kNumActions;
+inline constexpr int kNumJointActions = kNumActions * kNumActions;  // of the paper's team
 
 enum Action : int { kRight = 0, kLeft = 1, kUp = 2, kDown = 3, kStay = 4 };
 
@@ -47,6 +49,10 @@ struct EnvironmentParams {
   // non-goal cells (the spec's).
   std::vector<double> start_weights;
   double slip = 0.0;  // p: the probability that an agent's move is replaced by a uniform one
+  // K, 2..kMaxAgents. Learning and the processes run K = 2 so far; the optimum (closed form and
+  // value iteration) and exact evaluation take any K (saic/joint.h). The team's joint states,
+  // (N*N)^K, must number below 2^31.
+  int agents = kNumAgents;
 };
 
 // Throws InputError if the parameters do not define a valid task.
@@ -71,7 +77,10 @@ class Rendezvous {
   const EnvironmentParams& params() const { return params_; }
   int grid() const { return params_.grid; }
   int num_cells() const { return num_cells_; }
-  int num_joint_states() const { return num_cells_ * num_cells_; }
+  int agents() const { return params_.agents; }  // K
+  // The team's joint states (N*N)^K and joint actions 5^K, indexed agent 0 major.
+  int num_joint_states() const { return num_joint_states_; }
+  int num_joint_actions() const { return num_joint_actions_; }
   int goal() const { return goal_; }  // 0-based
   double gamma() const { return params_.gamma; }
 
@@ -82,6 +91,30 @@ class Rendezvous {
 
   // Joint states are indexed cell0 * num_cells + cell1 (agent 0 major).
   int JointIndex(int c0, int c1) const { return c0 * num_cells_ + c1; }
+  // The same for K agents: ((c_0 n + c_1) n + ...) n + c_{K-1}, and back.
+  int JointIndexOf(const std::array<int, kMaxAgents>& cells) const {
+    int s = 0;
+    for (int i = 0; i < params_.agents; ++i) s = s * num_cells_ + cells[i];
+    return s;
+  }
+  void CellsOf(int s, std::array<int, kMaxAgents>& cells) const {
+    for (int i = params_.agents - 1; i >= 0; --i) {
+      cells[i] = s % num_cells_;
+      s /= num_cells_;
+    }
+  }
+  // The reward of a step that ends with the K agents in `cells`: R2 when all are on the goal,
+  // R1 when some are, 0 otherwise (and then the episode goes on).
+  double ArrivalReward(const std::array<int, kMaxAgents>& cells) const {
+    int arrived = 0;
+    for (int i = 0; i < params_.agents; ++i) arrived += cells[i] == goal_;
+    return arrived == params_.agents ? params_.reward_both : arrived > 0 ? params_.reward_one : 0.0;
+  }
+  bool AnyOnGoal(const std::array<int, kMaxAgents>& cells) const {
+    for (int i = 0; i < params_.agents; ++i)
+      if (cells[i] == goal_) return true;
+    return false;
+  }
   bool IsTerminalCell(int cell) const { return cell == goal_; }
 
   // Initial distribution: each agent independently uniform over the non-goal cells.
@@ -123,9 +156,14 @@ class Rendezvous {
     return r;
   }
 
-  // The exact centralized optimum in closed form: the team arrives together after
-  // max(d0, d1) steps, or (when that is worth less) the nearer agent arrives alone.
+  // The exact centralized optimum in closed form for moves that never slip: the team arrives
+  // together after max_i d_i steps, or (when that is worth less) the nearest agent arrives alone
+  // after min_i d_i (the others wait). K = 2 sums over the pairs of starting cells; other K over
+  // the law of (max_i d_i, min_i d_i), ClosedFormOptimumByDistance.
   double ClosedFormOptimum() const;
+  // The same from the distribution F of one agent's starting distance d: with i.i.d. starts,
+  // P(min >= b, max <= a) = (F(a) - F(b - 1))^K. `agents` K >= 1.
+  double ClosedFormOptimumByDistance(int agents) const;
 
   // "x,y" of a cell, 1-based, for maps and logs.
   std::string CellName(int cell) const;
@@ -134,6 +172,8 @@ class Rendezvous {
   EnvironmentParams params_;
   int num_cells_;
   int goal_;
+  int num_joint_states_;
+  int num_joint_actions_;
   std::vector<int> next_;          // next_[cell * 5 + action]
   std::vector<double> start_p_;    // the initial distribution per cell
   std::vector<double> start_cdf_;  // its cumulative sums; empty when uniform

@@ -14,6 +14,7 @@
 // terminal] V(s')), a_i = pi_i(o_i, c_i'), solved exactly as above (SparseLU).
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 #include "saic/channel_model.h"
@@ -78,7 +79,8 @@ double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& 
                               double erasure, const std::vector<double>& flip_per_bit,
                               std::vector<double>* values = nullptr);
 
-// J of an arbitrary per-state value vector under the initial distribution.
+// J of an arbitrary per-state value vector (over the env.agents() agents' joint states) under
+// the initial distribution.
 double AverageOverStart(const Rendezvous& env, const std::vector<double>& values);
 
 // Q^pi[joint_state * 25 + joint_action] of a deterministic joint policy: the expected reward of
@@ -86,12 +88,21 @@ double AverageOverStart(const Rendezvous& env, const std::vector<double>& values
 // evaluation; 0 at states on the goal, as Q* is.
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy);
 
+// Value iteration (Gauss-Seidel sweeps) over the joint states of env.agents() agents; with
+// moves that slip each backup mixes the 5^K carried joint actions one agent at a time.
 struct ValueIterationResult {
-  std::vector<double> q;  // Q*[joint_state * 25 + joint_action], 0 at states on the goal
+  // Q*[joint_state * 5^K + joint_action] (25 for two agents), 0 at states with an agent on the
+  // goal
+  std::vector<double> q;
   std::vector<double> v;  // V*[joint_state]
   double optimum = 0.0;   // J*
   int iterations = 0;
 };
+// The memory value iteration takes (Q* and V*), and the most it may: beyond it (e.g. 4 agents
+// on 8 x 8: 16.7 M joint states x 625 joint actions) ValueIteration throws InputError, and J*
+// comes from the closed form.
+inline constexpr std::size_t kValueIterationMaxBytes = std::size_t{2} << 30;
+std::size_t ValueIterationBytes(const Rendezvous& env);
 ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance = 1e-13);
 
 }  // namespace saic

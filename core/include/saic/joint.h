@@ -1,0 +1,36 @@
+// The team of K agents (rendezvous-spec.md section 7): exact evaluation of a decentralized
+// deterministic policy in which every agent sends a code of its own width.
+//
+// Agent i sends c_i(o_i), a B_i-bit code of its cell (B_i = 0: silent, always code 0), and
+// every other agent receives it in the same step; agent i acts on (o_i, the K - 1 received
+// codes): a_i = action[i][o_i * R_i + r_i], where r_i is the mixed-radix number of the received
+// codes in increasing sender id, the first sender's the most significant digit, and R_i the
+// product of the others' 2^B_j. For two agents this is DecentralizedPolicy's layout.
+//
+// Without slip the joint process has one successor per joint state, so V^pi follows from each
+// state's single trajectory (to the goal, or into a cycle that pays nothing); it needs a value
+// and a mark per joint state (4 agents on 8 x 8: 16.7 M states, about 150 MB). With moves that
+// slip, a state has up to 5^K successors and V^pi solves V = r + gamma P V by Gauss-Seidel
+// sweeps, computed on the fly, until the contraction bound puts every V within
+// kGaussSeidelTolerance of the solution. Both are exact for the infinite-horizon objective.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "saic/codebook.h"
+#include "saic/environment.h"
+
+namespace saic {
+
+// R_i: the number of code combinations agent i can receive from the others.
+int ReceivedCombinations(std::span<const Codebook> codebooks, int agent);
+
+// J^pi of the decentralized policy (codebooks[i], action[i]) of the env.agents() agents over an
+// ideal channel; `values` (optional) gets V^pi per joint state (0 where an agent is on the
+// goal). Throws InputError when the policy does not fit the task (sizes, codes, actions).
+double EvaluateDecentralized(const Rendezvous& env, std::span<const Codebook> codebooks,
+                             std::span<const std::vector<int>> action,
+                             std::vector<double>* values = nullptr);
+
+}  // namespace saic

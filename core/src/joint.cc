@@ -1,0 +1,196 @@
+#include "saic/joint.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "saic/check.h"
+#include "saic/evaluation.h"
+
+namespace saic {
+namespace {
+
+using Cells = std::array<int, kMaxAgents>;
+
+void CheckPolicy(const Rendezvous& env, std::span<const Codebook> codebooks,
+                 std::span<const std::vector<int>> action) {
+  const int k = env.agents();
+  if (static_cast<int>(codebooks.size()) != k || static_cast<int>(action.size()) != k)
+    throw InputError("the policy has " + std::to_string(codebooks.size()) + " codebooks and " +
+                     std::to_string(action.size()) + " action tables, the task " +
+                     std::to_string(k) + " agents");
+  for (int i = 0; i < k; ++i) Validate(codebooks[static_cast<std::size_t>(i)], env);
+  for (int i = 0; i < k; ++i) {
+    const std::vector<int>& table = action[static_cast<std::size_t>(i)];
+    const auto want = static_cast<std::size_t>(env.num_cells()) *
+                      static_cast<std::size_t>(ReceivedCombinations(codebooks, i));
+    if (table.size() != want)
+      throw InputError("agent " + std::to_string(i + 1) + "'s action table has " +
+                       std::to_string(table.size()) + " entries, (own cell, received codes) " +
+                       std::to_string(want));
+    for (std::size_t e = 0; e < table.size(); ++e)
+      if (table[e] < 0 || table[e] >= kNumActions)
+        throw InputError("agent " + std::to_string(i + 1) + "'s action " +
+                         std::to_string(table[e]) + " at entry " + std::to_string(e) +
+                         " is outside 0.." + std::to_string(kNumActions - 1));
+  }
+}
+
+// The agents' chosen actions in the joint state `cells`.
+void ChosenActions(const Rendezvous& env, std::span<const Codebook> codebooks,
+                   std::span<const std::vector<int>> action, const std::vector<int>& combinations,
+                   const Cells& cells, Cells& chosen) {
+  const int k = env.agents();
+  Cells code{};
+  for (int j = 0; j < k; ++j) code[j] = codebooks[static_cast<std::size_t>(j)].Encode(cells[j]);
+  for (int i = 0; i < k; ++i) {
+    int received = 0;
+    for (int j = 0; j < k; ++j)
+      if (j != i)
+        received = received * codebooks[static_cast<std::size_t>(j)].num_codes() + code[j];
+    chosen[i] = action[static_cast<std::size_t>(i)][static_cast<std::size_t>(cells[i]) *
+                                                        static_cast<std::size_t>(combinations[i]) +
+                                                    static_cast<std::size_t>(received)];
+  }
+}
+
+enum : char { kUnknown, kOnPath, kDone };
+
+// Without slip: each state's single trajectory, as EvaluateTrajectory for two agents.
+std::vector<double> Walk(const Rendezvous& env, std::span<const Codebook> codebooks,
+                         std::span<const std::vector<int>> action,
+                         const std::vector<int>& combinations) {
+  const int k = env.agents(), states = env.num_joint_states();
+  std::vector<char> mark(static_cast<std::size_t>(states), kUnknown);
+  std::vector<double> v(static_cast<std::size_t>(states), 0.0);
+  Cells cells{}, chosen{}, next{};
+  for (int s = 0; s < states; ++s) {
+    env.CellsOf(s, cells);
+    if (env.AnyOnGoal(cells)) mark[static_cast<std::size_t>(s)] = kDone;
+  }
+  std::vector<int> path;
+  for (int start = 0; start < states; ++start) {
+    if (mark[static_cast<std::size_t>(start)] == kDone) continue;
+    path.clear();
+    int s = start;
+    double last = 0.0;  // the value of the last state on the path
+    while (true) {
+      mark[static_cast<std::size_t>(s)] = kOnPath;
+      path.push_back(s);
+      env.CellsOf(s, cells);
+      ChosenActions(env, codebooks, action, combinations, cells, chosen);
+      for (int i = 0; i < k; ++i) next[i] = env.NextCell(cells[i], chosen[i]);
+      if (env.AnyOnGoal(next)) {
+        last = env.ArrivalReward(next);
+        break;
+      }
+      const int to = env.JointIndexOf(next);
+      if (mark[static_cast<std::size_t>(to)] == kDone) {
+        last = env.gamma() * v[static_cast<std::size_t>(to)];
+        break;
+      }
+      if (mark[static_cast<std::size_t>(to)] == kOnPath) {  // a cycle pays nothing
+        last = 0.0;
+        break;
+      }
+      s = to;
+    }
+    double value = last;
+    for (auto it = path.rbegin(); it != path.rend(); ++it) {
+      v[static_cast<std::size_t>(*it)] = value;
+      mark[static_cast<std::size_t>(*it)] = kDone;
+      value *= env.gamma();
+    }
+  }
+  return v;
+}
+
+// With moves that slip: Gauss-Seidel on v_s = (r_s + gamma sum_{s' != s} P v_s') /
+// (1 - gamma P_ss), a sup-norm contraction with factor <= gamma, so it stops once a sweep's
+// largest change is below kGaussSeidelTolerance (1 - gamma) / gamma.
+std::vector<double> SlipSweeps(const Rendezvous& env, std::span<const Codebook> codebooks,
+                               std::span<const std::vector<int>> action,
+                               const std::vector<int>& combinations) {
+  const int k = env.agents(), states = env.num_joint_states();
+  std::vector<double> v(static_cast<std::size_t>(states), 0.0);
+  const double gamma = env.gamma();
+  const double stop = kGaussSeidelTolerance * (1.0 - gamma) / std::max(gamma, 1e-300);
+  // Per agent: where its move ends, with probabilities (at most five cells).
+  std::array<std::vector<std::pair<int, double>>, kMaxAgents> to;
+  Cells cells{}, chosen{}, next{}, pick{};
+  for (int sweep = 0; sweep < 10000000; ++sweep) {
+    double change = 0.0;
+    for (int s = 0; s < states; ++s) {
+      env.CellsOf(s, cells);
+      if (env.AnyOnGoal(cells)) continue;
+      ChosenActions(env, codebooks, action, combinations, cells, chosen);
+      for (int i = 0; i < k; ++i) {
+        to[i].clear();
+        for (int actual = 0; actual < kNumActions; ++actual) {
+          const double q = env.SlipProbability(chosen[i], actual);
+          if (q <= 0.0) continue;
+          const int c = env.NextCell(cells[i], actual);
+          auto hit =
+              std::find_if(to[i].begin(), to[i].end(), [&](const auto& x) { return x.first == c; });
+          if (hit == to[i].end())
+            to[i].push_back({c, q});
+          else
+            hit->second += q;
+        }
+      }
+      double reward = 0.0, onward = 0.0, self = 0.0;
+      pick.fill(0);
+      while (true) {
+        double p = 1.0;
+        for (int i = 0; i < k; ++i) {
+          next[i] = to[i][static_cast<std::size_t>(pick[i])].first;
+          p *= to[i][static_cast<std::size_t>(pick[i])].second;
+        }
+        if (env.AnyOnGoal(next)) {
+          reward += p * env.ArrivalReward(next);
+        } else {
+          const int t = env.JointIndexOf(next);
+          if (t == s)
+            self += p;
+          else
+            onward += p * v[static_cast<std::size_t>(t)];
+        }
+        int i = k - 1;
+        while (i >= 0 && ++pick[i] == static_cast<int>(to[i].size())) pick[i--] = 0;
+        if (i < 0) break;
+      }
+      const double value = (reward + gamma * onward) / (1.0 - gamma * self);
+      change = std::max(change, std::abs(value - v[static_cast<std::size_t>(s)]));
+      v[static_cast<std::size_t>(s)] = value;
+    }
+    if (change <= stop) return v;
+  }
+  SAIC_CHECK(false && "Gauss-Seidel did not converge");
+  return v;
+}
+
+}  // namespace
+
+int ReceivedCombinations(std::span<const Codebook> codebooks, int agent) {
+  int r = 1;
+  for (std::size_t j = 0; j < codebooks.size(); ++j)
+    if (static_cast<int>(j) != agent) r *= codebooks[j].num_codes();
+  return r;
+}
+
+double EvaluateDecentralized(const Rendezvous& env, std::span<const Codebook> codebooks,
+                             std::span<const std::vector<int>> action,
+                             std::vector<double>* values) {
+  CheckPolicy(env, codebooks, action);
+  std::vector<int> combinations;
+  for (int i = 0; i < env.agents(); ++i) combinations.push_back(ReceivedCombinations(codebooks, i));
+  std::vector<double> v = env.slip() > 0.0 ? SlipSweeps(env, codebooks, action, combinations)
+                                           : Walk(env, codebooks, action, combinations);
+  const double j = AverageOverStart(env, v);
+  if (values) *values = std::move(v);
+  return j;
+}
+
+}  // namespace saic
