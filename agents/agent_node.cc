@@ -13,7 +13,7 @@ namespace saic::dds {
 
 AgentNode::AgentNode(const AgentOptions& options)
     : options_(options),
-      params_(LoadConfig(options.config)),
+      params_(LoadRunConfig(options.config)),
       experiment_(std::make_unique<Experiment>(params_)),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),

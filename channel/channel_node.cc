@@ -11,7 +11,7 @@ namespace saic::dds {
 
 ChannelNode::ChannelNode(const ChannelOptions& options)
     : options_(options),
-      params_(LoadConfig(options.config)),
+      params_(LoadRunConfig(options.config)),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
       code_topic_(MakeTopic<msg::CodeBatch>(participant_)),
@@ -90,7 +90,7 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
   const int receiver = 1 - sender;
   std::vector<msg::DeliveredLane> out;
   for (const auto& c : lanes) {  // (lanes, widths and codes in range: ValidateCodeLanes)
-    const Delivery d = channel_->Carry(sender, c.lane, c.code, c.bits);
+    const Delivery d = channel_->Carry(sender, receiver, c.lane, c.code, c.bits);
     msg::DeliveredLane o{};
     o.episode = c.episode;
     o.step = c.step;

@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 ExperimentParams Resolve(const CoordinatorOptions& o) {
-  ExperimentParams p = LoadConfig(o.config);
+  ExperimentParams p = LoadRunConfig(o.config);
   if (o.episodes > 0) p.episodes = o.episodes;
   if (o.lanes > 0) p.lanes = o.lanes;
   p.bits = p.budget = std::max(o.bits, 1);  // B = C, as in the lab
@@ -364,7 +364,7 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
     for (std::size_t k = 0; k < n; ++k) {  // act
       const auto& a = lanes[0][k];
       if (a.idle || a.final_observation) continue;
-      std::array<int, kNumAgents> act{};
+      PerAgent act{};
       team.Act(a.lane, a.episode, act);
       for (int i = 0; i < kNumAgents; ++i)
         out[i].push_back({a.episode, a.step, a.lane, static_cast<std::uint8_t>(act[i])});
@@ -435,8 +435,8 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
                      std::move(rec));
 }
 
-DecentralizedRun CoordinatorNode::RunDecentralized(
-    const PlannedPhase& planned, const std::array<Codebook, kNumAgents>& codebooks) {
+DecentralizedRun CoordinatorNode::RunDecentralized(const PlannedPhase& planned,
+                                                   std::span<const Codebook> codebooks) {
   const Phase def = NewPhase(planned);
   DecentralizedRun run;
   if (const auto* d = Done(def.purpose)) {
@@ -475,9 +475,9 @@ void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done,
   done.set_lane_steps(run.record.lane_steps);
 }
 
-DecentralizedRun CoordinatorNode::DecentralizedFrom(
-    const PlannedPhase& planned, const Phase& phase,
-    const std::array<Codebook, kNumAgents>& codebooks, const pb::RunState::DonePhase& done) const {
+DecentralizedRun CoordinatorNode::DecentralizedFrom(const PlannedPhase& planned, const Phase& phase,
+                                                    std::span<const Codebook> codebooks,
+                                                    const pb::RunState::DonePhase& done) const {
   const Rendezvous& env = experiment_->env();
   const int cells = env.num_cells();
   auto bad = [&](const std::string& what) {
@@ -490,7 +490,7 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(
   CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose),
                    std::vector<double>{}, done.visits());
   DecentralizedRun run;
-  run.codebooks = codebooks;
+  run.codebooks.assign(codebooks.begin(), codebooks.end());
   for (int i = 0; i < kNumAgents; ++i) {
     const auto& t = done.tables(i);
     const int received = ReceivedCodes(codebooks[1 - i], planned.channel.budget);
@@ -519,8 +519,7 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(
   return run;
 }
 
-void CoordinatorNode::PublishCodebooks(const std::array<Codebook, kNumAgents>& codebooks,
-                                       int bits) {
+void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks, int bits) {
   if (!published_.insert(bits).second) return;  // version 1 of this B is out already
   const Rendezvous& env = experiment_->env();
   for (int i = 0; i < kNumAgents; ++i) {
@@ -540,16 +539,16 @@ void CoordinatorNode::PublishCodebooks(const std::array<Codebook, kNumAgents>& c
 
 DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned) {
   const Phase def = NewPhase(planned);
-  const Codebook full = FullInformationCodebook(experiment_->env());
+  const std::vector<Codebook> full(kNumAgents, FullInformationCodebook(experiment_->env()));
   DecentralizedRun run;
   if (const auto* d = Done(def.purpose)) {
     spdlog::info("coordinator: the full-information phase is done (run state)");
-    run = DecentralizedFrom(planned, def, {full, full}, *d);
+    run = DecentralizedFrom(planned, def, full, *d);
   } else {
     Resumably(def, [&](const Phase& phase) {
       StartPhase(phase);
       const PhaseRecord rec = AwaitPhaseEnd(phase);
-      run = CollectTables(planned, phase, {full, full});
+      run = CollectTables(planned, phase, full);
       run.record.visits = rec.visits;
       run.record.lane_steps = rec.lane_steps;
     });
@@ -563,11 +562,11 @@ DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned
 }
 
 DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, const Phase& phase,
-                                                const std::array<Codebook, kNumAgents>& codebooks) {
+                                                std::span<const Codebook> codebooks) {
   const int budget = planned.channel.budget;
   const Rendezvous& env = experiment_->env();
   DecentralizedRun run;
-  run.codebooks = codebooks;
+  run.codebooks.assign(codebooks.begin(), codebooks.end());
   std::array<bool, kNumAgents> have{};
   std::array<QTableContext, kNumAgents> expected;  // each agent's table of this phase
   for (int i = 0; i < kNumAgents; ++i) {
@@ -608,9 +607,8 @@ DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, con
   return run;
 }
 
-void CoordinatorNode::Codebooks(const PlannedPhase& planned,
-                                const std::array<Codebook, kNumAgents>& codebooks,
-                                const std::array<std::vector<double>, kNumAgents>& values) {
+void CoordinatorNode::Codebooks(const PlannedPhase& planned, std::span<const Codebook> codebooks,
+                                std::span<const std::vector<double>> values) {
   PublishCodebooks(codebooks, planned.bits);
   if (!planned.result) return;
   for (int i = 0; i < kNumAgents; ++i)

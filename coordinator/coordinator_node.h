@@ -17,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -72,14 +73,14 @@ class CoordinatorNode : private PlanExecutor {
 
  private:
   // The plan's phases as DDS phases (PlanExecutor).
-  void Codebooks(const PlannedPhase& planned, const std::array<Codebook, kNumAgents>& codebooks,
-                 const std::array<std::vector<double>, kNumAgents>& values) override;
+  void Codebooks(const PlannedPhase& planned, std::span<const Codebook> codebooks,
+                 std::span<const std::vector<double>> values) override;
   void Begin() override;
   CentralizedRun RunCentralized(const PlannedPhase& planned) override;
   // CIC's phase 1: the agents learn with the full-information code over a perfect channel.
   DecentralizedRun RunFullInformation(const PlannedPhase& planned) override;
   DecentralizedRun RunDecentralized(const PlannedPhase& planned,
-                                    const std::array<Codebook, kNumAgents>& codebooks) override;
+                                    std::span<const Codebook> codebooks) override;
   void RunGreedyExecution(const PlannedPhase& planned) override;
   void ResultReady(const Plan& plan, const PlanRuns& runs) override;
 
@@ -93,7 +94,7 @@ class CoordinatorNode : private PlanExecutor {
   CentralizedRun CentralFrom(const Phase& phase, std::vector<double> q, std::vector<double> visits,
                              PhaseRecord rec) const;
   DecentralizedRun DecentralizedFrom(const PlannedPhase& planned, const Phase& phase,
-                                     const std::array<Codebook, kNumAgents>& codebooks,
+                                     std::span<const Codebook> codebooks,
                                      const pb::RunState::DonePhase& done) const;
   void RecordTables(pb::RunState::DonePhase& done, const DecentralizedRun& run) const;
 
@@ -103,11 +104,11 @@ class CoordinatorNode : private PlanExecutor {
   // Waits for the environment's end of the phase and returns its account (PhaseSummary).
   PhaseRecord AwaitPhaseEnd(const Phase& phase);
   // Version 1 of both agents' codebooks of width `bits` (once per width).
-  void PublishCodebooks(const std::array<Codebook, kNumAgents>& codebooks, int bits);
+  void PublishCodebooks(std::span<const Codebook> codebooks, int bits);
   // The agents' tables of a learning phase (saic_qtable), their greedy policies and the exact
   // objective of the pair.
   DecentralizedRun CollectTables(const PlannedPhase& planned, const Phase& phase,
-                                 const std::array<Codebook, kNumAgents>& codebooks);
+                                 std::span<const Codebook> codebooks);
   // Publishes the exact objective of the policy of `planned` (saic_result).
   void PublishResult(const PlannedPhase& planned, double objective);
   // The DDS phase of a planned one (its index comes when it starts).

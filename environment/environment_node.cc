@@ -109,7 +109,7 @@ class EnvironmentNode::WireTeam {
     ln.stuck = stuck;
     ln.truncated = slot == kFinal;
   }
-  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
+  void Act(int lane, std::int64_t episode, PerAgent& actions) {
     if (!exchanged_) Exchange();
     actions = lanes_[lane].actions;
     lanes_[lane].episode = episode;  // its outcome's update comes next tick
@@ -137,7 +137,7 @@ class EnvironmentNode::WireTeam {
     std::vector<Entry> entries;
     bool pending = false, terminal = false, stuck = false, truncated = false;
     double reward = 0.0;
-    std::array<int, kNumAgents> actions{};
+    PerAgent actions{};
     std::int64_t episode = 0;
   };
 
@@ -286,7 +286,7 @@ class EnvironmentNode::ProgressReporter {
 
 EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
     : options_(options),
-      params_(LoadConfig(options.config)),
+      params_(LoadRunConfig(options.config)),
       experiment_(std::make_unique<Experiment>(params_)),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),

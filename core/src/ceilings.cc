@@ -10,7 +10,9 @@
 namespace saic {
 
 CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult& exact,
-                              const std::array<Codebook, kNumAgents>& codebooks) {
+                              std::span<const Codebook> codebooks) {
+  SAIC_CHECK_EQ(codebooks.size(), static_cast<std::size_t>(kNumAgents));
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   const int n = env.num_cells();
   CeilingBound out;
   for (int i = 0; i < kNumAgents; ++i) {
@@ -48,8 +50,7 @@ CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult&
 
 namespace {
 
-DecentralizedPolicy RandomPolicy(const Rendezvous& env, const std::array<Codebook, kNumAgents>& cb,
-                                 Rng& rng) {
+DecentralizedPolicy RandomPolicy(const Rendezvous& env, std::span<const Codebook> cb, Rng& rng) {
   DecentralizedPolicy p;
   for (int i = 0; i < kNumAgents; ++i) {
     p.codebook[i] = cb[i];
@@ -61,10 +62,11 @@ DecentralizedPolicy RandomPolicy(const Rendezvous& env, const std::array<Codeboo
 
 }  // namespace
 
-PlannerResult PlanDecentralized(const Rendezvous& env,
-                                const std::array<Codebook, kNumAgents>& codebooks,
+PlannerResult PlanDecentralized(const Rendezvous& env, std::span<const Codebook> codebooks,
                                 const std::vector<DecentralizedPolicy>& starts,
                                 const PlannerOptions& options) {
+  SAIC_CHECK_EQ(codebooks.size(), static_cast<std::size_t>(kNumAgents));
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
   Rng rng = Rng::Stream(options.seed, kPurposePlanner, 0, 0);
   std::vector<DecentralizedPolicy> all = starts;
   for (int r = 0; r < options.restarts; ++r) all.push_back(RandomPolicy(env, codebooks, rng));

@@ -200,9 +200,14 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
   out->set_started(s.started);
   out->set_finished(s.finished);
   out->set_active(s.active);
+  // A lane's per-agent entries: as many as the task has agents (its record's visits).
+  const std::size_t agents = s.record.visits.size();
+  const auto first = [agents](const PerAgent& v) {
+    return std::vector<int>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(agents));
+  };
   for (const PhaseLane& ln : s.lanes) {
     auto* l = out->add_lanes();
-    Put(l->mutable_cell(), ln.s.cell);
+    Put(l->mutable_cell(), first(ln.s.cell));
     l->set_step(ln.s.step);
     l->set_episode(ln.episode);
     l->set_ret(ln.ret);
@@ -213,9 +218,9 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
     l->set_stuck(ln.stuck);
     l->set_truncated(ln.truncated);
     l->set_reward(ln.reward);
-    Put(l->mutable_actions(), ln.actions);
+    Put(l->mutable_actions(), first(ln.actions));
     ToProto(ln.rng.state(), l->mutable_rng());
-    for (const Rng& r : ln.slip) ToProto(r.state(), l->add_slip());
+    for (std::size_t i = 0; i < agents; ++i) ToProto(ln.slip[i].state(), l->add_slip());
   }
   // Only the returns of episodes begun so far can be non-zero.
   const auto begun =

@@ -51,6 +51,12 @@ void Validate(const EnvironmentParams& p) {
   if (!err.str().empty()) throw InputError(err.str());
 }
 
+void RequireTwoAgents(const EnvironmentParams& p, const std::string& what) {
+  if (p.agents != kNumAgents)
+    throw InputError("agents " + std::to_string(p.agents) + ": " + what + " runs " +
+                     std::to_string(kNumAgents) + " agents so far");
+}
+
 Rendezvous::Rendezvous(const EnvironmentParams& params)
     : params_(params),
       num_cells_(params.grid * params.grid),
@@ -107,7 +113,7 @@ int Rendezvous::SampleStartCell(Rng& rng) const {
 
 JointState Rendezvous::Reset(Rng& rng) const {
   JointState s;
-  for (int i = 0; i < kNumAgents; ++i) s.cell[i] = SampleStartCell(rng);
+  for (int i = 0; i < agents(); ++i) s.cell[i] = SampleStartCell(rng);
   s.step = 0;
   return s;
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "saic/check.h"
+#include "saic/joint.h"
 #include "saic/plan.h"
 #include "saic/quantizer.h"
 
@@ -15,9 +16,12 @@ namespace saic {
 void Validate(const ExperimentParams& p) {
   Validate(p.environment);
   std::ostringstream err;
-  if (p.environment.agents != kNumAgents)
-    err << "agents " << p.environment.agents << ": training runs " << kNumAgents
-        << " agents so far (saic-lab optimum and exact evaluation take up to " << kMaxAgents << ")";
+  if (p.environment.agents != kNumAgents && p.environment.slip > 0.0)
+    err << "agents " << p.environment.agents << " with moves that slip: training runs "
+        << kNumAgents << " agents then, so far";
+  else if (p.environment.agents != kNumAgents && p.q_source == QSource::kPolicy)
+    err << "agents " << p.environment.agents
+        << " with codebooks from the centralized policy's Q (q_source POLICY): two agents so far";
   else if (p.episodes < 1)
     err << "episodes " << p.episodes << " must be >= 1";
   else if (p.lanes < 1 || p.lanes > 4096)
@@ -58,8 +62,22 @@ std::vector<double> Normalized(const std::vector<double>& v) {
 
 }  // namespace
 
+namespace {
+
+// Value iteration where a result needs it: always for two agents (cheap, and the ceilings use
+// it), for more only when the codebooks are made from Q* (a closed form gives J* otherwise).
+bool NeedsValueIteration(const ExperimentParams& p) {
+  return p.environment.agents == kNumAgents || p.environment.slip > 0.0 ||
+         p.q_source == QSource::kExact;
+}
+
+}  // namespace
+
 Experiment::Experiment(const ExperimentParams& params)
-    : params_(params), env_((Validate(params), params.environment)), exact_(ValueIteration(env_)) {
+    : params_(params),
+      env_((Validate(params), params.environment)),
+      exact_(NeedsValueIteration(params_) ? ValueIteration(env_) : ValueIterationResult{}),
+      optimum_(exact_.v.empty() ? env_.ClosedFormOptimum() : exact_.optimum) {
   params_.centralized = WithGamma(params_.centralized, env_.gamma());
   params_.full_information = WithGamma(params_.full_information, env_.gamma());
   params_.decentralized = WithGamma(params_.decentralized, env_.gamma());
@@ -87,44 +105,60 @@ CentralizedRun Experiment::RunCentralized(std::uint64_t seed, const Progress& pr
   run.q = team.learner().q_values();
   run.visits = team.learner().visit_counts();
   run.policy.joint_action = GreedyPolicyOf(team.learner(), seed, opt.purpose, 0);
-  run.objective = Evaluate(env_, run.policy);
+  run.objective = env_.agents() == kNumAgents ? Evaluate(env_, run.policy)
+                                              : EvaluateJoint(env_, run.policy.joint_action);
   return run;
 }
 
 DecentralizedRun Experiment::RunDecentralized(const PlannedPhase& phase,
-                                              const std::array<Codebook, kNumAgents>& codebooks,
+                                              std::span<const Codebook> codebooks,
                                               std::uint64_t seed, const Progress& progress) const {
   return RunDecentralized(phase, codebooks, seed, phase.channel, progress);
 }
 
 DecentralizedRun Experiment::RunDecentralized(const PlannedPhase& phase,
-                                              const std::array<Codebook, kNumAgents>& codebooks,
+                                              std::span<const Codebook> codebooks,
                                               std::uint64_t seed, const ChannelParams& channel,
                                               const Progress& progress) const {
   SAIC_CHECK(phase.kind == PhaseKind::kDecentralized || phase.kind == PhaseKind::kFullInformation);
   const PhaseOptions opt = Options(phase.purpose, seed, progress, VisitTailOf(params_, phase.kind));
   DecentralizedTeam team(env_, codebooks, LearnerOf(params_, phase.kind), opt, channel);
+  const auto k = static_cast<std::size_t>(env_.agents());
   DecentralizedRun run;
-  run.codebooks = codebooks;
+  run.codebooks.assign(codebooks.begin(), codebooks.end());
+  run.q.resize(k);
+  run.visits.resize(k);
+  run.received_codes.resize(k);
+  run.policy.codebook.resize(k);
+  run.policy.action.resize(k);
   run.record = RunPhase(env_, team, opt);
-  for (int i = 0; i < kNumAgents; ++i) {
+  for (int i = 0; i < env_.agents(); ++i) {
     run.q[i] = team.learner(i).q_values();
     run.visits[i] = team.learner(i).visit_counts();
     run.received_codes[i] = team.received_codes(i);
     run.policy.codebook[i] = codebooks[i];
     run.policy.action[i] = GreedyPolicyOf(team.learner(i), seed, opt.purpose, i);
   }
-  const bool ideal = channel.erasure == 0.0 && channel.flip == 0.0 &&
-                     codebooks[0].bits <= channel.budget && codebooks[1].bits <= channel.budget;
-  run.objective = ideal ? Evaluate(env_, ToJointPolicy(env_, run.policy))
-                        : EvaluateImpaired(env_, run.policy, channel);
+  bool ideal = channel.erasure == 0.0 && channel.flip == 0.0;
+  for (const Codebook& cb : codebooks) ideal = ideal && cb.bits <= channel.budget;
+  if (env_.agents() != kNumAgents) {
+    if (!ideal)
+      throw InputError(std::to_string(env_.agents()) +
+                       " agents over an impaired channel (erasure, flips or a budget below a "
+                       "width): exact evaluation of that is for two agents so far");
+    run.objective = EvaluateDecentralized(env_, run.policy.codebook, run.policy.action);
+  } else {
+    run.objective = ideal ? Evaluate(env_, ToJointPolicy(env_, run.policy))
+                          : EvaluateImpaired(env_, run.policy, channel);
+  }
   return run;
 }
 
 DecentralizedRun Experiment::RunFullInformation(std::uint64_t seed,
                                                 const Progress& progress) const {
-  const Codebook full = FullInformationCodebook(env_);
-  return RunDecentralized(FullInformationPhase(), {full, full}, seed, progress);
+  const std::vector<Codebook> full(static_cast<std::size_t>(env_.agents()),
+                                   FullInformationCodebook(env_));
+  return RunDecentralized(FullInformationPhase(), full, seed, progress);
 }
 
 std::vector<double> Experiment::StartDistribution() const {
@@ -135,32 +169,53 @@ std::vector<double> Experiment::StartDistribution() const {
 
 std::vector<double> Experiment::PartnerDistribution(const CentralizedRun* centralized,
                                                     int agent) const {
+  return CellDistribution(centralized, agent == 0 ? 1 : 0);
+}
+
+std::vector<double> Experiment::CellDistribution(const CentralizedRun* centralized,
+                                                 int agent) const {
   if (params_.value_distribution == ValueDistribution::kUniform || centralized == nullptr)
     return StartDistribution();
-  return Normalized(centralized->record.visits[1 - agent]);
+  return Normalized(centralized->record.visits[static_cast<std::size_t>(agent)]);
 }
 
 std::vector<double> Experiment::CellValues(const std::vector<double>& q, int agent,
                                            const std::vector<double>& partner_p) const {
-  const int n = env_.num_cells();
-  SAIC_CHECK_EQ(static_cast<int>(q.size()), n * n * kNumJointActions);
+  const int n = env_.num_cells(), actions = env_.num_joint_actions();
+  SAIC_CHECK_EQ(q.size(), static_cast<std::size_t>(env_.num_joint_states()) *
+                              static_cast<std::size_t>(actions));
   std::vector<double> v(static_cast<std::size_t>(n), 0.0);
-  for (int o = 0; o < n; ++o)
-    for (int oj = 0; oj < n; ++oj) {
-      if (partner_p[oj] <= 0.0) continue;
-      const int s = agent == 0 ? env_.JointIndex(o, oj) : env_.JointIndex(oj, o);
-      const double* row = &q[static_cast<std::size_t>(s) * kNumJointActions];
-      v[o] += *std::max_element(row, row + kNumJointActions) * partner_p[oj];
-    }
+  if (env_.agents() == kNumAgents) {
+    for (int o = 0; o < n; ++o)
+      for (int oj = 0; oj < n; ++oj) {
+        if (partner_p[oj] <= 0.0) continue;
+        const int s = agent == 0 ? env_.JointIndex(o, oj) : env_.JointIndex(oj, o);
+        const double* row = &q[static_cast<std::size_t>(s) * kNumJointActions];
+        v[o] += *std::max_element(row, row + kNumJointActions) * partner_p[oj];
+      }
+    return v;
+  }
+  // K agents: the sum over the others' cells (each drawn from partner_p) of max_a Q.
+  std::array<int, kMaxAgents> cells{};
+  for (int s = 0; s < env_.num_joint_states(); ++s) {
+    env_.CellsOf(s, cells);
+    double p = 1.0;
+    for (int j = 0; j < env_.agents() && p > 0.0; ++j)
+      if (j != agent) p *= partner_p[static_cast<std::size_t>(cells[j])];
+    if (p <= 0.0) continue;
+    const double* row = &q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+    v[static_cast<std::size_t>(cells[agent])] += *std::max_element(row, row + actions) * p;
+  }
   return v;
 }
 
-std::array<std::vector<double>, kNumAgents> Experiment::CodebookValues(
+std::vector<std::vector<double>> Experiment::CodebookValues(
     Scheme scheme, const CentralizedRun* centralized) const {
-  std::array<std::vector<double>, kNumAgents> values;
+  std::vector<std::vector<double>> values(static_cast<std::size_t>(env_.agents()));
   if (InfoOf(scheme).codebooks != CodebookSource::kCentralizedQ) return values;
-  for (int i = 0; i < kNumAgents; ++i)
-    values[i] = CellValues(CodebookQ(centralized), i, PartnerDistribution(centralized, i));
+  const std::vector<double> q = CodebookQ(centralized);
+  for (int i = 0; i < env_.agents(); ++i)
+    values[i] = CellValues(q, i, PartnerDistribution(centralized, i));
   return values;
 }
 
@@ -171,19 +226,18 @@ std::vector<double> Experiment::CodebookQ(const CentralizedRun* centralized) con
   return centralized->q;
 }
 
-std::array<Codebook, kNumAgents> Experiment::Codebooks(
-    Scheme scheme, int bits, const CentralizedRun* centralized,
-    const DecentralizedRun* full_information) const {
-  std::array<Codebook, kNumAgents> cb;
-  for (int i = 0; i < kNumAgents; ++i) {
+std::vector<Codebook> Experiment::Codebooks(Scheme scheme, int bits,
+                                            const CentralizedRun* centralized,
+                                            const DecentralizedRun* full_information) const {
+  std::vector<Codebook> cb(static_cast<std::size_t>(env_.agents()));
+  std::vector<double> q;  // the Q the codebooks are made from (SAIC, pac)
+  if (InfoOf(scheme).codebooks == CodebookSource::kCentralizedQ) q = CodebookQ(centralized);
+  for (int i = 0; i < env_.agents(); ++i) {
     switch (scheme) {
       case Scheme::kSaic: {
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);
-        const std::vector<double> own_p =
-            params_.value_distribution == ValueDistribution::kUniform || !centralized
-                ? StartDistribution()
-                : Normalized(centralized->record.visits[i]);
-        cb[i] = KMedianCodebook(CellValues(CodebookQ(centralized), i, partner_p), own_p, bits);
+        const std::vector<double> own_p = CellDistribution(centralized, i);
+        cb[i] = KMedianCodebook(CellValues(q, i, partner_p), own_p, bits);
         break;
       }
       case Scheme::kCic:
@@ -193,8 +247,7 @@ std::array<Codebook, kNumAgents> Experiment::Codebooks(
         break;
       case Scheme::kPac: {
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);
-        const std::vector<double> own_p = PartnerDistribution(centralized, 1 - i);
-        const std::vector<double> q = CodebookQ(centralized);
+        const std::vector<double> own_p = CellDistribution(centralized, i);
         cb[i] = PacCodebook(env_, q, i, own_p, partner_p, CellValues(q, i, partner_p), bits,
                             params_.pac_tolerance, params_.pac_gap_fraction);
         break;
@@ -230,40 +283,90 @@ Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int ag
                      double gap_fraction) {
   const int n = env.num_cells();
   const int k = 1 << bits;
-  std::vector<int> cells, partners;
+  // The others (every agent but `agent`) act as one partner: its observation is their joint
+  // cells (each drawn from partner_p), its action their joint action; for two agents, the
+  // partner's cell and action.
+  const int others = env.agents() - 1;
+  int partner_actions = 1;
+  for (int j = 0; j < others; ++j) partner_actions *= kNumActions;
+  std::vector<int> cells, partner_cells;
   for (int c = 0; c < n; ++c) {
     if (own_p[c] > 0) cells.push_back(c);
-    if (partner_p[c] > 0) partners.push_back(c);
+    if (partner_p[c] > 0) partner_cells.push_back(c);
+  }
+  // partners[pj]: the others' cells in agent order, and their probability.
+  std::vector<PerAgent> partners;
+  std::vector<double> partner_w;
+  {
+    std::vector<int> pick(static_cast<std::size_t>(others), 0);
+    const auto m = static_cast<int>(partner_cells.size());
+    while (m > 0) {
+      PerAgent o{};
+      double w = 1.0;
+      for (int j = 0; j < others; ++j) {
+        o[j] = partner_cells[static_cast<std::size_t>(pick[j])];
+        w *= partner_p[o[j]];
+      }
+      partners.push_back(o);
+      partner_w.push_back(w);
+      int j = others - 1;
+      while (j >= 0 && ++pick[j] == m) pick[j--] = 0;
+      if (j < 0) break;
+    }
   }
   const int nc = static_cast<int>(cells.size()), np = static_cast<int>(partners.size());
-  const std::size_t width = static_cast<std::size_t>(np) * kNumActions;
-  // contribution[c] = p(o_i) max_{a_i} Q(o_i, o_j, a_i, a_j), over (o_j, a_j).
+  const std::size_t width = static_cast<std::size_t>(np) * partner_actions;
+  if (static_cast<double>(width) * nc * 2 * sizeof(double) >
+      static_cast<double>(std::size_t{2} << 30))
+    throw InputError("pac for " + std::to_string(env.agents()) + " agents on the " +
+                     std::to_string(env.grid()) + "x" + std::to_string(env.grid()) +
+                     " grid needs " + std::to_string(nc) + " x " + std::to_string(width) +
+                     " values, more than 2 GiB");
+  const int actions = env.num_joint_actions();
+  // The joint action of agent's a_i and the others' joint action b (agent order).
+  const auto joint = [&](int ai, int b) {
+    int a = 0, digit = 0;
+    int rest = b, scale = partner_actions / kNumActions;
+    for (int i = 0; i < env.agents(); ++i) {
+      if (i == agent) {
+        digit = ai;
+      } else {
+        digit = scale > 0 ? rest / scale : rest;
+        rest -= digit * scale;
+        scale /= kNumActions;
+      }
+      a = a * kNumActions + digit;
+    }
+    return a;
+  };
+  // contribution[c] = p(o_i) max_{a_i} Q(o_i, o_-i, a_i, a_-i), over (o_-i, a_-i).
   std::vector<std::vector<double>> contribution(static_cast<std::size_t>(nc),
                                                 std::vector<double>(width, 0.0));
+  std::vector<double> row(static_cast<std::size_t>(actions));
   for (int ci = 0; ci < nc; ++ci)
     for (int pj = 0; pj < np; ++pj) {
-      const int oi = cells[ci], oj = partners[pj];
-      const int s = agent == 0 ? env.JointIndex(oi, oj) : env.JointIndex(oj, oi);
+      const int oi = cells[ci];
+      PerAgent all{};
+      for (int i = 0, j = 0; i < env.agents(); ++i) all[i] = i == agent ? oi : partners[pj][j++];
+      const int s = env.JointIndexOf(all);
       // Near-optimal joint actions count as optimal: within gap_fraction of one step's
       // discount (1 - gamma) of the state's value. This keeps the noise of a learned Q among
       // equally good actions from passing for something the partner must know.
-      double row[kNumJointActions];
-      const double* raw = &q[static_cast<std::size_t>(s) * kNumJointActions];
-      const double v = *std::max_element(raw, raw + kNumJointActions);
+      const double* raw = &q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+      const double v = *std::max_element(raw, raw + actions);
       const double gap = gap_fraction * (1.0 - env.gamma()) * std::abs(v);
-      for (int a = 0; a < kNumJointActions; ++a) row[a] = raw[a] >= v - gap ? v : raw[a];
-      for (int aj = 0; aj < kNumActions; ++aj) {
+      for (int a = 0; a < actions; ++a) row[a] = raw[a] >= v - gap ? v : raw[a];
+      for (int b = 0; b < partner_actions; ++b) {
         double best = -std::numeric_limits<double>::infinity();
-        for (int ai = 0; ai < kNumActions; ++ai)
-          best = std::max(best, row[agent == 0 ? JointAction(ai, aj) : JointAction(aj, ai)]);
-        contribution[ci][pj * kNumActions + aj] = own_p[oi] * best;
+        for (int ai = 0; ai < kNumActions; ++ai) best = std::max(best, row[joint(ai, b)]);
+        contribution[ci][static_cast<std::size_t>(pj) * partner_actions + b] = own_p[oi] * best;
       }
     }
   auto value = [&](const std::vector<double>& sum) {
     double f = 0.0;
     for (int pj = 0; pj < np; ++pj) {
-      const double* a = &sum[static_cast<std::size_t>(pj) * kNumActions];
-      f += partner_p[partners[pj]] * *std::max_element(a, a + kNumActions);
+      const double* a = &sum[static_cast<std::size_t>(pj) * partner_actions];
+      f += partner_w[pj] * *std::max_element(a, a + partner_actions);
     }
     return f;
   };

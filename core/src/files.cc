@@ -564,11 +564,16 @@ void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
   WriteFileAtomically(path, json);
 }
 
-void WriteMessage(const std::string& base, const google::protobuf::Message& msg) {
+bool WriteMessage(const std::string& base, const google::protobuf::Message& msg) {
   std::string bytes;
   SAIC_CHECK(msg.SerializeToString(&bytes));
-  WriteJson(base + ".json", msg);  // the view first, the truth last (files.h)
+  const bool view = bytes.size() <= kJsonViewMaxBytes;
+  if (view)
+    WriteJson(base + ".json", msg);  // the view first, the truth last (files.h)
+  else
+    std::filesystem::remove(base + ".json");  // no view of another message beside this one
   WriteFileAtomically(base + ".pb", bytes);
+  return view;
 }
 
 void ReadMessage(const std::string& path, google::protobuf::Message* msg) {

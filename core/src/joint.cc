@@ -12,7 +12,7 @@
 namespace saic {
 namespace {
 
-using Cells = std::array<int, kMaxAgents>;
+using Cells = PerAgent;
 
 void CheckPolicy(const Rendezvous& env, std::span<const Codebook> codebooks,
                  std::span<const std::vector<int>> action) {
@@ -59,9 +59,9 @@ void ChosenActions(const Rendezvous& env, std::span<const Codebook> codebooks,
 enum : char { kUnknown, kOnPath, kDone };
 
 // Without slip: each state's single trajectory, as EvaluateTrajectory for two agents.
-std::vector<double> Walk(const Rendezvous& env, std::span<const Codebook> codebooks,
-                         std::span<const std::vector<int>> action,
-                         const std::vector<int>& combinations) {
+// choose(s, cells, chosen) gives the agents' chosen actions in joint state s.
+template <class Choose>
+std::vector<double> Walk(const Rendezvous& env, const Choose& choose) {
   const int k = env.agents(), states = env.num_joint_states();
   std::vector<char> mark(static_cast<std::size_t>(states), kUnknown);
   std::vector<double> v(static_cast<std::size_t>(states), 0.0);
@@ -80,7 +80,7 @@ std::vector<double> Walk(const Rendezvous& env, std::span<const Codebook> codebo
       mark[static_cast<std::size_t>(s)] = kOnPath;
       path.push_back(s);
       env.CellsOf(s, cells);
-      ChosenActions(env, codebooks, action, combinations, cells, chosen);
+      choose(s, cells, chosen);
       for (int i = 0; i < k; ++i) next[i] = env.NextCell(cells[i], chosen[i]);
       if (env.AnyOnGoal(next)) {
         last = env.ArrivalReward(next);
@@ -110,9 +110,8 @@ std::vector<double> Walk(const Rendezvous& env, std::span<const Codebook> codebo
 // With moves that slip: Gauss-Seidel on v_s = (r_s + gamma sum_{s' != s} P v_s') /
 // (1 - gamma P_ss), a sup-norm contraction with factor <= gamma, so it stops once a sweep's
 // largest change is below kGaussSeidelTolerance (1 - gamma) / gamma.
-std::vector<double> SlipSweeps(const Rendezvous& env, std::span<const Codebook> codebooks,
-                               std::span<const std::vector<int>> action,
-                               const std::vector<int>& combinations) {
+template <class Choose>
+std::vector<double> SlipSweeps(const Rendezvous& env, const Choose& choose) {
   const int k = env.agents(), states = env.num_joint_states();
   std::vector<double> v(static_cast<std::size_t>(states), 0.0);
   const double gamma = env.gamma();
@@ -125,7 +124,7 @@ std::vector<double> SlipSweeps(const Rendezvous& env, std::span<const Codebook> 
     for (int s = 0; s < states; ++s) {
       env.CellsOf(s, cells);
       if (env.AnyOnGoal(cells)) continue;
-      ChosenActions(env, codebooks, action, combinations, cells, chosen);
+      choose(s, cells, chosen);
       for (int i = 0; i < k; ++i) {
         to[i].clear();
         for (int actual = 0; actual < kNumActions; ++actual) {
@@ -186,8 +185,27 @@ double EvaluateDecentralized(const Rendezvous& env, std::span<const Codebook> co
   CheckPolicy(env, codebooks, action);
   std::vector<int> combinations;
   for (int i = 0; i < env.agents(); ++i) combinations.push_back(ReceivedCombinations(codebooks, i));
-  std::vector<double> v = env.slip() > 0.0 ? SlipSweeps(env, codebooks, action, combinations)
-                                           : Walk(env, codebooks, action, combinations);
+  const auto choose = [&](int, const Cells& cells, Cells& chosen) {
+    ChosenActions(env, codebooks, action, combinations, cells, chosen);
+  };
+  std::vector<double> v = env.slip() > 0.0 ? SlipSweeps(env, choose) : Walk(env, choose);
+  const double j = AverageOverStart(env, v);
+  if (values) *values = std::move(v);
+  return j;
+}
+
+double EvaluateJoint(const Rendezvous& env, const std::vector<int>& joint_action,
+                     std::vector<double>* values) {
+  if (joint_action.size() != static_cast<std::size_t>(env.num_joint_states()))
+    throw InputError("the joint policy has " + std::to_string(joint_action.size()) +
+                     " states, the task " + std::to_string(env.num_joint_states()));
+  const int k = env.agents();
+  const auto choose = [&](int s, const Cells&, Cells& chosen) {
+    int a = joint_action[static_cast<std::size_t>(s)];
+    SAIC_CHECK(a >= 0 && a < env.num_joint_actions());
+    for (int i = k - 1; i >= 0; --i, a /= kNumActions) chosen[i] = a % kNumActions;
+  };
+  std::vector<double> v = env.slip() > 0.0 ? SlipSweeps(env, choose) : Walk(env, choose);
   const double j = AverageOverStart(env, v);
   if (values) *values = std::move(v);
   return j;

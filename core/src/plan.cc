@@ -227,7 +227,7 @@ Outcome OutcomeOf(const Plan& plan, const CentralizedRun* centralized,
 
 PlanRuns Execute(const Plan& plan, const Experiment& experiment, PlanExecutor& executor) {
   PlanRuns runs;
-  std::map<int, std::array<Codebook, kNumAgents>> made;  // by width
+  std::map<int, std::vector<Codebook>> made;  // by width
   auto make = [&](const PlannedPhase& phase) {
     auto it = made.find(phase.bits);
     if (it != made.end()) return it->second;

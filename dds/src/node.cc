@@ -9,11 +9,18 @@
 #include <thread>
 
 #include "saic/check.h"
+#include "saic/files.h"
 
 namespace saic::dds {
 
 // The IDL's Scheme enum is in the order of the core's scheme table (scheme.h; the IDL test
 // checks it), so a scheme crosses the wire as its index.
+ExperimentParams LoadRunConfig(const std::string& path) {
+  ExperimentParams p = LoadConfig(path);
+  RequireTwoAgents(p.environment, "a run over DDS");
+  return p;
+}
+
 void LogRemoved(const std::string& who, const std::vector<std::string>& removed) {
   for (const auto& f : removed) spdlog::info("{}: removed {}, a write cut short", who, f);
 }

@@ -45,11 +45,11 @@ TEST(Ceilings, BoundAbovePlannerAboveLearned) {
 TEST(Ceilings, NoCommunicationLosesAtTheFirstStep) {
   const Experiment ex(Small());
   const Codebook none = NoCommunicationCodebook(ex.env());
-  const CeilingBound b = InformationBound(ex.env(), ex.exact(), {none, none});
+  const CeilingBound b = InformationBound(ex.env(), ex.exact(), std::vector<Codebook>{none, none});
   EXPECT_GT(b.loss[0], 0.0);
   EXPECT_LT(b.bound, ex.optimum());
   const Codebook full = FullInformationCodebook(ex.env());
-  const CeilingBound f = InformationBound(ex.env(), ex.exact(), {full, full});
+  const CeilingBound f = InformationBound(ex.env(), ex.exact(), std::vector<Codebook>{full, full});
   EXPECT_NEAR(f.bound, ex.optimum(), 1e-12);
 }
 

@@ -98,7 +98,7 @@ TEST(EnvironmentTest, MovesAndBorders) {
       JointState s;
       s.cell = {0, 0};
       s.cell[agent] = from;
-      std::array<int, kNumAgents> actions = {kStay, kStay};
+      PerAgent actions = {kStay, kStay};
       actions[agent] = c.action;
       const StepResult r = env.Step(s, actions);
       EXPECT_EQ(s.cell[agent], to);

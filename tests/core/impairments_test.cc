@@ -141,7 +141,7 @@ Estimate MonteCarlo(const Rendezvous& env, const DecentralizedPolicy& dp, const 
     JointState s = env.Reset(start);
     double ret = 0.0, discount = 1.0;
     for (int t = 0; t < max_steps; ++t) {
-      std::array<int, kNumAgents> actions{};
+      PerAgent actions{};
       for (int i = 0; i < kNumAgents; ++i) {
         const int j = 1 - i;
         const Delivery d =
@@ -271,8 +271,8 @@ TEST(ImpairedEvaluationTest, CleanChannelEqualsTheExactEvaluatorOnLearnedPolicie
     std::vector<DecentralizedRun> runs;
     for (Scheme s : {Scheme::kSaic, Scheme::kCic, Scheme::kPac, Scheme::kNoComm}) {
       const auto cb = s == Scheme::kNoComm
-                          ? std::array<Codebook, kNumAgents>{NoCommunicationCodebook(ex.env()),
-                                                             NoCommunicationCodebook(ex.env())}
+                          ? std::vector<Codebook>{NoCommunicationCodebook(ex.env()),
+                                                  NoCommunicationCodebook(ex.env())}
                           : ex.Codebooks(s, bits, &central, &full);
       runs.push_back(ex.RunDecentralized(DecentralizedPhase(s, bits), cb, 1));
     }

@@ -123,8 +123,8 @@ ExperimentParams Small() {
 class Recorder : public PlanExecutor {
  public:
   Recorder(const Experiment& ex, std::uint64_t seed) : ex_(ex), seed_(seed) {}
-  void Codebooks(const PlannedPhase& phase, const std::array<Codebook, kNumAgents>& codebooks,
-                 const std::array<std::vector<double>, kNumAgents>& values) override {
+  void Codebooks(const PlannedPhase& phase, std::span<const Codebook> codebooks,
+                 std::span<const std::vector<double>> values) override {
     calls.push_back("codebooks " + phase.name);
     EXPECT_EQ(codebooks[0].bits, phase.bits);
     values_size = values[0].size();
@@ -139,7 +139,7 @@ class Recorder : public PlanExecutor {
     return ex_.RunFullInformation(seed_);
   }
   DecentralizedRun RunDecentralized(const PlannedPhase& phase,
-                                    const std::array<Codebook, kNumAgents>& codebooks) override {
+                                    std::span<const Codebook> codebooks) override {
     calls.push_back("run " + phase.name);
     return ex_.RunDecentralized(phase, codebooks, seed_);
   }

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +17,8 @@
 #include "saic/check.h"
 #include "saic/codebook.h"
 #include "saic/environment.h"
+#include "saic/evaluation.h"
+#include "saic/joint.h"
 #include "saic/learner.h"
 #include "saic/rng.h"
 
@@ -52,7 +55,7 @@ struct Call {
   JointState s;               // Observe
   double reward = 0.0;        // Learn
   bool terminal = false, stuck = false;
-  std::array<int, kNumAgents> actions{};  // Act
+  PerAgent actions{};  // Act
 };
 
 // A team that records every call and plays uniformly random actions from its own stream.
@@ -79,7 +82,7 @@ class RecordingTeam {
     c.stuck = stuck;
     log.push_back(c);
   }
-  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
+  void Act(int lane, std::int64_t episode, PerAgent& actions) {
     for (int& a : actions) a = static_cast<int>(rng_.Below(kNumActions));
     Call c;
     c.kind = Call::kAct;
@@ -308,7 +311,7 @@ void PlainEpisodes(const Rendezvous& env, const PhaseOptions& opt, int stuck_ste
     double ret = 0.0, discount = 1.0;
     int still = 0;
     while (true) {
-      const std::array<int, kNumAgents> actions = act(e);
+      const PerAgent actions = act(e);
       if (e >= tail_from)
         for (int i = 0; i < kNumAgents; ++i) rec.visits[i][s.cell[i]] += 1.0;
       const JointState before = s;
@@ -339,7 +342,7 @@ PlainRun PlainCentralized(const Rendezvous& env, const LearnerParams& lp, const 
       [&](const JointState& s) { x = env.JointIndex(s.cell[0], s.cell[1]); },
       [&](std::int64_t e) {
         a = q.Act(x, e, rng);
-        return std::array<int, kNumAgents>{JointActionOf(a, 0), JointActionOf(a, 1)};
+        return PerAgent{JointActionOf(a, 0), JointActionOf(a, 1)};
       },
       [&](const JointState& s, const StepResult& r, bool stuck) {
         const int x_next = env.JointIndex(s.cell[0], s.cell[1]);
@@ -360,7 +363,7 @@ PlainRun PlainDecentralized(const Rendezvous& env, const std::array<Codebook, kN
   PlainRun out;
   ChannelModel channel(cp);
   std::array<Rng, kNumAgents> channel_rng, rng;
-  std::array<int, kNumAgents> received{}, x{}, a{};
+  PerAgent received{}, x{}, a{};
   std::vector<TabularQ> learner;
   for (int i = 0; i < kNumAgents; ++i) {
     channel_rng[i] = Rng::Stream(opt.seed, opt.purpose, kRoleChannel + i, 0);
@@ -370,7 +373,7 @@ PlainRun PlainDecentralized(const Rendezvous& env, const std::array<Codebook, kN
   }
   // Each agent's observation: its cell and the partner's code as the channel delivers it.
   auto observe = [&](const JointState& s) {
-    std::array<int, kNumAgents> obs{};
+    PerAgent obs{};
     for (int i = 0; i < kNumAgents; ++i) {
       const int j = 1 - i;
       const Delivery d = channel.Carry(cb[j].Encode(s.cell[j]), cb[j].bits, channel_rng[j]);
@@ -388,7 +391,7 @@ PlainRun PlainDecentralized(const Rendezvous& env, const std::array<Codebook, kN
         // The state reached is observed unless the episode ended at the goal or stuck: the
         // next step's observation, or a truncated episode's final one.
         const bool observed = !r.terminated && !stuck;
-        const std::array<int, kNumAgents> x_next = observed ? observe(s) : x;
+        const PerAgent x_next = observed ? observe(s) : x;
         for (int i = 0; i < kNumAgents; ++i) {
           if (stuck)
             learner[i].SetToRowMedian(x[i], a[i]);
@@ -657,6 +660,77 @@ TEST(RunnerTest, VisitsCountTheTailOfThePhase) {
     EXPECT_EQ(total, static_cast<double>(rec.lane_steps)) << i;
     EXPECT_EQ(rec.visits[i][5], 0.0) << "an agent never acts from the goal";
   }
+}
+
+// K agents (rendezvous-spec.md section 7).
+Rendezvous TeamTask(int agents, int grid = 3, int goal = 5) {
+  EnvironmentParams p;
+  p.grid = grid;
+  p.goal = goal;
+  p.agents = agents;
+  return Rendezvous(p);
+}
+
+TEST(RunnerTest, LinksOfTwoAgentsAreTheSendersOfMoreAreDistinct) {
+  EXPECT_EQ(LinkOf(0, 1, 2), 0);
+  EXPECT_EQ(LinkOf(1, 0, 2), 1);
+  std::vector<int> seen;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i)
+      if (i != j) seen.push_back(LinkOf(j, i, 4));
+  std::sort(seen.begin(), seen.end());
+  for (int k = 0; k < 12; ++k) EXPECT_EQ(seen[static_cast<std::size_t>(k)], k);
+}
+
+TEST(RunnerTest, EachAgentOfThreeReadsTheOthersCodesInSenderOrder) {
+  // Widths 1, 0 (silent) and 2 over a budget of 1: agent 2's code arrives truncated to 1 bit.
+  const Rendezvous env = TeamTask(3);
+  std::vector<Codebook> cbs;
+  for (const int bits : {1, 0, 2}) {
+    Codebook cb{bits, std::vector<int>(9, 0)};
+    for (int c = 0; c < 9; ++c) cb.code[c] = c % (1 << bits);
+    cbs.push_back(cb);
+  }
+  LearnerParams lp;
+  DecentralizedTeam team(env, cbs, lp, Options(10, 1), ChannelParams{.budget = 1});
+  // received codes per sender: 2, 1, 2; so agent 0 sees 1 * 2 = 2 combinations, agent 1 4,
+  // agent 2 2.
+  EXPECT_EQ(team.received_codes(0), 2);
+  EXPECT_EQ(team.received_codes(1), 4);
+  EXPECT_EQ(team.received_codes(2), 2);
+  JointState s;
+  s.cell = {3, 7, 6};  // codes 1, 0, 2 (= 0b10, carried as its upper bit 1)
+  team.Observe(0, s, 0, kCurrent);
+  EXPECT_EQ(team.agent(0).snapshot().x_next[kCurrent][0], 3 * 2 + (0 * 2 + 1));
+  EXPECT_EQ(team.agent(1).snapshot().x_next[kCurrent][0], 7 * 4 + (1 * 2 + 1));
+  EXPECT_EQ(team.agent(2).snapshot().x_next[kCurrent][0], 6 * 2 + (1 * 1 + 0));
+  PerAgent actions{};
+  team.Act(0, 0, actions);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(actions[i] >= 0 && actions[i] < kNumActions);
+  EXPECT_EQ(actions[3], 0);
+}
+
+TEST(RunnerTest, CentralizedLearningWithThreeAgentsReachesTheOptimum) {
+  // alpha = 1 makes each update an exact backup of the deterministic task; the greedy policy
+  // of the learned table, evaluated exactly, is checked against value iteration.
+  const Rendezvous env = TeamTask(3);
+  LearnerParams lp;
+  lp.alpha = 1.0;
+  lp.gamma = env.gamma();
+  PhaseOptions opt = Options(40000, 8);
+  CentralizedTeam team(env, lp, opt);
+  const PhaseRecord rec = RunPhase(env, team, opt);
+  ASSERT_EQ(rec.visits.size(), 3u);
+  for (const auto& v : rec.visits) EXPECT_GT(v[0], 0.0);
+  ASSERT_EQ(team.learner().num_actions(), 125);
+  std::vector<int> policy(static_cast<std::size_t>(env.num_joint_states()));
+  Rng ties(1);
+  for (int s = 0; s < env.num_joint_states(); ++s)
+    policy[static_cast<std::size_t>(s)] = team.learner().Greedy(s, ties);
+  const double j = EvaluateJoint(env, policy);
+  const double optimum = ValueIteration(env).optimum;
+  EXPECT_GE(j / optimum, 0.999) << j << " of " << optimum;
+  EXPECT_LE(j, optimum + 1e-9);
 }
 
 }  // namespace

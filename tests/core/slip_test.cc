@@ -109,8 +109,8 @@ Estimate MonteCarlo(const Rendezvous& env, const JointPolicy& jp, int episodes,
     double ret = 0.0, discount = 1.0;
     for (int t = 0; t < 400; ++t) {
       const int a = jp.joint_action[env.JointIndex(s.cell[0], s.cell[1])];
-      const std::array<int, kNumAgents> carried = {env.Slip(JointActionOf(a, 0), slips),
-                                                   env.Slip(JointActionOf(a, 1), slips)};
+      const PerAgent carried = {env.Slip(JointActionOf(a, 0), slips),
+                                env.Slip(JointActionOf(a, 1), slips)};
       const StepResult r = env.Step(s, carried);
       ret += discount * r.reward;
       discount *= env.gamma();
@@ -287,7 +287,7 @@ TEST(SlipImpaired, ExactOverTheChannelMatchesMonteCarlo) {
     JointState s = env.Reset(start);
     double ret = 0.0, discount = 1.0;
     for (int t = 0; t < 400; ++t) {
-      std::array<int, kNumAgents> carried{};
+      PerAgent carried{};
       for (int i = 0; i < kNumAgents; ++i) {
         const int j = 1 - i;
         const Delivery d = model.Carry(dp.codebook[j].Encode(s.cell[j]), 2, wire[j]);

@@ -1407,7 +1407,7 @@ class WireCheckTeam {
     ln.stuck = stuck;
     ln.truncated = slot == kFinal;
   }
-  void Act(int lane, std::int64_t, std::array<int, kNumAgents>& actions) {
+  void Act(int lane, std::int64_t, PerAgent& actions) {
     if (!exchanged_) Exchange();
     // Half the moves stay put, so that the stuck rule ends some episodes.
     for (int& a : actions) a = rng_.Uniform() < 0.5 ? 4 : static_cast<int>(rng_.Below(kNumActions));

@@ -73,6 +73,22 @@ train)
   grep -q '"normalized"' "$work/run/result.json" || fail "result.json"
   grep -q 'objective' "$work/stdout" || fail "stdout: $(cat "$work/stdout")"
   ;;
+agents)
+  # Three agents in-process on 3 x 3 (goal in the middle): every scheme trains and is evaluated
+  # exactly; the centralized phase reaches J*, pac at 1 bit too; agent 3 has its files.
+  for scheme in centralized pac saic cic nocomm; do
+    "$lab" train --config "$configs/best.pbtxt" --agents 3 --grid 3 --goal 5 --episodes 30000 \
+      --lanes 8 --scheme $scheme --bits 1 --out "$work/$scheme" >"$work/$scheme.out" \
+      2>"$work/$scheme.err" || fail "$scheme exit: $(cat "$work/$scheme.err")"
+  done
+  for f in codebook_agent3.pb qtable_agent3.pb qtable_centralized.pb result.pb; do
+    [[ -s "$work/pac/$f" ]] || fail "missing pac/$f"
+  done
+  normalized() { awk '$1 == "scheme" { print $10 }' "$work/$1.out"; }
+  awk -v c="$(normalized centralized)" -v p="$(normalized pac)" -v n="$(normalized nocomm)" \
+    'BEGIN { exit !(c >= 0.999 && p >= 0.99 && n > 0 && n < p) }' ||
+    fail "J/J*: centralized $(normalized centralized), pac $(normalized pac), nocomm $(normalized nocomm)"
+  ;;
 impairments)
   # J over an impaired channel: the clean row equals the plain sweep's objective, J falls with
   # the erasure probability, and the files do not depend on the thread count.
@@ -125,14 +141,14 @@ bad-input)
   set -e
   [[ $rc -eq 2 ]] || fail "exit code $rc for agents 5"
   grep -q "agents.pbtxt:4:3: environment.agents" "$work/err5" || fail "message: $(cat "$work/err5")"
-  # Three agents are a valid task, but training runs two so far: a clear refusal, exit 2.
+  # Three agents are a valid task, but the ceilings are for two so far: a clear refusal, exit 2.
   sed -i 's/agents: 5/agents: 3/' "$work/agents.pbtxt"
   set +e
-  "$lab" train --config "$work/agents.pbtxt" --scheme saic --bits 1 --out "$work/z" 2>"$work/err6"
+  "$lab" ceilings --config "$work/agents.pbtxt" --bits 1 --out "$work/z" 2>"$work/err6"
   rc=$?
   set -e
-  [[ $rc -eq 2 ]] || fail "exit code $rc for agents 3"
-  grep -q "training runs 2 agents so far" "$work/err6" || fail "message: $(cat "$work/err6")"
+  [[ $rc -eq 2 ]] || fail "exit code $rc for ceilings with agents 3"
+  grep -q "saic-lab ceilings runs 2 agents so far" "$work/err6" || fail "message: $(cat "$work/err6")"
   ;;
 *)
   fail "unknown case $case_name"

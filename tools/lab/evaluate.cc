@@ -63,6 +63,7 @@ std::vector<double> ReadTable(const std::string& path, const Rendezvous& env,
 }  // namespace
 
 int Evaluate(const Common& common, const EvaluateOptions& opt) {
+  RequireTwoAgents(common.params.environment, "saic-lab evaluate");
   const std::string result_path = FileOf(opt, opt.result, "result.pb");
   std::optional<pb::Result> result;
   if (!result_path.empty() && (!opt.result.empty() || fs::exists(result_path))) {

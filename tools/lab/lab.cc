@@ -252,11 +252,11 @@ class LabExecutor : public PlanExecutor {
   LabExecutor(const Experiment& ex, std::uint64_t seed, std::string out)
       : ex_(ex), seed_(seed), out_(std::move(out)) {}
 
-  void Codebooks(const PlannedPhase& phase, const std::array<Codebook, kNumAgents>& codebooks,
-                 const std::array<std::vector<double>, kNumAgents>& values) override {
+  void Codebooks(const PlannedPhase& phase, std::span<const Codebook> codebooks,
+                 std::span<const std::vector<double>> values) override {
     if (!phase.result) return;
     const std::string scheme = SchemeName(phase.scheme);
-    for (int i = 0; i < kNumAgents; ++i) {
+    for (int i = 0; i < static_cast<int>(codebooks.size()); ++i) {
       Write("codebook_agent" + std::to_string(i + 1),
             CodebookToProto(codebooks[i], ex_.env(), scheme, i + 1, values[i]));
       std::printf("agent %d codebook (%s, B=%d, %d codes used):\n%s", i + 1, scheme.c_str(),
@@ -268,9 +268,12 @@ class LabExecutor : public PlanExecutor {
     CentralizedRun run = ex_.RunCentralized(seed_, Progress(phase));
     spdlog::info("centralized: J = {:.6f} ({:.4f} of J*)", run.objective,
                  run.objective / ex_.optimum());
-    const int n = ex_.env().num_cells();
-    Write("qtable_centralized", QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint",
-                                            0, run.q, run.visits, ex_.env()));
+    const Rendezvous& env = ex_.env();
+    std::vector<unsigned> agents;
+    for (int i = 1; i <= env.agents(); ++i) agents.push_back(static_cast<unsigned>(i));
+    Write("qtable_centralized",
+          QTableProto("centralized", agents, env.num_joint_states(), env.num_joint_actions(),
+                      "joint", 0, run.q, run.visits, env));
     return run;
   }
   DecentralizedRun RunFullInformation(const PlannedPhase& phase) override {
@@ -281,7 +284,7 @@ class LabExecutor : public PlanExecutor {
     return run;
   }
   DecentralizedRun RunDecentralized(const PlannedPhase& phase,
-                                    const std::array<Codebook, kNumAgents>& codebooks) override {
+                                    std::span<const Codebook> codebooks) override {
     DecentralizedRun run = ex_.RunDecentralized(phase, codebooks, seed_, Progress(phase));
     if (phase.result) WriteTables(phase, run);
     return run;
@@ -291,9 +294,9 @@ class LabExecutor : public PlanExecutor {
   }
 
   void Write(const std::string& base, const google::protobuf::Message& m) {
-    WriteMessage((fs::path(out_) / base).string(), m);
+    const bool view = WriteMessage((fs::path(out_) / base).string(), m);
     files_.push_back(base + ".pb");
-    files_.push_back(base + ".json");
+    if (view) files_.push_back(base + ".json");
   }
   const std::vector<std::string>& files() const { return files_; }
 
@@ -305,7 +308,7 @@ class LabExecutor : public PlanExecutor {
   }
   void WriteTables(const PlannedPhase& phase, const DecentralizedRun& run) {
     const int n = ex_.env().num_cells();
-    for (int i = 0; i < kNumAgents; ++i)
+    for (int i = 0; i < ex_.env().agents(); ++i)
       Write("qtable_agent" + std::to_string(i + 1),
             QTableProto(SchemeName(phase.scheme), {static_cast<unsigned>(i + 1)},
                         n * run.received_codes[i], kNumActions, "own_code", run.received_codes[i],
@@ -583,7 +586,7 @@ int Map(const Common& common, const MapOptions& opt) {
         ex.RunCentralized(opt.seed, EpisodeProgress("centralized", p.episodes)));
   const auto cb = ex.Codebooks(opt.scheme, opt.bits, central.get(), full.get());
   std::ostringstream dat;
-  for (int i = 0; i < kNumAgents; ++i) {
+  for (int i = 0; i < env.agents(); ++i) {
     std::printf("agent %d codebook (%s, B = %d, %d codes used, G = goal):\n%s", i + 1,
                 SchemeName(opt.scheme).c_str(), opt.bits, cb[i].NumUsed(),
                 CodebookMap(env, cb[i]).c_str());
@@ -600,20 +603,20 @@ int Map(const Common& common, const MapOptions& opt) {
   WriteFileAtomically(dat_path, dat.str());
   const int n = env.grid();
   std::ostringstream gp;
-  gp << "set multiplot layout 1,2 title '" << SchemeName(opt.scheme)
+  gp << "set multiplot layout 1," << env.agents() << " title '" << SchemeName(opt.scheme)
      << " codebooks, B = " << opt.bits << " (" << n << "x" << n << ", goal " << env.goal() + 1
      << ", seed " << opt.seed << "; black = goal)'\n"
      << "set size ratio -1\nset xrange [0.5:" << n + 0.5 << "]\nset yrange [0.5:" << n + 0.5
      << "]\nset xtics 1\nset ytics 1\nset cbrange [-1:" << (1 << opt.bits) - 1 << "]\n"
      << "set palette defined (-1 'black', 0 '#440154', " << std::max(1, (1 << opt.bits) - 1)
      << " '#fde725')\nset cbtics 1\n";
-  for (int i = 0; i < kNumAgents; ++i)
+  for (int i = 0; i < env.agents(); ++i)
     gp << "set title 'agent " << i + 1 << "'\nplot " << GpQuote(dat_path) << " index " << i
        << " using 1:2:3 with image notitle, '' index " << i
        << " using 1:2:($3 >= 0 ? sprintf('%d', $3) : 'G') with labels tc rgb 'white' notitle\n";
   gp << "unset multiplot\n";
   RunGnuplot((fs::path(opt.out) / "fig4.png").string(), gp.str());
-  for (int i = 0; i < kNumAgents; ++i)
+  for (int i = 0; i < env.agents(); ++i)
     WriteMessage((fs::path(opt.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
                  CodebookToProto(cb[i], env, SchemeName(opt.scheme), i + 1));
   spdlog::info("wrote {}/fig4.png", opt.out);
@@ -621,6 +624,7 @@ int Map(const Common& common, const MapOptions& opt) {
 }
 
 int Ceilings(const Common& common, const CeilingsOptions& opt) {
+  RequireTwoAgents(common.params.environment, "saic-lab ceilings");
   MakeDir(opt.out);
   ExperimentParams base = common.params;
   base.bits = base.budget = opt.bits.front();
@@ -684,6 +688,7 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
 }
 
 int Impairments(const Common& common, const ImpairmentsOptions& opt) {
+  RequireTwoAgents(common.params.environment, "saic-lab impairments");
   MakeDir(opt.out);
   const auto start = Clock::now();
   ExperimentParams base = common.params;
@@ -740,7 +745,7 @@ int Impairments(const Common& common, const ImpairmentsOptions& opt) {
     int seed_index;
     PlannedPhase phase;
     int budget;
-    std::array<Codebook, kNumAgents> codebooks;
+    std::vector<Codebook> codebooks;
   };
   std::vector<Policy> policies;
   for (Scheme k : opt.schemes)

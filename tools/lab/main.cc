@@ -32,6 +32,7 @@ struct Overrides {
   int grid = 0;
   int goal = 0;
   double slip = -1.0;  // < 0: the config's
+  int agents = 0;      // 0: the config's
 };
 
 void AddCommon(CLI::App* cmd, Overrides& o, bool with_lanes = true) {
@@ -46,6 +47,8 @@ void AddCommon(CLI::App* cmd, Overrides& o, bool with_lanes = true) {
   cmd->add_option("--goal", o.goal, "override the goal cell (1..N*N)")->check(CLI::PositiveNumber);
   cmd->add_option("--slip", o.slip, "override the probability p that a move slips")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--agents", o.agents, "override K, the agents of the team")
+      ->check(CLI::Range(2, saic::kMaxAgents));
 }
 
 saic::lab::Common Resolve(const Overrides& o) {
@@ -62,6 +65,7 @@ saic::lab::Common Resolve(const Overrides& o) {
   if (o.grid > 0) c.params.environment.grid = o.grid;
   if (o.goal > 0) c.params.environment.goal = o.goal;
   if (o.slip >= 0.0) c.params.environment.slip = o.slip;
+  if (o.agents > 0) c.params.environment.agents = o.agents;
   saic::Validate(c.params.environment);
   return c;
 }

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "saic/evaluation.h"
@@ -29,8 +30,9 @@ struct CeilingBound {
   double bound = 0.0;                     // upper bound on J
   std::array<double, kNumAgents> loss{};  // loss_i above
 };
+// Two agents (the codebook of each).
 CeilingBound InformationBound(const Rendezvous& env, const ValueIterationResult& exact,
-                              const std::array<Codebook, kNumAgents>& codebooks);
+                              std::span<const Codebook> codebooks);
 
 struct PlannerOptions {
   int restarts = 2;  // random starts besides the given ones
@@ -44,8 +46,7 @@ struct PlannerResult {
   int evaluations = 0;
 };
 // `starts` are complete policies for the same codebooks (e.g. the learned one).
-PlannerResult PlanDecentralized(const Rendezvous& env,
-                                const std::array<Codebook, kNumAgents>& codebooks,
+PlannerResult PlanDecentralized(const Rendezvous& env, std::span<const Codebook> codebooks,
                                 const std::vector<DecentralizedPolicy>& starts,
                                 const PlannerOptions& options = {});
 

@@ -57,10 +57,17 @@ struct EnvironmentParams {
 
 // Throws InputError if the parameters do not define a valid task.
 void Validate(const EnvironmentParams& p);
+// Throws InputError unless the task has two agents: `what` (e.g. "the DDS processes") runs
+// two so far.
+void RequireTwoAgents(const EnvironmentParams& p, const std::string& what);
+
+// One int per agent (a cell, an action or a code): the first agents() entries are the team's,
+// the rest stay 0.
+using PerAgent = std::array<int, kMaxAgents>;
 
 struct JointState {
-  std::array<int, kNumAgents> cell{};  // 0-based cells
-  int step = 0;                        // steps taken in this episode
+  PerAgent cell{};  // 0-based cells
+  int step = 0;     // steps taken in this episode
 };
 
 struct StepResult {
@@ -92,12 +99,12 @@ class Rendezvous {
   // Joint states are indexed cell0 * num_cells + cell1 (agent 0 major).
   int JointIndex(int c0, int c1) const { return c0 * num_cells_ + c1; }
   // The same for K agents: ((c_0 n + c_1) n + ...) n + c_{K-1}, and back.
-  int JointIndexOf(const std::array<int, kMaxAgents>& cells) const {
+  int JointIndexOf(const PerAgent& cells) const {
     int s = 0;
     for (int i = 0; i < params_.agents; ++i) s = s * num_cells_ + cells[i];
     return s;
   }
-  void CellsOf(int s, std::array<int, kMaxAgents>& cells) const {
+  void CellsOf(int s, PerAgent& cells) const {
     for (int i = params_.agents - 1; i >= 0; --i) {
       cells[i] = s % num_cells_;
       s /= num_cells_;
@@ -105,12 +112,12 @@ class Rendezvous {
   }
   // The reward of a step that ends with the K agents in `cells`: R2 when all are on the goal,
   // R1 when some are, 0 otherwise (and then the episode goes on).
-  double ArrivalReward(const std::array<int, kMaxAgents>& cells) const {
+  double ArrivalReward(const PerAgent& cells) const {
     int arrived = 0;
     for (int i = 0; i < params_.agents; ++i) arrived += cells[i] == goal_;
     return arrived == params_.agents ? params_.reward_both : arrived > 0 ? params_.reward_one : 0.0;
   }
-  bool AnyOnGoal(const std::array<int, kMaxAgents>& cells) const {
+  bool AnyOnGoal(const PerAgent& cells) const {
     for (int i = 0; i < params_.agents; ++i)
       if (cells[i] == goal_) return true;
     return false;
@@ -138,13 +145,14 @@ class Rendezvous {
   }
 
   // Applies one joint action to s in place and returns what happened.
-  StepResult Step(JointState& s, const std::array<int, kNumAgents>& actions) const {
-    for (int i = 0; i < kNumAgents; ++i) s.cell[i] = NextCell(s.cell[i], actions[i]);
+  StepResult Step(JointState& s, const PerAgent& actions) const {
+    const int k = params_.agents;
+    for (int i = 0; i < k; ++i) s.cell[i] = NextCell(s.cell[i], actions[i]);
     ++s.step;
     StepResult r;
     int arrived = 0;
-    for (int i = 0; i < kNumAgents; ++i) arrived += s.cell[i] == goal_;
-    if (arrived == kNumAgents) {
+    for (int i = 0; i < k; ++i) arrived += s.cell[i] == goal_;
+    if (arrived == k) {
       r.reward = params_.reward_both;
       r.terminated = true;
     } else if (arrived > 0) {

@@ -31,9 +31,11 @@ struct JointPolicy {
 
 // A decentralized deterministic policy: per agent a codebook and an action table over
 // (own cell, received code): action[i][cell * partner_codes + code].
+// One codebook and one table per agent of the task (two unless resized; the layout of K
+// agents' tables is saic/joint.h's).
 struct DecentralizedPolicy {
-  std::array<Codebook, kNumAgents> codebook;
-  std::array<std::vector<int>, kNumAgents> action;
+  std::vector<Codebook> codebook = std::vector<Codebook>(kNumAgents);
+  std::vector<std::vector<int>> action = std::vector<std::vector<int>>(kNumAgents);
 };
 
 JointPolicy ToJointPolicy(const Rendezvous& env, const DecentralizedPolicy& policy);

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -73,11 +74,12 @@ struct CentralizedRun {
   double objective = 0.0;
 };
 
+// Per agent of the task (two unless resized): codebooks, tables, visits, received codes.
 struct DecentralizedRun {
-  std::array<Codebook, kNumAgents> codebooks;
-  std::array<std::vector<double>, kNumAgents> q;
-  std::array<std::vector<double>, kNumAgents> visits;
-  std::array<int, kNumAgents> received_codes{};
+  std::vector<Codebook> codebooks = std::vector<Codebook>(kNumAgents);
+  std::vector<std::vector<double>> q = std::vector<std::vector<double>>(kNumAgents);
+  std::vector<std::vector<double>> visits = std::vector<std::vector<double>>(kNumAgents);
+  std::vector<int> received_codes = std::vector<int>(kNumAgents, 0);
   PhaseRecord record;
   DecentralizedPolicy policy;
   double objective = 0.0;
@@ -91,7 +93,9 @@ class Experiment {
 
   const ExperimentParams& params() const { return params_; }
   const Rendezvous& env() const { return env_; }
-  double optimum() const { return exact_.optimum; }
+  double optimum() const { return optimum_; }  // J*: value iteration's, else the closed form's
+  // Value iteration's result: for two agents always, for more only with moves that slip or
+  // codebooks made from Q* (empty otherwise: it may not fit, and nothing else needs it).
   const ValueIterationResult& exact() const { return exact_; }
 
   CentralizedRun RunCentralized(std::uint64_t seed, const Progress& progress = {}) const;
@@ -99,34 +103,35 @@ class Experiment {
 
   // The codebook pair of a scheme at B bits. SAIC and pac need the centralized run (unless
   // q_source is exact), CIC the full-information run.
-  std::array<Codebook, kNumAgents> Codebooks(Scheme scheme, int bits,
-                                             const CentralizedRun* centralized,
-                                             const DecentralizedRun* full_information) const;
+  std::vector<Codebook> Codebooks(Scheme scheme, int bits, const CentralizedRun* centralized,
+                                  const DecentralizedRun* full_information) const;
 
   // A decentralized phase of the plan (plan.h: its purpose, learner rules and channel) with
   // the given codebooks.
-  DecentralizedRun RunDecentralized(const PlannedPhase& phase,
-                                    const std::array<Codebook, kNumAgents>& codebooks,
+  DecentralizedRun RunDecentralized(const PlannedPhase& phase, std::span<const Codebook> codebooks,
                                     std::uint64_t seed, const Progress& progress = {}) const;
   // The same over a given channel (erasure and flips drawn from the phase's channel streams,
   // one per lane and direction); the objective is then evaluated exactly over that channel.
   // With phase.channel it is the call above.
-  DecentralizedRun RunDecentralized(const PlannedPhase& phase,
-                                    const std::array<Codebook, kNumAgents>& codebooks,
+  DecentralizedRun RunDecentralized(const PlannedPhase& phase, std::span<const Codebook> codebooks,
                                     std::uint64_t seed, const ChannelParams& channel,
                                     const Progress& progress = {}) const;
 
   // The per-cell values of eq. 14 for agent i from a joint Q, with partner distribution p.
   std::vector<double> CellValues(const std::vector<double>& q, int agent,
                                  const std::vector<double>& partner_p) const;
-  // The distribution p used for agent i's partner (uniform or empirical from phase 1 visits).
+  // The distribution p used for agent i's partner (uniform or empirical from phase 1 visits;
+  // with more than two agents, for every other agent: agent 0's partner is agent 1, the others'
+  // agent 0).
   std::vector<double> PartnerDistribution(const CentralizedRun* centralized, int agent) const;
+  // Agent i's own cell distribution, the same way.
+  std::vector<double> CellDistribution(const CentralizedRun* centralized, int agent) const;
   // The initial cell distribution (uniform over the non-goal cells by default).
   std::vector<double> StartDistribution() const;
   // The per-cell values a scheme's codebooks are made from (eq. 14: SAIC's and pac's, from the
   // learned Q or Q*), per agent; empty for the other schemes. Written beside the codebooks.
-  std::array<std::vector<double>, kNumAgents> CodebookValues(
-      Scheme scheme, const CentralizedRun* centralized) const;
+  std::vector<std::vector<double>> CodebookValues(Scheme scheme,
+                                                  const CentralizedRun* centralized) const;
 
  private:
   PhaseOptions Options(std::uint64_t purpose, std::uint64_t seed, const Progress& p,
@@ -136,6 +141,7 @@ class Experiment {
   ExperimentParams params_;
   Rendezvous env_;
   ValueIterationResult exact_;
+  double optimum_;
 };
 
 // Codebook builders, exposed for tests and for the DDS coordinator.

@@ -110,8 +110,11 @@ std::vector<std::string> RemoveStaleTemporaries(const std::string& folder);
 // The rule for the pair: the .json first, the .pb last. Both are durable before the next write
 // begins, so after a crash at any point the .json is as new as the .pb or newer, never older: a
 // reader never pairs a new .pb with an old .json. (A .json newer than its .pb is a write that
-// did not finish; the .pb is the run's file.)
-void WriteMessage(const std::string& base, const google::protobuf::Message& msg);
+// did not finish; the .pb is the run's file.) A message larger than kJsonViewMaxBytes (a
+// centralized Q-table of three agents: 32.8 M entries) gets no view: any old .json of that base
+// is removed first, and it returns false.
+inline constexpr std::size_t kJsonViewMaxBytes = std::size_t{64} << 20;
+bool WriteMessage(const std::string& base, const google::protobuf::Message& msg);
 void WriteJson(const std::string& path, const google::protobuf::Message& msg);
 // Reads a binary message; throws InputError naming the file if it cannot be parsed.
 void ReadMessage(const std::string& path, google::protobuf::Message* msg);

@@ -1,5 +1,6 @@
 // The team of K agents (rendezvous-spec.md section 7): exact evaluation of a decentralized
-// deterministic policy in which every agent sends a code of its own width.
+// deterministic policy in which every agent sends a code of its own width, and of a
+// centralized one.
 //
 // Agent i sends c_i(o_i), a B_i-bit code of its cell (B_i = 0: silent, always code 0), and
 // every other agent receives it in the same step; agent i acts on (o_i, the K - 1 received
@@ -32,5 +33,10 @@ int ReceivedCombinations(std::span<const Codebook> codebooks, int agent);
 double EvaluateDecentralized(const Rendezvous& env, std::span<const Codebook> codebooks,
                              std::span<const std::vector<int>> action,
                              std::vector<double>* values = nullptr);
+
+// J^pi of a centralized deterministic policy: joint_action[s] per joint state (agent 0's action
+// the most significant base-5 digit; entries of states with an agent on the goal ignored).
+double EvaluateJoint(const Rendezvous& env, const std::vector<int>& joint_action,
+                     std::vector<double>* values = nullptr);
 
 }  // namespace saic

@@ -123,15 +123,14 @@ class PlanExecutor {
   virtual ~PlanExecutor() = default;
   // The codebooks of one width, with the per-cell values they were made from (eq. 14; empty
   // for codebooks not made from values); once per width, before its phase.
-  virtual void Codebooks(const PlannedPhase& phase,
-                         const std::array<Codebook, kNumAgents>& codebooks,
-                         const std::array<std::vector<double>, kNumAgents>& values) = 0;
+  virtual void Codebooks(const PlannedPhase& phase, std::span<const Codebook> codebooks,
+                         std::span<const std::vector<double>> values) = 0;
   // After the codebooks that need no phase, before the first phase.
   virtual void Begin() {}
   virtual CentralizedRun RunCentralized(const PlannedPhase& phase) = 0;
   virtual DecentralizedRun RunFullInformation(const PlannedPhase& phase) = 0;
   virtual DecentralizedRun RunDecentralized(const PlannedPhase& phase,
-                                            const std::array<Codebook, kNumAgents>& codebooks) = 0;
+                                            std::span<const Codebook> codebooks) = 0;
   virtual void RunGreedyExecution(const PlannedPhase& phase) = 0;
   // Once the result's phase is over (before greedy execution).
   virtual void ResultReady(const Plan& plan, const PlanRuns& runs) { (void)plan, (void)runs; }

@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "saic/channel_model.h"
@@ -53,8 +54,9 @@ struct PhaseOptions {
 
 struct PhaseRecord {
   std::vector<float> returns;  // discounted return of each episode, by episode number
-  std::array<std::vector<double>, kNumAgents> visits;  // per agent, cell visits in the tail
-  std::int64_t lane_steps = 0;                         // environment transitions
+  // per agent, cell visits in the tail (a phase's record has one per agent of its task)
+  std::vector<std::vector<double>> visits = std::vector<std::vector<double>>(kNumAgents);
+  std::int64_t lane_steps = 0;  // environment transitions
   std::int64_t stuck_episodes = 0;
   std::int64_t truncated_episodes = 0;
 };
@@ -103,11 +105,12 @@ inline void RestoreLanes(const TeamSnapshot& s, int states, int actions, std::ve
   x_next = s.x_next;
 }
 
-// One learner over joint states and joint actions.
+// One learner over joint states and joint actions (of env.agents() agents, agent 0's action
+// the most significant digit).
 class CentralizedTeam {
  public:
   CentralizedTeam(const Rendezvous& env, const LearnerParams& params, const PhaseOptions& opt)
-      : env_(env), learner_(env.num_joint_states(), kNumJointActions, params, opt.episodes) {
+      : env_(env), learner_(env.num_joint_states(), env.num_joint_actions(), params, opt.episodes) {
     for (int l = 0; l < opt.lanes; ++l)
       rng_.push_back(
           Rng::Stream(opt.seed, opt.purpose, kRoleLearner, static_cast<std::uint64_t>(l)));
@@ -118,7 +121,7 @@ class CentralizedTeam {
 
   int stuck_steps() const { return learner_.params().stuck_steps; }
   void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
-    x_next_[slot][lane] = env_.JointIndex(s.cell[0], s.cell[1]);
+    x_next_[slot][lane] = env_.JointIndexOf(s.cell);
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     if (stuck)
@@ -126,11 +129,12 @@ class CentralizedTeam {
     else
       learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
   }
-  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
+  void Act(int lane, std::int64_t episode, PerAgent& actions) {
     x_[lane] = x_next_[kCurrent][lane];
     a_[lane] = learner_.Act(x_[lane], episode, rng_[lane]);
-    actions[0] = JointActionOf(a_[lane], 0);
-    actions[1] = JointActionOf(a_[lane], 1);
+    int joint = a_[lane];
+    for (int i = env_.agents() - 1; i >= 0; --i, joint /= kNumActions)
+      actions[i] = joint % kNumActions;
   }
 
   TabularQ& learner() { return learner_; }
@@ -211,36 +215,44 @@ class AgentLearner {
   std::array<std::vector<int>, 2> x_next_;  // by Slot
 };
 
-// The channel of a phase: the channel model with a stream per lane and direction (sender).
+// The link from agent `sender` to agent `receiver` of a team of `agents`: sender-major, the
+// receivers in id order without the sender (for two agents the link is the sender's index).
+inline int LinkOf(int sender, int receiver, int agents) {
+  return sender * (agents - 1) + (receiver < sender ? receiver : receiver - 1);
+}
+
+// The channel of a phase: the channel model with a stream per lane and link (sender to
+// receiver; with two agents, per direction).
 class LaneChannel {
  public:
-  LaneChannel(const ChannelParams& params, const PhaseOptions& opt) : model_(params) {
-    for (int i = 0; i < kNumAgents; ++i)
+  LaneChannel(const ChannelParams& params, const PhaseOptions& opt, int agents = kNumAgents)
+      : model_(params), agents_(agents), rng_(static_cast<std::size_t>(agents * (agents - 1))) {
+    for (std::size_t link = 0; link < rng_.size(); ++link)
       for (int l = 0; l < opt.lanes; ++l)
-        rng_[i].push_back(Rng::Stream(opt.seed, opt.purpose,
-                                      kRoleChannel + static_cast<std::uint64_t>(i),
-                                      static_cast<std::uint64_t>(l)));
+        rng_[link].push_back(
+            Rng::Stream(opt.seed, opt.purpose, kRoleChannel + link, static_cast<std::uint64_t>(l)));
   }
-  Delivery Carry(int sender, int lane, int code, int bits) {
-    return model_.Carry(code, bits, rng_[sender][lane]);
+  Delivery Carry(int sender, int receiver, int lane, int code, int bits) {
+    return model_.Carry(code, bits,
+                        rng_[static_cast<std::size_t>(LinkOf(sender, receiver, agents_))][lane]);
   }
   ChannelModel& model() { return model_; }
   const ChannelModel& model() const { return model_; }
 
-  // A checkpoint: the streams (sender-major, then lane) and the counters.
+  // A checkpoint: the streams (link-major, then lane) and the counters.
   struct Snapshot {
     std::vector<Rng::State> rng;
     ChannelStats stats;
   };
   Snapshot snapshot() const {
     Snapshot s{{}, model_.stats()};
-    for (const auto& by_sender : rng_)
-      for (const Rng& r : by_sender) s.rng.push_back(r.state());
+    for (const auto& by_link : rng_)
+      for (const Rng& r : by_link) s.rng.push_back(r.state());
     return s;
   }
   void Restore(const Snapshot& s) {
     std::size_t total = 0;
-    for (const auto& by_sender : rng_) total += by_sender.size();
+    for (const auto& by_link : rng_) total += by_link.size();
     if (s.rng.size() != total)
       throw InputError("channel state: " + std::to_string(s.rng.size()) +
                        " streams, the phase has " + std::to_string(total));
@@ -252,14 +264,15 @@ class LaneChannel {
                        std::to_string(c.truncated) + " truncated, " + std::to_string(c.erased) +
                        " erased, " + std::to_string(c.flipped_bits) + " flipped bits)");
     std::size_t k = 0;
-    for (auto& by_sender : rng_)
-      for (Rng& r : by_sender) r.set_state(s.rng[k++]);
+    for (auto& by_link : rng_)
+      for (Rng& r : by_link) r.set_state(s.rng[k++]);
     model_.set_stats(s.stats);
   }
 
  private:
   ChannelModel model_;
-  std::array<std::vector<Rng>, kNumAgents> rng_;
+  int agents_;
+  std::vector<std::vector<Rng>> rng_;  // by link, then lane
 };
 
 // What agent i receives from agent j: j's code after the channel, at most min(B_j, C) bits.
@@ -267,36 +280,52 @@ inline int ReceivedCodes(const Codebook& partner, int budget) {
   return 1 << std::min(partner.bits, budget);
 }
 
-// Independent learners, one per agent, over (own cell, received code). The codebooks decide
-// the scheme: SAIC, CIC, ours, full information or no communication.
+// Independent learners, one per agent (codebooks.size() = env.agents() of them), over (own
+// cell, received codes): agent i receives every other agent's code, and its observation is the
+// mixed-radix number of those codes in sender order (the first sender most significant; with
+// two agents, the partner's code). The codebooks decide the scheme: SAIC, CIC, ours, full
+// information or no communication.
 class DecentralizedTeam {
  public:
-  DecentralizedTeam(const Rendezvous& env, const std::array<Codebook, kNumAgents>& codebooks,
+  DecentralizedTeam(const Rendezvous& env, std::span<const Codebook> codebooks,
                     const LearnerParams& params, const PhaseOptions& opt,
                     const ChannelParams& channel = {.budget = kPerfectChannelBudget})
-      : channel_(channel, opt) {
-    for (int i = 0; i < kNumAgents; ++i) {
-      Validate(codebooks[i], env);
-      agents_.emplace_back(i, codebooks[i], ReceivedCodes(codebooks[1 - i], channel.budget),
-                           env.num_cells(), params, opt);
+      : channel_(channel, opt, env.agents()), received_(static_cast<std::size_t>(env.agents())) {
+    SAIC_CHECK_EQ(static_cast<int>(codebooks.size()), env.agents());
+    const int k = env.agents();
+    for (int j = 0; j < k; ++j) {
+      Validate(codebooks[j], env);
+      received_[j] = ReceivedCodes(codebooks[j], channel.budget);
+    }
+    for (int i = 0; i < k; ++i) {
+      int combinations = 1;
+      for (int j = 0; j < k; ++j)
+        if (j != i) combinations *= received_[j];
+      agents_.emplace_back(i, codebooks[i], combinations, env.num_cells(), params, opt);
     }
   }
 
   int stuck_steps() const { return agents_[0].stuck_steps(); }
 
   void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
-    for (int i = 0; i < kNumAgents; ++i) {
-      const int j = 1 - i;
-      const AgentLearner& sender = agents_[j];
-      const Delivery d = channel_.Carry(j, lane, sender.Encode(s.cell[j]), sender.codebook().bits);
-      agents_[i].Observe(lane, s.cell[i], d.code, slot);
+    const int k = static_cast<int>(agents_.size());
+    for (int i = 0; i < k; ++i) {
+      int received = 0;
+      for (int j = 0; j < k; ++j) {
+        if (j == i) continue;
+        const AgentLearner& sender = agents_[j];
+        const Delivery d =
+            channel_.Carry(j, i, lane, sender.Encode(s.cell[j]), sender.codebook().bits);
+        received = received * received_[j] + d.code;
+      }
+      agents_[i].Observe(lane, s.cell[i], received, slot);
     }
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     for (auto& a : agents_) a.Learn(lane, reward, terminal, stuck, slot);
   }
-  void Act(int lane, std::int64_t episode, std::array<int, kNumAgents>& actions) {
-    for (int i = 0; i < kNumAgents; ++i) actions[i] = agents_[i].Act(lane, episode);
+  void Act(int lane, std::int64_t episode, PerAgent& actions) {
+    for (std::size_t i = 0; i < agents_.size(); ++i) actions[i] = agents_[i].Act(lane, episode);
   }
 
   TabularQ& learner(int i) { return agents_[i].learner(); }
@@ -309,6 +338,7 @@ class DecentralizedTeam {
 
  private:
   LaneChannel channel_;
+  std::vector<int> received_;  // per sender: the codes a receiver can read, 2^min(B_j, C)
   std::vector<AgentLearner> agents_;
 };
 
@@ -320,9 +350,9 @@ struct PhaseLane {
   int still = 0;
   bool pending = false, terminal = false, stuck = false, truncated = false;
   double reward = 0.0;
-  std::array<int, kNumAgents> actions{};  // as chosen (the learners' update is for these)
+  PerAgent actions{};  // as chosen (the learners' update is for these)
   Rng rng;
-  std::array<Rng, kNumAgents> slip;  // per agent: the draws of moves that slip
+  std::array<Rng, kMaxAgents> slip;  // per agent: the draws of moves that slip
 };
 
 // The loop's own state between two ticks (a checkpoint of the environment's side).
@@ -347,7 +377,9 @@ class PhaseRun {
     SAIC_CHECK_GE(opt.lanes, 1);
     SAIC_CHECK_GE(opt.episodes, 1);
     if (opt.record_returns) rec_.returns.assign(static_cast<std::size_t>(opt.episodes), 0.0f);
-    for (auto& v : rec_.visits) v.assign(static_cast<std::size_t>(env.num_cells()), 0.0);
+    agents_ = env.agents();
+    rec_.visits.assign(static_cast<std::size_t>(agents_),
+                       std::vector<double>(static_cast<std::size_t>(env.num_cells()), 0.0));
     tail_from_ = static_cast<std::int64_t>(
         std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
     stuck_limit_ = team.stuck_steps();
@@ -355,7 +387,7 @@ class PhaseRun {
     for (int l = 0; l < opt.lanes; ++l) {
       lane_[l].rng =
           Rng::Stream(opt.seed, opt.purpose, kRoleEnvironment, static_cast<std::uint64_t>(l));
-      for (int i = 0; i < kNumAgents; ++i)
+      for (int i = 0; i < agents_; ++i)
         lane_[l].slip[static_cast<std::size_t>(i)] =
             Rng::Stream(opt.seed, opt.purpose, kRoleSlip + static_cast<std::uint64_t>(i),
                         static_cast<std::uint64_t>(l));
@@ -390,7 +422,7 @@ class PhaseRun {
       PhaseLane& ln = lane_[l];
       if (ln.episode < 0) continue;
       if (ln.episode >= tail_from_)
-        for (int i = 0; i < kNumAgents; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
+        for (int i = 0; i < agents_; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
       const JointState before = ln.s;
       const StepResult r = slip_ ? SlipStep(ln) : env_.Step(ln.s, ln.actions);
       ++rec_.lane_steps;
@@ -451,7 +483,10 @@ class PhaseRun {
       throw InputError("phase state: returns of " + std::to_string(s.record.returns.size()) +
                        " episodes, the phase has " + std::to_string(rec_.returns.size()));
     s.record.returns.resize(rec_.returns.size(), 0.0f);
-    for (int i = 0; i < kNumAgents; ++i)
+    if (s.record.visits.size() != rec_.visits.size())
+      throw InputError("phase state: visits of " + std::to_string(s.record.visits.size()) +
+                       " agents, the task has " + std::to_string(rec_.visits.size()));
+    for (std::size_t i = 0; i < rec_.visits.size(); ++i)
       if (s.record.visits[i].size() != rec_.visits[i].size())
         throw InputError("phase state: visits of " + std::to_string(s.record.visits[i].size()) +
                          " cells, the grid has " + std::to_string(rec_.visits[i].size()));
@@ -469,7 +504,7 @@ class PhaseRun {
       if (!std::isfinite(s.record.returns[e]))
         throw InputError("phase state: the return of episode " + std::to_string(e) +
                          " is not finite");
-    for (int i = 0; i < kNumAgents; ++i)
+    for (std::size_t i = 0; i < rec_.visits.size(); ++i)
       for (double v : s.record.visits[i])
         if (!(std::isfinite(v) && v >= 0.0))
           throw InputError("phase state: a visit count of agent " + std::to_string(i + 1) + " is " +
@@ -487,7 +522,7 @@ class PhaseRun {
         ++busy;
         episodes.push_back(ln.episode);
       }
-      for (int i = 0; i < kNumAgents; ++i)
+      for (int i = 0; i < agents_; ++i)
         if (ln.s.cell[i] < 0 || ln.s.cell[i] >= env_.num_cells() || ln.actions[i] < 0 ||
             ln.actions[i] >= kNumActions)
           throw InputError(lane + "cell " + std::to_string(ln.s.cell[i]) + " or action " +
@@ -524,13 +559,14 @@ class PhaseRun {
   std::vector<PhaseLane> lane_;
   // A step whose moves may slip (environment.h): each agent's from its own stream of the lane.
   StepResult SlipStep(PhaseLane& ln) {
-    std::array<int, kNumAgents> carried{};
-    for (int i = 0; i < kNumAgents; ++i)
+    PerAgent carried{};
+    for (int i = 0; i < agents_; ++i)
       carried[i] = env_.Slip(ln.actions[i], ln.slip[static_cast<std::size_t>(i)]);
     return env_.Step(ln.s, carried);
   }
 
   PhaseRecord rec_;
+  int agents_ = kNumAgents;
   std::int64_t tail_from_ = 0;
   int stuck_limit_ = 0;
   bool slip_ = false;

@@ -40,6 +40,10 @@ msg::PhaseKind ToWire(PhaseKind kind);
 // The core's kind of a phase control's kind (none for a hold and the end).
 std::optional<PhaseKind> CoreKind(msg::PhaseKind kind);
 
+// The experiment config of a run over DDS (LoadConfig), refused with InputError unless it has
+// two agents: the processes run two so far.
+ExperimentParams LoadRunConfig(const std::string& path);
+
 // Logs the stale temporary files a process removed at start (RemoveStaleTemporaries), one line
 // each: "<who>: removed <file>, a write cut short".
 void LogRemoved(const std::string& who, const std::vector<std::string>& removed);
