@@ -2,8 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cinttypes>
+#include <cstdio>
 #include <filesystem>
-#include <sstream>
+#include <limits>
+#include <string_view>
 #include <utility>
 
 #include "saic/dds/sequence.h"
@@ -20,15 +24,10 @@ class EnvironmentNode::WireTeam {
       : node_(node),
         phase_(phase),
         stuck_steps_(stuck_steps),
-        lanes_(static_cast<std::size_t>(phase.lanes)) {
-    // Only greedy execution writes them (greedy_execution_returns.csv); taken at the start, as
-    // RunPhase's returns, so that a long phase's memory does not grow while it runs.
-    if (phase.kind == saic_msg_PHASE_GREEDY_EXECUTION)
-      end_tick_.assign(static_cast<std::size_t>(phase.episodes), 0);
-  }
+        lanes_(static_cast<std::size_t>(phase.lanes)) {}
 
-  // At a tick boundary: the final observations not sent yet, the episode each lane acted in,
-  // the episodes' end ticks (the rest of the state is PhaseRun's).
+  // At a tick boundary: the final observations not sent yet and the episode each lane acted in
+  // (the rest of the state is PhaseRun's).
   void Save(pb::PhaseRunState* s) const {
     for (std::size_t l = 0; l < lanes_.size(); ++l) {
       auto* out = s->mutable_lanes(static_cast<int>(l));
@@ -41,20 +40,11 @@ class EnvironmentNode::WireTeam {
         out->set_final_episode(e.episode);
       }
     }
-    for (auto t : end_tick_) s->add_end_ticks(t);
   }
   // (after PhaseRun::Restore, which checked the rest of `s`)
   void Restore(const pb::PhaseRunState& s, std::uint64_t first_tick, const Rendezvous& env) {
     if (s.lanes_size() != static_cast<int>(lanes_.size()))
       throw InputError("environment checkpoint: " + std::to_string(s.lanes_size()) + " lanes");
-    if (s.end_ticks_size() > s.started())
-      throw InputError("environment checkpoint: end ticks of " +
-                       std::to_string(s.end_ticks_size()) + " episodes, " +
-                       std::to_string(s.started()) + " begun");
-    for (auto t : s.end_ticks())
-      if (t >= first_tick)
-        throw InputError("environment checkpoint: an episode ended in tick " + std::to_string(t) +
-                         ", not before tick " + std::to_string(first_tick));
     for (std::size_t l = 0; l < lanes_.size(); ++l) {
       const auto& in = s.lanes(static_cast<int>(l));
       if (in.acted_episode() < 0 || in.acted_episode() >= s.started())
@@ -82,11 +72,6 @@ class EnvironmentNode::WireTeam {
       e.slot = kFinal;
       lanes_[l].entries.push_back(e);
     }
-    if (static_cast<std::size_t>(s.end_ticks_size()) != end_tick_.size())
-      throw InputError("environment checkpoint: end ticks of " +
-                       std::to_string(s.end_ticks_size()) + " episodes, the phase keeps " +
-                       std::to_string(end_tick_.size()));
-    end_tick_.assign(s.end_ticks().begin(), s.end_ticks().end());
     base_ = first_tick;
   }
 
@@ -98,11 +83,6 @@ class EnvironmentNode::WireTeam {
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     LaneState& ln = lanes_[lane];
-    if (terminal || stuck || slot == kFinal) {  // the episode ended with the last exchange
-      if (const auto e = static_cast<std::size_t>(ln.episode); e < end_tick_.size())
-        end_tick_[e] = base_ + tick_ - 1;
-      ended_.push_back(ln.episode);
-    }
     ln.pending = true;
     ln.reward = reward;
     ln.terminal = terminal;
@@ -121,11 +101,6 @@ class EnvironmentNode::WireTeam {
     if (any) Exchange();
   }
   std::uint64_t ticks() const { return tick_; }  // this control's ticks (from first_tick)
-  // The episodes that ended since the last call (their returns are in RunPhase's record).
-  std::vector<std::int64_t> TakeEnded() { return std::exchange(ended_, {}); }
-  // The step (tick of the phase) in which each episode ended (greedy execution only; empty
-  // otherwise).
-  const std::vector<std::uint64_t>& end_ticks() const { return end_tick_; }
 
  private:
   struct Entry {
@@ -229,33 +204,36 @@ class EnvironmentNode::WireTeam {
   std::uint64_t tick_ = 0;  // this control's
   std::uint64_t base_ = 0;  // the phase's tick this control started at
   bool exchanged_ = false;
-  std::vector<std::uint64_t> end_tick_;
-  std::vector<std::int64_t> ended_;  // for the progress samples
 };
 
 // The phase's progress (saic_progress), a few times a second of wall time. Output only: it reads
-// the run's counts and returns and draws nothing from the seeded streams.
+// the run's counts and sum of returns and draws nothing from the seeded streams.
 class EnvironmentNode::ProgressReporter {
  public:
   static constexpr std::chrono::milliseconds kEvery{250};
 
-  ProgressReporter(Writer<msg::Progress>& writer, const Phase& phase)
-      : writer_(writer), phase_(phase), last_(std::chrono::steady_clock::now()) {}
+  // From where `run` is (a resumed one: its checkpoint).
+  template <class Run>
+  ProgressReporter(Writer<msg::Progress>& writer, const Phase& phase, const Run& run)
+      : writer_(writer),
+        phase_(phase),
+        last_(std::chrono::steady_clock::now()),
+        last_lane_steps_(run.record().lane_steps),
+        last_finished_(run.finished()),
+        last_sum_(run.record().return_sum) {}
 
   // After a tick: publishes when kEvery passed since the last sample (`final`: now).
   template <class Run>
-  void AfterTick(const Run& run, WireTeam& team, bool final = false) {
+  void AfterTick(const Run& run, bool final = false) {
     const auto now = std::chrono::steady_clock::now();
     if (!final && now - last_ < kEvery) return;
     const double window = std::chrono::duration<double>(now - last_).count();
     const PhaseRecord& rec = run.record();
-    double sum = 0.0;
-    std::uint32_t count = 0;
-    for (const std::int64_t e : team.TakeEnded())
-      if (e >= 0 && static_cast<std::size_t>(e) < rec.returns.size()) {
-        sum += static_cast<double>(rec.returns[static_cast<std::size_t>(e)]);
-        ++count;
-      }
+    // The episodes that ended in the window, from the running counts.
+    const auto count = static_cast<std::uint32_t>(std::max<std::int64_t>(
+        0, std::min<std::int64_t>(run.finished() - last_finished_,
+                                  std::numeric_limits<std::uint32_t>::max())));
+    const double sum = rec.return_sum - last_sum_;
     msg::Progress p{};
     p.run_id = phase_.run_id;
     p.phase_index = phase_.index;
@@ -275,6 +253,8 @@ class EnvironmentNode::ProgressReporter {
     writer_.Write(p);
     last_ = now;
     last_lane_steps_ = rec.lane_steps;
+    last_finished_ = run.finished();
+    last_sum_ = rec.return_sum;
   }
 
  private:
@@ -282,6 +262,8 @@ class EnvironmentNode::ProgressReporter {
   Phase phase_;
   std::chrono::steady_clock::time_point last_;
   std::int64_t last_lane_steps_ = 0;
+  std::int64_t last_finished_ = 0;
+  double last_sum_ = 0.0;
 };
 
 EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
@@ -431,7 +413,23 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   }
   spdlog::info("environment: phase {} ({} episodes, {} lanes)", phase.index, phase.episodes,
                phase.lanes);
-  const PhaseOptions opt = Options(phase, p);
+  // Greedy execution's returns go to greedy_execution_returns.csv as the episodes end, on disk
+  // at each checkpoint (which records the file's length) and at the end; nothing else keeps
+  // them, so neither the memory nor the checkpoints grow with the episodes done.
+  const bool returns_out = phase.kind == saic_msg_PHASE_GREEDY_EXECUTION && !options_.out.empty();
+  const std::string returns_path =
+      returns_out ? (std::filesystem::path(options_.out) / "greedy_execution_returns.csv").string()
+                  : std::string();
+  AppendFile returns_file;
+  PhaseOptions opt = Options(phase, p);
+  opt.record_returns = false;
+  if (returns_out)
+    opt.episode_end = [&returns_file](std::int64_t episode, float ret, std::int64_t tick) {
+      char row[96];
+      const int n = std::snprintf(row, sizeof row, "%" PRId64 ",%g,%" PRId64 "\n", episode,
+                                  static_cast<double>(ret), tick);
+      returns_file.Append(std::string_view(row, static_cast<std::size_t>(n)));
+    };
   {
     std::lock_guard lock(mutex_);
     active_ = true;
@@ -461,24 +459,40 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
                                        std::to_string(c.environment().tick()));
                     run.Restore(FromProto(c.environment()));
                     team.Restore(c.environment(), phase.first_tick, experiment_->env());
+                    if (!returns_out) return;
+                    const std::uint64_t bytes = c.environment().returns_file_bytes();
+                    if (bytes == 0)
+                      throw InputError("holds no length of " + returns_path +
+                                       " (it was written without --out)");
+                    std::error_code ec;
+                    const auto had = std::filesystem::file_size(returns_path, ec);
+                    returns_file = AppendFile(returns_path, bytes);  // cut back to the checkpoint
+                    spdlog::info("environment: {} cut back from {} to {} bytes", returns_path,
+                                 ec ? 0 : had, bytes);
                   });
     spdlog::info("environment: phase {} resumed at tick {}", phase.index, phase.first_tick);
+  } else if (returns_out) {
+    std::filesystem::create_directories(options_.out);
+    returns_file = AppendFile(returns_path, 0);
+    returns_file.Append("episode,return,end_tick\n");
   }
   const auto start = std::chrono::steady_clock::now();
   auto logged_at = start;
   auto logged_tick = run.tick();
-  ProgressReporter progress(progress_, phase);
+  ProgressReporter progress(progress_, phase, run);
   while (true) {
     const auto step = static_cast<std::uint64_t>(run.tick());
     if (store_.enabled() && phase.CheckpointDue(step)) {
       pb::Checkpoint c = CheckpointOf(phase, step);
       ToProto(run.snapshot(), c.mutable_environment());
       team.Save(c.mutable_environment());
+      // The returns of the episodes that ended before this tick, on disk before the checkpoint.
+      c.mutable_environment()->set_returns_file_bytes(returns_file.Sync());
       store_.Write(Identity(phase), std::move(c));
       status_.SetCheckpoint(phase.index, phase.purpose, step);
     }
     if (!run.Step()) break;
-    progress.AfterTick(run, team);
+    progress.AfterTick(run);
     if (options_.progress.count() > 0) {
       const auto now = std::chrono::steady_clock::now();
       if (now - logged_at >= options_.progress) {
@@ -494,21 +508,12 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       }
     }
   }
-  progress.AfterTick(run, team, /*final=*/true);
+  progress.AfterTick(run, /*final=*/true);
   const PhaseRecord rec = run.TakeRecord();
   team.Flush();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (phase.kind == saic_msg_PHASE_GREEDY_EXECUTION && !options_.out.empty()) {
-    std::ostringstream csv;
-    csv << "episode,return,end_tick\n";
-    const auto& ends = team.end_ticks();
-    for (std::size_t e = 0; e < rec.returns.size(); ++e)
-      csv << e << "," << rec.returns[e] << "," << (e < ends.size() ? ends[e] : 0) << "\n";
-    std::filesystem::create_directories(options_.out);
-    WriteFileAtomically(
-        (std::filesystem::path(options_.out) / "greedy_execution_returns.csv").string(), csv.str());
-  }
+  returns_file.Sync();  // complete
   // The phase's account (the tail visits CIC and EMPIRICAL p are made from), then an empty
   // batch with the final count that says the phase is over.
   const int cells = experiment_->env().num_cells();

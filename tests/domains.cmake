@@ -72,6 +72,8 @@ saic_test_domain(SOAK_SHORT 156)
 saic_test_domain(CHAOS 160)
 # tests/dds/durable_test.sh: fsyncs and renames traced
 saic_test_domain(DURABLE 161)
+# tests/dds/resume_test.sh: greedy execution resumed, checkpoint sizes
+saic_test_domain(RESUME_GREEDY 196)
 # tests/netns (hosts in network namespaces) and tests/docker (containers): networks of their
 # own, yet ids of their own too, so that one table holds for every test
 saic_test_domain(NETNS_LOSS2 170)

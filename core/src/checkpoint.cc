@@ -42,7 +42,11 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
                    const Message& m) {
   if (m.format_version() != kCheckpointFormat)
     throw InputError(path + ": format version " + std::to_string(m.format_version()) +
-                     ", expected " + std::to_string(kCheckpointFormat));
+                     ", expected " + std::to_string(kCheckpointFormat) +
+                     (m.format_version() < kCheckpointFormat
+                          ? " (written by an older saic, which this one cannot resume: start "
+                            "the run again with another --checkpoint-dir)"
+                          : ""));
   if (m.process() != process)
     throw InputError(path + ": written by " + m.process() + ", not " + process);
   if (m.run_id() != run.run_id || m.seed() != run.seed || m.config() != run.config)
@@ -217,11 +221,8 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
     ToProto(ln.rng.state(), l->mutable_rng());
     for (const Rng& r : ln.slip) ToProto(r.state(), l->add_slip());
   }
-  // Only the returns of episodes begun so far can be non-zero.
-  const auto begun =
-      std::min<std::size_t>(static_cast<std::size_t>(s.started), s.record.returns.size());
-  out->mutable_returns()->Reserve(static_cast<int>(begun));
-  for (std::size_t e = 0; e < begun; ++e) out->add_returns(s.record.returns[e]);
+  // No returns by episode (runner.h's PhaseRecord): their sum only.
+  out->set_return_sum(s.record.return_sum);
   for (const auto& v : s.record.visits) Put(out->mutable_visits(), v);
   out->set_lane_steps(s.record.lane_steps);
   out->set_stuck_episodes(s.record.stuck_episodes);
@@ -262,7 +263,7 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
       ln.slip[static_cast<std::size_t>(i)].set_state(FromProto(l.slip(i)));
     r.lanes.push_back(ln);
   }
-  r.record.returns = Vec<float>(s.returns());  // the rest of the phase's are still 0
+  r.record.return_sum = s.return_sum();
   const auto cells = s.visits_size() / kNumAgents;
   if (s.visits_size() % kNumAgents != 0)
     throw InputError("phase state: " + std::to_string(s.visits_size()) + " visit counts");

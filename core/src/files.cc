@@ -5,6 +5,7 @@
 #include <google/protobuf/text_format.h>
 #include <google/protobuf/util/json_util.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "saic/check.h"
 
@@ -530,6 +532,83 @@ void CommitFile(const std::string& tmp, const std::string& path) {
     ::close(fd);
   }
   RenameIntoPlace(tmp, path);
+}
+
+AppendFile::AppendFile(const std::string& path, std::uint64_t keep) : path_(path) {
+  if (keep == 0) return;  // created at the first write-out
+  fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd_ < 0) Fail(path, "cannot open", errno);
+  auto fail = [&](const std::string& what, int error) {
+    ::close(fd_);
+    fd_ = -1;
+    Fail(path, what, error);
+  };
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) fail("cannot stat", errno);
+  if (static_cast<std::uint64_t>(st.st_size) < keep) {
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(path + ": " + std::to_string(st.st_size) + " bytes, the checkpoint wrote " +
+                     std::to_string(keep) + " (another --out, or a file changed since?)");
+  }
+  if (::ftruncate(fd_, static_cast<off_t>(keep)) != 0) fail("cannot cut back", errno);
+  size_ = keep;
+}
+
+AppendFile::AppendFile(AppendFile&& other) noexcept
+    : path_(std::move(other.path_)),
+      fd_(std::exchange(other.fd_, -1)),
+      buffer_(std::move(other.buffer_)),
+      size_(other.size_),
+      folder_pending_(other.folder_pending_) {}
+
+AppendFile& AppendFile::operator=(AppendFile&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) ::close(fd_);
+    path_ = std::move(other.path_);
+    fd_ = std::exchange(other.fd_, -1);
+    buffer_ = std::move(other.buffer_);
+    size_ = other.size_;
+    folder_pending_ = other.folder_pending_;
+  }
+  return *this;
+}
+
+AppendFile::~AppendFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void AppendFile::Append(std::string_view bytes) {
+  if (path_.empty()) return;
+  buffer_.append(bytes);
+  if (buffer_.size() >= (1u << 20)) WriteOut();
+}
+
+void AppendFile::WriteOut() {
+  if (fd_ < 0) {  // new: created (or emptied) now
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0666);
+    if (fd_ < 0) Fail(path_, "cannot create", errno);
+    folder_pending_ = true;
+  }
+  for (std::size_t done = 0; done < buffer_.size();) {
+    const ::ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) Fail(path_, "write failed", errno);
+    done += static_cast<std::size_t>(n);
+  }
+  size_ += buffer_.size();
+  buffer_.clear();
+}
+
+std::uint64_t AppendFile::Sync() {
+  if (path_.empty()) return 0;
+  WriteOut();
+  if (Flushes() && ::fsync(fd_) != 0) Fail(path_, "cannot flush", errno);
+  if (folder_pending_) {
+    FlushFolder(FolderOf(path_));
+    folder_pending_ = false;
+  }
+  return size_;
 }
 
 std::vector<std::string> RemoveStaleTemporaries(const std::string& folder) {

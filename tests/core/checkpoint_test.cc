@@ -1,14 +1,17 @@
 // Checkpoints: a phase stopped at any tick, its state taken through protobuf bytes and put
-// into fresh objects, ends exactly as the uninterrupted phase (Q-tables, visit counts, returns,
-// channel counters); and the store keeps the two newest checkpoints of a phase and refuses
+// into fresh objects, ends exactly as the uninterrupted phase (Q-tables, visit counts, the
+// returns as they come and their sum, channel counters); a checkpoint's size does not grow with
+// the episodes done; and the store keeps the two newest checkpoints of a phase and refuses
 // files of another run, a wrong name or a damaged body with an error naming the file.
 #include "saic/checkpoint.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "saic/check.h"
 #include "saic/files.h"
@@ -54,6 +57,38 @@ std::array<Codebook, kNumAgents> Codes(const Rendezvous& env) {
   return c;
 }
 
+// Each episode's end as PhaseOptions::episode_end reports it.
+struct Ended {
+  std::int64_t episode;
+  float ret;
+  std::int64_t tick;
+  bool operator==(const Ended&) const = default;
+};
+
+// `o` reporting every episode's end into `out`.
+PhaseOptions Reporting(PhaseOptions o, std::vector<Ended>& out) {
+  o.episode_end = [&out](std::int64_t e, float ret, std::int64_t tick) {
+    out.push_back({e, ret, tick});
+  };
+  return o;
+}
+
+// The episodes that ended before the cut and those after make the uninterrupted run's, in its
+// order; a resumed record has the returns of the latter only, and the same sum.
+void ExpectSameReturns(const std::vector<Ended>& whole, const std::vector<Ended>& before,
+                       const std::vector<Ended>& after, const PhaseRecord& want,
+                       const PhaseRecord& got) {
+  std::vector<Ended> both = before;
+  both.insert(both.end(), after.begin(), after.end());
+  EXPECT_EQ(both, whole);
+  EXPECT_EQ(whole.size(), want.returns.size());
+  ASSERT_EQ(got.returns.size(), want.returns.size());
+  for (const Ended& e : after)
+    EXPECT_EQ(got.returns[static_cast<std::size_t>(e.episode)], e.ret) << "episode " << e.episode;
+  EXPECT_EQ(got.return_sum, want.return_sum);
+  EXPECT_GT(want.return_sum, 0.0);
+}
+
 struct DecentralizedCase {
   LearnerParams learner;
   ChannelParams channel;
@@ -65,15 +100,16 @@ void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, st
   LearnerParams lp = c.learner;
   lp.gamma = env.gamma();
   const PhaseOptions opt = Opt(lanes);
+  std::vector<Ended> ended_whole, ended_before, ended_after;
   DecentralizedTeam whole(env, Codes(env), lp, opt, c.channel);
-  const PhaseRecord want = RunPhase(env, whole, opt);
+  const PhaseRecord want = RunPhase(env, whole, Reporting(opt, ended_whole));
 
   pb::PhaseRunState phase;
   std::array<pb::TeamState, kNumAgents> agents;
   pb::ChannelState channel;
   {
     DecentralizedTeam first(env, Codes(env), lp, opt, c.channel);
-    PhaseRun run(env, first, opt);
+    PhaseRun run(env, first, Reporting(opt, ended_before));
     while (run.tick() < cut && run.Step()) {
     }
     ASSERT_EQ(run.tick(), cut) << "the phase ended before the cut";
@@ -84,17 +120,17 @@ void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, st
   DecentralizedTeam second(env, Codes(env), lp, opt, c.channel);
   for (int i = 0; i < kNumAgents; ++i) second.agent(i).Restore(FromProto(RoundTrip(agents[i])));
   second.lane_channel().Restore(FromProto(RoundTrip(channel)));
-  PhaseRun run(env, second, opt);
+  PhaseRun run(env, second, Reporting(opt, ended_after));
   run.Restore(FromProto(RoundTrip(phase)));
   while (run.Step()) {
   }
   const PhaseRecord& got = run.record();
+  ExpectSameReturns(ended_whole, ended_before, ended_after, want, got);
   for (int i = 0; i < kNumAgents; ++i) {
     EXPECT_EQ(second.learner(i).q_values(), whole.learner(i).q_values()) << "agent " << i;
     EXPECT_EQ(second.learner(i).visit_counts(), whole.learner(i).visit_counts());
     EXPECT_EQ(got.visits[i], want.visits[i]);
   }
-  EXPECT_EQ(got.returns, want.returns);
   EXPECT_EQ(got.lane_steps, want.lane_steps);
   EXPECT_EQ(got.truncated_episodes, want.truncated_episodes);
   EXPECT_GT(want.truncated_episodes, 0);
@@ -129,26 +165,73 @@ TEST(CheckpointTest, CentralizedResumesExactly) {
   LearnerParams lp;
   lp.gamma = env.gamma();
   const PhaseOptions opt = Opt(5);
+  std::vector<Ended> ended_whole, ended_before, ended_after;
   CentralizedTeam whole(env, lp, opt);
-  const PhaseRecord want = RunPhase(env, whole, opt);
+  const PhaseRecord want = RunPhase(env, whole, Reporting(opt, ended_whole));
   pb::PhaseRunState phase;
   pb::TeamState team;
   {
     CentralizedTeam first(env, lp, opt);
-    PhaseRun run(env, first, opt);
+    PhaseRun run(env, first, Reporting(opt, ended_before));
     for (int k = 0; k < 700; ++k) ASSERT_TRUE(run.Step());
     ToProto(run.snapshot(), &phase);
     ToProto(first.snapshot(), &team);
   }
   CentralizedTeam second(env, lp, opt);
   second.Restore(FromProto(RoundTrip(team)));
-  PhaseRun run(env, second, opt);
+  PhaseRun run(env, second, Reporting(opt, ended_after));
   run.Restore(FromProto(RoundTrip(phase)));
   while (run.Step()) {
   }
   EXPECT_EQ(second.learner().q_values(), whole.learner().q_values());
-  EXPECT_EQ(run.record().returns, want.returns);
+  ExpectSameReturns(ended_whole, ended_before, ended_after, want, run.record());
   EXPECT_EQ(run.record().visits, want.visits);
+}
+
+// Every process's checkpoint, early in a long phase and near its end, is of nearly one size:
+// only counters and episode numbers grow, a byte or two each (a checkpoint of format 3 grew by
+// 4 bytes per episode begun).
+TEST(CheckpointTest, ASizeThatDoesNotGrowWithTheEpisodes) {
+  const Rendezvous env = SmallGrid();
+  LearnerParams lp;
+  lp.gamma = env.gamma();
+  PhaseOptions opt = Opt(4);
+  opt.episodes = 20000;
+  DecentralizedTeam team(env, Codes(env), lp, opt, {.budget = 2, .erasure = 0.1});
+  CentralizedTeam central(env, lp, opt);
+  PhaseRun run(env, team, opt);
+  PhaseRun crun(env, central, opt);
+  struct Sizes {
+    std::int64_t finished;
+    std::size_t environment, agent, channel, coordinator;
+  };
+  auto sizes = [&] {
+    pb::PhaseRunState p;
+    ToProto(run.snapshot(), &p);
+    pb::TeamState a, c;
+    ToProto(team.agent(0).snapshot(), &a);
+    ToProto(central.snapshot(), &c);
+    pb::ChannelState ch;
+    ToProto(team.lane_channel().snapshot(), &ch);
+    return Sizes{run.finished(), p.ByteSizeLong(), a.ByteSizeLong(), ch.ByteSizeLong(),
+                 c.ByteSizeLong()};
+  };
+  auto step = [&] {  // (the centralized phase may end first: its episodes get shorter sooner)
+    ASSERT_TRUE(run.Step());
+    crun.Step();
+  };
+  for (int t = 0; t < 200; ++t) step();
+  const Sizes early = sizes();
+  while (run.finished() < opt.episodes * 9 / 10) step();
+  const Sizes late = sizes();
+  ASSERT_GT(late.finished - early.finished, 15000);
+  const auto within = [](std::size_t a, std::size_t b) { return std::max(a, b) - std::min(a, b); };
+  EXPECT_LE(within(late.environment, early.environment), 64u)
+      << early.environment << " bytes after " << early.finished << " episodes, " << late.environment
+      << " after " << late.finished;
+  EXPECT_LE(within(late.agent, early.agent), 64u);
+  EXPECT_LE(within(late.channel, early.channel), 64u);
+  EXPECT_LE(within(late.coordinator, early.coordinator), 64u);
 }
 
 TEST(CheckpointTest, RestoreRefusesAStateOfAnotherShape) {

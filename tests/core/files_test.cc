@@ -345,5 +345,54 @@ TEST_F(Files, StaleTemporariesOfWritersThatEndedAreRemoved) {
             std::string::npos);
 }
 
+// An appended file: what Sync wrote is there, its length returned; opened again at a length
+// Sync returned (a resume from a checkpoint), it is cut back to that length and goes on from it.
+TEST_F(Files, AppendFileIsCutBackToTheLengthACheckpointRecorded) {
+  const std::string path = Path("returns.csv");
+  std::uint64_t header = 0, synced = 0;
+  {
+    AppendFile f(path, 0);
+    f.Append("episode,return\n");
+    header = f.Sync();
+    f.Append("0,1\n");
+    f.Append("1,0.9\n");
+    synced = f.Sync();
+    f.Append("2,0.81\n");  // after the checkpoint: in the file or not, cut on resume
+    f.Sync();
+    f.Append("3,0.5\n");  // never synced
+  }
+  EXPECT_EQ(header, 15u);
+  EXPECT_EQ(synced, 15u + 4u + 6u);
+  EXPECT_EQ(ReadFile(path), "episode,return\n0,1\n1,0.9\n2,0.81\n");
+  {
+    AppendFile f(path, synced);
+    f.Append("2,0.81\n");
+    EXPECT_EQ(f.Sync(), synced + 7u);
+  }
+  EXPECT_EQ(ReadFile(path), "episode,return\n0,1\n1,0.9\n2,0.81\n");
+  // Shorter than the checkpoint says: refused, naming the file; unchanged.
+  const std::string e = ErrorOf([&] { AppendFile f(path, 1000); });
+  EXPECT_NE(e.find(path + ": 32 bytes, the checkpoint wrote 1000"), std::string::npos) << e;
+  EXPECT_EQ(ReadFile(path).size(), 32u);
+  // Length 0: a new file, but only once something is written out.
+  {
+    AppendFile f(path, 0);
+    f.Append("x");
+  }
+  EXPECT_EQ(ReadFile(path).size(), 32u);
+  {
+    AppendFile f(path, 0);
+    EXPECT_EQ(f.Sync(), 0u);
+  }
+  EXPECT_EQ(ReadFile(path), "");
+  // None: nothing happens.
+  AppendFile none;
+  none.Append("x");
+  EXPECT_FALSE(none.enabled());
+  EXPECT_EQ(none.Sync(), 0u);
+  EXPECT_NE(ErrorOf([&] { AppendFile(Path("no/such/dir/r.csv"), 0).Sync(); }).find("no/such/dir"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace saic

@@ -91,6 +91,13 @@ add_test(NAME dds_durable_files
                  ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_DURABLE})
 set_tests_properties(dds_durable_files PROPERTIES TIMEOUT 240 LABELS dds)
 
+# Greedy execution resumed after a kill -9 of the environment: greedy_execution_returns.csv and
+# the result files equal the uninterrupted run's; no checkpoint grows with its phase's episodes.
+add_test(NAME dds_resume_greedy
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_RESUME_GREEDY})
+set_tests_properties(dds_resume_greedy PROPERTIES TIMEOUT 600 LABELS dds)
+
 # 10 % packet loss on loopback (Cyclone's XmitLossiness, tests/dds/lossy.xml): the five
 # processes' result is byte-identical to saic-lab's, and every process retransmitted.
 add_test(NAME dds_loss10

@@ -767,13 +767,8 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
         "lane-steps in 40 ticks");
   phase([](pb::PhaseRunState& s) { s.set_stuck_episodes(s.finished() + 1); }, "stuck");
   phase([](pb::PhaseRunState& s) { s.set_truncated_episodes(-1); }, "truncated");
-  phase([](pb::PhaseRunState& s) { s.set_returns(0, std::numeric_limits<float>::quiet_NaN()); },
-        "return of episode 0");
-  phase(
-      [](pb::PhaseRunState& s) {
-        for (int k = 0; k < 61; ++k) s.add_returns(0);
-      },
-      "returns of");
+  phase([](pb::PhaseRunState& s) { s.set_return_sum(kNaN); }, "sum of the returns");
+  phase([](pb::PhaseRunState& s) { s.set_return_sum(-kInf); }, "sum of the returns");
   phase([](pb::PhaseRunState& s) { s.set_visits(3, -1); }, "visit count");
   phase([](pb::PhaseRunState& s) { s.set_visits(3, kNaN); }, "visit count");
   phase([](pb::PhaseRunState& s) { s.add_visits(1); }, "visit counts");

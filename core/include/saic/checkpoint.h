@@ -21,8 +21,11 @@
 
 namespace saic {
 
-// 3: a lane carries the streams its agents' moves slip by.
-inline constexpr std::uint32_t kCheckpointFormat = 3;
+// 4: the environment's state no longer grows with the episodes done (a sum of the returns, and
+// the length of greedy_execution_returns.csv, instead of returns and end ticks by episode);
+// 3: a lane carries the streams its agents' moves slip by. A file of another format is refused
+// with an error that names it and says to use another --checkpoint-dir.
+inline constexpr std::uint32_t kCheckpointFormat = 4;
 
 void ToProto(const Rng::State& s, pb::RngState* out);
 Rng::State FromProto(const pb::RngState& s);  // throws InputError unless 4 words, not all 0

@@ -8,7 +8,9 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "artifacts.pb.h"
@@ -82,7 +84,8 @@ void CheckResult(const pb::Result& msg, const std::string& path);
 pb::Result ResultOf(const Plan& plan, const Experiment& experiment, const Outcome& outcome,
                     std::uint64_t seed, const std::string& config_name);
 
-// Durable atomic writes, the one way saic writes a file: `path` appears complete or not at all,
+// Durable atomic writes, the way saic writes a whole file (AppendFile below is for the one file
+// that grows while its phase runs): `path` appears complete or not at all,
 // and once the call returns it survives a crash of the host, not only of the process. The bytes
 // go to TemporaryPath(path) in the same folder, which is fsynced, renamed onto `path`, and then
 // the folder is fsynced (the rename itself is on disk). Throws InputError "<file>: <what>:
@@ -105,6 +108,42 @@ bool DurableWrites();
 // that processes sharing a folder can call it at start. Returns the removed paths, for the
 // caller to log. Throws InputError if the folder cannot be listed.
 std::vector<std::string> RemoveStaleTemporaries(const std::string& folder);
+// A file that grows by appending (greedy_execution_returns.csv), durable at the points its
+// writer chooses: Sync() writes out what was appended, fsyncs the file (and its folder, the
+// first time after creating it) and returns the file's length, all of it on disk. A writer that
+// checkpoints records that length in its checkpoint and, resumed from it, opens the file again
+// cut back to that length, so the file goes on from exactly what the checkpoint had written
+// out. Unlike WriteFileAtomically's, the file is there while it grows: it is complete once its
+// writer says so. SAIC_BENCH_NO_FSYNC=1 skips the fsyncs as above. Throws InputError naming the
+// file.
+class AppendFile {
+ public:
+  AppendFile() = default;  // none: Append and Sync do nothing
+  // `keep` 0: a new file, created (or emptied) at its first write-out, so that a writer that
+  // never gets that far (a restarted process handed the start of a phase it then holds)
+  // leaves the file as it was; otherwise the file must hold at least `keep` bytes and is cut
+  // back to them at once.
+  AppendFile(const std::string& path, std::uint64_t keep);
+  AppendFile(AppendFile&& other) noexcept;
+  AppendFile& operator=(AppendFile&& other) noexcept;
+  AppendFile(const AppendFile&) = delete;
+  AppendFile& operator=(const AppendFile&) = delete;
+  ~AppendFile();  // closes; what was appended since the last Sync may or may not be in the file
+
+  bool enabled() const { return !path_.empty(); }
+  const std::string& path() const { return path_; }
+  void Append(std::string_view bytes);  // kept in memory, written out at Sync or past 1 MiB
+  std::uint64_t Sync();
+
+ private:
+  void WriteOut();
+  std::string path_;
+  int fd_ = -1;
+  std::string buffer_;
+  std::uint64_t size_ = 0;       // written out so far
+  bool folder_pending_ = false;  // created: its folder's entry is not on disk yet
+};
+
 // Writes base + ".json" (proto3 JSON mapping, the view for people and scripts) and then
 // base + ".pb" (binary, the truth every reader here reads), each with WriteFileAtomically.
 // The rule for the pair: the .json first, the .pb last. Both are durable before the next write

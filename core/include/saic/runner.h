@@ -45,14 +45,24 @@ struct PhaseOptions {
   std::uint64_t seed = 1;
   std::uint64_t purpose = 0;          // HashName of the phase
   double visit_tail_fraction = 0.15;  // count cell visits over this last fraction of episodes
+  // Keep every episode's return in PhaseRecord::returns (the lab's curves and training
+  // measure). A checkpoint does not carry them (its size would grow with the phase): a
+  // resumable caller takes each return as it comes, from `episode_end`.
   bool record_returns = true;
+  // Called as each episode ends (in the order they end: by tick, then lane) with its number,
+  // its discounted return and the tick of its last step.
+  std::function<void(std::int64_t episode, float ret, std::int64_t tick)> episode_end;
   // Called every `progress_every` finished episodes with the number finished.
   std::function<void(std::int64_t)> progress;
   std::int64_t progress_every = 10000;
 };
 
+// What a phase reports. A checkpoint holds all of it but `returns`, which it would have to
+// carry by episode: a restored run has those of the episodes that end after the restore only
+// (the others stay 0). Everything else has the same size whatever the episodes done.
 struct PhaseRecord {
-  std::vector<float> returns;  // discounted return of each episode, by episode number
+  std::vector<float> returns;  // with record_returns: each episode's return, by episode number
+  double return_sum = 0.0;     // of the finished episodes' returns, in the order they ended
   std::array<std::vector<double>, kNumAgents> visits;  // per agent, cell visits in the tail
   std::int64_t lane_steps = 0;                         // environment transitions
   std::int64_t stuck_episodes = 0;
@@ -410,7 +420,10 @@ class PhaseRun {
       if (r.done() || stuck) {
         rec_.stuck_episodes += stuck;
         rec_.truncated_episodes += r.truncated && !stuck;
-        if (opt_.record_returns) rec_.returns[ln.episode] = static_cast<float>(ln.ret);
+        const auto ret = static_cast<float>(ln.ret);
+        if (opt_.record_returns) rec_.returns[ln.episode] = ret;
+        rec_.return_sum += ret;
+        if (opt_.episode_end) opt_.episode_end(ln.episode, ret, tick_);
         ++finished_;
         if (opt_.progress && finished_ % opt_.progress_every == 0) opt_.progress(finished_);
         ln.ret = 0.0;
@@ -446,7 +459,7 @@ class PhaseRun {
       throw InputError("phase state: counters out of range (started " + std::to_string(s.started) +
                        ", finished " + std::to_string(s.finished) + ", active " +
                        std::to_string(s.active) + " of " + std::to_string(opt_.episodes) + ")");
-    // (a checkpoint holds the returns of the episodes begun so far)
+    // (a checkpoint holds no returns by episode; a snapshot in memory holds them all)
     if (s.record.returns.size() > rec_.returns.size())
       throw InputError("phase state: returns of " + std::to_string(s.record.returns.size()) +
                        " episodes, the phase has " + std::to_string(rec_.returns.size()));
@@ -469,6 +482,9 @@ class PhaseRun {
       if (!std::isfinite(s.record.returns[e]))
         throw InputError("phase state: the return of episode " + std::to_string(e) +
                          " is not finite");
+    if (!std::isfinite(s.record.return_sum))
+      throw InputError("phase state: the sum of the returns is " +
+                       std::to_string(s.record.return_sum));
     for (int i = 0; i < kNumAgents; ++i)
       for (double v : s.record.visits[i])
         if (!(std::isfinite(v) && v >= 0.0))
