@@ -30,7 +30,7 @@ AgentNode::AgentNode(const AgentOptions& options)
       qtables_(publisher_, qtable_topic_),
       status_(participant_, AgentProcess(options.id)),
       drops_(AgentProcess(options.id).name, status_),
-      store_(options.checkpoint_dir, AgentProcess(options.id).name) {
+      store_(options.checkpoint_dir, AgentProcess(options.id).name, /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
@@ -82,6 +82,7 @@ int AgentNode::Run() {
       next_.reset();
     }
     if (next.kind != saic_msg_PHASE_DONE) LoadRunState(next);
+    store_.Drain();  // no checkpoint of the phase before is reported for this control
     status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
     if (next.kind == saic_msg_PHASE_DONE) {
       spdlog::info("agent {}: the coordinator says done; DDS {}", options_.id,
@@ -164,8 +165,11 @@ void AgentNode::Checkpoint(std::uint64_t step) {
     c.set_greedy_execution_budget(static_cast<std::uint64_t>(budget_));
   else
     ToProto(learner_->snapshot(), c.mutable_team());
-  store_.Write(Identity(phase_), std::move(c));
-  status_.SetCheckpoint(phase_.index, phase_.purpose, step);
+  // Reported once on disk (the store writes it in the background).
+  store_.Write(Identity(phase_), std::move(c),
+               [this, index = phase_.index, purpose = phase_.purpose](std::uint64_t t) {
+                 status_.SetCheckpoint(index, purpose, t);
+               });
 }
 
 void AgentNode::Resume(const Phase& phase) {

@@ -20,7 +20,7 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
       status_(participant_, Process(saic_msg_ROLE_CHANNEL)),
       drops_(Process(saic_msg_ROLE_CHANNEL).name, status_),
-      store_(options.checkpoint_dir, Process(saic_msg_ROLE_CHANNEL).name) {
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_CHANNEL).name, /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
   settings_inbox_ =
       std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
@@ -78,8 +78,11 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
     if (store_.enabled() && phase_.CheckpointDue(step)) {
       pb::Checkpoint c = CheckpointOf(phase_, step);
       ToProto(channel_->snapshot(), c.mutable_channel());
-      store_.Write(Identity(phase_), std::move(c));
-      status_.SetCheckpoint(phase_.index, phase_.purpose, step);
+      // Reported once on disk (the store writes it in the background).
+      store_.Write(Identity(phase_), std::move(c),
+                   [this, index = phase_.index, purpose = phase_.purpose](std::uint64_t t) {
+                     status_.SetCheckpoint(index, purpose, t);
+                   });
     }
     // New settings take effect at a tick boundary: before the first code of a later tick.
     ApplyPendingSettings(tick);
@@ -207,6 +210,7 @@ void ChannelNode::TakeControl(const Phase& next) {
   }
   phase_ = next;
   have_phase_ = true;
+  store_.Drain();  // no checkpoint of the phase before is reported for this control
   status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
   // The run's totals go on with a finished phase's counts (a phase stopped and resumed counts
   // from its checkpoint again).

@@ -48,7 +48,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       drops_(Process(saic_msg_ROLE_COORDINATOR).name, status_),
       waitset_(participant_),
       watchdog_(participant_, PeerNames(), drops_, options.grace),
-      store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name) {
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name,
+             /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
   // (the config name as the phase controls carry it: at most 63 characters)
   identity_ = {options_.run_id, options_.seed,
@@ -169,6 +170,7 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
     held += " " + n + " " + std::to_string(t);
   }
   if (central) {
+    store_.Drain();  // its own newest, once on disk
     const std::uint64_t t = store_.Latest(phase.purpose).value_or(0);
     tick = std::min(tick, t);
     held += " " + Process(saic_msg_ROLE_COORDINATOR).name + " " + std::to_string(t);
@@ -258,6 +260,9 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
                           " to end");
   }
   spdlog::info("coordinator: phase {} done ({} lane-steps)", phase.index, rec.lane_steps);
+  if (store_.enabled())
+    spdlog::info("coordinator: checkpoints so far took {:.1f} ms of the listener thread",
+                 std::chrono::duration<double, std::milli>(store_.blocked()).count());
   return rec;
 }
 

@@ -282,7 +282,8 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       progress_(participant_, progress_topic_),
       status_(participant_, Process(saic_msg_ROLE_ENVIRONMENT)),
       drops_(Process(saic_msg_ROLE_ENVIRONMENT).name, status_),
-      store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name) {
+      store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name,
+             /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
   std::vector<std::string> all;
   for (int i = 1; i <= kNumAgents; ++i) {
@@ -331,6 +332,7 @@ int EnvironmentNode::Run() {
       have_phase_ = true;
       last_phase_ = next.index;
     }
+    store_.Drain();  // no checkpoint of the phase before is reported for this control
     status_.SetCheckpoint(next.index, next.purpose, store_.Latest(next.purpose));
     if (next.kind == saic_msg_PHASE_DONE) {
       spdlog::info("environment: the coordinator says done; DDS {}",
@@ -488,8 +490,11 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       team.Save(c.mutable_environment());
       // The returns of the episodes that ended before this tick, on disk before the checkpoint.
       c.mutable_environment()->set_returns_file_bytes(returns_file.Sync());
-      store_.Write(Identity(phase), std::move(c));
-      status_.SetCheckpoint(phase.index, phase.purpose, step);
+      // Reported once on disk (the store writes it in the background).
+      store_.Write(Identity(phase), std::move(c),
+                   [this, index = phase.index, purpose = phase.purpose](std::uint64_t t) {
+                     status_.SetCheckpoint(index, purpose, t);
+                   });
     }
     if (!run.Step()) break;
     progress.AfterTick(run);
@@ -549,6 +554,9 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       "{:.0f} lane-steps/s",
       phase.index, rec.lane_steps, team.ticks(), seconds,
       static_cast<double>(team.ticks()) / seconds, static_cast<double>(rec.lane_steps) / seconds);
+  if (store_.enabled())
+    spdlog::info("environment: checkpoints so far took {:.1f} ms of the stepping thread",
+                 std::chrono::duration<double, std::milli>(store_.blocked()).count());
 }
 
 }  // namespace saic::dds

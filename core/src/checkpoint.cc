@@ -2,8 +2,10 @@
 
 #include <cinttypes>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
+#include <utility>
 
 #include "saic/files.h"
 
@@ -56,10 +58,9 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
                      ", config " + run.config + "): use another --checkpoint-dir");
 }
 
-// Fills in that header and writes the message to `path` (durably: WriteFileAtomically).
+// Fills in that header and returns the message's bytes.
 template <class Message>
-void WriteStamped(const std::string& path, const std::string& process, const RunIdentity& run,
-                  Message& m) {
+std::string Stamped(const std::string& process, const RunIdentity& run, Message& m) {
   m.set_format_version(kCheckpointFormat);
   m.set_process(process);
   m.set_run_id(run.run_id);
@@ -67,7 +68,7 @@ void WriteStamped(const std::string& path, const std::string& process, const Run
   m.set_config(run.config);
   std::string bytes;
   SAIC_CHECK(m.SerializeToString(&bytes));
-  WriteFileAtomically(path, bytes);
+  return bytes;
 }
 
 }  // namespace
@@ -276,8 +277,23 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
   return r;
 }
 
-CheckpointStore::CheckpointStore(const std::string& dir, std::string process)
+namespace {
+
+// SAIC_BENCH_SYNC_CHECKPOINTS=1: the bench's switch (checkpoint.h), read once.
+bool InBackground(bool asked) {
+  static const bool sync = [] {
+    const char* v = std::getenv("SAIC_BENCH_SYNC_CHECKPOINTS");
+    return v && std::string(v) == "1";
+  }();
+  return asked && !sync;
+}
+
+}  // namespace
+
+CheckpointStore::CheckpointStore(const std::string& dir, std::string process, bool background)
     : process_(std::move(process)) {
+  background = InBackground(background);
+  keep_ = background ? 3 : 2;
   if (dir.empty()) return;
   dir_ = (fs::path(dir) / process_).string();
   std::error_code ec;
@@ -289,6 +305,38 @@ CheckpointStore::CheckpointStore(const std::string& dir, std::string process)
     if (e.is_regular_file() && ParseName(e.path().filename().string(), &purpose, &tick))
       held_[purpose][tick] = e.path().string();
   }
+  if (background) writer_ = std::thread([this] { Writer(); });
+}
+
+CheckpointStore::~CheckpointStore() {
+  if (!writer_.joinable()) return;
+  {
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [&] { return !job_.has_value(); });
+    stop_ = true;
+  }
+  changed_.notify_all();
+  writer_.join();
+}
+
+void CheckpointStore::Writer() {
+  std::unique_lock lock(mutex_);
+  while (true) {
+    changed_.wait(lock, [&] { return job_.has_value() || stop_; });
+    if (!job_) return;
+    const Job& job = *job_;  // (no one else changes job_ until it is reset below)
+    lock.unlock();
+    std::exception_ptr failed;
+    try {
+      Land(job);
+    } catch (...) {
+      failed = std::current_exception();
+    }
+    lock.lock();
+    if (failed && !failure_) failure_ = failed;
+    job_.reset();
+    changed_.notify_all();
+  }
 }
 
 std::string CheckpointStore::PathOf(std::uint64_t purpose, std::uint64_t tick) const {
@@ -297,28 +345,63 @@ std::string CheckpointStore::PathOf(std::uint64_t purpose, std::uint64_t tick) c
   return (fs::path(dir_) / name).string();
 }
 
-void CheckpointStore::Write(const RunIdentity& run, pb::Checkpoint c) {
+void CheckpointStore::Write(const RunIdentity& run, pb::Checkpoint c,
+                            std::function<void(std::uint64_t tick)> durable) {
   if (!enabled()) return;
-  const std::string path = PathOf(c.purpose(), c.tick());
-  WriteStamped(path, process_, run, c);
-  auto& mine = held_[c.purpose()];
-  mine[c.tick()] = path;
-  std::error_code ec;
-  while (mine.size() > 2) {  // the two newest of this phase stay
-    fs::remove(mine.begin()->second, ec);
-    mine.erase(mine.begin());
+  const auto start = std::chrono::steady_clock::now();
+  Job job{PathOf(c.purpose(), c.tick()), Stamped(process_, run, c), c.purpose(), c.tick(),
+          std::move(durable)};
+  if (!writer_.joinable()) {
+    Land(job);
+    std::lock_guard lock(mutex_);
+    blocked_ += std::chrono::steady_clock::now() - start;
+    return;
   }
-  for (auto it = held_.begin(); it != held_.end();) {  // an earlier phase's are done with
-    if (it->first == c.purpose()) {
-      ++it;
-      continue;
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return !job_.has_value(); });  // one at a time
+  if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
+  job_ = std::move(job);
+  changed_.notify_all();
+  blocked_ += std::chrono::steady_clock::now() - start;
+}
+
+std::chrono::nanoseconds CheckpointStore::blocked() const {
+  std::lock_guard lock(mutex_);
+  return blocked_;
+}
+
+void CheckpointStore::Drain() {
+  if (!writer_.joinable()) return;
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return !job_.has_value(); });
+  if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
+}
+
+void CheckpointStore::Land(const Job& job) {
+  WriteFileAtomically(job.path, job.bytes);
+  {
+    std::lock_guard lock(mutex_);
+    auto& mine = held_[job.purpose];
+    mine[job.tick] = job.path;
+    std::error_code ec;
+    while (mine.size() > keep_) {  // the newest of this phase stay
+      fs::remove(mine.begin()->second, ec);
+      mine.erase(mine.begin());
     }
-    for (const auto& [tick, file] : it->second) fs::remove(file, ec);
-    it = held_.erase(it);
+    for (auto it = held_.begin(); it != held_.end();) {  // an earlier phase's are done with
+      if (it->first == job.purpose) {
+        ++it;
+        continue;
+      }
+      for (const auto& [tick, file] : it->second) fs::remove(file, ec);
+      it = held_.erase(it);
+    }
   }
+  if (job.durable) job.durable(job.tick);
 }
 
 std::optional<std::uint64_t> CheckpointStore::Latest(std::uint64_t purpose) const {
+  std::lock_guard lock(mutex_);
   auto it = held_.find(purpose);
   if (it == held_.end() || it->second.empty()) return std::nullopt;
   return it->second.rbegin()->first;
@@ -352,7 +435,7 @@ std::string CheckpointStore::RunPath() const { return (fs::path(dir_) / "run.pb"
 
 void CheckpointStore::WriteRun(const RunIdentity& run, pb::RunState s) {
   if (!enabled()) return;
-  WriteStamped(RunPath(), process_, run, s);
+  WriteFileAtomically(RunPath(), Stamped(process_, run, s));
 }
 
 std::optional<pb::RunState> CheckpointStore::ReadRun(const RunIdentity& run) const {

@@ -1,8 +1,9 @@
 // Checkpoints: a phase stopped at any tick, its state taken through protobuf bytes and put
 // into fresh objects, ends exactly as the uninterrupted phase (Q-tables, visit counts, the
 // returns as they come and their sum, channel counters); a checkpoint's size does not grow with
-// the episodes done; and the store keeps the two newest checkpoints of a phase and refuses
-// files of another run, a wrong name or a damaged body with an error naming the file.
+// the episodes done; and the store keeps the two newest checkpoints of a phase (in the
+// background: three, each counted once on disk) and refuses files of another run, a wrong name
+// or a damaged body with an error naming the file.
 #include "saic/checkpoint.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -290,6 +292,36 @@ TEST_F(StoreTest, KeepsTheTwoNewestOfThePhase) {
   EXPECT_FALSE(again.Latest(11).has_value());
   EXPECT_FALSE(fs::exists(again.PathOf(11, 300)));
   EXPECT_EQ(again.Latest(12), 50u);
+}
+
+// In the background: a checkpoint counts (Latest, the callback) once it is on disk, three of a
+// phase stay, and a failed write is thrown by the next Write or Drain.
+TEST_F(StoreTest, InTheBackgroundACheckpointCountsOnceOnDisk) {
+  std::vector<std::uint64_t> durable;
+  std::mutex m;
+  {
+    CheckpointStore store(dir_.string(), "agent1", /*background=*/true);
+    for (std::uint64_t t : {100, 200, 300, 400})
+      store.Write(run_, At(11, t), [&](std::uint64_t tick) {
+        EXPECT_TRUE(fs::exists(store.PathOf(11, tick)));
+        std::lock_guard lock(m);
+        durable.push_back(tick);
+      });
+    store.Drain();
+    EXPECT_EQ(durable, (std::vector<std::uint64_t>{100, 200, 300, 400}));
+    EXPECT_EQ(store.Latest(11), 400u);
+    EXPECT_FALSE(fs::exists(store.PathOf(11, 100)));
+    EXPECT_TRUE(fs::exists(store.PathOf(11, 200)));
+    EXPECT_EQ(store.Read(run_, 11, 300).greedy_execution_budget(), 300u);
+    store.Write(run_, At(11, 500));  // on disk once the store is gone
+  }
+  EXPECT_EQ(CheckpointStore(dir_.string(), "agent1").Latest(11), 500u);
+  // A write that fails (its folder gone): thrown by the next call.
+  CheckpointStore store(dir_.string(), "agent1", /*background=*/true);
+  fs::remove_all(dir_);
+  store.Write(run_, At(11, 600));
+  EXPECT_THROW(store.Drain(), InputError);
+  store.Drain();  // reported once
 }
 
 TEST_F(StoreTest, RefusesAnotherRunAMissingOrDamagedFile) {

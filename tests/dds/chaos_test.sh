@@ -113,6 +113,9 @@ for path in "$workdir/lab"/*.pb; do
   files=$((files + 1))
 done
 ((files == 5)) || fail "$files files compared, expected 5"
+# Greedy execution's returns, appended as they come and cut back on resume: the same file.
+cmp "$workdir/calm/greedy_execution_returns.csv" "$workdir/chaos/greedy_execution_returns.csv" ||
+  fail "greedy_execution_returns.csv differs from the uninterrupted run's"
 lab=$(grep -o 'objective [0-9.]*' "$workdir/lab.out")
 dds=$(grep -o 'objective [0-9.]*' "$workdir/chaos/coordinator.log" | tail -1)
 [[ -n $lab && $lab == "$dds" ]] || fail "objective '$dds' after the kills vs '$lab' in-process"
@@ -126,4 +129,4 @@ echo "chaos: $done_kills kills survived (environment ${hit[environment]:-0}, cha
 printf 'chaos: %.1f s with the kills, %.1f s uninterrupted: %.1f s lost (%.2f s per kill)\n' \
   "$chaos_s" "$calm_s" "$(echo "$chaos_s - $calm_s" | bc)" "$(echo "($chaos_s - $calm_s) / $done_kills" | bc -l)"
 echo "chaos: $files Q-table and codebook files identical to saic-lab train's and to the" \
-  "uninterrupted run's; $dds"
+  "uninterrupted run's, greedy_execution_returns.csv to the uninterrupted run's; $dds"

@@ -6,14 +6,21 @@
 // no process can begin tick T + I before every other one has begun tick T, so the newest
 // checkpoints of the processes lie within one interval of each other; a store keeps the two
 // newest of its phase, and the oldest newest one is held by everyone: the point a run resumes
-// from (see coordinator/coordinator_node.h).
+// from (see coordinator/coordinator_node.h). A store that writes in the background (the
+// processes') counts a checkpoint only once it is on disk, one interval later at most, and
+// keeps the three newest.
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "checkpoint.pb.h"
@@ -62,19 +69,42 @@ struct RunIdentity {
 // or absent, and on disk (data and folder fsynced) once Write or WriteRun returns. There is no
 // .json beside them. Opening the store removes the temporary files a killed writer left in the
 // folder (removed() lists them, for the process to log). An empty dir: disabled.
+//
+// In the background (`background`, the processes): Write takes the state's bytes on the
+// caller's thread (so the result cannot depend on when the file lands) and a thread of the store
+// writes them, so that the fsyncs stay off the lockstep path; the checkpoint counts (Latest,
+// and Write's `durable` callback, which the processes report in their status) only once it is
+// on disk. One write at a time: a Write while the previous one is still being written waits for
+// it. So a process's newest durable checkpoint is at most one interval behind the newest it
+// began, the processes' newest durable ones lie within two intervals, and the store keeps the
+// three newest of its phase: the oldest newest one is still held by everyone. Bench only:
+// SAIC_BENCH_SYNC_CHECKPOINTS=1 in a process's environment writes on the caller's thread as a
+// store without `background` does (bench/checkpoint_cost.sh measures both ways).
 class CheckpointStore {
  public:
   CheckpointStore() = default;
-  CheckpointStore(const std::string& dir, std::string process);
+  CheckpointStore(const std::string& dir, std::string process, bool background = false);
+  ~CheckpointStore();  // waits for the write under way
+  CheckpointStore(const CheckpointStore&) = delete;
+  CheckpointStore& operator=(const CheckpointStore&) = delete;
   bool enabled() const { return !dir_.empty(); }
   const std::string& process() const { return process_; }
   // The stale temporary files the constructor removed.
   const std::vector<std::string>& removed() const { return removed_; }
 
-  // Fills in format, process and identity, writes, and keeps only the two newest checkpoints
-  // of this purpose (older ones and other purposes' go).
-  void Write(const RunIdentity& run, pb::Checkpoint c);
-  // The newest tick held for the purpose, if any.
+  // Fills in format, process and identity, writes, and keeps only the two (background: three)
+  // newest checkpoints of this purpose (older ones and other purposes' go); then calls
+  // `durable` with the tick (background: on the store's thread). A failure of a background
+  // write is thrown by the next Write or Drain.
+  void Write(const RunIdentity& run, pb::Checkpoint c,
+             std::function<void(std::uint64_t tick)> durable = {});
+  // Waits until every Write is on disk and its callback has run (a process calls it before it
+  // reports a new control, so that no late callback reports a checkpoint for it).
+  void Drain();
+  // The time Write spent on its callers' threads so far (taking the bytes, waiting for the
+  // previous write, and, not in the background, writing): what checkpoints cost the lockstep.
+  std::chrono::nanoseconds blocked() const;
+  // The newest tick held for the purpose (on disk), if any.
   std::optional<std::uint64_t> Latest(std::uint64_t purpose) const;
   // The checkpoint of (purpose, tick); throws InputError naming the file if it is missing,
   // unreadable, of another format, process, run, phase or tick.
@@ -96,10 +126,26 @@ class CheckpointStore {
   std::string RunPath() const;
 
  private:
+  struct Job {
+    std::string path, bytes;
+    std::uint64_t purpose = 0, tick = 0;
+    std::function<void(std::uint64_t)> durable;
+  };
+  void Land(const Job& job);  // writes the file, keeps it, retires the old ones
+  void Writer();              // the background thread
+
   std::string dir_;
   std::string process_;
+  std::size_t keep_ = 2;
+  mutable std::mutex mutex_;  // held_, job_, failure_, stop_
+  std::condition_variable changed_;
   std::map<std::uint64_t, std::map<std::uint64_t, std::string>> held_;  // purpose -> tick -> file
   std::vector<std::string> removed_;
+  std::optional<Job> job_;  // the write under way (background)
+  std::exception_ptr failure_;
+  bool stop_ = false;
+  std::thread writer_;
+  std::chrono::nanoseconds blocked_{0};
 };
 
 }  // namespace saic
