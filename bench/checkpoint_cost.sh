@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The cost of resumable runs, measured side by side: the same run (8x8, pac B = 1: phase 0
-# centralized, phase 1 decentralized) without --checkpoint-dir (plain), with it (durable: every
-# checkpoint fsynced, core/include/saic/files.h) and with it but the fsyncs off (unflushed: the
-# bench-only SAIC_BENCH_NO_FSYNC=1), in interleaved rounds; medians of each phase's lane-steps/s
-# (the environment's own figure) and their ratios: durable / plain, unflushed / plain, and
-# durable / unflushed (what the fsyncs cost).
+# centralized, phase 1 decentralized) without --checkpoint-dir (plain) and with it, four ways:
+# durable (every checkpoint fsynced, core/include/saic/files.h, by the store's thread: off the
+# lockstep path) and unflushed (the same with the fsyncs off: the bench-only
+# SAIC_BENCH_NO_FSYNC=1), and both with the checkpoints written on the lockstep path as before
+# (sync, sync_unflushed: SAIC_BENCH_SYNC_CHECKPOINTS=1, core/include/saic/checkpoint.h), in
+# interleaved rounds; medians of each phase's lane-steps/s (the environment's own figure) and
+# their ratios: each over plain, and durable / unflushed, sync / sync_unflushed (what the
+# fsyncs cost, off and on the lockstep path).
 # Usage: bench/checkpoint_cost.sh [--build DIR] [--episodes K] [--rounds 3] [--every 2000]
 #                                 [--lanes "64 1"] [--domain 147]
 set -euo pipefail
@@ -18,7 +21,7 @@ while (($#)); do
     --every) every=$2; shift 2 ;;
     --lanes) lanes_list=$2; shift 2 ;;
     --domain) domain=$2; shift 2 ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "checkpoint_cost.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -33,15 +36,17 @@ centralized { alpha: 1.0 }
 decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 CFG
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); checkpoints every $every steps"
+modes="plain durable unflushed sync sync_unflushed"
 median() { sort -n | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 for lanes in $lanes_list; do
   k=$episodes
   ((lanes == 1)) && k=$((episodes / 10))
   for ((r = 1; r <= rounds; r++)); do
-    for mode in plain durable unflushed; do
+    for mode in $modes; do
       extra=() flush=()
       [[ $mode != plain ]] && extra=(--checkpoint-dir "$work/ckpt_${lanes}_${mode}_$r" --checkpoint-every "$every")
-      [[ $mode == unflushed ]] && flush=(SAIC_BENCH_NO_FSYNC=1)
+      [[ $mode == *unflushed ]] && flush+=(SAIC_BENCH_NO_FSYNC=1)
+      [[ $mode == sync* ]] && flush+=(SAIC_BENCH_SYNC_CHECKPOINTS=1)
       out=$work/run_${lanes}_${mode}_$r
       env "${flush[@]}" "$root/launch/run-local.sh" --build "$build" --config "$work/perf.pbtxt" \
         --scheme pac --bits 1 --lanes "$lanes" --episodes "$k" --domain "$domain" --out "$out" \
@@ -50,13 +55,20 @@ for lanes in $lanes_list; do
         grep -h "phase $phase done" "$out/environment.log" | grep -oE '[0-9]+ lane-steps/s' |
           awk '{ print $1 }' >>"$work/${lanes}_${mode}_$phase"
       done
+      rm -rf "$out" "$work/ckpt_${lanes}_${mode}_$r"
     done
   done
   for phase in 0 1; do
-    p=$(median <"$work/${lanes}_plain_$phase") d=$(median <"$work/${lanes}_durable_$phase")
-    u=$(median <"$work/${lanes}_unflushed_$phase")
-    awk -v l="$lanes" -v ph="$phase" -v p="$p" -v d="$d" -v u="$u" -v n="$rounds" 'BEGIN {
-      printf "L = %2d, %-13s plain %8.0f, durable %8.0f, unflushed %8.0f lane-steps/s: durable/plain %.2f, unflushed/plain %.2f, durable/unflushed %.2f (medians of %d)\n",
-             l, ph == 0 ? "centralized" : "decentralized", p, d, u, d / p, u / p, d / u, n }'
+    line=$(printf 'L = %2d, %-13s' "$lanes" "$([[ $phase == 0 ]] && echo centralized || echo decentralized)")
+    declare -A m=()
+    for mode in $modes; do
+      m[$mode]=$(median <"$work/${lanes}_${mode}_$phase")
+      line+=$(printf ' %s %.0f,' "$mode" "${m[$mode]}")
+    done
+    ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", a / b }'; }
+    echo "$line lane-steps/s (medians of $rounds)"
+    echo "  durable/plain $(ratio "${m[durable]}" "${m[plain]}"), durable/unflushed $(ratio "${m[durable]}" "${m[unflushed]}")," \
+      "sync/plain $(ratio "${m[sync]}" "${m[plain]}"), sync/sync_unflushed $(ratio "${m[sync]}" "${m[sync_unflushed]}")," \
+      "unflushed/plain $(ratio "${m[unflushed]}" "${m[plain]}"), sync/durable $(ratio "${m[sync]}" "${m[durable]}")"
   done
 done
