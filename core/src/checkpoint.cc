@@ -2,8 +2,10 @@
 
 #include <cinttypes>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
+#include <utility>
 
 #include "saic/files.h"
 
@@ -42,7 +44,11 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
                    const Message& m) {
   if (m.format_version() != kCheckpointFormat)
     throw InputError(path + ": format version " + std::to_string(m.format_version()) +
-                     ", expected " + std::to_string(kCheckpointFormat));
+                     ", expected " + std::to_string(kCheckpointFormat) +
+                     (m.format_version() < kCheckpointFormat
+                          ? " (written by an older saic, which this one cannot resume: start "
+                            "the run again with another --checkpoint-dir)"
+                          : ""));
   if (m.process() != process)
     throw InputError(path + ": written by " + m.process() + ", not " + process);
   if (m.run_id() != run.run_id || m.seed() != run.seed || m.config() != run.config)
@@ -52,10 +58,9 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
                      ", config " + run.config + "): use another --checkpoint-dir");
 }
 
-// Fills in that header and writes the message to `path` (durably: WriteFileAtomically).
+// Fills in that header and returns the message's bytes.
 template <class Message>
-void WriteStamped(const std::string& path, const std::string& process, const RunIdentity& run,
-                  Message& m) {
+std::string Stamped(const std::string& process, const RunIdentity& run, Message& m) {
   m.set_format_version(kCheckpointFormat);
   m.set_process(process);
   m.set_run_id(run.run_id);
@@ -63,7 +68,7 @@ void WriteStamped(const std::string& path, const std::string& process, const Run
   m.set_config(run.config);
   std::string bytes;
   SAIC_CHECK(m.SerializeToString(&bytes));
-  WriteFileAtomically(path, bytes);
+  return bytes;
 }
 
 }  // namespace
@@ -222,11 +227,8 @@ void ToProto(const PhaseRunSnapshot& s, pb::PhaseRunState* out) {
     ToProto(ln.rng.state(), l->mutable_rng());
     for (std::size_t i = 0; i < agents; ++i) ToProto(ln.slip[i].state(), l->add_slip());
   }
-  // Only the returns of episodes begun so far can be non-zero.
-  const auto begun =
-      std::min<std::size_t>(static_cast<std::size_t>(s.started), s.record.returns.size());
-  out->mutable_returns()->Reserve(static_cast<int>(begun));
-  for (std::size_t e = 0; e < begun; ++e) out->add_returns(s.record.returns[e]);
+  // No returns by episode (runner.h's PhaseRecord): their sum only.
+  out->set_return_sum(s.record.return_sum);
   for (const auto& v : s.record.visits) Put(out->mutable_visits(), v);
   out->set_lane_steps(s.record.lane_steps);
   out->set_stuck_episodes(s.record.stuck_episodes);
@@ -267,7 +269,7 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
       ln.slip[static_cast<std::size_t>(i)].set_state(FromProto(l.slip(i)));
     r.lanes.push_back(ln);
   }
-  r.record.returns = Vec<float>(s.returns());  // the rest of the phase's are still 0
+  r.record.return_sum = s.return_sum();
   const auto cells = s.visits_size() / kNumAgents;
   if (s.visits_size() % kNumAgents != 0)
     throw InputError("phase state: " + std::to_string(s.visits_size()) + " visit counts");
@@ -280,8 +282,23 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
   return r;
 }
 
-CheckpointStore::CheckpointStore(const std::string& dir, std::string process)
+namespace {
+
+// SAIC_BENCH_SYNC_CHECKPOINTS=1: the bench's switch (checkpoint.h), read once.
+bool InBackground(bool asked) {
+  static const bool sync = [] {
+    const char* v = std::getenv("SAIC_BENCH_SYNC_CHECKPOINTS");
+    return v && std::string(v) == "1";
+  }();
+  return asked && !sync;
+}
+
+}  // namespace
+
+CheckpointStore::CheckpointStore(const std::string& dir, std::string process, bool background)
     : process_(std::move(process)) {
+  background = InBackground(background);
+  keep_ = background ? 3 : 2;
   if (dir.empty()) return;
   dir_ = (fs::path(dir) / process_).string();
   std::error_code ec;
@@ -293,6 +310,38 @@ CheckpointStore::CheckpointStore(const std::string& dir, std::string process)
     if (e.is_regular_file() && ParseName(e.path().filename().string(), &purpose, &tick))
       held_[purpose][tick] = e.path().string();
   }
+  if (background) writer_ = std::thread([this] { Writer(); });
+}
+
+CheckpointStore::~CheckpointStore() {
+  if (!writer_.joinable()) return;
+  {
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [&] { return !job_.has_value(); });
+    stop_ = true;
+  }
+  changed_.notify_all();
+  writer_.join();
+}
+
+void CheckpointStore::Writer() {
+  std::unique_lock lock(mutex_);
+  while (true) {
+    changed_.wait(lock, [&] { return job_.has_value() || stop_; });
+    if (!job_) return;
+    const Job& job = *job_;  // (no one else changes job_ until it is reset below)
+    lock.unlock();
+    std::exception_ptr failed;
+    try {
+      Land(job);
+    } catch (...) {
+      failed = std::current_exception();
+    }
+    lock.lock();
+    if (failed && !failure_) failure_ = failed;
+    job_.reset();
+    changed_.notify_all();
+  }
 }
 
 std::string CheckpointStore::PathOf(std::uint64_t purpose, std::uint64_t tick) const {
@@ -301,28 +350,63 @@ std::string CheckpointStore::PathOf(std::uint64_t purpose, std::uint64_t tick) c
   return (fs::path(dir_) / name).string();
 }
 
-void CheckpointStore::Write(const RunIdentity& run, pb::Checkpoint c) {
+void CheckpointStore::Write(const RunIdentity& run, pb::Checkpoint c,
+                            std::function<void(std::uint64_t tick)> durable) {
   if (!enabled()) return;
-  const std::string path = PathOf(c.purpose(), c.tick());
-  WriteStamped(path, process_, run, c);
-  auto& mine = held_[c.purpose()];
-  mine[c.tick()] = path;
-  std::error_code ec;
-  while (mine.size() > 2) {  // the two newest of this phase stay
-    fs::remove(mine.begin()->second, ec);
-    mine.erase(mine.begin());
+  const auto start = std::chrono::steady_clock::now();
+  Job job{PathOf(c.purpose(), c.tick()), Stamped(process_, run, c), c.purpose(), c.tick(),
+          std::move(durable)};
+  if (!writer_.joinable()) {
+    Land(job);
+    std::lock_guard lock(mutex_);
+    blocked_ += std::chrono::steady_clock::now() - start;
+    return;
   }
-  for (auto it = held_.begin(); it != held_.end();) {  // an earlier phase's are done with
-    if (it->first == c.purpose()) {
-      ++it;
-      continue;
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return !job_.has_value(); });  // one at a time
+  if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
+  job_ = std::move(job);
+  changed_.notify_all();
+  blocked_ += std::chrono::steady_clock::now() - start;
+}
+
+std::chrono::nanoseconds CheckpointStore::blocked() const {
+  std::lock_guard lock(mutex_);
+  return blocked_;
+}
+
+void CheckpointStore::Drain() {
+  if (!writer_.joinable()) return;
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return !job_.has_value(); });
+  if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
+}
+
+void CheckpointStore::Land(const Job& job) {
+  WriteFileAtomically(job.path, job.bytes);
+  {
+    std::lock_guard lock(mutex_);
+    auto& mine = held_[job.purpose];
+    mine[job.tick] = job.path;
+    std::error_code ec;
+    while (mine.size() > keep_) {  // the newest of this phase stay
+      fs::remove(mine.begin()->second, ec);
+      mine.erase(mine.begin());
     }
-    for (const auto& [tick, file] : it->second) fs::remove(file, ec);
-    it = held_.erase(it);
+    for (auto it = held_.begin(); it != held_.end();) {  // an earlier phase's are done with
+      if (it->first == job.purpose) {
+        ++it;
+        continue;
+      }
+      for (const auto& [tick, file] : it->second) fs::remove(file, ec);
+      it = held_.erase(it);
+    }
   }
+  if (job.durable) job.durable(job.tick);
 }
 
 std::optional<std::uint64_t> CheckpointStore::Latest(std::uint64_t purpose) const {
+  std::lock_guard lock(mutex_);
   auto it = held_.find(purpose);
   if (it == held_.end() || it->second.empty()) return std::nullopt;
   return it->second.rbegin()->first;
@@ -356,7 +440,7 @@ std::string CheckpointStore::RunPath() const { return (fs::path(dir_) / "run.pb"
 
 void CheckpointStore::WriteRun(const RunIdentity& run, pb::RunState s) {
   if (!enabled()) return;
-  WriteStamped(RunPath(), process_, run, s);
+  WriteFileAtomically(RunPath(), Stamped(process_, run, s));
 }
 
 std::optional<pb::RunState> CheckpointStore::ReadRun(const RunIdentity& run) const {
