@@ -133,10 +133,14 @@ void ChannelNode::ApplyPendingSettings(std::uint64_t tick) {
   settings_pending_ = false;
   have_settings_ = true;
   applied_version_ = settings_.version;
+  applied_request_ = settings_.request_id;
   settings_tick_ = tick;
   channel_->model().set_params(PhaseParams());
-  spdlog::info("channel: settings version {} from tick {}: budget {} bits, erasure {}, flip {}",
-               applied_version_, tick, settings_.budget, settings_.erasure, settings_.flip);
+  spdlog::info(
+      "channel: settings version {} (request {:x}) from tick {}: budget {} bits, erasure {}, "
+      "flip {}",
+      applied_version_, applied_request_, tick, settings_.budget, settings_.erasure,
+      settings_.flip);
   SaveRunState();
   PublishStats(true);
 }
@@ -154,6 +158,7 @@ void ChannelNode::PublishStats(bool force) {
   st.tick = last_tick_;
   st.settings_version = applied_version_;
   st.settings_tick = settings_tick_;
+  st.settings_request_id = applied_request_;
   const ChannelParams cp = channel_ ? channel_->model().params() : ChannelParams{};
   st.budget = static_cast<std::uint16_t>(cp.budget);
   st.erasure = cp.erasure;
@@ -197,6 +202,7 @@ void ChannelNode::TakeControl(const Phase& next) {
           std::max(applied_version_, settings_pending_ ? settings_.version : 0u)) {
         settings_.run_id = next.run_id;
         settings_.version = rs->settings_version();
+        settings_.request_id = 0;  // the request was answered before the restart
         settings_.budget = static_cast<std::uint16_t>(rs->budget());
         settings_.erasure = rs->erasure();
         settings_.flip = rs->flip();

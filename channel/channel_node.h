@@ -78,7 +78,8 @@ class ChannelNode {
   bool settings_pending_ = false;
   msg::ChannelSettings settings_{};  // the latest received (pending or applied)
   std::uint32_t applied_version_ = 0;
-  std::uint64_t settings_tick_ = 0;  // the step at which the applied settings took effect
+  std::uint64_t applied_request_ = 0;  // the setter's request id of the applied settings
+  std::uint64_t settings_tick_ = 0;    // the step at which the applied settings took effect
   std::uint64_t last_tick_ = 0;
   bool carried_any_ = false;
   ChannelStats totals_;  // over the whole run (the per-phase models' stats added up)

@@ -264,6 +264,7 @@ void Fields(IO& io, msg::ChannelSettings& s) {
   io.Raw(s.budget);
   io.Raw(s.erasure);
   io.Raw(s.flip);
+  io.Raw(s.request_id);
 }
 template <class IO>
 void Fields(IO& io, msg::ChannelStats& s) {
@@ -285,6 +286,7 @@ void Fields(IO& io, msg::ChannelStats& s) {
   io.Raw(s.truncated_per_s);
   io.Raw(s.erased_per_s);
   io.Raw(s.flipped_bits_per_s);
+  io.Raw(s.settings_request_id);
 }
 template <class IO>
 void Fields(IO& io, msg::ProcessStatus& s) {

@@ -421,6 +421,7 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
   PROMISE(ctx.run_id == 0 || s.run_id == ctx.run_id);
   PROMISE(static_cast<int>(s.budget) <= ctx.max_budget && InUnit(s.erasure) && InUnit(s.flip));
   PROMISE(s.truncated <= s.messages && s.erased <= s.messages && s.flipped_bits <= s.bits);
+  PROMISE(s.settings_version > 0 || s.settings_request_id == 0);
   PROMISE(Rate(s.messages_per_s) && Rate(s.bits_per_s) && Rate(s.truncated_per_s) &&
           Rate(s.erased_per_s) && Rate(s.flipped_bits_per_s));
 }

@@ -331,4 +331,11 @@ bool SkipsResumeAfterRestart(bool& first, const Phase& next, const std::string& 
   return true;
 }
 
+std::uint64_t NewRequestId() {
+  std::random_device random;
+  std::uint64_t id = 0;
+  while (id == 0) id = (std::uint64_t{random()} << 32) | random();
+  return id;
+}
+
 }  // namespace saic::dds

@@ -28,6 +28,11 @@ const char* RoleName(int role) {
   return "?";
 }
 
+const char* StateName(int state) {
+  static const char* const names[] = {"starting", "ready", "running", "stopping", "done", "failed"};
+  return state >= 0 && state < 6 ? names[state] : "?";
+}
+
 ProcessId Process(msg::Role role, int agent_id) {
   const std::string name = RoleName(role);
   if (name == "?") throw std::invalid_argument("role " + std::to_string(role) + " is unknown");

@@ -526,6 +526,9 @@ Verdict ValidateChannelStats(const msg::ChannelStats& s, const ChannelStatsConte
     return Fail(Reason::kBudgetOutOfRange, "budget ", s.budget, " is outside 0..", ctx.max_budget);
   if (!InUnit(s.erasure) || !InUnit(s.flip))
     return Fail(Reason::kBadValue, "probabilities ", s.erasure, ", ", s.flip, " outside [0,1]");
+  if (s.settings_version == 0 && s.settings_request_id != 0)
+    return Fail(Reason::kBadValue, "request ", s.settings_request_id,
+                " named for the defaults (settings version 0)");
   if (s.truncated > s.messages || s.erased > s.messages || s.flipped_bits > s.bits)
     return Fail(Reason::kBadValue, "counts disagree: ", s.truncated, " truncated and ", s.erased,
                 " erased of ", s.messages, " messages, ", s.flipped_bits, " flipped of ", s.bits,

@@ -766,6 +766,7 @@ TEST(ChannelSettingsTest, AcceptsAndChecksEveryField) {
   s.budget = 1;
   s.erasure = 0.25;
   s.flip = 0.1;
+  s.request_id = 0x5a1c;  // the setter's, echoed in ChannelStats.settings_request_id
   ChannelSettingsContext ctx;
   ctx.run_id = 42;
   ctx.version = 2;
@@ -822,6 +823,12 @@ TEST(ChannelStatsTest, AcceptsAndChecksEveryField) {
   reject([](S& x) { x.flipped_bits = 151; }, Reason::kBadValue);
   reject([](S& x) { x.bits_per_s = -1.0; }, Reason::kBadValue);
   reject([](S& x) { x.erased_per_s = kInf; }, Reason::kBadValue);
+  // The request id in effect belongs to settings a setter sent, never to the defaults.
+  reject([](S& x) { x.settings_request_id = 7; }, Reason::kBadValue);
+  S applied = s;
+  applied.settings_version = 3;
+  applied.settings_request_id = 7;
+  EXPECT_OK(ValidateChannelStats(applied, ctx));
 }
 
 TEST(ProcessStatusTest, AcceptsAndChecksEveryField) {

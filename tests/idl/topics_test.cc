@@ -144,13 +144,14 @@ void Fields(msg::Codebook& s, V& v) {
 }
 template <class V>
 void Fields(msg::ChannelSettings& s, V& v) {
-  F(run_id), F(version), F(budget), F(erasure), F(flip);
+  F(run_id), F(version), F(budget), F(erasure), F(flip), F(request_id);
 }
 template <class V>
 void Fields(msg::ChannelStats& s, V& v) {
   F(run_id), F(phase_index), F(tick), F(settings_version), F(settings_tick), F(budget), F(erasure),
       F(flip), F(messages), F(bits), F(truncated), F(erased), F(flipped_bits), F(messages_per_s),
-      F(bits_per_s), F(truncated_per_s), F(erased_per_s), F(flipped_bits_per_s);
+      F(bits_per_s), F(truncated_per_s), F(erased_per_s), F(flipped_bits_per_s),
+      F(settings_request_id);
 }
 template <class V>
 void Fields(msg::ProcessStatus& s, V& v) {

@@ -39,10 +39,6 @@ namespace msg = saic::msg;
 using Ms = std::chrono::milliseconds;
 
 const char* KindName(int k) { return saic::dds::PhaseKindName(k); }
-const char* StateName(int s) {
-  static const char* names[] = {"starting", "ready", "running", "stopping", "done", "failed"};
-  return s >= 0 && s < 6 ? names[s] : "?";
-}
 
 // What saic-ctl refuses of what it reads (no status of its own: logged only).
 DropLog& Drops() {
@@ -492,22 +488,35 @@ int main(int argc, char** argv) {
       set.budget = static_cast<std::uint16_t>(budget);
       set.erasure = erasure;
       set.flip = flip;
+      set.request_id = NewRequestId();
       writer.Write(set);
       writer.WaitForAcks(std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
-      // Wait until the channel says it applies them.
-      bool applied = false;
+      // Wait until the channel says it applies them: this very request, by its id. Another
+      // setter's request that took the version (or a later one) means this one was dropped.
+      bool applied = false, taken = false;
       try {
         stats.Pump(
             [&](const msg::ChannelStats& st) {
               if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
-              if (st.settings_version >= set.version) latest = st, applied = true;
+              if (st.settings_request_id == set.request_id)
+                latest = st, applied = true;
+              else if (st.settings_version >= set.version)
+                latest = st, taken = true;
             },
-            [&] { return applied; }, Ms(static_cast<long>(wait_s * 1000)), "applied settings");
+            [&] { return applied || taken; }, Ms(static_cast<long>(wait_s * 1000)),
+            "applied settings");
       } catch (const Timeout&) {
         spdlog::error(
             "saic-ctl: the channel did not apply version {} within {} s (is a phase running?)",
             set.version, wait_s);
         return kExitPeer;
+      }
+      if (!applied) {
+        spdlog::error(
+            "saic-ctl: version {} went to another setter's request ({:x}, budget {} bits); this "
+            "one ({:x}) was dropped",
+            latest.settings_version, latest.settings_request_id, latest.budget, set.request_id);
+        return kExitFailed;
       }
       std::printf(
           "channel settings version %u applied from tick %llu: budget %u bits, erasure %g, "

@@ -168,6 +168,11 @@ class Watchdog {
 void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
                 std::chrono::milliseconds timeout, DropLog& drops);
 
+// A setter's id for one ChannelSettings request (ChannelSettings.request_id): random, never 0.
+// The channel names the applied one in ChannelStats.settings_request_id, so that a setter
+// (saic-ctl channel set, saic-web) reports success only for its own request.
+std::uint64_t NewRequestId();
+
 // The phase a PhaseControl sample asks for, in the core's terms.
 struct Phase {
   std::uint64_t run_id = 0;

@@ -28,6 +28,8 @@ struct ProcessId {
 
 // "environment", "agent", "channel", "coordinator", "ctl"; "?" for a value outside the enum.
 const char* RoleName(int role);
+// "starting", "ready", "running", "stopping", "done", "failed" (ProcessState); "?" else.
+const char* StateName(int state);
 // The process of `role`; for ROLE_AGENT, agent `agent_id` (1-based, else std::invalid_argument).
 ProcessId Process(msg::Role role, int agent_id = 0);
 inline ProcessId AgentProcess(int agent_id) { return Process(saic_msg_ROLE_AGENT, agent_id); }

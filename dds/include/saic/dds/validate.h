@@ -201,15 +201,16 @@ struct ChannelSettingsContext {
   int max_budget = 30;
 };
 // run_id 0 (whatever run) or the current run, a newer version, budget in 0..max_budget,
-// erasure and flip probabilities finite and in [0, 1].
+// erasure and flip probabilities finite and in [0, 1]. Any request_id (the setter's; 0 names
+// none).
 Verdict ValidateChannelSettings(const msg::ChannelSettings& s, const ChannelSettingsContext& ctx);
 
 struct ChannelStatsContext {
   std::uint64_t run_id = 0;  // the run watched; 0: any
   int max_budget = 30;
 };
-// The run, budget in range, probabilities in [0, 1], counts consistent (truncated and erased
-// <= messages), rates finite and >= 0.
+// The run, budget in range, probabilities in [0, 1], no request id with the defaults (settings
+// version 0), counts consistent (truncated and erased <= messages), rates finite and >= 0.
 Verdict ValidateChannelStats(const msg::ChannelStats& s, const ChannelStatsContext& ctx);
 
 struct ProcessStatusContext {
