@@ -6,3 +6,10 @@ target_link_libraries(saic_web_test PRIVATE saic::web GTest::gtest_main)
 saic_set_warnings(saic_web_test)
 gtest_discover_tests(saic_web_test TEST_PREFIX "web." NO_PRETTY_VALUES DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS web)
+
+# The system test: saic-web beside a small real run (about 40 s).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME web_system
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_test.py ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_WEB_SYSTEM})
+set_tests_properties(web_system PROPERTIES TIMEOUT 120 LABELS "web;dds")
