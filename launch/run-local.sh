@@ -6,7 +6,7 @@
 #                       [--rate-set "1 2 3" [--greedy-episodes E]] [--skip NAME] [--progress]
 #                       [--dds-config FILE] [--secure DIR]
 #                       [--checkpoint-dir DIR [--checkpoint-every N] [--restart]]
-#                       [--progress-s S]
+#                       [--progress-s S] [--web PORT]
 # --checkpoint-dir DIR: a resumable run; every process checkpoints into DIR/<its name>/ every N
 # lockstep steps (default 2000), and a process that dies and is started again (by hand, or by
 # --restart, which starts any process that exits with an error or a signal again, at most
@@ -20,12 +20,14 @@
 # --progress-s S: the environment logs the phase's progress and rate every S s (default 10; 0:
 # never). One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
 # process failed. Results: DIR/result.json and the Q-table and codebook files, as saic-lab's.
+# --web PORT: saic-web too (the live view, http://127.0.0.1:PORT/, log DIR/web.log); the page
+# stays up after the run, showing its result, until Ctrl-C.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" greedy_episodes=""
 skip="" progress=0 dds_config="$root/launch/dds/loopback.xml" secure=""
-checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100 progress_s=""
+checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100 progress_s="" web_port=""
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -49,13 +51,14 @@ while (($#)); do
     --restart) restart=1; shift ;;
     --max-restarts) max_restarts=$2; shift 2 ;;
     --progress-s) progress_s=$2; shift 2 ;;
+    --web) web_port=$2; shift 2 ;;             # saic-web on 127.0.0.1:PORT, kept up after the run
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "run-local.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
 if [[ -n $secure ]]; then  # saic-ctl (--progress) runs as ctl, each process as itself (start)
-  for n in environment channel agent1 agent2 coordinator ctl; do
+  for n in environment channel agent1 agent2 coordinator ctl ${web_port:+web}; do
     [[ -r $secure/$n.xml ]] || { echo "run-local.sh: no $secure/$n.xml (security/make-identities.sh DIR)" >&2; exit 2; }
   done
   dds_config=$secure/ctl.xml
@@ -88,12 +91,30 @@ start() {  # start NAME CMD...: one process, its log in $out/NAME.log
   launch "$name"
   pids+=($!) names+=("$name")
 }
+web_pid=""
 stop_all() {
   for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
   sleep 0.5
   for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
 }
-trap 'echo "run-local.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
+stop_web() {
+  [[ -n $web_pid ]] || return 0
+  kill -TERM "$web_pid" 2>/dev/null || true
+  for _ in 1 2 3 4 5 6 7 8 9 10; do kill -0 "$web_pid" 2>/dev/null || return 0; sleep 0.1; done
+  kill -KILL "$web_pid" 2>/dev/null || true
+}
+trap 'echo "run-local.sh: interrupted, stopping"; stop_all; stop_web; exit 130' INT TERM
+
+# The live view first, so that it sees the run from its start (not waited for with the others:
+# it runs until Ctrl-C).
+if [[ -n $web_port ]]; then
+  web_uri=$CYCLONEDDS_URI
+  [[ -z $secure ]] || web_uri="file://$secure/web.xml"
+  CYCLONEDDS_URI=$web_uri "$build/web/saic-web" --domain "$domain" --port "$web_port" \
+    >"$out/web.log" 2>&1 &
+  web_pid=$!
+  echo "run-local.sh: the live view at http://127.0.0.1:$web_port/ (log $out/web.log)"
+fi
 
 env_cmd=("$build/environment/saic-environment" "${common[@]}" --timeout-s "$timeout_s" --out "$out")
 [[ -n $progress_s ]] && env_cmd+=(--progress-s "$progress_s")
@@ -162,4 +183,8 @@ while ((${#pids[@]})); do
   sleep 0.2
 done
 ((status == 0)) && grep -h 'objective' "$out/coordinator.log" | tail -1
+if [[ -n $web_pid ]] && kill -0 "$web_pid" 2>/dev/null; then
+  echo "run-local.sh: the run is over; the live view stays at http://127.0.0.1:$web_port/ until Ctrl-C"
+  wait "$web_pid" || true
+fi
 exit $status

@@ -3,7 +3,7 @@
 #   identity_ca.pem / permissions_ca.pem      the two CAs' certificates (their keys: *_ca_key.pem)
 #   NAME_key.pem, NAME_cert.pem               one identity per participant (ECDSA P-256, signed
 #                                             by the identity CA): environment channel agent1
-#                                             agent2 coordinator ctl, and intruder (for the tests:
+#                                             agent2 coordinator ctl web, and intruder (for the tests:
 #                                             a genuine certificate with no useful permissions)
 #   governance.p7s, permissions.p7s           security/*.xml.in filled in and S/MIME-signed by
 #                                             the permissions CA (the .xml beside them)
@@ -39,7 +39,7 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)
 umask 077
 subject="C=ZZ,O=saic"                       # Cyclone wants it without spaces
-names=(environment channel agent1 agent2 coordinator ctl intruder)
+names=(environment channel agent1 agent2 coordinator ctl web intruder)
 ossl() { openssl "$@" 2>"$out/openssl.err" || { cat "$out/openssl.err" >&2; exit 1; }; }
 
 # 1. the two CAs, self-signed

@@ -116,6 +116,7 @@ void WebServer::Routes() {
     if (chart_js_.empty()) return Refuse(res, 404, "Chart.js is not installed (libjs-chart.js)");
     res.set_content(chart_js_, "application/javascript");
   });
+  http_->Get("/favicon.ico", [](const Request&, Response& res) { res.status = 204; });
   http_->Get("/api/state", [this](const Request&, Response& res) {
     res.set_content(view_.StateJson(), "application/json");
   });

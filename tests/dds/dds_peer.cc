@@ -649,7 +649,8 @@ bool WithTopicType(const std::string& name, F&& f) {
          is(std::type_identity<msg::ChannelSettings>{}) ||
          is(std::type_identity<msg::ChannelStats>{}) ||
          is(std::type_identity<msg::ProcessStatus>{}) ||
-         is(std::type_identity<msg::PhaseSummary>{}) || is(std::type_identity<msg::QTable>{});
+         is(std::type_identity<msg::PhaseSummary>{}) || is(std::type_identity<msg::QTable>{}) ||
+         is(std::type_identity<msg::Progress>{}) || is(std::type_identity<msg::Result>{});
 }
 
 std::vector<std::string> PartitionsOf(int agent) {

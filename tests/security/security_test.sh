@@ -246,6 +246,19 @@ agents)
   check coordinator write saic_action 1 allowed
   check coordinator write saic_process_status 0 allowed
   check intruder read saic_process_status 0 refused
+  # saic-web: reads what it shows, writes the channel settings and nothing else
+  check web write saic_channel_settings 0 allowed
+  for t in saic_process_status saic_progress saic_result saic_channel_stats; do
+    check web read $t 0 allowed
+  done
+  check web read saic_codebook 1 allowed
+  check web read saic_codebook 2 allowed
+  check web write saic_phase_control 0 refused
+  check web write saic_process_status 0 refused
+  check web write saic_codebook 1 refused
+  check web read saic_observation 1 refused
+  check web read saic_delivered 2 refused
+  check web read saic_qtable 1 refused
   # the agents' identities also cannot see each other's codes at run time: a reader of agent 2's
   # codes made with agent 1's identity is refused before it exists (above), so there is nothing
   # to match.

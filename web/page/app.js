@@ -92,6 +92,7 @@ const markPlugin = {
     const x = chart.scales.x, area = chart.chartArea, ctx = chart.ctx;
     ctx.save();
     ctx.font = '10px sans-serif';
+    let row = 0;
     for (const m of model.marks) {
       if (m.type !== 'phase' && m.type !== 'rate' && m.type !== 'width') continue;
       const px = x.getPixelForValue(m.t);
@@ -102,7 +103,8 @@ const markPlugin = {
       ctx.fillStyle = ctx.strokeStyle;
       const label = m.type === 'phase' ? `phase ${m.phase} ${m.kind}` :
         m.type === 'rate' ? `C = ${m.budget} (tick ${m.from_tick})` : `${m.process} B = ${m.bits}`;
-      const y = area.top + 10 + (m.type === 'phase' ? 0 : m.type === 'rate' ? 12 : 24);
+      // Labels in four rows, so that marks close together stay readable.
+      const y = area.top + 10 + 12 * (row++ % 4);
       ctx.fillText(label, px + 3, y);
     }
     ctx.restore();
