@@ -20,6 +20,8 @@ packages=(
   iproute2 nftables
   # the durable-files test (tests/dds/durable_test.sh): the fsyncs and renames, traced
   strace
+  # saic-web (web/): its HTTP library and the page's charts; the browser test (tests/web/)
+  libcpp-httplib-dev libjs-chart.js python3 chromium chromium-driver python3-selenium
 )
 
 missing=()

@@ -13,3 +13,11 @@ add_test(NAME web_system
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_test.py ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_WEB_SYSTEM})
 set_tests_properties(web_system PROPERTIES TIMEOUT 120 LABELS "web;dds")
+
+# The page in a real browser (Debian's chromium, chromium-driver, python3-selenium: Debian's own
+# python3, where the package installs selenium). About 30 s.
+add_test(NAME web_browser
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_WEB_BROWSER}
+                 ${CMAKE_CURRENT_BINARY_DIR}/live-view.png)
+set_tests_properties(web_browser PROPERTIES TIMEOUT 150 LABELS "web;dds")

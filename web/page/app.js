@@ -118,7 +118,7 @@ function makeChart() {
     type: 'line',
     data: { datasets: [
       { label: 'return (moving average)', data: [], borderColor: '#2a7', yAxisID: 'y',
-        pointRadius: 0, borderWidth: 1.5, spanGaps: true },
+        pointRadius: 0, borderWidth: 1.5, spanGaps: false },
       { label: 'lane-steps/s', data: [], borderColor: '#36c', yAxisID: 'speed',
         pointRadius: 0, borderWidth: 1 },
     ] },
