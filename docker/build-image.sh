@@ -29,7 +29,7 @@ docker info >/dev/null 2>&1 || { say "docker is not usable here (docker info fai
 
 # Where each binary is in the build folder (the targets' folders of CMake).
 binaries=(environment/saic-environment channel/saic-channel agents/saic-agent
-          coordinator/saic-coordinator tools/ctl/saic-ctl tools/lab/saic-lab)
+          coordinator/saic-coordinator tools/ctl/saic-ctl tools/lab/saic-lab web/saic-web)
 for b in "${binaries[@]}"; do
   [[ -x $build/$b ]] || { say "$build/$b is missing: build the project first (tools/build.sh)"; exit 1; }
 done

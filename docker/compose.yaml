@@ -21,6 +21,9 @@
 #   SAIC_CHECKPOINT (./checkpoint, the host folder mounted as /checkpoint)
 #   SAIC_CHECKPOINT_EVERY (2000 lockstep steps)  SAIC_RESTART_WAIT_S (120)
 #   SAIC_RESTART (on-failure:5)  SAIC_USER (0:0, the owner of the files written to SAIC_OUT)
+#   SAIC_WEB_PORT (8080: the live view at http://127.0.0.1:8080/, on the host's loopback only)
+#   SAIC_WEB_TOKEN_FILE (./web-token: the token writes need, made once with
+#   `head -c 24 /dev/urandom | base64 > docker/web-token`)
 # Resumable: every process checkpoints into SAIC_CHECKPOINT/<its name>/ (saic-entry passes
 # --checkpoint-dir /checkpoint). A container that dies (kill -9, OOM, crash) is started again
 # by its restart policy, its process rejoins from its folder, the coordinator holds the run and
@@ -94,6 +97,25 @@ services:
       --scheme ${SAIC_SCHEME:-pac} --bits ${SAIC_BITS:-1} --seed ${SAIC_SEED:-1} --out /out
       --timeout-s ${SAIC_TIMEOUT_S:-30} --checkpoint-every ${SAIC_CHECKPOINT_EVERY:-2000}
       --restart-wait-s ${SAIC_RESTART_WAIT_S:-120} ${SAIC_COORDINATOR_ARGS:-}
+  # saic-web, the live view (profile web: `--profile web up -d`, then http://127.0.0.1:8080/):
+  # published on the host's loopback only (127.0.0.1:SAIC_WEB_PORT). In its container it
+  # listens on every address (the published port reaches it on the web network), so it needs
+  # the token (SAIC_WEB_TOKEN_FILE) for writes; the page asks for it. DDS only on the dds
+  # network (SAIC_DDS_VIA). It stays after the run, showing the result, until `down` (with `up
+  # --exit-code-from coordinator` it would stop with the coordinator).
+  web:
+    <<: *saic
+    profiles: [web]
+    networks: [dds, web]
+    ports: ["127.0.0.1:${SAIC_WEB_PORT:-8080}:${SAIC_WEB_PORT:-8080}"]
+    volumes:
+      - ${SAIC_OUT:-./out}:/out
+      - ./dds.xml:/etc/saic/dds.xml:ro
+      - ${SAIC_WEB_TOKEN_FILE:-./web-token}:/etc/saic/web-token:ro
+    environment: {SAIC_LOG: /out/web.log, SAIC_DDS_VIA: coordinator}
+    command: >-
+      saic-web --domain ${SAIC_DOMAIN:-7} --port ${SAIC_WEB_PORT:-8080} --bind 0.0.0.0
+      --token-file /etc/saic/web-token
   # saic-ctl against the running experiment, e.g.
   #   docker compose -f docker/compose.yaml run --rm ctl channel set --bits 1
   #   docker compose -f docker/compose.yaml run --rm ctl status
@@ -115,3 +137,8 @@ services:
 networks:
   dds:
     internal: true
+  # saic-web's way to the host's published port only: no masquerading, so nothing from it
+  # reaches beyond the host.
+  web:
+    driver_opts:
+      com.docker.network.bridge.enable_ip_masquerade: "false"

@@ -38,6 +38,23 @@ for p in $peers; do
   done
 done
 (($#)) || set -- /bin/bash
+# 1b. With SAIC_DDS_VIA=PEER (a container on more than one network: saic-web's), DDS uses only
+#     the interface that leads to PEER (a service of the dds network), not the one Cyclone would
+#     pick among them: the image's dds.xml with that interface named instead of autodetermine.
+#     It also announces itself every second (SPDPInterval, 30 s by default): nobody names it as
+#     a peer, so a peer that starts after it learns of it only from such an announcement.
+if [[ -n ${SAIC_DDS_VIA:-} ]]; then
+  via=$(getent hosts "$SAIC_DDS_VIA" | awk '{ print $1; exit }')
+  dev=$(ip -o route get "$via" 2>/dev/null | awk '{ for (i = 1; i < NF; ++i) if ($i == "dev") print $(i + 1) }')
+  [[ -n $dev ]] || { echo "saic-entry: no interface leads to $SAIC_DDS_VIA ($via)" >&2; exit 69; }
+  sed -e "s|<NetworkInterface autodetermine=\"true\"/>|<NetworkInterface name=\"$dev\"/>|" \
+    -e "s|<Discovery>|<Discovery><SPDPInterval>1s</SPDPInterval>|" \
+    "${CYCLONEDDS_URI#file://}" >/tmp/saic-dds.xml
+  grep -q "NetworkInterface name=\"$dev\"" /tmp/saic-dds.xml ||
+    { echo "saic-entry: cannot name interface $dev in ${CYCLONEDDS_URI#file://}" >&2; exit 69; }
+  export CYCLONEDDS_URI=file:///tmp/saic-dds.xml
+  echo "saic-entry: DDS on $dev (towards $SAIC_DDS_VIA)" >&2
+fi
 # checkpoint_name CMD [ARG...]: the folder a saic process checkpoints into (its name in
 # saic/dds/processes.h: environment, channel, agent<id>, coordinator), or nothing.
 checkpoint_name() {

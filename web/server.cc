@@ -139,8 +139,7 @@ void WebServer::Routes() {
           if (*fresh) {
             // The state first; every event after it (the state's seq) follows.
             *fresh = false;
-            const std::string state = view_.StateJson();
-            *seq = view_.seq();
+            const std::string state = view_.StateJson(seq.get());
             out = "retry: 2000\n" + SseEvent(*seq, "state", state);
           } else if (auto events = view_.EventsAfter(*seq, std::chrono::seconds(1), stopping_)) {
             for (const View::Event& e : *events) {

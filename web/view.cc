@@ -280,8 +280,9 @@ std::string View::ResultJson(const msg::Result& r) {
   return w.Take();
 }
 
-std::string View::StateJson() const {
+std::string View::StateJson(std::uint64_t* seq) const {
   std::lock_guard lock(mutex_);
+  if (seq != nullptr) *seq = seq_;
   JsonWriter w;
   w.BeginObject().Key("seq").Uint(seq_).Key("t").Number(Seconds(Clock::now()));
   w.Key("web").Raw(WebJson());

@@ -70,7 +70,8 @@ class View {
                       bool token_required);
 
   // --- the HTTP threads ---
-  std::string StateJson() const;
+  // (`seq`, if given, gets the state's seq: the events after it are those it does not hold)
+  std::string StateJson(std::uint64_t* seq = nullptr) const;
   std::uint64_t seq() const;
   // The events after `seq`, waiting up to `wait` for one (empty: none came); nullopt when
   // some after `seq` are no longer kept (the stream starts again from the state).

@@ -20,6 +20,9 @@
 #                again, the run resumes from the common checkpoint and ends with exit code 0;
 #                its result equals saic-lab train's and the uninterrupted run's, which is timed
 #                beside it for the time lost per kill.
+#   web:         the web service (profile web) beside a run: published on the host's 127.0.0.1
+#                only; its state lists the five containers' processes; a POST without the
+#                token is 401, with it the rate change is applied and both agents follow.
 # Exit 77 (skipped) where Docker or Compose cannot be used.
 root=$1 build=$2 case_name=$3
 export SAIC_DOMAIN=${4:-7}  # docker/compose.yaml's processes and ctl
@@ -45,7 +48,7 @@ image)
   docker run --rm --network none -e SAIC_PEERS= "$image" saic-coordinator --help >/dev/null ||
     fail "saic-coordinator does not run in the image"
   check_build_unchanged
-  echo "ok: $image holds this build's six binaries, every library found"
+  echo "ok: $image holds this build's seven binaries, every library found"
   ;;
 
 equivalence)
@@ -359,6 +362,37 @@ CFG
   compare_with_lab "$workdir/killed" "$workdir/lab" "$workdir/lab.log"
   awk -v k="$killed_s" -v c="$calm_s" -v n="$kills" 'BEGIN {
     printf "kill: %.1f s with %d kills, %.1f s uninterrupted: %.1f s lost (%.1f s per kill)\n", k, n, c, k - c, (k - c) / n }'
+  ;;
+
+web)
+  build_image
+  export SAIC_SCHEME=pac SAIC_BITS=2 SAIC_SEED=3 SAIC_TIMEOUT_S=10
+  export SAIC_COORDINATOR_ARGS="--rate-set 1 2 --greedy-episodes ${SAIC_GREEDY_EPISODES:-3000000}"
+  export SAIC_WEB_PORT=$((20000 + RANDOM % 20000)) SAIC_WEB_TOKEN_FILE=$workdir/web-token
+  head -c 24 /dev/urandom | base64 >"$SAIC_WEB_TOKEN_FILE"
+  timeout 100 "${compose_cmd[@]}" -p "$project" -f "$compose_file" --profile web up -d \
+    >"$workdir/up.log" 2>&1 || fail "up: $(tail -n 5 "$workdir/up.log")"
+  await_log "$workdir/out/agent1.log" 'greedy execution, trained B: 1 2' 90 ||
+    fail "no greedy execution: $(tail -n 5 "$workdir/out/coordinator.log")"
+  sleep 1.5
+  published=$(docker port "${project}_web_1" 2>/dev/null || docker port "${project}-web-1")
+  [[ $published == "$SAIC_WEB_PORT/tcp -> 127.0.0.1:$SAIC_WEB_PORT" ]] ||
+    fail "web is published as '$published', not on 127.0.0.1:$SAIC_WEB_PORT only"
+  url=http://127.0.0.1:$SAIC_WEB_PORT
+  names=$(curl -sf "$url/api/state" | grep -oE '"name":"[a-z0-9]+"' | tr '\n' ' ') || fail "GET /api/state"
+  [[ $names == '"name":"environment" "name":"channel" "name":"agent1" "name":"agent2" "name":"coordinator" ' ]] ||
+    fail "the state's processes: $names"
+  code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -H 'Content-Type: application/json' \
+    -d '{"bits": 1}' "$url/api/channel")
+  [[ $code == 401 ]] || fail "POST without the token: $code"
+  answer=$(curl -s -X POST -H 'Content-Type: application/json' -d '{"bits": 1}' \
+    -H "Authorization: Bearer $(cat "$SAIC_WEB_TOKEN_FILE")" "$url/api/channel")
+  from=$(grep -oE '"from_tick":[0-9]+' <<<"$answer" | cut -d: -f2) || fail "POST with the token: $answer"
+  for a in 1 2; do
+    await_log "$workdir/out/agent$a.log" "B = 1 from tick $((from + 1)) " 10 ||
+      fail "agent $a did not switch to B = 1 at step $((from + 1))"
+  done
+  echo "web: published on 127.0.0.1:$SAIC_WEB_PORT only, five processes, 401 without the token, rate change from step $from followed by both agents"
   ;;
 
 *)

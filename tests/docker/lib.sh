@@ -36,10 +36,10 @@ sweep_stale() {
     [[ -z $(docker ps -q --filter "label=com.docker.compose.project=$p") ]] || continue
     ids=$(docker ps -aq --filter "label=com.docker.compose.project=$p")
     [[ -z $ids ]] || docker rm -f $ids >/dev/null 2>&1 || true
-    docker network rm "${p}_dds" >/dev/null 2>&1 || true
+    docker network rm "${p}_dds" "${p}_web" >/dev/null 2>&1 || true
     echo "removed what an earlier test left: project $p"
   done
-  for p in $(docker network ls --format '{{.Name}}' | grep -E "^${prefix}[0-9a-f]{8}_dds\$"); do
+  for p in $(docker network ls --format '{{.Name}}' | grep -E "^${prefix}[0-9a-f]{8}_(dds|web)\$"); do
     [[ -n $(docker network inspect -f '{{range .Containers}}x{{end}}' "$p" 2>/dev/null) ]] ||
       docker network rm "$p" >/dev/null 2>&1 || true
   done
@@ -70,7 +70,7 @@ cleanup() {
       timeout 60 "${compose_cmd[@]}" -p "$project" -f "$compose_file" down -v --remove-orphans -t 2 >/dev/null 2>&1 || true
     left=$(docker ps -aq --filter "label=com.docker.compose.project=$project")
     [[ -z $left ]] || docker rm -f $left >/dev/null 2>&1 || true
-    docker network rm "${project}_dds" >/dev/null 2>&1 || true
+    docker network rm "${project}_dds" "${project}_web" >/dev/null 2>&1 || true
   fi
   for p in "${bg_pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
   if [[ -n ${SAIC_DOCKER_KEEP:-} ]] && ((rc != 0 && rc != 77)); then
@@ -101,7 +101,8 @@ check_build_unchanged() {
   local in_image on_host
   in_image=$(docker run --rm --network none -e SAIC_PEERS= --entrypoint cat "$image" /etc/saic/binaries.sha256)
   on_host=$(for b in environment/saic-environment channel/saic-channel agents/saic-agent \
-                     coordinator/saic-coordinator tools/ctl/saic-ctl tools/lab/saic-lab; do
+                     coordinator/saic-coordinator tools/ctl/saic-ctl tools/lab/saic-lab \
+                     web/saic-web; do
               echo "$(sha256sum <"$build/$b" | cut -d' ' -f1)  $(basename "$b")"; done | sort -k2)
   [[ $(sort -k2 <<<"$in_image") == "$on_host" ]] ||
     fail "the build in $build changed while the test ran (rebuilt binaries); run it again"
