@@ -54,8 +54,9 @@ def tree_cpu(pid):
         p = todo.pop()
         try:
             total += cpu_of(p)
-            with open(f"/proc/{p}/task/{p}/children") as f:
-                todo += [int(c) for c in f.read().split()]
+            for task in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{task}/children") as f:
+                    todo += [int(c) for c in f.read().split()]
         except (FileNotFoundError, ProcessLookupError):
             pass
     return total
