@@ -133,6 +133,7 @@ void View::OnChannel(const msg::ChannelStats& s, Clock::time_point now) {
     a.budget = s.budget;
     a.erasure = s.erasure;
     a.flip = s.flip;
+    a.seen = now;
     applied_.push_back(a);
     while (applied_.size() > 64) applied_.pop_front();
     JsonWriter w;
@@ -340,6 +341,7 @@ std::optional<msg::ChannelStats> View::Channel(Clock::duration max_age) const {
 }
 
 std::optional<Applied> View::AwaitApplied(std::uint64_t request_id, std::uint32_t version,
+                                          Clock::time_point since,
                                           Clock::time_point deadline) const {
   std::unique_lock lock(mutex_);
   std::optional<Applied> found;
@@ -347,7 +349,7 @@ std::optional<Applied> View::AwaitApplied(std::uint64_t request_id, std::uint32_
     for (const Applied& a : applied_)
       if (a.request_id == request_id) return found = a, true;
     for (const Applied& a : applied_)
-      if (a.version >= version) return found = a, true;
+      if (a.seen >= since && a.version >= version) return found = a, true;
     return false;
   });
   return found;

@@ -43,6 +43,7 @@ struct Applied {
   std::uint64_t from_tick = 0;
   int budget = 0;
   double erasure = 0, flip = 0;
+  std::chrono::steady_clock::time_point seen{};  // when saic-web learnt of it
 };
 
 class View {
@@ -82,9 +83,10 @@ class View {
   // The channel's latest statistics if they are at most `max_age` old.
   std::optional<msg::ChannelStats> Channel(Clock::duration max_age) const;
   // Waits until the channel acknowledges `request_id` or applies a version >= `version` by
-  // another request (returned too: the caller's was dropped); nullopt after `deadline`.
+  // another request (returned too: the caller's was dropped), of the changes seen from `since`
+  // on (the request's start: not an earlier channel's versions); nullopt after `deadline`.
   std::optional<Applied> AwaitApplied(std::uint64_t request_id, std::uint32_t version,
-                                      Clock::time_point deadline) const;
+                                      Clock::time_point since, Clock::time_point deadline) const;
 
  private:
   struct ProcessRow {

@@ -139,7 +139,7 @@ SetOutcome WebNode::SetChannel(const ChannelRequest& request, std::chrono::milli
   set.request_id = sd::NewRequestId();
   writer.Write(set);
   (void)writer.WaitForAcks(left());
-  const auto applied = view_.AwaitApplied(set.request_id, set.version, start + wait);
+  const auto applied = view_.AwaitApplied(set.request_id, set.version, start, start + wait);
   char request_hex[24];
   std::snprintf(request_hex, sizeof request_hex, "%" PRIx64, set.request_id);
   if (!applied) {

@@ -175,14 +175,16 @@ TEST(WebView, AcknowledgesByRequestId) {
   st.budget = 1;
   view.OnChannel(st, now);
   const auto soon = now + std::chrono::milliseconds(10);
-  const auto mine = view.AwaitApplied(0xaa, 4, soon);
+  const auto mine = view.AwaitApplied(0xaa, 4, now, soon);
   ASSERT_TRUE(mine);
   EXPECT_EQ(mine->from_tick, 100u);
   // Another request took version 4: not ours.
-  const auto theirs = view.AwaitApplied(0xbb, 4, soon);
+  const auto theirs = view.AwaitApplied(0xbb, 4, now, soon);
   ASSERT_TRUE(theirs);
   EXPECT_EQ(theirs->request_id, 0xaau);
-  EXPECT_FALSE(view.AwaitApplied(0xcc, 5, soon));
+  EXPECT_FALSE(view.AwaitApplied(0xcc, 5, now, soon));
+  // A version seen before the request began (an earlier channel's) is not an answer to it.
+  EXPECT_FALSE(view.AwaitApplied(0xdd, 4, now + std::chrono::milliseconds(1), soon));
   ASSERT_TRUE(view.Channel(std::chrono::seconds(3)));
 }
 
