@@ -311,19 +311,22 @@ def main():
     #    then the two saic-webs (1 and 2), which read the same version and so collide: the
     #    channel applies one, drops the other, and only the applied one reports success.
     conflicts = 0
-    for round_ in range(6):
+    for round_ in range(8):
         got = {}
+        together = threading.Barrier(2)  # both requests leave at the same moment
 
         def by_ctl(budget):
+            together.wait()
             r = ctl_run("channel", "set", "--bits", str(budget))
             m = re.search(r"version (\d+) applied from tick (\d+)", r.stdout)
             got["ctl"] = (int(m[1]), int(m[2]), budget) if r.returncode == 0 and m else r.stderr
 
         def by_web(name, p, budget, h):
+            together.wait()
             s, o = post(p, {"bits": budget}, h)
             got[name] = (o["version"], o["from_tick"], budget) if s == 200 else (s, o)
         auth = {"Authorization": "Bearer " + token}
-        if round_ < 3:
+        if round_ < 3:  # then 5 rounds of the two saic-webs
             th = [threading.Thread(target=by_ctl, args=(1,)),
                   threading.Thread(target=by_web, args=("web", port, 2, {}))]
         else:
