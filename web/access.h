@@ -1,4 +1,4 @@
-// Who may talk to saic-web (issue 13, section 4): the Host and Origin of every request must be
+// Who may talk to saic-web: the Host and Origin of every request must be
 // the server's own (a page of another site, or a name rebound to 127.0.0.1 by DNS, is refused),
 // and a write must carry the token when the server has one (--token-file; required when it is
 // bound to anything but loopback). Pure functions over the request's headers.

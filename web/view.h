@@ -1,4 +1,4 @@
-// What saic-web shows (issue 13, section 3), kept from the samples it reads: every process's
+// What saic-web shows, kept from the samples it reads: every process's
 // status and whether it is alive, the environment's progress over time with the moving average
 // of the return, the marks on that time line (phase boundaries, rate changes, agents switching
 // width), the channel's settings and statistics, every agent's codebooks and the coordinator's
