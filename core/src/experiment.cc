@@ -343,6 +343,10 @@ Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int ag
   std::vector<std::vector<double>> contribution(static_cast<std::size_t>(nc),
                                                 std::vector<double>(width, 0.0));
   std::vector<double> row(static_cast<std::size_t>(actions));
+  std::vector<int> joint_of(static_cast<std::size_t>(partner_actions) * kNumActions);
+  for (int b = 0; b < partner_actions; ++b)
+    for (int ai = 0; ai < kNumActions; ++ai)
+      joint_of[static_cast<std::size_t>(b) * kNumActions + ai] = joint(ai, b);
   for (int ci = 0; ci < nc; ++ci)
     for (int pj = 0; pj < np; ++pj) {
       const int oi = cells[ci];
@@ -358,7 +362,8 @@ Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int ag
       for (int a = 0; a < actions; ++a) row[a] = raw[a] >= v - gap ? v : raw[a];
       for (int b = 0; b < partner_actions; ++b) {
         double best = -std::numeric_limits<double>::infinity();
-        for (int ai = 0; ai < kNumActions; ++ai) best = std::max(best, row[joint(ai, b)]);
+        const int* of = &joint_of[static_cast<std::size_t>(b) * kNumActions];
+        for (int ai = 0; ai < kNumActions; ++ai) best = std::max(best, row[of[ai]]);
         contribution[ci][static_cast<std::size_t>(pj) * partner_actions + b] = own_p[oi] * best;
       }
     }
