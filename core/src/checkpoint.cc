@@ -50,12 +50,13 @@ void CheckIdentity(const std::string& path, const std::string& process, const Ru
                             "the run again with another --checkpoint-dir)"
                           : ""));
   if (m.process() != process)
-    throw InputError(path + ": written by " + m.process() + ", not " + process);
+    throw InputError(path + ": written by " + Shown(m.process()) + ", not " + process);
   if (m.run_id() != run.run_id || m.seed() != run.seed || m.config() != run.config)
     throw InputError(path + ": of run " + std::to_string(m.run_id()) + " (seed " +
-                     std::to_string(m.seed()) + ", config " + m.config() + "), this is run " +
-                     std::to_string(run.run_id) + " (seed " + std::to_string(run.seed) +
-                     ", config " + run.config + "): use another --checkpoint-dir");
+                     std::to_string(m.seed()) + ", config " + Shown(m.config()) +
+                     "), this is run " + std::to_string(run.run_id) + " (seed " +
+                     std::to_string(run.seed) + ", config " + run.config +
+                     "): use another --checkpoint-dir");
 }
 
 // Fills in that header and returns the message's bytes.

@@ -338,7 +338,7 @@ QTableData QTableFromProto(const pb::QTable& m, const Rendezvous& env, const QTa
     fail("Q-table format version " + std::to_string(m.format_version()) +
          " is not supported (this build reads version " + std::to_string(kQTableFormat) + ")");
   if (m.state_layout() != "joint" && m.state_layout() != "own_code")
-    fail("state_layout '" + m.state_layout() + "' is neither joint nor own_code");
+    fail("state_layout " + Shown(m.state_layout()) + " is neither joint nor own_code");
   if (m.state_layout() != want.layout)
     fail("a " + m.state_layout() + " table, the run needs a " + want.layout + " one");
   if (static_cast<int>(m.grid()) != env.grid() || static_cast<int>(m.goal()) != env.goal() + 1)
@@ -371,7 +371,7 @@ void CheckResult(const pb::Result& r, const std::string& path) {
     fail("result format version " + std::to_string(r.format_version()) +
          " is not supported (this build reads version " + std::to_string(kResultFormat) + ")");
   const auto scheme = ParseScheme(r.scheme());
-  if (!scheme) fail("unknown scheme '" + r.scheme() + "'");
+  if (!scheme) fail("unknown scheme " + Shown(r.scheme()));
   if (UsesBits(*scheme) ? r.bits() < 1 || r.bits() > kMaxCodeBits : r.bits() != 0)
     fail("bits " + std::to_string(r.bits()) + " for scheme " + r.scheme() +
          (UsesBits(*scheme) ? " (1.." + std::to_string(kMaxCodeBits) + ")"

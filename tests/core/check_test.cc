@@ -106,5 +106,13 @@ TEST(CheckTest, InputErrorIsNotACheckError) {
   EXPECT_FALSE(caught_as_check);
 }
 
+TEST(CheckTest, ShownKeepsAnOutsideStringOnOneReadableLine) {
+  EXPECT_EQ(Shown("saic"), "'saic'");
+  EXPECT_EQ(Shown(""), "''");
+  EXPECT_EQ(Shown(std::string("a\nb\0c\xff'\\", 8)), "'a\\x0ab\\x00c\\xff\\x27\\x5c'");
+  const std::string shown = Shown(std::string(100, 'x'));
+  EXPECT_EQ(shown, "'" + std::string(64, 'x') + "'...");
+}
+
 }  // namespace
 }  // namespace saic

@@ -343,7 +343,8 @@ TEST_F(StoreTest, RefusesAnotherRunAMissingOrDamagedFile) {
   CheckpointStore agent(dir_.string(), "agent1");
   agent.Write(run_, At(3, 10));
   fs::copy_file(agent.PathOf(3, 10), store.PathOf(3, 10), fs::copy_options::overwrite_existing);
-  EXPECT_NE(message([&] { store.Read(run_, 3, 10); }).find("written by agent1"), std::string::npos);
+  EXPECT_NE(message([&] { store.Read(run_, 3, 10); }).find("written by 'agent1'"),
+            std::string::npos);
   // Truncated: the parse fails and the error names the file.
   {
     std::ofstream f(store.PathOf(3, 10), std::ios::binary | std::ios::trunc);

@@ -262,6 +262,16 @@ TEST_F(Files, TruncatedOrForeignFilesAreRefused) {
                }).empty());
 }
 
+// A string field from the file shows on the error's one line, however it is made (a fuzz
+// finding: a scheme of newlines).
+TEST_F(Files, AResultsUnknownSchemeIsShownOnOneLine) {
+  pb::Result r;
+  r.set_format_version(kResultFormat);
+  r.set_scheme("sa\nic\n");
+  const std::string e = ErrorOf([&] { CheckResult(r, "r.pb"); });
+  EXPECT_EQ(e, "r.pb: unknown scheme 'sa\\x0aic\\x0a'");
+}
+
 TEST_F(Files, AtomicWriteLeavesNoTemporaryAndReplacesWhole) {
   WriteFileAtomically(Path("a.txt"), "first");
   WriteFileAtomically(Path("a.txt"), "second");

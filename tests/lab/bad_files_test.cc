@@ -658,7 +658,7 @@ TEST_F(CheckpointFiles, BadOnesAreRefusedNamingTheFile) {
     Change(
         who, [](pb::Checkpoint& k) { k.set_run_id(12); }, "of run 12");
     Change(
-        who, [](pb::Checkpoint& k) { k.set_process("agent2"); }, "written by agent2");
+        who, [](pb::Checkpoint& k) { k.set_process("agent2"); }, "written by 'agent2'");
     Change(
         who, [](pb::Checkpoint& k) { k.set_tick(kTick + 1); }, "not what its name says");
     Change(
@@ -845,7 +845,7 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
   };
   with([](pb::RunState& s) { s.set_format_version(1); }, "format version 1");
   with([](pb::RunState& s) { s.set_run_id(99); }, "of run 99");
-  with([](pb::RunState& s) { s.set_process("channel"); }, "written by channel");
+  with([](pb::RunState& s) { s.set_process("channel"); }, "written by 'channel'");
   with([](pb::RunState& s) { s.mutable_policies(0)->set_code(2, 2); }, "code 2, outside 0..1");
   with([](pb::RunState& s) { s.mutable_policies(0)->add_code(0); }, "17 cells");
   with([](pb::RunState& s) { s.mutable_policies(0)->set_bits(40); }, "bits 40");

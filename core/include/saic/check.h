@@ -6,9 +6,11 @@
 // saic::InputError, which names the file, line and field.
 #pragma once
 
+#include <cstddef>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace saic {
 
@@ -22,6 +24,27 @@ class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// A string from outside (a file's field, a sample's) as an error message may show it: in single
+// quotes, on one line, printable ASCII kept and every other byte as \xNN, at most 64 bytes of
+// it (then "..."). An error stays one readable line whatever the input holds.
+inline std::string Shown(std::string_view s) {
+  constexpr std::size_t kMax = 64;
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out = "'";
+  for (std::size_t i = 0; i < s.size() && i < kMax; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x20 && c < 0x7f && c != '\\' && c != '\'') {
+      out += static_cast<char>(c);
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  out += s.size() > kMax ? "'..." : "'";
+  return out;
+}
 
 namespace detail {
 [[noreturn]] inline void CheckFailed(const char* file, int line, const std::string& what) {
