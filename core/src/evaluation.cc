@@ -443,30 +443,33 @@ namespace {
 using NextCells = std::array<std::array<int, kNumActions>, kMaxAgents>;
 
 // The backup of every joint action carried out, qd[a] = r(s, a) + gamma [s' not terminal]
-// V(s'), joint actions agent 0 major (for two agents a = JointAction(a0, a1)).
+// V(s'), joint actions agent 0 major (for two agents a = JointAction(a0, a1)). K agents, known
+// at compile time (environment.h): the digits' loops unroll.
+template <int K>
 void Backups(const Rendezvous& env, const NextCells& next, const std::vector<double>& v,
              double* qd) {
-  const int k = env.agents(), actions = env.num_joint_actions();
+  constexpr int actions = JointActions(K);
   std::array<int, kMaxAgents> digit{}, cells{};
   for (int a = 0; a < actions; ++a) {
-    for (int i = 0; i < k; ++i) cells[i] = next[i][digit[i]];
-    qd[a] = env.AnyOnGoal(cells)
-                ? env.ArrivalReward(cells)
-                : env.gamma() * v[static_cast<std::size_t>(env.JointIndexOf(cells))];
-    for (int i = k - 1; i >= 0 && ++digit[i] == kNumActions; --i) digit[i] = 0;  // next a
+    for (int i = 0; i < K; ++i) cells[i] = next[i][digit[i]];
+    qd[a] = env.AnyOnGoal<K>(cells)
+                ? env.ArrivalReward<K>(cells)
+                : env.gamma() * v[static_cast<std::size_t>(env.JointIndexOf<K>(cells))];
+    for (int i = K - 1; i >= 0 && ++digit[i] == kNumActions; --i) digit[i] = 0;  // next a
   }
 }
 
 // Moves that slip: q(s, a) = sum_{a'} P(a' | a) qd(s, a'), P(a' | a) = prod_i P(a_i' | a_i)
 // (environment.h), mixed one agent at a time from the last to the first, between the buffers
 // `in` (the backups of the actions carried out) and `out`; returns the one that holds q.
+template <int K>
 double* MixSlips(const Rendezvous& env, double* in, double* out) {
-  const int k = env.agents(), actions = env.num_joint_actions();
+  constexpr int actions = JointActions(K);
   double mix[kNumActions][kNumActions];  // mix[chosen][actual]
   for (int c = 0; c < kNumActions; ++c)
     for (int a = 0; a < kNumActions; ++a) mix[c][a] = env.SlipProbability(c, a);
   int stride = 1;  // of agent i's digit
-  for (int i = k - 1; i >= 0; --i, stride *= kNumActions) {
+  for (int i = K - 1; i >= 0; --i, stride *= kNumActions) {
     for (int a = 0; a < actions; ++a) {
       const int own = a / stride % kNumActions, base = a - own * stride;
       double acc = 0.0;
@@ -476,6 +479,43 @@ double* MixSlips(const Rendezvous& env, double* in, double* out) {
     std::swap(in, out);
   }
   return in;
+}
+
+template <int K>
+ValueIterationResult ValueIterationOf(const Rendezvous& env, double tolerance) {
+  constexpr int actions = JointActions(K);
+  const int states = env.num_joint_states();
+  ValueIterationResult res;
+  res.q.assign(static_cast<std::size_t>(states) * static_cast<std::size_t>(actions), 0.0);
+  res.v.assign(static_cast<std::size_t>(states), 0.0);
+  const bool slip = env.slip() > 0.0;
+  std::vector<double> qd(static_cast<std::size_t>(actions)), mixed(qd.size());
+  std::array<int, kMaxAgents> cells{};
+  NextCells next{};
+  for (int it = 1; it <= 100000; ++it) {
+    double change = 0.0;
+    for (int s = 0; s < states; ++s) {
+      env.CellsOf<K>(s, cells);
+      if (env.AnyOnGoal<K>(cells)) continue;
+      for (int i = 0; i < K; ++i)
+        for (int b = 0; b < kNumActions; ++b) next[i][b] = env.NextCell(cells[i], b);
+      double* q = &res.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+      if (slip) {
+        Backups<K>(env, next, res.v, qd.data());
+        const double* mix = MixSlips<K>(env, qd.data(), mixed.data());
+        std::copy(mix, mix + actions, q);
+      } else {
+        Backups<K>(env, next, res.v, q);
+      }
+      const double best = *std::max_element(q, q + actions);
+      change = std::max(change, std::abs(best - res.v[static_cast<std::size_t>(s)]));
+      res.v[static_cast<std::size_t>(s)] = best;  // Gauss-Seidel
+    }
+    res.iterations = it;
+    if (change <= tolerance) break;
+  }
+  res.optimum = AverageOverStart(env, res.v);
+  return res;
 }
 
 }  // namespace
@@ -494,38 +534,8 @@ ValueIterationResult ValueIteration(const Rendezvous& env, double tolerance) {
                      std::to_string(env.num_joint_actions()) + " joint actions) needs " +
                      std::to_string(bytes >> 20) + " MiB, more than the " +
                      std::to_string(kValueIterationMaxBytes >> 20) + " MiB it may take");
-  const int k = env.agents(), states = env.num_joint_states(), actions = env.num_joint_actions();
-  ValueIterationResult res;
-  res.q.assign(static_cast<std::size_t>(states) * static_cast<std::size_t>(actions), 0.0);
-  res.v.assign(static_cast<std::size_t>(states), 0.0);
-  const bool slip = env.slip() > 0.0;
-  std::vector<double> qd(static_cast<std::size_t>(actions)), mixed(qd.size());
-  std::array<int, kMaxAgents> cells{};
-  NextCells next{};
-  for (int it = 1; it <= 100000; ++it) {
-    double change = 0.0;
-    for (int s = 0; s < states; ++s) {
-      env.CellsOf(s, cells);
-      if (env.AnyOnGoal(cells)) continue;
-      for (int i = 0; i < k; ++i)
-        for (int b = 0; b < kNumActions; ++b) next[i][b] = env.NextCell(cells[i], b);
-      double* q = &res.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
-      if (slip) {
-        Backups(env, next, res.v, qd.data());
-        const double* mix = MixSlips(env, qd.data(), mixed.data());
-        std::copy(mix, mix + actions, q);
-      } else {
-        Backups(env, next, res.v, q);
-      }
-      const double best = *std::max_element(q, q + actions);
-      change = std::max(change, std::abs(best - res.v[static_cast<std::size_t>(s)]));
-      res.v[static_cast<std::size_t>(s)] = best;  // Gauss-Seidel
-    }
-    res.iterations = it;
-    if (change <= tolerance) break;
-  }
-  res.optimum = AverageOverStart(env, res.v);
-  return res;
+  return WithAgents(env.agents(),
+                    [&](auto k) { return ValueIterationOf<decltype(k)::value>(env, tolerance); });
 }
 
 }  // namespace saic

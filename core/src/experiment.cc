@@ -277,6 +277,25 @@ Codebook LloydCodebook(int num_cells, const std::vector<double>& p, int bits) {
   return Codebook{bits, part.group};
 }
 
+namespace {
+
+// pac's value of a group from its summed contributions: sum over the partner's observations
+// pj of w[pj] max_b sum[pj * actions + b]. The partner's actions are a template argument A
+// where they are the five of one agent (two agents: the merge loop's inner loop unrolls), 0
+// for `actions` at run time.
+template <int A>
+double GroupValue(const double* sum, const std::vector<double>& w, int actions) {
+  const int width = A > 0 ? A : actions;
+  double f = 0.0;
+  for (std::size_t pj = 0; pj < w.size(); ++pj) {
+    const double* a = sum + pj * static_cast<std::size_t>(width);
+    f += w[pj] * *std::max_element(a, a + width);
+  }
+  return f;
+}
+
+}  // namespace
+
 Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int agent,
                      const std::vector<double>& own_p, const std::vector<double>& partner_p,
                      const std::vector<double>& cell_values, int bits, double tolerance,
@@ -368,12 +387,9 @@ Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int ag
       }
     }
   auto value = [&](const std::vector<double>& sum) {
-    double f = 0.0;
-    for (int pj = 0; pj < np; ++pj) {
-      const double* a = &sum[static_cast<std::size_t>(pj) * partner_actions];
-      f += partner_w[pj] * *std::max_element(a, a + partner_actions);
-    }
-    return f;
+    return partner_actions == kNumActions
+               ? GroupValue<kNumActions>(sum.data(), partner_w, partner_actions)
+               : GroupValue<0>(sum.data(), partner_w, partner_actions);
   };
   // Groups: member lists, summed contributions and values.
   std::vector<std::vector<int>> members(static_cast<std::size_t>(nc));

@@ -18,8 +18,10 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
+#include "saic/check.h"
 #include "saic/rng.h"
 
 namespace saic {
@@ -28,6 +30,10 @@ inline constexpr int kNumAgents = 2;   // the paper's team; types and files carr
 inline constexpr int kMaxAgents = 4;   // the largest team EnvironmentParams::agents allows
 inline constexpr int kNumActions = 5;  // per agent
 inline constexpr int kNumJointActions = kNumActions * kNumActions;  // of the paper's team
+// The joint actions of a team of `agents`, 5^agents.
+constexpr int JointActions(int agents) {
+  return agents <= 0 ? 1 : kNumActions * JointActions(agents - 1);
+}
 
 enum Action : int { kRight = 0, kLeft = 1, kUp = 2, kDown = 3, kStay = 4 };
 
@@ -65,6 +71,23 @@ void RequireTwoAgents(const EnvironmentParams& p, const std::string& what);
 // the rest stay 0.
 using PerAgent = std::array<int, kMaxAgents>;
 
+// Calls f(std::integral_constant<int, K>{}) with K = agents, 2..kMaxAgents: the one branch on
+// the agent count that code specialized for it (Rendezvous's K below) takes.
+template <class F>
+decltype(auto) WithAgents(int agents, F&& f) {
+  static_assert(kMaxAgents == 4);
+  switch (agents) {
+    case 2:
+      return f(std::integral_constant<int, 2>{});
+    case 3:
+      return f(std::integral_constant<int, 3>{});
+    case 4:
+      return f(std::integral_constant<int, 4>{});
+    default:
+      detail::CheckFailed(__FILE__, __LINE__, "agents " + std::to_string(agents) + " in 2..4");
+  }
+}
+
 struct JointState {
   PerAgent cell{};  // 0-based cells
   int step = 0;     // steps taken in this episode
@@ -99,26 +122,44 @@ class Rendezvous {
   // Joint states are indexed cell0 * num_cells + cell1 (agent 0 major).
   int JointIndex(int c0, int c1) const { return c0 * num_cells_ + c1; }
   // The same for K agents: ((c_0 n + c_1) n + ...) n + c_{K-1}, and back.
+  //
+  // These functions and Step() take the agent count as a template argument K where a caller
+  // knows it at compile time (the runner's loop, value iteration: their K = 2 code is then the
+  // two-agent code it was), and read agents() at run time with the default K = 0. The two
+  // compute the same; a K given must be the task's agents() (WithAgents below picks it).
+  template <int K = 0>
+  int Agents() const {
+    static_assert(K == 0 || (K >= 2 && K <= kMaxAgents));
+    if constexpr (K == 0) {
+      return params_.agents;
+    } else {
+      return K;
+    }
+  }
+  template <int K = 0>
   int JointIndexOf(const PerAgent& cells) const {
     int s = 0;
-    for (int i = 0; i < params_.agents; ++i) s = s * num_cells_ + cells[i];
+    for (int i = 0; i < Agents<K>(); ++i) s = s * num_cells_ + cells[i];
     return s;
   }
+  template <int K = 0>
   void CellsOf(int s, PerAgent& cells) const {
-    for (int i = params_.agents - 1; i >= 0; --i) {
+    for (int i = Agents<K>() - 1; i >= 0; --i) {
       cells[i] = s % num_cells_;
       s /= num_cells_;
     }
   }
   // The reward of a step that ends with the K agents in `cells`: R2 when all are on the goal,
   // R1 when some are, 0 otherwise (and then the episode goes on).
+  template <int K = 0>
   double ArrivalReward(const PerAgent& cells) const {
     int arrived = 0;
-    for (int i = 0; i < params_.agents; ++i) arrived += cells[i] == goal_;
-    return arrived == params_.agents ? params_.reward_both : arrived > 0 ? params_.reward_one : 0.0;
+    for (int i = 0; i < Agents<K>(); ++i) arrived += cells[i] == goal_;
+    return arrived == Agents<K>() ? params_.reward_both : arrived > 0 ? params_.reward_one : 0.0;
   }
+  template <int K = 0>
   bool AnyOnGoal(const PerAgent& cells) const {
-    for (int i = 0; i < params_.agents; ++i)
+    for (int i = 0; i < Agents<K>(); ++i)
       if (cells[i] == goal_) return true;
     return false;
   }
@@ -144,9 +185,10 @@ class Rendezvous {
     return static_cast<int>(rng.Below(kNumActions));
   }
 
-  // Applies one joint action to s in place and returns what happened.
+  // Applies one joint action to s in place and returns what happened (K as above).
+  template <int K = 0>
   StepResult Step(JointState& s, const PerAgent& actions) const {
-    const int k = params_.agents;
+    const int k = Agents<K>();
     for (int i = 0; i < k; ++i) s.cell[i] = NextCell(s.cell[i], actions[i]);
     ++s.step;
     StepResult r;

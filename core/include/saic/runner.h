@@ -130,8 +130,10 @@ class CentralizedTeam {
   }
 
   int stuck_steps() const { return learner_.params().stuck_steps; }
+  // (K: the agent count where the caller knows it at compile time, environment.h)
+  template <int K = 0>
   void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
-    x_next_[slot][lane] = env_.JointIndexOf(s.cell);
+    x_next_[slot][lane] = env_.JointIndexOf<K>(s.cell);
   }
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     if (stuck)
@@ -139,11 +141,12 @@ class CentralizedTeam {
     else
       learner_.Update(x_[lane], a_[lane], reward, x_next_[slot][lane], terminal, rng_[lane]);
   }
+  template <int K = 0>
   void Act(int lane, std::int64_t episode, PerAgent& actions) {
     x_[lane] = x_next_[kCurrent][lane];
     a_[lane] = learner_.Act(x_[lane], episode, rng_[lane]);
     int joint = a_[lane];
-    for (int i = env_.agents() - 1; i >= 0; --i, joint /= kNumActions)
+    for (int i = env_.Agents<K>() - 1; i >= 0; --i, joint /= kNumActions)
       actions[i] = joint % kNumActions;
   }
 
@@ -243,8 +246,11 @@ class LaneChannel {
             Rng::Stream(opt.seed, opt.purpose, kRoleChannel + link, static_cast<std::uint64_t>(l)));
   }
   Delivery Carry(int sender, int receiver, int lane, int code, int bits) {
-    return model_.Carry(code, bits,
-                        rng_[static_cast<std::size_t>(LinkOf(sender, receiver, agents_))][lane]);
+    return CarryOn(LinkOf(sender, receiver, agents_), lane, code, bits);
+  }
+  // The same on a link given by its index (LinkOf).
+  Delivery CarryOn(int link, int lane, int code, int bits) {
+    return model_.Carry(code, bits, rng_[static_cast<std::size_t>(link)][lane]);
   }
   ChannelModel& model() { return model_; }
   const ChannelModel& model() const { return model_; }
@@ -300,12 +306,13 @@ class DecentralizedTeam {
   DecentralizedTeam(const Rendezvous& env, std::span<const Codebook> codebooks,
                     const LearnerParams& params, const PhaseOptions& opt,
                     const ChannelParams& channel = {.budget = kPerfectChannelBudget})
-      : channel_(channel, opt, env.agents()), received_(static_cast<std::size_t>(env.agents())) {
+      : channel_(channel, opt, env.agents()) {
     SAIC_CHECK_EQ(static_cast<int>(codebooks.size()), env.agents());
     const int k = env.agents();
     for (int j = 0; j < k; ++j) {
       Validate(codebooks[j], env);
       received_[j] = ReceivedCodes(codebooks[j], channel.budget);
+      bits_[j] = codebooks[j].bits;
     }
     for (int i = 0; i < k; ++i) {
       int combinations = 1;
@@ -317,15 +324,17 @@ class DecentralizedTeam {
 
   int stuck_steps() const { return agents_[0].stuck_steps(); }
 
+  // (K: the agent count where the caller knows it at compile time, environment.h)
+  template <int K = 0>
   void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
-    const int k = static_cast<int>(agents_.size());
+    const int k = K > 0 ? K : static_cast<int>(agents_.size());
+    PerAgent code{};  // each sender encodes once; every link carries its own copy
+    for (int j = 0; j < k; ++j) code[j] = agents_[j].Encode(s.cell[j]);
     for (int i = 0; i < k; ++i) {
       int received = 0;
       for (int j = 0; j < k; ++j) {
         if (j == i) continue;
-        const AgentLearner& sender = agents_[j];
-        const Delivery d =
-            channel_.Carry(j, i, lane, sender.Encode(s.cell[j]), sender.codebook().bits);
+        const Delivery d = channel_.CarryOn(LinkOf(j, i, k), lane, code[j], bits_[j]);
         received = received * received_[j] + d.code;
       }
       agents_[i].Observe(lane, s.cell[i], received, slot);
@@ -334,8 +343,10 @@ class DecentralizedTeam {
   void Learn(int lane, double reward, bool terminal, bool stuck, Slot slot) {
     for (auto& a : agents_) a.Learn(lane, reward, terminal, stuck, slot);
   }
+  template <int K = 0>
   void Act(int lane, std::int64_t episode, PerAgent& actions) {
-    for (std::size_t i = 0; i < agents_.size(); ++i) actions[i] = agents_[i].Act(lane, episode);
+    const int k = K > 0 ? K : static_cast<int>(agents_.size());
+    for (int i = 0; i < k; ++i) actions[i] = agents_[i].Act(lane, episode);
   }
 
   TabularQ& learner(int i) { return agents_[i].learner(); }
@@ -348,7 +359,8 @@ class DecentralizedTeam {
 
  private:
   LaneChannel channel_;
-  std::vector<int> received_;  // per sender: the codes a receiver can read, 2^min(B_j, C)
+  PerAgent received_{};  // per sender: the codes a receiver can read, 2^min(B_j, C)
+  PerAgent bits_{};      // per sender: its codebook's width B_j
   std::vector<AgentLearner> agents_;
 };
 
@@ -376,7 +388,9 @@ struct PhaseRunSnapshot {
 
 // The lockstep loop described at the top of this file, one tick per Step(). A Team provides
 // stuck_steps(), Observe(lane, joint state, episode, slot), Learn(lane, reward, terminal,
-// stuck, slot) and Act(lane, episode, actions); the DDS environment drives the same loop with
+// stuck, slot) and Act(lane, episode, actions), Observe and Act either plain or templates on
+// the agent count K (the in-process teams': the loop is compiled once per K, and its K = 2
+// code is the two-agent code); the DDS environment drives the same loop with
 // a team whose calls become samples on the wire. Between two Steps the loop's state can be
 // taken (snapshot) and put back (Restore): with the team's own, a checkpoint of the phase.
 template <class Team>
@@ -411,67 +425,7 @@ class PhaseRun {
 
   // One tick; false when the phase is over (after its last round of pending updates).
   bool Step() {
-    const int lanes = opt_.lanes;
-    // 1. observe (and exchange codes)
-    for (int l = 0; l < lanes; ++l)
-      if (lane_[l].episode >= 0) team_.Observe(l, lane_[l].s, lane_[l].episode, kCurrent);
-    // 2. pending updates, in lane order
-    for (int l = 0; l < lanes; ++l)
-      if (lane_[l].pending) {
-        team_.Learn(l, lane_[l].reward, lane_[l].terminal, lane_[l].stuck,
-                    lane_[l].truncated ? kFinal : kCurrent);
-        lane_[l].pending = false;
-      }
-    if (active_ == 0) return false;
-    // 3. act, in lane order
-    for (int l = 0; l < lanes; ++l)
-      if (lane_[l].episode >= 0) team_.Act(l, lane_[l].episode, lane_[l].actions);
-    // 4. step; finished lanes take the next episode in lane order
-    const double gamma = env_.gamma();
-    for (int l = 0; l < lanes; ++l) {
-      PhaseLane& ln = lane_[l];
-      if (ln.episode < 0) continue;
-      if (ln.episode >= tail_from_)
-        for (int i = 0; i < agents_; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
-      const JointState before = ln.s;
-      const StepResult r = slip_ ? SlipStep(ln) : env_.Step(ln.s, ln.actions);
-      ++rec_.lane_steps;
-      ln.ret += ln.discount * r.reward;
-      ln.discount *= gamma;
-      bool stuck = false;
-      if (stuck_limit_ > 0 && !r.terminated) {
-        ln.still = (before.cell == ln.s.cell) ? ln.still + 1 : 0;
-        stuck = ln.still >= stuck_limit_;
-      }
-      ln.pending = true;
-      ln.reward = r.reward;
-      ln.terminal = r.terminated || stuck;
-      ln.stuck = stuck;
-      ln.truncated = r.truncated && !stuck;
-      if (ln.truncated) team_.Observe(l, ln.s, ln.episode, kFinal);
-      if (r.done() || stuck) {
-        rec_.stuck_episodes += stuck;
-        rec_.truncated_episodes += r.truncated && !stuck;
-        const auto ret = static_cast<float>(ln.ret);
-        if (opt_.record_returns) rec_.returns[ln.episode] = ret;
-        rec_.return_sum += ret;
-        if (opt_.episode_end) opt_.episode_end(ln.episode, ret, tick_);
-        ++finished_;
-        if (opt_.progress && finished_ % opt_.progress_every == 0) opt_.progress(finished_);
-        ln.ret = 0.0;
-        ln.discount = 1.0;
-        ln.still = 0;
-        if (started_ < opt_.episodes) {
-          ln.s = env_.Reset(ln.rng);
-          ln.episode = started_++;
-        } else {
-          ln.episode = -1;
-          --active_;
-        }
-      }
-    }
-    ++tick_;
-    return true;
+    return WithAgents(agents_, [this](auto k) { return StepOf<decltype(k)::value>(); });
   }
 
   std::int64_t tick() const { return tick_; }          // ticks stepped so far
@@ -574,11 +528,95 @@ class PhaseRun {
   PhaseOptions opt_;
   std::vector<PhaseLane> lane_;
   // A step whose moves may slip (environment.h): each agent's from its own stream of the lane.
+  template <int K>
   StepResult SlipStep(PhaseLane& ln) {
     PerAgent carried{};
-    for (int i = 0; i < agents_; ++i)
+    for (int i = 0; i < K; ++i)
       carried[i] = env_.Slip(ln.actions[i], ln.slip[static_cast<std::size_t>(i)]);
-    return env_.Step(ln.s, carried);
+    return env_.Step<K>(ln.s, carried);
+  }
+  // The tick of K agents (Step's): the team's Observe and Act take K where they are templates.
+  template <int K>
+  bool StepOf() {
+    const int lanes = opt_.lanes;
+    // 1. observe (and exchange codes)
+    for (int l = 0; l < lanes; ++l)
+      if (lane_[l].episode >= 0) TeamObserve<K>(l, lane_[l].s, lane_[l].episode, kCurrent);
+    // 2. pending updates, in lane order
+    for (int l = 0; l < lanes; ++l)
+      if (lane_[l].pending) {
+        team_.Learn(l, lane_[l].reward, lane_[l].terminal, lane_[l].stuck,
+                    lane_[l].truncated ? kFinal : kCurrent);
+        lane_[l].pending = false;
+      }
+    if (active_ == 0) return false;
+    // 3. act, in lane order
+    for (int l = 0; l < lanes; ++l)
+      if (lane_[l].episode >= 0) TeamAct<K>(l, lane_[l].episode, lane_[l].actions);
+    // 4. step; finished lanes take the next episode in lane order
+    const double gamma = env_.gamma();
+    for (int l = 0; l < lanes; ++l) {
+      PhaseLane& ln = lane_[l];
+      if (ln.episode < 0) continue;
+      if (ln.episode >= tail_from_)
+        for (int i = 0; i < K; ++i) rec_.visits[i][ln.s.cell[i]] += 1.0;
+      const JointState before = ln.s;
+      const StepResult r = slip_ ? SlipStep<K>(ln) : env_.Step<K>(ln.s, ln.actions);
+      ++rec_.lane_steps;
+      ln.ret += ln.discount * r.reward;
+      ln.discount *= gamma;
+      bool stuck = false;
+      if (stuck_limit_ > 0 && !r.terminated) {
+        bool moved = false;
+        for (int i = 0; i < K; ++i) moved |= before.cell[i] != ln.s.cell[i];
+        ln.still = moved ? 0 : ln.still + 1;
+        stuck = ln.still >= stuck_limit_;
+      }
+      ln.pending = true;
+      ln.reward = r.reward;
+      ln.terminal = r.terminated || stuck;
+      ln.stuck = stuck;
+      ln.truncated = r.truncated && !stuck;
+      if (ln.truncated) TeamObserve<K>(l, ln.s, ln.episode, kFinal);
+      if (r.done() || stuck) {
+        rec_.stuck_episodes += stuck;
+        rec_.truncated_episodes += r.truncated && !stuck;
+        const auto ret = static_cast<float>(ln.ret);
+        if (opt_.record_returns) rec_.returns[ln.episode] = ret;
+        rec_.return_sum += ret;
+        if (opt_.episode_end) opt_.episode_end(ln.episode, ret, tick_);
+        ++finished_;
+        if (opt_.progress && finished_ % opt_.progress_every == 0) opt_.progress(finished_);
+        ln.ret = 0.0;
+        ln.discount = 1.0;
+        ln.still = 0;
+        if (started_ < opt_.episodes) {
+          ln.s = env_.Reset(ln.rng);
+          ln.episode = started_++;
+        } else {
+          ln.episode = -1;
+          --active_;
+        }
+      }
+    }
+    ++tick_;
+    return true;
+  }
+
+  // The team's calls, with K where the team takes it.
+  template <int K>
+  void TeamObserve(int lane, const JointState& s, std::int64_t episode, Slot slot) {
+    if constexpr (requires { team_.template Observe<K>(lane, s, episode, slot); })
+      team_.template Observe<K>(lane, s, episode, slot);
+    else
+      team_.Observe(lane, s, episode, slot);
+  }
+  template <int K>
+  void TeamAct(int lane, std::int64_t episode, PerAgent& actions) {
+    if constexpr (requires { team_.template Act<K>(lane, episode, actions); })
+      team_.template Act<K>(lane, episode, actions);
+    else
+      team_.Act(lane, episode, actions);
   }
 
   PhaseRecord rec_;
