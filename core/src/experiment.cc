@@ -32,6 +32,11 @@ void Validate(const ExperimentParams& p) {
     err << "bits " << p.bits << " must be <= 16";
   else if (p.bits > p.budget)
     err << "bits " << p.bits << " exceed the channel budget " << p.budget;
+  else if (!p.widths.empty() && static_cast<int>(p.widths.size()) != p.environment.agents)
+    err << p.widths.size() << " widths for " << p.environment.agents << " agents";
+  else if (!p.widths.empty() && (*std::min_element(p.widths.begin(), p.widths.end()) < 0 ||
+                                 *std::max_element(p.widths.begin(), p.widths.end()) != p.bits))
+    err << "the widths per sender are outside 0.." << p.bits << " or miss bits " << p.bits;
   else if (!(p.empirical_tail_fraction > 0 && p.empirical_tail_fraction <= 1))
     err << "empirical_tail_fraction " << p.empirical_tail_fraction << " is outside (0,1]";
   else if (!(p.cic_tail_fraction > 0 && p.cic_tail_fraction <= 1))
@@ -229,10 +234,23 @@ std::vector<double> Experiment::CodebookQ(const CentralizedRun* centralized) con
 std::vector<Codebook> Experiment::Codebooks(Scheme scheme, int bits,
                                             const CentralizedRun* centralized,
                                             const DecentralizedRun* full_information) const {
+  const std::vector<int> widths(static_cast<std::size_t>(env_.agents()), bits);
+  return Codebooks(scheme, widths, centralized, full_information);
+}
+
+std::vector<Codebook> Experiment::Codebooks(Scheme scheme, std::span<const int> widths,
+                                            const CentralizedRun* centralized,
+                                            const DecentralizedRun* full_information) const {
+  SAIC_CHECK_EQ(static_cast<int>(widths.size()), env_.agents());
   std::vector<Codebook> cb(static_cast<std::size_t>(env_.agents()));
   std::vector<double> q;  // the Q the codebooks are made from (SAIC, pac)
   if (InfoOf(scheme).codebooks == CodebookSource::kCentralizedQ) q = CodebookQ(centralized);
   for (int i = 0; i < env_.agents(); ++i) {
+    const int bits = widths[static_cast<std::size_t>(i)];
+    if (bits == 0) {  // a silent sender
+      cb[i] = NoCommunicationCodebook(env_);
+      continue;
+    }
     switch (scheme) {
       case Scheme::kSaic: {
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <utility>
 
@@ -161,15 +162,26 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   CheckLearner(at, "full_information", c.full_information());
   CheckLearner(at, "decentralized", c.decentralized());
   const auto& m = c.communication();
-  if (m.bits() < 1)
-    at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be >= 1");
-  if (m.bits() > 16)
-    at.Fail({"communication", "bits"}, "B = " + std::to_string(m.bits()) + " must be <= 16");
+  const std::vector<int> widths =
+      m.bits_size() > 0 ? std::vector<int>(m.bits().begin(), m.bits().end()) : std::vector<int>{2};
+  const int agents = e.agents();
+  if (widths.size() != 1 && static_cast<int>(widths.size()) != agents)
+    at.Fail({"communication", "bits"}, std::to_string(widths.size()) + " widths: give one for " +
+                                           "every sender or one per agent (" +
+                                           std::to_string(agents) + ")");
+  const int top = *std::max_element(widths.begin(), widths.end());
+  for (int b : widths) {
+    if (widths.size() == 1 ? b < 1 : b < 0)
+      at.Fail({"communication", "bits"},
+              "B = " + std::to_string(b) + " must be >= " + (widths.size() == 1 ? "1" : "0"));
+    if (b > 16) at.Fail({"communication", "bits"}, "B = " + std::to_string(b) + " must be <= 16");
+  }
+  if (top < 1) at.Fail({"communication", "bits"}, "every sender silent: that is the scheme nocomm");
   if (m.budget() > 30)
     at.Fail({"communication", "budget"}, "C = " + std::to_string(m.budget()) + " must be <= 30");
-  if (m.bits() > m.budget())
-    at.Fail({"communication", m.has_bits() || !m.has_budget() ? "bits" : "budget"},
-            "B = " + std::to_string(m.bits()) +
+  if (top > m.budget())
+    at.Fail({"communication", m.bits_size() > 0 || !m.has_budget() ? "bits" : "budget"},
+            "B = " + std::to_string(top) +
                 " exceeds the channel budget C = " + std::to_string(m.budget()));
   for (int r : m.rates())
     if (r < 1 || r > 16)
@@ -209,7 +221,9 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                                             : QSource::kLearned;
   p.pac_tolerance = b.pac_tolerance();
   p.pac_gap_fraction = b.pac_gap_fraction();
-  p.bits = m.bits();
+  p.bits = top;
+  if (std::adjacent_find(widths.begin(), widths.end(), std::not_equal_to<>()) != widths.end())
+    p.widths = widths;  // (one value, or all alike: every sender at `bits`)
   p.budget = m.budget();
   if (m.rates_size() > 0) p.rates.assign(m.rates().begin(), m.rates().end());
   Validate(p);  // the core's own checks, as a backstop
@@ -376,6 +390,16 @@ void CheckResult(const pb::Result& r, const std::string& path) {
     fail("bits " + std::to_string(r.bits()) + " for scheme " + r.scheme() +
          (UsesBits(*scheme) ? " (1.." + std::to_string(kMaxCodeBits) + ")"
                             : std::string(" (0: its policy does not depend on B)")));
+  if (r.widths_size() > 0) {
+    if (!UsesBits(*scheme) || r.widths_size() < 2 || r.widths_size() > kMaxAgents)
+      fail(std::to_string(r.widths_size()) + " widths per sender for scheme " + r.scheme() +
+           " (2.." + std::to_string(kMaxAgents) + ", for a scheme with B)");
+    unsigned top = 0;
+    for (unsigned b : r.widths()) top = std::max(top, b);
+    if (top != r.bits())
+      fail("the widths per sender reach " + std::to_string(top) + ", bits is " +
+           std::to_string(r.bits()));
+  }
   if (r.episodes() < 1) fail("episodes " + std::to_string(r.episodes()) + " must be >= 1");
   if (r.lanes() < 1 || r.lanes() > 4096)
     fail("lanes " + std::to_string(r.lanes()) + " is outside 1..4096");
@@ -403,6 +427,7 @@ pb::Result ResultOf(const Plan& plan, const Experiment& experiment, const Outcom
   r.set_format_version(kResultFormat);
   r.set_scheme(SchemeName(plan.scheme));
   r.set_bits(static_cast<unsigned>(plan.bits));
+  for (int b : plan.widths) r.add_widths(static_cast<unsigned>(b));
   r.set_seed(seed);
   r.set_episodes(p.episodes);
   r.set_lanes(p.lanes);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <string>
 
 #include "saic/check.h"
 
@@ -77,6 +79,38 @@ PlannedPhase DecentralizedPhase(Scheme scheme, int bits) {
   return p;
 }
 
+namespace {
+bool AllAlike(std::span<const int> widths) {
+  return std::adjacent_find(widths.begin(), widths.end(), std::not_equal_to<>()) == widths.end();
+}
+}  // namespace
+
+PlannedPhase DecentralizedPhase(Scheme scheme, std::span<const int> widths) {
+  SAIC_CHECK(!widths.empty());
+  const SchemeInfo& info = InfoOf(scheme);
+  const int top = *std::max_element(widths.begin(), widths.end());
+  if (AllAlike(widths) || !info.uses_bits) return DecentralizedPhase(scheme, top);
+  for (int b : widths) SAIC_CHECK(b >= 0 && b <= kMaxCodeBits);
+  PlannedPhase p = DecentralizedPhase(scheme, top);
+  p.widths.assign(widths.begin(), widths.end());
+  std::string tag;
+  for (int b : widths) {
+    if (!tag.empty()) tag += '-';
+    tag += std::to_string(b);
+  }
+  p.name = std::string(info.name) + "/b" + tag;
+  p.purpose = HashName(std::string(info.stream_key) + "/b" + tag);
+  return p;
+}
+
+std::vector<int> WidthsOf(const PlannedPhase& phase, int agents) {
+  if (!phase.widths.empty()) {
+    SAIC_CHECK_EQ(static_cast<int>(phase.widths.size()), agents);
+    return phase.widths;
+  }
+  return std::vector<int>(static_cast<std::size_t>(agents), std::max(phase.bits, 1));
+}
+
 PlannedPhase GreedyExecutionPhase(Scheme scheme, int top_bits) {
   PlannedPhase p;
   p.kind = PhaseKind::kGreedyExecution;
@@ -136,6 +170,19 @@ Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>&
     for (int b : rate_set) top = std::max(top, b);
     plan.phases.push_back(GreedyExecutionPhase(scheme, top));
   }
+  return plan;
+}
+
+Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths) {
+  SAIC_CHECK(!widths.empty());
+  const int top = *std::max_element(widths.begin(), widths.end());
+  Plan plan = MakePlan(scheme, q_source, InfoOf(scheme).uses_bits ? top : 0);
+  if (AllAlike(widths) || !InfoOf(scheme).uses_bits) return plan;
+  PlannedPhase& result = plan.phases.back();
+  SAIC_CHECK(result.result && result.kind == PhaseKind::kDecentralized);
+  result = DecentralizedPhase(scheme, widths);
+  result.result = true;
+  plan.widths.assign(widths.begin(), widths.end());
   return plan;
 }
 
@@ -227,16 +274,16 @@ Outcome OutcomeOf(const Plan& plan, const CentralizedRun* centralized,
 
 PlanRuns Execute(const Plan& plan, const Experiment& experiment, PlanExecutor& executor) {
   PlanRuns runs;
-  std::map<int, std::vector<Codebook>> made;  // by width
+  std::map<std::string, std::vector<Codebook>> made;  // by phase name (its widths)
   auto make = [&](const PlannedPhase& phase) {
-    auto it = made.find(phase.bits);
+    auto it = made.find(phase.name);
     if (it != made.end()) return it->second;
     const CentralizedRun* central = runs.centralized ? &*runs.centralized : nullptr;
     const DecentralizedRun* full = runs.full_information ? &*runs.full_information : nullptr;
-    const auto codebooks =
-        experiment.Codebooks(plan.scheme, std::max(phase.bits, 1), central, full);
+    const auto codebooks = experiment.Codebooks(
+        plan.scheme, WidthsOf(phase, experiment.env().agents()), central, full);
     executor.Codebooks(phase, codebooks, experiment.CodebookValues(plan.scheme, central));
-    made[phase.bits] = codebooks;
+    made[phase.name] = codebooks;
     return codebooks;
   };
   if (plan.CodebooksNeedNoPhase())

@@ -18,6 +18,9 @@ namespace saic::dds {
 ExperimentParams LoadRunConfig(const std::string& path) {
   ExperimentParams p = LoadConfig(path);
   RequireTwoAgents(p.environment, "a run over DDS");
+  if (!p.widths.empty())
+    throw InputError(path + ": communication bits: a width per sender is for saic-lab so far; " +
+                     "a run over DDS gives every sender the same width");
   return p;
 }
 

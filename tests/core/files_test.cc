@@ -141,6 +141,14 @@ INSTANTIATE_TEST_SUITE_P(
              "cfg.pbtxt:1:17: communication.bits", "exceeds the channel budget"},
         Case{"default_bits_over_budget", "communication { budget: 1 }\n",
              "cfg.pbtxt:1:17: communication.budget", "exceeds the channel budget"},
+        Case{"widths_not_one_per_agent",
+             "environment { agents: 3 }\ncommunication {\n  bits: [1, 2]\n}\n",
+             "cfg.pbtxt:3:3: communication.bits", "one per agent (3)"},
+        Case{"widths_negative", "communication { bits: [2, -1] }\n", "communication.bits", ">= 0"},
+        Case{"widths_all_silent", "communication { bits: [0, 0] }\n", "communication.bits",
+             "nocomm"},
+        Case{"widths_over_budget", "communication { bits: [1, 3] budget: 2 }\n",
+             "communication.bits", "B = 3 exceeds the channel budget C = 2"},
         Case{"centralized_alpha_zero", "centralized { alpha: 0 }\n",
              "cfg.pbtxt:1:15: centralized.alpha", "(0,1]"},
         Case{"decentralized_alpha_over_one", "\n\ndecentralized { alpha: 1.5 }\n",
@@ -171,6 +179,21 @@ INSTANTIATE_TEST_SUITE_P(
              "environment { grid: 2 goal: 1 start_weights: [1, 1, 1, 1] }\n",
              "environment.start_weights", "goal cell 1"}),
     CaseName);
+
+// communication { bits } holds one width for every sender or one per sender.
+TEST(Config, AWidthPerSender) {
+  const ExperimentParams uneven = ParseConfig("communication { bits: [0, 2] }\n", "x");
+  EXPECT_EQ(uneven.bits, 2);  // the largest
+  EXPECT_EQ(uneven.widths, (std::vector<int>{0, 2}));
+  const ExperimentParams alike = ParseConfig("communication { bits: [2, 2] }\n", "x");
+  EXPECT_EQ(alike.bits, 2);
+  EXPECT_TRUE(alike.widths.empty());  // every sender at bits: today's run
+  const ExperimentParams three =
+      ParseConfig("environment { agents: 3 }\ncommunication { bits: [1, 0, 1] }\n", "x");
+  EXPECT_EQ(three.widths, (std::vector<int>{1, 0, 1}));
+  EXPECT_EQ(ParseConfig("", "x").bits, 2);
+  EXPECT_TRUE(ParseConfig("", "x").widths.empty());
+}
 
 TEST(Config, MissingFileIsAnInputError) {
   EXPECT_THROW(LoadConfig("/nonexistent/x.pbtxt"), InputError);
@@ -270,6 +293,28 @@ TEST_F(Files, AResultsUnknownSchemeIsShownOnOneLine) {
   r.set_scheme("sa\nic\n");
   const std::string e = ErrorOf([&] { CheckResult(r, "r.pb"); });
   EXPECT_EQ(e, "r.pb: unknown scheme 'sa\\x0aic\\x0a'");
+}
+
+// A result's widths per sender are for a scheme with B, two or more, and reach its bits.
+TEST_F(Files, AResultsWidthsPerSenderAreChecked) {
+  pb::Result r;
+  r.set_format_version(kResultFormat);
+  r.set_scheme("saic");
+  r.set_bits(2);
+  r.set_episodes(10);
+  r.set_lanes(1);
+  r.set_optimum(6.0);
+  r.set_objective(3.0);
+  r.set_normalized(0.5);
+  r.add_widths(0);
+  r.add_widths(2);
+  EXPECT_NO_THROW(CheckResult(r, "r.pb"));
+  r.set_widths(1, 1);
+  EXPECT_NE(ErrorOf([&] { CheckResult(r, "r.pb"); }).find("reach 1, bits is 2"), std::string::npos);
+  r.clear_widths();
+  r.add_widths(2);
+  EXPECT_NE(ErrorOf([&] { CheckResult(r, "r.pb"); }).find("1 widths per sender"),
+            std::string::npos);
 }
 
 TEST_F(Files, AtomicWriteLeavesNoTemporaryAndReplacesWhole) {

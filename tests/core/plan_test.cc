@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "saic/experiment.h"
+#include "saic/joint.h"
 #include "saic/scheme.h"
 #include "saic/streams.h"
 
@@ -56,6 +57,32 @@ TEST(Plans, ARateSetTrainsTheOtherWidthsFirstThenGreedyExecution) {
   // A scheme without B trains one phase, whatever the rate set.
   EXPECT_EQ(MakePlan(Scheme::kNoComm, QSource::kLearned, 2).bits, 0);
   EXPECT_EQ(Phases(MakePlan(Scheme::kNoComm, QSource::kLearned, 2, {1, 2, 3})), "nocomm*");
+}
+
+// Widths per sender: one decentralized phase named (and seeded) by them, over a channel of the
+// largest; all alike, or a scheme without B, is the plan of one width, bit for bit.
+TEST(Plans, AWidthPerSenderIsOnePhaseNamedByTheWidths) {
+  const std::vector<int> uneven = {0, 2}, alike = {2, 2};
+  const Plan plan = MakePlan(Scheme::kSaic, QSource::kLearned, uneven);
+  EXPECT_EQ(Phases(plan), "centralized saic/b0-2*");
+  EXPECT_EQ(plan.bits, 2);
+  EXPECT_EQ(plan.widths, uneven);
+  EXPECT_EQ(plan.Result().widths, uneven);
+  EXPECT_EQ(plan.Result().channel.budget, 2);
+  EXPECT_EQ(WidthsOf(plan.Result(), 2), uneven);
+  std::set<std::uint64_t> purposes = {plan.Result().purpose};
+  for (int b = 1; b <= 2; ++b) purposes.insert(DecentralizedPhase(Scheme::kSaic, b).purpose);
+  for (const std::vector<int>& w : {std::vector<int>{2, 0}, std::vector<int>{1, 2}})
+    purposes.insert(DecentralizedPhase(Scheme::kSaic, w).purpose);
+  EXPECT_EQ(purposes.size(), 5u);  // streams of their own
+  for (Scheme s : {Scheme::kSaic, Scheme::kPac, Scheme::kCic, Scheme::kNoComm}) {
+    const Plan a = MakePlan(s, QSource::kLearned, alike), b = MakePlan(s, QSource::kLearned, 2);
+    EXPECT_EQ(Phases(a), Phases(b));
+    EXPECT_EQ(a.Result().purpose, b.Result().purpose);
+    EXPECT_TRUE(a.widths.empty());
+  }
+  EXPECT_EQ(Phases(MakePlan(Scheme::kNoComm, QSource::kLearned, uneven)), "nocomm*");
+  EXPECT_EQ(WidthsOf(DecentralizedPhase(Scheme::kNoComm, 0), 3), (std::vector<int>{1, 1, 1}));
 }
 
 TEST(Plans, PhasesRunOverTheLabsChannel) {
@@ -126,7 +153,9 @@ class Recorder : public PlanExecutor {
   void Codebooks(const PlannedPhase& phase, std::span<const Codebook> codebooks,
                  std::span<const std::vector<double>> values) override {
     calls.push_back("codebooks " + phase.name);
-    EXPECT_EQ(codebooks[0].bits, phase.bits);
+    const std::vector<int> widths = WidthsOf(phase, ex_.env().agents());
+    for (std::size_t i = 0; i < codebooks.size(); ++i)
+      EXPECT_EQ(codebooks[i].bits, phase.widths.empty() ? phase.bits : widths[i]);
     values_size = values[0].size();
   }
   void Begin() override { calls.push_back("begin"); }
@@ -227,6 +256,31 @@ TEST(Execute, TheOutcomeIsTheResultPhasesWithEveryPhaseItNeededCounted) {
   CentralizedRun bare = central;
   bare.record.returns.clear();
   EXPECT_FALSE(OutcomeOf(c, &bare, nullptr, nullptr).training_return.has_value());
+}
+
+// An executed plan with a silent sender and one of 2 bits: agent 1's codebook is no
+// communication's, agent 2's SAIC's at 2 bits; what each receives follows; the objective is the
+// result's exact value, by the two-agent walk and by the K-agent evaluator alike.
+TEST(Execute, AWidthPerSenderGivesEachSenderItsCodebook) {
+  const Experiment ex(Small());
+  const std::vector<int> widths = {0, 2};
+  Recorder r(ex, 7);
+  const PlanRuns runs = Execute(MakePlan(Scheme::kSaic, QSource::kLearned, widths), ex, r);
+  EXPECT_EQ(Join(r.calls), "begin, run centralized, codebooks saic/b0-2, run saic/b0-2, result");
+  ASSERT_EQ(runs.decentralized.count(2), 1u);
+  const DecentralizedRun& run = runs.decentralized.at(2);
+  EXPECT_EQ(run.codebooks[0].bits, 0);
+  EXPECT_EQ(run.codebooks[0].NumUsed(), 1);
+  EXPECT_EQ(run.codebooks[1].bits, 2);
+  EXPECT_EQ(run.codebooks[1].code,
+            ex.Codebooks(Scheme::kSaic, 2, &*runs.centralized, nullptr)[1].code);
+  EXPECT_EQ(run.received_codes, (std::vector<int>{4, 1}));
+  EXPECT_EQ(run.policy.action[0].size(), 9u * 4u);
+  EXPECT_EQ(run.policy.action[1].size(), 9u * 1u);
+  EXPECT_NEAR(run.objective,
+              EvaluateDecentralized(ex.env(), run.policy.codebook, run.policy.action), 1e-12);
+  EXPECT_EQ(r.outcome.objective, run.objective);
+  EXPECT_LE(run.objective, ex.optimum() * (1 + 1e-12));
 }
 
 TEST(Execute, TrainingReturnIsTheMeanOfTheLastFifteenPercent) {

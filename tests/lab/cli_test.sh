@@ -88,6 +88,15 @@ agents)
   awk -v c="$(normalized centralized)" -v p="$(normalized pac)" -v n="$(normalized nocomm)" \
     'BEGIN { exit !(c >= 0.999 && p >= 0.99 && n > 0 && n < p) }' ||
     fail "J/J*: centralized $(normalized centralized), pac $(normalized pac), nocomm $(normalized nocomm)"
+  # A width per sender, agent 2 silent: its codebook has one code, the run is named by them.
+  "$lab" train --config "$configs/best.pbtxt" --agents 3 --grid 3 --goal 5 --episodes 30000 \
+    --lanes 8 --scheme pac --bits 1,0,1 --out "$work/uneven" >"$work/uneven.out" \
+    2>"$work/uneven.err" || fail "uneven exit: $(cat "$work/uneven.err")"
+  grep -q "^scheme pac bits 1,0,1 seed" "$work/uneven.out" || fail "uneven: $(cat "$work/uneven.out")"
+  grep -q "agent 2 codebook (pac, B=0, 1 codes used)" "$work/uneven.out" ||
+    fail "agent 2 is not silent: $(cat "$work/uneven.out")"
+  awk -v u="$(normalized uneven)" 'BEGIN { exit !(u > 0 && u <= 1) }' ||
+    fail "uneven J/J* $(normalized uneven)"
   ;;
 impairments)
   # J over an impaired channel: the clean row equals the plain sweep's objective, J falls with
@@ -122,6 +131,15 @@ bad-input)
   rc=$?
   set -e
   [[ $rc -eq 2 ]] || fail "exit code $rc for --bits 7-2"
+  for bits in 1,2,1 1,,2 0 17 x; do
+    set +e
+    "$lab" train --scheme saic --bits "$bits" --out "$work/w" 2>"$work/err7"
+    rc=$?
+    set -e
+    [[ $rc -eq 2 ]] || fail "exit code $rc for --bits $bits"
+    grep -q -- "--bits" "$work/err7" || fail "--bits $bits: $(cat "$work/err7")"
+  done
+  [[ ! -e "$work/w" ]] || fail "output folder created for a bad --bits"
   printf 'environment {\n  grid: 4\n  goal: 6\n  slip: 1.5\n}\n' >"$work/slip.pbtxt"
   set +e
   "$lab" train --config "$work/slip.pbtxt" --scheme saic --bits 1 --out "$work/z" 2>"$work/err3"

@@ -130,6 +130,30 @@ Stats StatsOf(const std::vector<double>& v) {
 
 }  // namespace
 
+std::vector<int> ParseWidths(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    std::size_t used = 0;
+    int v = -1;
+    try {
+      v = std::stoi(part, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (part.empty() || used != part.size())
+      throw InputError("--bits: " + Shown(text) + " is not a width or a width per sender (0,2)");
+    if (v < 0 || v > 16) throw InputError("--bits: " + std::to_string(v) + " is outside 0..16");
+    out.push_back(v);
+  }
+  if (out.empty() || text.back() == ',')
+    throw InputError("--bits: " + Shown(text) + " is not a width or a width per sender (0,2)");
+  if (out.size() == 1 && out[0] == 0)
+    throw InputError("--bits: 0 for every sender: that is the scheme nocomm");
+  return out;
+}
+
 std::vector<int> ParseBits(const std::string& text) {
   std::vector<int> out;
   std::stringstream ss(text);
@@ -325,26 +349,46 @@ class LabExecutor : public PlanExecutor {
 
 int Train(const Common& common, const TrainOptions& opt) {
   ExperimentParams params = common.params;
-  params.bits = opt.bits;
-  params.budget = opt.bits;  // in the lab B = C
+  std::vector<int> widths = !opt.widths.empty()             ? opt.widths
+                            : !common.params.widths.empty() ? common.params.widths
+                                                            : std::vector<int>{common.params.bits};
+  const int agents = params.environment.agents;
+  if (widths.size() != 1 && static_cast<int>(widths.size()) != agents)
+    throw InputError("--bits: " + std::to_string(widths.size()) +
+                     " widths: give one for every sender or one per agent (" +
+                     std::to_string(agents) + ")");
+  const int bits = *std::max_element(widths.begin(), widths.end());
+  if (bits < 1) throw InputError("--bits: every sender silent: that is the scheme nocomm");
+  const bool uneven =
+      std::adjacent_find(widths.begin(), widths.end(), std::not_equal_to<>()) != widths.end();
+  params.bits = bits;
+  params.budget = bits;  // in the lab B = C (with widths per sender: C = their largest)
+  params.widths = uneven ? widths : std::vector<int>{};
   const Experiment ex(params);
   const Rendezvous& env = ex.env();
   MakeDir(opt.out);
   const auto start = Clock::now();
   const std::string scheme = SchemeName(opt.scheme);
-  spdlog::info("train {} B={} seed {} K={} lanes {} on {}x{} goal {} ({})", scheme, opt.bits,
+  std::string width_names;
+  for (int b : widths) {
+    if (!width_names.empty()) width_names += ',';
+    width_names += std::to_string(b);
+  }
+  spdlog::info("train {} B={} seed {} K={} lanes {} on {}x{} goal {} ({})", scheme, width_names,
                opt.seed, params.episodes, params.lanes, env.grid(), env.grid(), env.goal() + 1,
                common.config_name);
-  const Plan plan = MakePlan(opt.scheme, params, opt.bits);
+  const Plan plan =
+      uneven ? MakePlan(opt.scheme, params.q_source, widths) : MakePlan(opt.scheme, params, bits);
   LabExecutor executor(ex, opt.seed, opt.out);
   const PlanRuns runs = Execute(plan, ex, executor);
   pb::Result result = ResultOf(plan, ex, OutcomeOf(plan, runs), opt.seed, common.config_name);
   for (const std::string& f : executor.files()) result.add_files(f);
   result.set_seconds(std::chrono::duration<double>(Clock::now() - start).count());
   WriteMessage((fs::path(opt.out) / "result").string(), result);
-  std::printf("scheme %s bits %u seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
-              scheme.c_str(), result.bits(), static_cast<unsigned long long>(opt.seed),
-              result.objective(), result.normalized(), ex.optimum());
+  std::printf("scheme %s bits %s seed %llu: objective %.9f normalized %.6f (J* %.9f)\n",
+              scheme.c_str(), InfoOf(opt.scheme).uses_bits ? width_names.c_str() : "0",
+              static_cast<unsigned long long>(opt.seed), result.objective(), result.normalized(),
+              ex.optimum());
   spdlog::info("wrote {}/result.json in {:.1f} s", opt.out, result.seconds());
   return 0;
 }

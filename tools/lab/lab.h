@@ -28,7 +28,9 @@ struct SweepOptions {
 
 struct TrainOptions {
   Scheme scheme = Scheme::kSaic;
-  int bits = 2;
+  // B = C: one width for every sender, or one per sender (0: silent); empty: the config's
+  // communication bits.
+  std::vector<int> widths;
   std::uint64_t seed = 1;
   std::string out;
 };
@@ -92,6 +94,8 @@ int Evaluate(const Common& common, const EvaluateOptions& opt);
 
 // "1-6" or "2" or "1,3,5" -> the list; throws InputError.
 std::vector<int> ParseBits(const std::string& text);
+// "2" or "0,2" (one width per sender, 0..16) -> the list; throws InputError.
+std::vector<int> ParseWidths(const std::string& text);
 std::vector<Scheme> ParseSchemes(const std::string& text);
 // "0,0.05,0.1" -> probabilities in [0, 1], sorted, duplicates removed; throws InputError
 // naming `option`.

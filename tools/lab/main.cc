@@ -109,7 +109,10 @@ int main(int argc, char** argv) {
   std::string train_scheme = "saic";
   saic::lab::TrainOptions train_opt;
   train->add_option("--scheme", train_scheme, "one of: " + saic::SchemeNames())->required();
-  train->add_option("--bits", train_opt.bits, "B = C, bits per step")->check(CLI::Range(1, 16));
+  std::string train_bits;
+  train->add_option("--bits", train_bits,
+                    "B = C, bits per step: one width for every sender (2), or one per sender "
+                    "(0,2; 0: silent); default: the config's communication bits");
   train->add_option("--seed", train_opt.seed, "the run's seed");
   train->add_option("--out", train_opt.out, "output folder")->required();
 
@@ -237,6 +240,7 @@ int main(int argc, char** argv) {
     }
     if (*train) {
       train_opt.scheme = SchemeArg(train_scheme);
+      if (!train_bits.empty()) train_opt.widths = saic::lab::ParseWidths(train_bits);
       return saic::lab::Train(Resolve(train_o), train_opt);
     }
     if (*sweep) {

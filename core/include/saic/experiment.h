@@ -58,8 +58,11 @@ struct ExperimentParams {
   double cic_tail_fraction = 0.15;       // CIC: visits over the last 15% of phase 1
   QSource q_source = QSource::kLearned;  // see QSource
   double pac_tolerance = 1e-3;  // a merge losing <= this fraction of one cell's mean value is free
-  double pac_gap_fraction = 0.5;       // near-optimal: within this fraction of (1 - gamma) V(s)
-  int bits = 2;                        // B (the lab sets B = C)
+  double pac_gap_fraction = 0.5;  // near-optimal: within this fraction of (1 - gamma) V(s)
+  int bits = 2;                   // B (the lab sets B = C); with widths, their largest
+  // Per sender B_i, where they differ (communication { bits: [...] } with K values; 0: a
+  // silent agent); empty: every sender at `bits`.
+  std::vector<int> widths;
   int budget = 2;                      // C
   std::vector<int> rates = {1, 2, 3};  // the rate set trained for runtime switching
 };
@@ -104,6 +107,11 @@ class Experiment {
   // The codebook pair of a scheme at B bits. SAIC and pac need the centralized run (unless
   // q_source is exact), CIC the full-information run.
   std::vector<Codebook> Codebooks(Scheme scheme, int bits, const CentralizedRun* centralized,
+                                  const DecentralizedRun* full_information) const;
+  // The same with a width per sender (widths[i] for agent i; 0: a silent agent, whose
+  // codebook is no communication's, whatever the scheme).
+  std::vector<Codebook> Codebooks(Scheme scheme, std::span<const int> widths,
+                                  const CentralizedRun* centralized,
                                   const DecentralizedRun* full_information) const;
 
   // A decentralized phase of the plan (plan.h: its purpose, learner rules and channel) with

@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -41,20 +42,31 @@ struct PlannedPhase {
   Scheme scheme = Scheme::kCentralized;  // the scheme whose phase it is
   int bits = 0;  // its codebooks' width B (0: a scheme whose policy does not depend on B)
   std::uint64_t purpose = 0;  // its streams (streams.h)
-  std::string name;           // for logs: "centralized", "saic/b2", "nocomm", ...
+  std::string name;           // for logs: "centralized", "saic/b2", "saic/b0-2", "nocomm", ...
   ChannelParams channel;      // what it runs over: B = C, a perfect channel for full information
   bool result = false;        // its policy is the run's result
+  // Per sender B_i where they differ (then `bits` is their largest, and the channel's budget);
+  // empty: every sender at `bits`.
+  std::vector<int> widths;
 };
+
+// The width of each of a phase's `agents` senders (a scheme without B: 1, which its codebooks
+// ignore).
+std::vector<int> WidthsOf(const PlannedPhase& phase, int agents);
 
 PlannedPhase CentralizedPhase();
 PlannedPhase FullInformationPhase();
 // The decentralized phase of `scheme` at width `bits` (ignored for schemes without B).
 PlannedPhase DecentralizedPhase(Scheme scheme, int bits);
+// The same with a width per sender (0..16, one at least 1; all alike: the phase above). The
+// phase is named by the widths in sender order ("saic/b0-2") and so are its streams.
+PlannedPhase DecentralizedPhase(Scheme scheme, std::span<const int> widths);
 PlannedPhase GreedyExecutionPhase(Scheme scheme, int top_bits);
 
 struct Plan {
   Scheme scheme = Scheme::kCentralized;
-  int bits = 0;  // the result's width (0 for a scheme whose policy does not depend on B)
+  int bits = 0;             // the result's width (0 for a scheme whose policy does not depend on B)
+  std::vector<int> widths;  // the result's widths per sender where they differ (PlannedPhase)
   std::vector<PlannedPhase> phases;  // in the order they run
   bool Has(PhaseKind kind) const;
   // The result's phase.
@@ -74,6 +86,10 @@ inline Plan MakePlan(Scheme scheme, const ExperimentParams& params, int bits,
                      const std::vector<int>& rate_set = {}, bool greedy_execution = false) {
   return MakePlan(scheme, params.q_source, bits, rate_set, greedy_execution);
 }
+// The plan of one run whose senders have widths of their own (DecentralizedPhase above; no
+// rate set: switching at run time is for one width for all so far). Widths all alike, or a
+// scheme without B: the plan above at that width.
+Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths);
 
 // The learner rules of a phase kind (the centralized, full-information or decentralized ones;
 // greedy execution learns nothing and gets the decentralized ones).
