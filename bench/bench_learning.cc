@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "saic/channel_model.h"
@@ -217,6 +218,34 @@ void BM_Centralized(benchmark::State& state) {
   Report(state, steps, episodes);
 }
 BENCHMARK(BM_Centralized)->Unit(benchmark::kMillisecond);
+
+// BM_CentralizedAgents/<K>: the same phase for a team of K agents (8x8, goal 22: 5^K joint
+// actions over 64^K joint states; K = 3's table, values and counts, is 0.5 GB), the team's
+// construction (zeroing that table) left out of the time.
+void BM_CentralizedAgents(benchmark::State& state) {
+  saic::EnvironmentParams ep;
+  ep.agents = static_cast<int>(state.range(0));
+  const Rendezvous env(ep);
+  LearnerParams params;
+  params.gamma = env.gamma();
+  const PhaseOptions opt = Options(1);
+  std::int64_t steps = 0, episodes = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto team = std::make_unique<saic::CentralizedTeam>(env, params, opt);
+    state.ResumeTiming();
+    const PhaseRecord rec = saic::RunPhase(env, *team, opt);
+    benchmark::DoNotOptimize(rec.lane_steps);
+    benchmark::DoNotOptimize(team->learner().q_values().data());
+    steps += rec.lane_steps;
+    episodes += opt.episodes;
+    state.PauseTiming();
+    team.reset();
+    state.ResumeTiming();
+  }
+  Report(state, steps, episodes);
+}
+BENCHMARK(BM_CentralizedAgents)->ArgName("agents")->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 
 // ---------------------------------------------------------------------------------------------
 // BM_Decentralized/<rule>: DecentralizedTeam + RunPhase with the 2-bit codebook cell >> 4

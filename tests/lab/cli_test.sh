@@ -98,6 +98,28 @@ agents)
   awk -v u="$(normalized uneven)" 'BEGIN { exit !(u > 0 && u <= 1) }' ||
     fail "uneven J/J* $(normalized uneven)"
   ;;
+widths)
+  # Uneven rates: a row of the widths study is the run `train --bits B_1,B_2` makes (the same
+  # phase, the same streams), the uniform rows are today's runs, and bound >= planner >= learned.
+  args=(--config "$configs/best.pbtxt" --grid 4 --goal 6 --episodes 3000)
+  "$lab" widths "${args[@]}" --seeds 1 --schemes pac,saic --quiet --out "$work/w" \
+    >"$work/w.out" 2>"$work/w.err" || fail "widths: $(cat "$work/w.err")"
+  [[ -s $work/w/widths.png ]] || fail "no figure"
+  row() { awk -F, -v s="$1" -v a="$2" -v b="$3" '$1 == s && $2 == a && $3 == b { print $6 }' \
+    "$work/w/widths.csv"; }
+  for pair in pac:0,2 saic:2,1 pac:1,1 saic:2,2; do  # (1,1) and (2,2): train --bits 1,1 is --bits 1
+    scheme=${pair%%:*} bits=${pair#*:}
+    "$lab" train "${args[@]}" --scheme "$scheme" --bits "$bits" --out "$work/t" >"$work/t.out" \
+      2>/dev/null || fail "train $pair"
+    trained=$(awk '$1 == "scheme" { print $8 }' "$work/t.out")
+    study=$(row "$scheme" "${bits%,*}" "${bits#*,}")
+    awk -v a="$trained" -v b="$study" 'BEGIN { d = a - b; exit !(b != "" && d < 1e-8 && d > -1e-8) }' ||
+      fail "$pair: train $trained, widths $study"
+  done
+  [[ $(row nocomm 0 0) != "" ]] || fail "no nocomm row"
+  awk -F, 'NR > 1 && $9 != "" && !($8 >= $9 - 1e-9 && $9 >= $7 - 1e-9) { bad = 1; print }
+    END { exit bad }' "$work/w/widths.csv" || fail "bound >= planner >= learned fails"
+  ;;
 impairments)
   # J over an impaired channel: the clean row equals the plain sweep's objective, J falls with
   # the erasure probability, and the files do not depend on the thread count.

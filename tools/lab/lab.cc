@@ -731,6 +731,147 @@ int Ceilings(const Common& common, const CeilingsOptions& opt) {
   return 0;
 }
 
+int Widths(const Common& common, const WidthsOptions& opt) {
+  RequireTwoAgents(common.params.environment, "saic-lab widths");
+  MakeDir(opt.out);
+  const auto start = Clock::now();
+  ExperimentParams base = common.params;
+  base.bits = base.budget = opt.max_bits;  // B = C: the largest width passes whole
+  base.widths.clear();
+  const Experiment probe(base);
+  const double optimum = probe.optimum();
+  const int seeds = opt.seeds, top = opt.max_bits;
+  spdlog::info("widths: schemes {}, B_i in 0..{}, {} seeds, K = {}, lanes {}, {} threads ({})",
+               opt.schemes.size(), top, seeds, base.episodes, base.lanes, opt.threads,
+               common.config_name);
+  // One row per (scheme, B_1, B_2, seed); (0, 0) is nocomm's, once per seed.
+  struct Row {
+    Scheme scheme;
+    std::array<int, 2> widths;
+    std::uint64_t seed;
+    double learned = 0, bound = 0, planner = -1;  // planner: seed 1 only
+  };
+  std::vector<Row> rows;
+  for (int s = 1; s <= seeds; ++s) {
+    rows.push_back({Scheme::kNoComm, {0, 0}, static_cast<std::uint64_t>(s)});
+    for (Scheme k : opt.schemes)
+      for (int b0 = 0; b0 <= top; ++b0)
+        for (int b1 = 0; b1 <= top; ++b1)
+          if (b0 + b1 > 0) rows.push_back({k, {b0, b1}, static_cast<std::uint64_t>(s)});
+  }
+  bool needs_central = false, needs_full = false;
+  for (Scheme k : opt.schemes) {
+    const Plan plan = MakePlan(k, base, 1);
+    needs_central = needs_central || plan.Has(PhaseKind::kCentralized);
+    needs_full = needs_full || plan.Has(PhaseKind::kFullInformation);
+  }
+  std::vector<std::unique_ptr<CentralizedRun>> central(static_cast<std::size_t>(seeds));
+  std::vector<std::unique_ptr<DecentralizedRun>> full(static_cast<std::size_t>(seeds));
+  ParallelFor(2 * static_cast<std::size_t>(seeds), opt.threads, "phase 1", opt.quiet,
+              [&](std::size_t i) {
+                const std::size_t s = i / 2;
+                const auto seed = static_cast<std::uint64_t>(s + 1);
+                if (i % 2 == 0 && needs_central)
+                  central[s] = std::make_unique<CentralizedRun>(probe.RunCentralized(seed));
+                else if (i % 2 == 1 && needs_full)
+                  full[s] = std::make_unique<DecentralizedRun>(probe.RunFullInformation(seed));
+              });
+  // Phase 2: each row's decentralized phase, the one `saic-lab train --bits B_1,B_2` runs.
+  ParallelFor(rows.size(), opt.threads, "phase 2", opt.quiet, [&](std::size_t i) {
+    Row& r = rows[i];
+    const std::size_t s = r.seed - 1;
+    const Plan plan = MakePlan(r.scheme, base.q_source, r.widths);
+    const PlannedPhase& phase = plan.Result();
+    const auto cb = probe.Codebooks(r.scheme, WidthsOf(phase, 2), central[s].get(), full[s].get());
+    const DecentralizedRun run = probe.RunDecentralized(phase, cb, r.seed);
+    r.learned = run.objective;
+    r.bound = InformationBound(probe.env(), probe.exact(), cb).bound;
+    if (r.seed == 1) {
+      PlannerOptions po;
+      po.restarts = opt.restarts;
+      po.seed = r.seed;
+      r.planner = PlanDecentralized(probe.env(), cb, {run.policy}, po).objective;
+    }
+  });
+  std::ostringstream csv;
+  csv << "scheme,b1,b2,seed,episodes,objective,normalized,bound,planner\n";
+  // scheme -> (b1, b2) -> normalized J per seed
+  std::map<std::string, std::map<std::pair<int, int>, std::vector<double>>> by;
+  std::map<std::string, std::map<std::pair<int, int>, std::pair<double, double>>> ceiling;
+  for (const Row& r : rows) {
+    const std::string name = SchemeName(r.scheme);
+    csv << name << "," << r.widths[0] << "," << r.widths[1] << "," << r.seed << "," << base.episodes
+        << "," << Fmt("%.9f", r.learned) << "," << Fmt("%.6f", r.learned / optimum) << ","
+        << Fmt("%.6f", r.bound / optimum) << ","
+        << (r.planner >= 0 ? Fmt("%.6f", r.planner / optimum) : std::string()) << "\n";
+    const std::pair<int, int> key{r.widths[0], r.widths[1]};
+    by[name][key].push_back(r.learned / optimum);
+    if (r.seed == 1) ceiling[name][key] = {r.planner / optimum, r.bound / optimum};
+  }
+  WriteFileAtomically((fs::path(opt.out) / "widths.csv").string(), csv.str());
+  // The table: per scheme, mean +- sd over the seeds, then seed 1's planner and bound.
+  auto stats = [](const std::vector<double>& v) {
+    double m = 0, q = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) q += (x - m) * (x - m);
+    const double sd = v.size() > 1 ? std::sqrt(q / static_cast<double>(v.size() - 1)) : 0.0;
+    return std::pair<double, double>{m, sd};
+  };
+  std::ostringstream table, data;
+  table << "J/J* by widths per sender (B_1, B_2), J* = " << Fmt("%.9f", optimum) << ", " << seeds
+        << " seeds, K = " << base.episodes << " (" << common.config_name << ")\n"
+        << "scheme  B_1 B_2  mean      sd        planner   bound     (seed 1's codebooks)\n";
+  std::vector<std::string> names;
+  for (Scheme k : opt.schemes) names.push_back(SchemeName(k));
+  const auto [nm, nsd] = stats(by["nocomm"][{0, 0}]);
+  const auto [np, nb] = ceiling["nocomm"][{0, 0}];
+  char line[200];
+  std::snprintf(line, sizeof line, "%-6s  %3d %3d  %.6f  %.6f  %.6f  %.6f\n", "nocomm", 0, 0, nm,
+                nsd, np, nb);
+  table << line;
+  int panel = 0;
+  for (const std::string& name : names) {
+    for (int b0 = 0; b0 <= top; ++b0)
+      for (int b1 = 0; b1 <= top; ++b1) {
+        const bool silent = b0 + b1 == 0;
+        const auto [m, sd] = stats(silent ? by["nocomm"][{0, 0}] : by[name][{b0, b1}]);
+        const auto [pl, bd] = silent ? ceiling["nocomm"][{0, 0}] : ceiling[name][{b0, b1}];
+        if (!silent) {
+          std::snprintf(line, sizeof line, "%-6s  %3d %3d  %.6f  %.6f  %.6f  %.6f\n", name.c_str(),
+                        b0, b1, m, sd, pl, bd);
+          table << line;
+        }
+        data << panel << " " << b0 << " " << b1 << " " << Fmt("%.4f", m) << "\n";
+      }
+    data << "\n\n";
+    ++panel;
+  }
+  WriteFileAtomically((fs::path(opt.out) / "widths.txt").string(), table.str());
+  WriteFileAtomically((fs::path(opt.out) / "widths.dat").string(), data.str());
+  std::fputs(table.str().c_str(), stdout);
+  // widths.png: one heat map per scheme, B_1 across, B_2 up, the mean J/J* written in each cell.
+  std::ostringstream gp;
+  const std::string dat = GpQuote((fs::path(opt.out) / "widths.dat").string());
+  gp << "set multiplot layout 1," << names.size() << " title 'J/J* by widths per sender (mean of "
+     << seeds << " seeds, " << common.config_name << ")'\n"
+     << "set cbrange [0:1]\nset palette defined (0 '#f7fbff', 0.5 '#6baed6', 1 '#08306b')\n"
+     << "set xrange [-0.5:" << top << ".5]\nset yrange [-0.5:" << top << ".5]\n"
+     << "set xtics 1\nset ytics 1\nset xlabel 'B_1 (agent 1 sends)'\nset ylabel 'B_2'\n"
+     << "set size square\nunset colorbox\n";
+  for (std::size_t p = 0; p < names.size(); ++p)
+    gp << "set title '" << names[p] << "'\nplot " << dat << " index " << p
+       << " using 2:3:4 with image notitle, '' index " << p
+       << " using 2:3:(sprintf('%.3f', $4)) with labels font ',13' "
+          "textcolor rgb '#d62728' notitle\n";
+  gp << "unset multiplot\n";
+  RunGnuplot((fs::path(opt.out) / "widths.png").string(), gp.str(),
+             std::to_string(380 * names.size() + 80) + ",460");
+  spdlog::info("wrote {}/widths.csv, widths.txt and widths.png in {:.1f} s", opt.out,
+               std::chrono::duration<double>(Clock::now() - start).count());
+  return 0;
+}
+
 int Impairments(const Common& common, const ImpairmentsOptions& opt) {
   RequireTwoAgents(common.params.environment, "saic-lab impairments");
   MakeDir(opt.out);

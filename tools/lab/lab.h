@@ -59,6 +59,20 @@ struct CeilingsOptions {
   std::string out;
 };
 
+// Uneven rates: every pair of widths per sender (B_1, B_2) in {0..max_bits}^2 (two agents;
+// (0, 0) is nocomm), each scheme, each seed, exactly evaluated, with the ceilings of seed 1's
+// codebooks beside (the information bound and the planner's policy).
+struct WidthsOptions {
+  std::vector<Scheme> schemes = {Scheme::kSaic, Scheme::kCic, Scheme::kPac};
+  int max_bits = 2;
+  int seeds = 5;
+  int restarts = 2;
+  int threads = 1;
+  bool quiet = false;
+  std::string out;
+};
+int Widths(const Common& common, const WidthsOptions& opt);
+
 struct ImpairmentsOptions {
   std::vector<Scheme> schemes = {Scheme::kSaic, Scheme::kCic, Scheme::kPac};
   int bits = 2;  // B = C

@@ -1,11 +1,13 @@
 // saic-lab: the paper's experiments in one process, exactly evaluated.
 //
 //   saic-lab optimum --grid N --goal G
-//   saic-lab train   --config F --scheme S --bits B --seed S [--episodes K] [--lanes L] --out DIR
-//   saic-lab sweep   --config F [--schemes a,b] --bits 1-6 --seeds 10 [--threads T] --out DIR
+//   saic-lab train   --config F --scheme S --bits B|B1,B2 --seed S [--episodes K] [--lanes L] --out
+//   DIR saic-lab sweep   --config F [--schemes a,b] --bits 1-6 --seeds 10 [--threads T] --out DIR
 //   saic-lab curves  --config F [--bits 2] [--seed 1] --out DIR        -> fig3.png
 //   saic-lab map     --config F --bits B [--scheme saic] --out DIR      -> fig4.png + ASCII maps
 //   saic-lab ceilings --config F --bits 1-2 [--schemes saic,cic,pac] --out DIR
+//   saic-lab widths  --config F [--bits 2] [--seeds 5] [--schemes saic,cic,pac] --out DIR
+//                    -> J/J* for every (B_1, B_2), widths.png
 //   saic-lab impairments --config F [--bits 2] [--seeds 3] [--erasure 0,0.1] [--flip 0,0.05]
 //                        [--train-impaired] --out DIR              -> impairments.png
 //   saic-lab evaluate --config F --codebooks DIR [--scheme S --bits B --seed S]
@@ -173,6 +175,24 @@ int main(int argc, char** argv) {
   ceilings->add_option("--threads", ceil_opt.threads, "worker threads")->check(CLI::Range(1, 256));
   ceilings->add_option("--out", ceil_opt.out, "output folder")->required();
 
+  // widths
+  auto* widths = app.add_subcommand(
+      "widths", "uneven rates: J/J* for every (B_1, B_2) in {0..B}^2, with the ceilings");
+  Overrides widths_o;
+  AddCommon(widths, widths_o);
+  std::string widths_schemes = "saic,cic,pac";
+  saic::lab::WidthsOptions widths_opt;
+  widths_opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  widths->add_option("--schemes", widths_schemes, "codebook schemes (saic, cic, pac)");
+  widths->add_option("--bits", widths_opt.max_bits, "the largest width per sender B")
+      ->check(CLI::Range(1, 6));
+  widths->add_option("--seeds", widths_opt.seeds, "seeds 1..S")->check(CLI::Range(1, 1000));
+  widths->add_option("--restarts", widths_opt.restarts, "planner random restarts")
+      ->check(CLI::Range(0, 1000));
+  widths->add_option("--threads", widths_opt.threads, "worker threads")->check(CLI::Range(1, 256));
+  widths->add_flag("--quiet", widths_opt.quiet, "no progress lines");
+  widths->add_option("--out", widths_opt.out, "output folder")->required();
+
   // impairments
   auto* impairments =
       app.add_subcommand("impairments", "J/J* against erasure and flip probability (exact)");
@@ -256,6 +276,14 @@ int main(int argc, char** argv) {
         throw saic::InputError("--schemes: ceilings need codebook schemes (saic, cic, pac)");
       ceil_opt.bits = saic::lab::ParseBits(ceil_bits);
       return saic::lab::Ceilings(Resolve(ceil_o), ceil_opt);
+    }
+    if (*widths) {
+      widths_opt.schemes.clear();
+      for (saic::Scheme k : saic::lab::ParseSchemes(widths_schemes))
+        if (saic::UsesBits(k)) widths_opt.schemes.push_back(k);
+      if (widths_opt.schemes.empty())
+        throw saic::InputError("--schemes: widths need codebook schemes (saic, cic, pac)");
+      return saic::lab::Widths(Resolve(widths_o), widths_opt);
     }
     if (*impairments) {
       imp_opt.schemes = saic::lab::ParseSchemes(imp_schemes);
