@@ -19,7 +19,11 @@ void Validate(const ExperimentParams& p) {
   if (p.environment.agents != kNumAgents && p.environment.slip > 0.0)
     err << "agents " << p.environment.agents << " with moves that slip: training runs "
         << kNumAgents << " agents then, so far";
-  else if (p.environment.agents != kNumAgents && p.q_source == QSource::kPolicy)
+  else if (p.codebook_from_agents != 0 && p.codebook_from_agents != kNumAgents)
+    err << "codebook from_agents " << p.codebook_from_agents
+        << ": the codebooks come from the run's own task (0) or from the 2-agent task (2)";
+  else if (p.environment.agents != kNumAgents && p.q_source == QSource::kPolicy &&
+           p.codebook_from_agents != kNumAgents)
     err << "agents " << p.environment.agents
         << " with codebooks from the centralized policy's Q (q_source POLICY): two agents so far";
   else if (p.episodes < 1)
@@ -71,9 +75,23 @@ namespace {
 
 // Value iteration where a result needs it: always for two agents (cheap, and the ceilings use
 // it), for more only when the codebooks are made from Q* (a closed form gives J* otherwise).
+bool Shortcut(const ExperimentParams& p) {
+  return p.codebook_from_agents == kNumAgents && p.environment.agents != kNumAgents;
+}
+
 bool NeedsValueIteration(const ExperimentParams& p) {
   return p.environment.agents == kNumAgents || p.environment.slip > 0.0 ||
-         p.q_source == QSource::kExact;
+         (p.q_source == QSource::kExact && !Shortcut(p));
+}
+
+// The shortcut's 2-agent task: the run's parameters with two agents and no shortcut.
+std::shared_ptr<const Experiment> PairOf(const ExperimentParams& p) {
+  if (!Shortcut(p)) return nullptr;
+  ExperimentParams two = p;
+  two.environment.agents = kNumAgents;
+  two.codebook_from_agents = 0;
+  two.widths.clear();
+  return std::make_shared<const Experiment>(two);
 }
 
 }  // namespace
@@ -82,7 +100,8 @@ Experiment::Experiment(const ExperimentParams& params)
     : params_(params),
       env_((Validate(params), params.environment)),
       exact_(NeedsValueIteration(params_) ? ValueIteration(env_) : ValueIterationResult{}),
-      optimum_(exact_.v.empty() ? env_.ClosedFormOptimum() : exact_.optimum) {
+      optimum_(exact_.v.empty() ? env_.ClosedFormOptimum() : exact_.optimum),
+      pair_(PairOf(params_)) {
   params_.centralized = WithGamma(params_.centralized, env_.gamma());
   params_.full_information = WithGamma(params_.full_information, env_.gamma());
   params_.decentralized = WithGamma(params_.decentralized, env_.gamma());
@@ -216,6 +235,10 @@ std::vector<double> Experiment::CellValues(const std::vector<double>& q, int age
 
 std::vector<std::vector<double>> Experiment::CodebookValues(
     Scheme scheme, const CentralizedRun* centralized) const {
+  if (pair_) {  // each agent's: the 2-agent task's first agent's
+    const auto two = pair_->CodebookValues(scheme, centralized);
+    return std::vector<std::vector<double>>(static_cast<std::size_t>(env_.agents()), two[0]);
+  }
   std::vector<std::vector<double>> values(static_cast<std::size_t>(env_.agents()));
   if (InfoOf(scheme).codebooks != CodebookSource::kCentralizedQ) return values;
   const std::vector<double> q = CodebookQ(centralized);
@@ -243,6 +266,13 @@ std::vector<Codebook> Experiment::Codebooks(Scheme scheme, std::span<const int> 
                                             const DecentralizedRun* full_information) const {
   SAIC_CHECK_EQ(static_cast<int>(widths.size()), env_.agents());
   std::vector<Codebook> cb(static_cast<std::size_t>(env_.agents()));
+  if (pair_) {  // ESAIC's shortcut: each agent's is the 2-agent task's first agent's
+    for (int i = 0; i < env_.agents(); ++i) {
+      const int w = widths[static_cast<std::size_t>(i)];
+      cb[i] = pair_->Codebooks(scheme, std::vector<int>{w, w}, centralized, full_information)[0];
+    }
+    return cb;
+  }
   std::vector<double> q;  // the Q the codebooks are made from (SAIC, pac)
   if (InfoOf(scheme).codebooks == CodebookSource::kCentralizedQ) q = CodebookQ(centralized);
   for (int i = 0; i < env_.agents(); ++i) {

@@ -196,6 +196,9 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
     at.Fail({"codebook", "pac_tolerance"}, Num(b.pac_tolerance()) + " is outside [0,1)");
   if (!(b.pac_gap_fraction() >= 0.0 && b.pac_gap_fraction() <= 1.0))
     at.Fail({"codebook", "pac_gap_fraction"}, Num(b.pac_gap_fraction()) + " is outside [0,1]");
+  if (b.from_agents() != 0 && b.from_agents() != kNumAgents)
+    at.Fail({"codebook", "from_agents"},
+            std::to_string(b.from_agents()) + ": 0 (the run's own task) or 2 (the 2-agent task)");
 
   ExperimentParams p;
   p.environment = {e.grid(),
@@ -221,6 +224,7 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                                             : QSource::kLearned;
   p.pac_tolerance = b.pac_tolerance();
   p.pac_gap_fraction = b.pac_gap_fraction();
+  p.codebook_from_agents = b.from_agents();
   p.bits = top;
   if (std::adjacent_find(widths.begin(), widths.end(), std::not_equal_to<>()) != widths.end())
     p.widths = widths;  // (one value, or all alike: every sender at `bits`)

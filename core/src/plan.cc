@@ -186,6 +186,30 @@ Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths) {
   return plan;
 }
 
+namespace {
+// ESAIC's shortcut: the phases before the result that only make codebooks run with two agents.
+Plan WithCodebookTask(Plan plan, const ExperimentParams& params) {
+  if (params.codebook_from_agents != kNumAgents || params.environment.agents == kNumAgents)
+    return plan;
+  for (PlannedPhase& p : plan.phases)
+    if (!p.result && (p.kind == PhaseKind::kCentralized || p.kind == PhaseKind::kFullInformation)) {
+      p.agents = kNumAgents;
+      p.name += " (2 agents)";
+    }
+  return plan;
+}
+}  // namespace
+
+Plan MakePlan(Scheme scheme, const ExperimentParams& params, int bits,
+              const std::vector<int>& rate_set, bool greedy_execution) {
+  return WithCodebookTask(MakePlan(scheme, params.q_source, bits, rate_set, greedy_execution),
+                          params);
+}
+
+Plan MakePlan(Scheme scheme, const ExperimentParams& params, std::span<const int> widths) {
+  return WithCodebookTask(MakePlan(scheme, params.q_source, widths), params);
+}
+
 const LearnerParams& LearnerOf(const ExperimentParams& params, PhaseKind kind) {
   switch (kind) {
     case PhaseKind::kCentralized:

@@ -149,6 +149,8 @@ INSTANTIATE_TEST_SUITE_P(
              "nocomm"},
         Case{"widths_over_budget", "communication { bits: [1, 3] budget: 2 }\n",
              "communication.bits", "B = 3 exceeds the channel budget C = 2"},
+        Case{"from_agents_three", "codebook {\n  from_agents: 3\n}\n",
+             "cfg.pbtxt:2:3: codebook.from_agents", "0 (the run's own task) or 2"},
         Case{"centralized_alpha_zero", "centralized { alpha: 0 }\n",
              "cfg.pbtxt:1:15: centralized.alpha", "(0,1]"},
         Case{"decentralized_alpha_over_one", "\n\ndecentralized { alpha: 1.5 }\n",

@@ -161,11 +161,11 @@ class Recorder : public PlanExecutor {
   void Begin() override { calls.push_back("begin"); }
   CentralizedRun RunCentralized(const PlannedPhase& phase) override {
     calls.push_back("run " + phase.name);
-    return ex_.RunCentralized(seed_);
+    return (phase.agents == kNumAgents ? ex_.codebook_task() : ex_).RunCentralized(seed_);
   }
   DecentralizedRun RunFullInformation(const PlannedPhase& phase) override {
     calls.push_back("run " + phase.name);
-    return ex_.RunFullInformation(seed_);
+    return (phase.agents == kNumAgents ? ex_.codebook_task() : ex_).RunFullInformation(seed_);
   }
   DecentralizedRun RunDecentralized(const PlannedPhase& phase,
                                     std::span<const Codebook> codebooks) override {
@@ -281,6 +281,45 @@ TEST(Execute, AWidthPerSenderGivesEachSenderItsCodebook) {
               EvaluateDecentralized(ex.env(), run.policy.codebook, run.policy.action), 1e-12);
   EXPECT_EQ(r.outcome.objective, run.objective);
   EXPECT_LE(run.objective, ex.optimum() * (1 + 1e-12));
+}
+
+// ESAIC's shortcut (codebook { from_agents: 2 }): with three agents, the phases that only make
+// codebooks are the 2-agent task's very phases, every agent's codebook is the 2-agent run's
+// first agent's, bit for bit, and the result is the three agents' own phase.
+TEST(Execute, TheShortcutMakesTheCodebooksInTheTwoAgentTask) {
+  ExperimentParams p = Small();
+  p.environment.agents = 3;
+  p.codebook_from_agents = 2;
+  const Experiment ex(p);
+  ASSERT_TRUE(ex.shortcut());
+  EXPECT_EQ(ex.codebook_task().env().agents(), 2);
+  EXPECT_EQ(Phases(MakePlan(Scheme::kPac, ex.params(), 1)), "centralized (2 agents) pac/b1*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kCic, ex.params(), 1)), "full_information (2 agents) cic/b1*");
+  EXPECT_EQ(Phases(MakePlan(Scheme::kCentralized, ex.params(), 1)), "centralized*");
+  EXPECT_EQ(MakePlan(Scheme::kPac, ex.params(), 1).phases[0].agents, 2);
+  ExperimentParams two = Small();
+  two.codebook_from_agents = 2;  // with two agents: nothing to shorten
+  EXPECT_EQ(Phases(MakePlan(Scheme::kPac, two, 1)), "centralized pac/b1*");
+  EXPECT_FALSE(Experiment(two).shortcut());
+
+  const std::uint64_t seed = 4;
+  for (Scheme s : {Scheme::kPac, Scheme::kSaic, Scheme::kCic}) {
+    Recorder r(ex, seed);
+    const PlanRuns runs = Execute(MakePlan(s, ex.params(), 1), ex, r);
+    const Experiment pair(Small());
+    const CentralizedRun central = pair.RunCentralized(seed);
+    const DecentralizedRun full = pair.RunFullInformation(seed);
+    const std::vector<Codebook> want = pair.Codebooks(s, 1, &central, &full);
+    const DecentralizedRun& run = runs.decentralized.at(1);
+    ASSERT_EQ(run.codebooks.size(), 3u);
+    for (const Codebook& cb : run.codebooks) EXPECT_EQ(cb.code, want[0].code) << SchemeName(s);
+    EXPECT_EQ(run.record.visits.size(), 3u);
+    EXPECT_NEAR(run.objective,
+                EvaluateDecentralized(ex.env(), run.policy.codebook, run.policy.action), 1e-12);
+    const std::int64_t phase1 =
+        s == Scheme::kCic ? full.record.lane_steps : central.record.lane_steps;
+    EXPECT_EQ(r.outcome.lane_steps, phase1 + run.record.lane_steps);
+  }
 }
 
 TEST(Execute, TrainingReturnIsTheMeanOfTheLastFifteenPercent) {

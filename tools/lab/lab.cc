@@ -270,6 +270,14 @@ int Optimum(const ExperimentParams& params) {
 
 namespace {
 
+// ESAIC's shortcut runs in `train` so far; the other studies make the codebooks in their own task.
+void RequireOwnCodebooks(const ExperimentParams& p, const std::string& what) {
+  if (p.codebook_from_agents == kNumAgents && p.environment.agents != kNumAgents)
+    throw InputError(what +
+                     ": codebook { from_agents: 2 } (ESAIC's shortcut) runs in saic-lab train "
+                     "so far");
+}
+
 // The plan's phases in this process, writing what `saic-lab train` writes as each is there.
 class LabExecutor : public PlanExecutor {
  public:
@@ -289,10 +297,12 @@ class LabExecutor : public PlanExecutor {
     }
   }
   CentralizedRun RunCentralized(const PlannedPhase& phase) override {
-    CentralizedRun run = ex_.RunCentralized(seed_, Progress(phase));
-    spdlog::info("centralized: J = {:.6f} ({:.4f} of J*)", run.objective,
-                 run.objective / ex_.optimum());
-    const Rendezvous& env = ex_.env();
+    // (ESAIC's shortcut: the 2-agent task's phase, its J against its own J*)
+    const Experiment& ex = phase.agents == kNumAgents ? ex_.codebook_task() : ex_;
+    CentralizedRun run = ex.RunCentralized(seed_, Progress(phase));
+    spdlog::info("{}: J = {:.6f} ({:.4f} of J*)", phase.name, run.objective,
+                 run.objective / ex.optimum());
+    const Rendezvous& env = ex.env();
     std::vector<unsigned> agents;
     for (int i = 1; i <= env.agents(); ++i) agents.push_back(static_cast<unsigned>(i));
     Write("qtable_centralized",
@@ -301,9 +311,10 @@ class LabExecutor : public PlanExecutor {
     return run;
   }
   DecentralizedRun RunFullInformation(const PlannedPhase& phase) override {
-    DecentralizedRun run = ex_.RunFullInformation(seed_, Progress(phase));
-    spdlog::info("full information: J = {:.6f} ({:.4f} of J*)", run.objective,
-                 run.objective / ex_.optimum());
+    const Experiment& ex = phase.agents == kNumAgents ? ex_.codebook_task() : ex_;
+    DecentralizedRun run = ex.RunFullInformation(seed_, Progress(phase));
+    spdlog::info("{}: J = {:.6f} ({:.4f} of J*)", phase.name, run.objective,
+                 run.objective / ex.optimum());
     if (phase.result) WriteTables(phase, run);
     return run;
   }
@@ -378,7 +389,7 @@ int Train(const Common& common, const TrainOptions& opt) {
                opt.seed, params.episodes, params.lanes, env.grid(), env.grid(), env.goal() + 1,
                common.config_name);
   const Plan plan =
-      uneven ? MakePlan(opt.scheme, params.q_source, widths) : MakePlan(opt.scheme, params, bits);
+      uneven ? MakePlan(opt.scheme, params, widths) : MakePlan(opt.scheme, params, bits);
   LabExecutor executor(ex, opt.seed, opt.out);
   const PlanRuns runs = Execute(plan, ex, executor);
   pb::Result result = ResultOf(plan, ex, OutcomeOf(plan, runs), opt.seed, common.config_name);
@@ -394,6 +405,7 @@ int Train(const Common& common, const TrainOptions& opt) {
 }
 
 int Sweep(const Common& common, const SweepOptions& opt) {
+  RequireOwnCodebooks(common.params, "saic-lab sweep");
   MakeDir(opt.out);
   const auto start = Clock::now();
   ExperimentParams base = common.params;
@@ -548,6 +560,7 @@ int Sweep(const Common& common, const SweepOptions& opt) {
 }
 
 int Curves(const Common& common, const CurvesOptions& opt) {
+  RequireOwnCodebooks(common.params, "saic-lab curves");
   MakeDir(opt.out);
   ExperimentParams p = common.params;
   p.bits = p.budget = opt.bits;
@@ -615,6 +628,7 @@ int Curves(const Common& common, const CurvesOptions& opt) {
 }
 
 int Map(const Common& common, const MapOptions& opt) {
+  RequireOwnCodebooks(common.params, "saic-lab map");
   MakeDir(opt.out);
   ExperimentParams p = common.params;
   p.bits = p.budget = opt.bits;

@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -59,7 +60,11 @@ struct ExperimentParams {
   QSource q_source = QSource::kLearned;  // see QSource
   double pac_tolerance = 1e-3;  // a merge losing <= this fraction of one cell's mean value is free
   double pac_gap_fraction = 0.5;  // near-optimal: within this fraction of (1 - gamma) V(s)
-  int bits = 2;                   // B (the lab sets B = C); with widths, their largest
+  // ESAIC's shortcut (codebook { from_agents: 2 }): with K > 2 agents, the codebooks come from
+  // the 2-agent task, each agent's the 2-agent task's first agent's (the task is symmetric);
+  // 0: from the run's own task.
+  int codebook_from_agents = 0;
+  int bits = 2;  // B (the lab sets B = C); with widths, their largest
   // Per sender B_i, where they differ (communication { bits: [...] } with K values; 0: a
   // silent agent); empty: every sender at `bits`.
   std::vector<int> widths;
@@ -96,6 +101,11 @@ class Experiment {
 
   const ExperimentParams& params() const { return params_; }
   const Rendezvous& env() const { return env_; }
+  // The experiment whose phases make the codebooks: this one, or with ESAIC's shortcut
+  // (codebook_from_agents 2, K > 2) the same task with two agents. Its centralized and
+  // full-information runs are what Codebooks() takes then.
+  const Experiment& codebook_task() const { return pair_ ? *pair_ : *this; }
+  bool shortcut() const { return pair_ != nullptr; }
   double optimum() const { return optimum_; }  // J*: value iteration's, else the closed form's
   // Value iteration's result: for two agents always, for more only with moves that slip or
   // codebooks made from Q* (empty otherwise: it may not fit, and nothing else needs it).
@@ -150,6 +160,7 @@ class Experiment {
   Rendezvous env_;
   ValueIterationResult exact_;
   double optimum_;
+  std::shared_ptr<const Experiment> pair_;  // the shortcut's 2-agent task (null without it)
 };
 
 // Codebook builders, exposed for tests and for the DDS coordinator.

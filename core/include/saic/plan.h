@@ -48,6 +48,10 @@ struct PlannedPhase {
   // Per sender B_i where they differ (then `bits` is their largest, and the channel's budget);
   // empty: every sender at `bits`.
   std::vector<int> widths;
+  // The team it runs with: 0, the run's K; 2, ESAIC's shortcut (codebook { from_agents: 2 }):
+  // a phase that only makes codebooks runs in the 2-agent task (Experiment::codebook_task()),
+  // the very phase of a 2-agent run.
+  int agents = 0;
 };
 
 // The width of each of a phase's `agents` senders (a scheme without B: 1, which its codebooks
@@ -82,14 +86,15 @@ struct Plan {
 // SAIC's and pac's codebooks need the centralized phase.
 Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>& rate_set = {},
               bool greedy_execution = false);
-inline Plan MakePlan(Scheme scheme, const ExperimentParams& params, int bits,
-                     const std::vector<int>& rate_set = {}, bool greedy_execution = false) {
-  return MakePlan(scheme, params.q_source, bits, rate_set, greedy_execution);
-}
+// With a run's parameters: q_source, and ESAIC's shortcut where they ask for it (the phases that
+// only make codebooks then run with two agents, PlannedPhase::agents).
+Plan MakePlan(Scheme scheme, const ExperimentParams& params, int bits,
+              const std::vector<int>& rate_set = {}, bool greedy_execution = false);
 // The plan of one run whose senders have widths of their own (DecentralizedPhase above; no
 // rate set: switching at run time is for one width for all so far). Widths all alike, or a
 // scheme without B: the plan above at that width.
 Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths);
+Plan MakePlan(Scheme scheme, const ExperimentParams& params, std::span<const int> widths);
 
 // The learner rules of a phase kind (the centralized, full-information or decentralized ones;
 // greedy execution learns nothing and gets the decentralized ones).
