@@ -17,6 +17,7 @@ option(SAIC_WERROR "Treat warnings as errors" OFF)
 option(SAIC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SAIC_BUILD_DDS "Build the DDS layer and processes (Cyclone DDS)" ON)
 option(SAIC_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments the whole build)" OFF)
+option(SAIC_INTEROP "Build the interop test's Fast DDS peer (tests/interop: libfastrtps-dev, fastddsgen)" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SaicWarnings)

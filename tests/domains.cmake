@@ -89,3 +89,6 @@ saic_test_domain(WEB_SYSTEM 180)
 saic_test_domain(WEB_BROWSER 181)
 # Not a test's: bench/web_overhead.sh (CPU per lane-step with and without the page)
 saic_test_domain(WEB_OVERHEAD 182)
+# tests/interop: a Fast DDS participant in a small run (the namespace is its own, the id too)
+saic_test_domain(INTEROP_FASTDDS 210)
+saic_test_domain(INTEROP_CONTROL 211)  # its negative control: Fast DDS's defaults, multicast

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Builds saic with AddressSanitizer and UndefinedBehaviorSanitizer (-DSAIC_SANITIZE=ON, GCC)
 # into ${SAIC_ASAN_DIR:-build-asan} and runs ctest there. Extra arguments go to ctest, e.g.
-# `tools/sanitize.sh -LE docker -E dds_soak_short` (CI: all but the container tests, whose
-# images hold the Release build, and the soak, whose RSS bound means nothing under ASan) or
+# `tools/sanitize.sh -LE 'docker|interop' -E dds_soak_short` (CI: all but the container tests,
+# whose images hold the Release build, the interop test, and the soak, whose RSS bound means
+# nothing under ASan) or
 # `tools/sanitize.sh -R validate`. The multi-process DDS tests run the five processes built
-# with the sanitizers.
+# with the sanitizers. The interop test's Fast DDS peer is not built here (SAIC_INTEROP=OFF:
+# its test skips; CI leaves the label out).
 #
 # Any sanitizer report fails the test it happens in: ASan aborts by default, UBSan is made to
 # abort too (halt_on_error), and leaks count (detect_leaks). Every process writes its reports
@@ -23,7 +25,7 @@ start=$(date +%s)
 # RelWithDebInfo: -O2 keeps the suite's learning tests fast, -g gives reports file and line.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=gcc -DCMAKE_CXX_COMPILER=g++ -DSAIC_SANITIZE=ON -DSAIC_WERROR=OFF \
-  -DSAIC_BUILD_TESTS=ON -DSAIC_BUILD_BENCH=OFF >/dev/null
+  -DSAIC_BUILD_TESTS=ON -DSAIC_BUILD_BENCH=OFF -DSAIC_INTEROP=OFF >/dev/null
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
 reports_dir=$build/sanitizer-reports

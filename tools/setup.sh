@@ -22,6 +22,10 @@ packages=(
   strace
   # saic-web (web/): its HTTP library and the page's charts; the browser test (tests/web/)
   libcpp-httplib-dev libjs-chart.js python3 chromium chromium-driver python3-selenium
+  # the interop test (tests/interop/): another vendor's participant, built from idl/ with
+  # eProsima Fast DDS 2.9 and its IDL compiler (fastddsgen, a Java program: it pulls in a Java
+  # runtime where none is installed), and tcpdump, whose capture shows that it multicasts nothing
+  libfastrtps-dev fastddsgen tcpdump
 )
 
 missing=()
