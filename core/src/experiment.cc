@@ -49,6 +49,10 @@ void Validate(const ExperimentParams& p) {
     err << "pac_tolerance " << p.pac_tolerance << " is outside [0,1)";
   else if (!(p.pac_gap_fraction >= 0 && p.pac_gap_fraction <= 1))
     err << "pac_gap_fraction " << p.pac_gap_fraction << " is outside [0,1]";
+  for (const LearnerParams* l : {&p.centralized, &p.full_information, &p.decentralized})
+    if (err.str().empty() && l->shaping == RewardShaping::kArrivals &&
+        !(p.environment.reward_one > 0.0 && p.environment.reward_both > 0.0))
+      err << "reward_shaping ARRIVALS needs rewards R1 > 0 and R2 > 0 (it scales between them)";
   if (!err.str().empty()) throw InputError(err.str());
   for (const LearnerParams* l : {&p.centralized, &p.full_information, &p.decentralized})
     Validate(*l);

@@ -161,6 +161,13 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   CheckLearner(at, "centralized", c.centralized());
   CheckLearner(at, "full_information", c.full_information());
   CheckLearner(at, "decentralized", c.decentralized());
+  for (const auto& [name, l] :
+       {std::pair<const char*, const pb::LearnerConfig*>{"centralized", &c.centralized()},
+        {"full_information", &c.full_information()},
+        {"decentralized", &c.decentralized()}})
+    if (l->reward_shaping() == pb::ARRIVALS && !(e.reward_one() > 0.0 && e.reward_both() > 0.0))
+      at.Fail({name, "reward_shaping"},
+              "ARRIVALS scales between the rewards R1 and R2: both must be > 0");
   const auto& m = c.communication();
   const std::vector<int> widths =
       m.bits_size() > 0 ? std::vector<int>(m.bits().begin(), m.bits().end()) : std::vector<int>{2};
@@ -259,6 +266,7 @@ LearnerParams ToLearnerParams(const pb::LearnerConfig& c) {
   p.lenient_decay = c.lenient_decay();
   p.ties = c.ties() == pb::LOWEST_INDEX ? TieBreak::kLowestIndex : TieBreak::kRandom;
   p.stuck_steps = c.stuck_steps();
+  p.shaping = c.reward_shaping() == pb::ARRIVALS ? RewardShaping::kArrivals : RewardShaping::kNone;
   return p;
 }
 

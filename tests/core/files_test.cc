@@ -151,6 +151,9 @@ INSTANTIATE_TEST_SUITE_P(
              "communication.bits", "B = 3 exceeds the channel budget C = 2"},
         Case{"from_agents_three", "codebook {\n  from_agents: 3\n}\n",
              "cfg.pbtxt:2:3: codebook.from_agents", "0 (the run's own task) or 2"},
+        Case{"shaping_without_one_arrival_reward",
+             "environment { reward_one: 0 }\ndecentralized { reward_shaping: ARRIVALS }\n",
+             "cfg.pbtxt:2:17: decentralized.reward_shaping", "both must be > 0"},
         Case{"centralized_alpha_zero", "centralized { alpha: 0 }\n",
              "cfg.pbtxt:1:15: centralized.alpha", "(0,1]"},
         Case{"decentralized_alpha_over_one", "\n\ndecentralized { alpha: 1.5 }\n",
@@ -194,6 +197,9 @@ TEST(Config, AWidthPerSender) {
       ParseConfig("environment { agents: 3 }\ncommunication { bits: [1, 0, 1] }\n", "x");
   EXPECT_EQ(three.widths, (std::vector<int>{1, 0, 1}));
   EXPECT_EQ(ParseConfig("", "x").bits, 2);
+  EXPECT_EQ(ParseConfig("decentralized { reward_shaping: ARRIVALS }", "x").decentralized.shaping,
+            RewardShaping::kArrivals);
+  EXPECT_EQ(ParseConfig("", "x").decentralized.shaping, RewardShaping::kNone);
   EXPECT_TRUE(ParseConfig("", "x").widths.empty());
 }
 

@@ -99,6 +99,13 @@ class RecordingTeam {
   Rng rng_{42};
 };
 
+// The same, learning from rewards shaped by the arrivals (LearnerParams::shaping).
+class ShapingTeam : public RecordingTeam {
+ public:
+  using RecordingTeam::RecordingTeam;
+  RewardShaping reward_shaping() const { return RewardShaping::kArrivals; }
+};
+
 // Runs a phase with a RecordingTeam and returns the calls of each tick (the last entry: the
 // final round of pending updates, the Step() that returns false).
 struct RecordedPhase {
@@ -731,6 +738,53 @@ TEST(RunnerTest, CentralizedLearningWithThreeAgentsReachesTheOptimum) {
   const double optimum = ValueIteration(env).optimum;
   EXPECT_GE(j / optimum, 0.999) << j << " of " << optimum;
   EXPECT_LE(j, optimum + 1e-9);
+}
+
+// Shaped arrivals: a team of three learns R1 sqrt(R2 / R1) where two arrive together, R1 where
+// one does, the task's reward otherwise; the returns (J's measure) stay the task's. Two agents
+// learn the task's reward whatever the shaping.
+TEST(RunnerTest, ShapedArrivalsChangeWhatTheLearnersLearnNotTheReturns) {
+  EXPECT_EQ(ShapedReward(RewardShaping::kArrivals, 1.0, 1, 2, 1.0, 10.0), 1.0);
+  EXPECT_EQ(ShapedReward(RewardShaping::kArrivals, 10.0, 2, 2, 1.0, 10.0), 10.0);
+  EXPECT_EQ(ShapedReward(RewardShaping::kArrivals, 1.0, 1, 3, 1.0, 10.0), 1.0);
+  EXPECT_DOUBLE_EQ(ShapedReward(RewardShaping::kArrivals, 1.0, 2, 3, 1.0, 10.0), std::sqrt(10.0));
+  EXPECT_DOUBLE_EQ(ShapedReward(RewardShaping::kArrivals, 1.0, 3, 4, 1.0, 10.0),
+                   std::pow(10.0, 2.0 / 3.0));
+  EXPECT_EQ(ShapedReward(RewardShaping::kArrivals, 10.0, 4, 4, 1.0, 10.0), 10.0);
+  EXPECT_EQ(ShapedReward(RewardShaping::kNone, 1.0, 2, 3, 1.0, 10.0), 1.0);
+
+  EnvironmentParams ep;
+  ep.grid = 3;
+  ep.goal = 5;
+  ep.step_cap = 5;
+  ep.agents = 3;
+  const Rendezvous env(ep);
+  const PhaseOptions opt = Options(3000, 4);
+  RecordingTeam plain(0);
+  ShapingTeam shaped(0);
+  const PhaseRecord a = RunPhase(env, plain, opt), b = RunPhase(env, shaped, opt);
+  EXPECT_EQ(a.returns, b.returns);  // the same actions (the teams' own streams), the same J
+  EXPECT_EQ(a.return_sum, b.return_sum);
+  ASSERT_EQ(plain.log.size(), shaped.log.size());
+  int pairs = 0;
+  for (std::size_t i = 0; i < plain.log.size(); ++i) {
+    if (plain.log[i].kind != Call::kLearn) continue;
+    const double r = plain.log[i].reward, q = shaped.log[i].reward;
+    if (r == q) continue;
+    EXPECT_EQ(r, 1.0);  // only a partial arrival's changes, and only two of three arriving
+    EXPECT_DOUBLE_EQ(q, std::sqrt(10.0));
+    ++pairs;
+  }
+  EXPECT_GT(pairs, 10);
+
+  RecordingTeam plain2(0);
+  ShapingTeam shaped2(0);
+  const Rendezvous two = SmallTask();
+  RunPhase(two, plain2, opt);
+  RunPhase(two, shaped2, opt);
+  ASSERT_EQ(plain2.log.size(), shaped2.log.size());
+  for (std::size_t i = 0; i < plain2.log.size(); ++i)
+    EXPECT_EQ(plain2.log[i].reward, shaped2.log[i].reward);
 }
 
 }  // namespace

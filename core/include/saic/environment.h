@@ -97,6 +97,7 @@ struct StepResult {
   double reward = 0.0;
   bool terminated = false;  // someone reached the goal
   bool truncated = false;   // the step cap was reached
+  int arrived = 0;          // the agents on the goal after the step
   bool done() const { return terminated || truncated; }
 };
 
@@ -194,6 +195,7 @@ class Rendezvous {
     StepResult r;
     int arrived = 0;
     for (int i = 0; i < k; ++i) arrived += s.cell[i] == goal_;
+    r.arrived = arrived;
     if (arrived == k) {
       r.reward = params_.reward_both;
       r.terminated = true;

@@ -36,6 +36,9 @@ namespace saic {
 enum class Exploration { kUcb, kEpsilonGreedy, kGreedy };
 enum class UpdateRule { kQLearning, kHysteretic, kLenient };
 enum class TieBreak { kRandom, kLowestIndex };
+// What a learner learns from: the task's reward, or (kArrivals, K > 2 agents) a reward that
+// grows with the agents that arrive together, ShapedReward below. J is always the task's.
+enum class RewardShaping { kNone, kArrivals };
 
 struct LearnerParams {
   double alpha = 0.07;
@@ -56,7 +59,21 @@ struct LearnerParams {
   double lenient_decay = 0.995;
   TieBreak ties = TieBreak::kRandom;
   int stuck_steps = 0;  // authors: end an episode when nobody moved this many steps (0 = off)
+  RewardShaping shaping = RewardShaping::kNone;
 };
+
+// The reward a learner with `shaping` learns from, for a step of a team of `agents` on which
+// `arrived` reached the goal and the task paid `reward`: with kArrivals and 0 < arrived <
+// agents, R1 (R2/R1)^((arrived-1)/(agents-1)) (geometric between R1, one arrives, and R2, all
+// do: after ESAIC's decentralized phase, whose training reward grows with the agents that
+// arrive together); otherwise `reward`. For two agents it is always `reward`.
+inline double ShapedReward(RewardShaping shaping, double reward, int arrived, int agents,
+                           double reward_one, double reward_both) {
+  if (shaping != RewardShaping::kArrivals || agents <= 2 || arrived <= 0 || arrived >= agents)
+    return reward;
+  return reward_one * std::pow(reward_both / reward_one,
+                               static_cast<double>(arrived - 1) / static_cast<double>(agents - 1));
+}
 
 // Throws InputError naming the parameter if it is out of range.
 void Validate(const LearnerParams& p);

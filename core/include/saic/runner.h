@@ -130,6 +130,7 @@ class CentralizedTeam {
   }
 
   int stuck_steps() const { return learner_.params().stuck_steps; }
+  RewardShaping reward_shaping() const { return learner_.params().shaping; }
   // (K: the agent count where the caller knows it at compile time, environment.h)
   template <int K = 0>
   void Observe(int lane, const JointState& s, std::int64_t /*episode*/, Slot slot) {
@@ -323,6 +324,7 @@ class DecentralizedTeam {
   }
 
   int stuck_steps() const { return agents_[0].stuck_steps(); }
+  RewardShaping reward_shaping() const { return agents_[0].learner().params().shaping; }
 
   // (K: the agent count where the caller knows it at compile time, environment.h)
   template <int K = 0>
@@ -407,6 +409,7 @@ class PhaseRun {
     tail_from_ = static_cast<std::int64_t>(
         std::floor((1.0 - opt.visit_tail_fraction) * static_cast<double>(opt.episodes)));
     stuck_limit_ = team.stuck_steps();
+    if constexpr (requires { team.reward_shaping(); }) shaping_ = team.reward_shaping();
     slip_ = env.slip() > 0.0;
     for (int l = 0; l < opt.lanes; ++l) {
       lane_[l].rng =
@@ -573,7 +576,8 @@ class PhaseRun {
         stuck = ln.still >= stuck_limit_;
       }
       ln.pending = true;
-      ln.reward = r.reward;
+      ln.reward = ShapedReward(shaping_, r.reward, r.arrived, K, env_.params().reward_one,
+                               env_.params().reward_both);  // what the learners learn from
       ln.terminal = r.terminated || stuck;
       ln.stuck = stuck;
       ln.truncated = r.truncated && !stuck;
@@ -623,6 +627,7 @@ class PhaseRun {
   int agents_ = kNumAgents;
   std::int64_t tail_from_ = 0;
   int stuck_limit_ = 0;
+  RewardShaping shaping_ = RewardShaping::kNone;  // the team's (a team without one: none)
   bool slip_ = false;
   std::int64_t tick_ = 0;
   std::int64_t started_ = 0, finished_ = 0;
