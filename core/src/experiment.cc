@@ -77,12 +77,14 @@ std::vector<double> Normalized(const std::vector<double>& v) {
 
 namespace {
 
-// Value iteration where a result needs it: always for two agents (cheap, and the ceilings use
-// it), for more only when the codebooks are made from Q* (a closed form gives J* otherwise).
+// ESAIC's shortcut: the codebooks of a team of more than two made in the 2-agent task.
 bool Shortcut(const ExperimentParams& p) {
   return p.codebook_from_agents == kNumAgents && p.environment.agents != kNumAgents;
 }
 
+// Value iteration where a result needs it: always for two agents (cheap, and the ceilings use
+// it), for more only when the codebooks are made from Q* in the run's own task (a closed form
+// gives J* otherwise).
 bool NeedsValueIteration(const ExperimentParams& p) {
   return p.environment.agents == kNumAgents || p.environment.slip > 0.0 ||
          (p.q_source == QSource::kExact && !Shortcut(p));
