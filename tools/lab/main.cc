@@ -19,7 +19,9 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "lab.h"
 #include "saic/check.h"
@@ -76,6 +78,16 @@ saic::Scheme SchemeArg(const std::string& name) {
   const auto s = saic::ParseScheme(name);
   if (!s) throw saic::InputError("--scheme: unknown scheme '" + name + "'");
   return *s;
+}
+
+// The codebook schemes (those with B) of a --schemes list; `what` needs at least one.
+std::vector<saic::Scheme> CodebookSchemes(const std::string& list, const std::string& what) {
+  std::vector<saic::Scheme> out;
+  for (saic::Scheme k : saic::lab::ParseSchemes(list))
+    if (saic::UsesBits(k)) out.push_back(k);
+  if (out.empty())
+    throw saic::InputError("--schemes: " + what + " need codebook schemes (saic, cic, pac)");
+  return out;
 }
 
 }  // namespace
@@ -269,20 +281,12 @@ int main(int argc, char** argv) {
       return saic::lab::Sweep(Resolve(sweep_o), sweep_opt);
     }
     if (*ceilings) {
-      ceil_opt.schemes.clear();
-      for (saic::Scheme k : saic::lab::ParseSchemes(ceil_schemes))
-        if (saic::UsesBits(k)) ceil_opt.schemes.push_back(k);
-      if (ceil_opt.schemes.empty())
-        throw saic::InputError("--schemes: ceilings need codebook schemes (saic, cic, pac)");
+      ceil_opt.schemes = CodebookSchemes(ceil_schemes, "ceilings");
       ceil_opt.bits = saic::lab::ParseBits(ceil_bits);
       return saic::lab::Ceilings(Resolve(ceil_o), ceil_opt);
     }
     if (*widths) {
-      widths_opt.schemes.clear();
-      for (saic::Scheme k : saic::lab::ParseSchemes(widths_schemes))
-        if (saic::UsesBits(k)) widths_opt.schemes.push_back(k);
-      if (widths_opt.schemes.empty())
-        throw saic::InputError("--schemes: widths need codebook schemes (saic, cic, pac)");
+      widths_opt.schemes = CodebookSchemes(widths_schemes, "widths");
       return saic::lab::Widths(Resolve(widths_o), widths_opt);
     }
     if (*impairments) {
