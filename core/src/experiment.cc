@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <sstream>
 
@@ -273,9 +274,16 @@ std::vector<Codebook> Experiment::Codebooks(Scheme scheme, std::span<const int> 
   SAIC_CHECK_EQ(static_cast<int>(widths.size()), env_.agents());
   std::vector<Codebook> cb(static_cast<std::size_t>(env_.agents()));
   if (pair_) {  // ESAIC's shortcut: each agent's is the 2-agent task's first agent's
+    std::map<int, Codebook> by_width;  // made once per width
     for (int i = 0; i < env_.agents(); ++i) {
       const int w = widths[static_cast<std::size_t>(i)];
-      cb[i] = pair_->Codebooks(scheme, std::vector<int>{w, w}, centralized, full_information)[0];
+      auto it = by_width.find(w);
+      if (it == by_width.end())
+        it = by_width
+                 .emplace(w, pair_->Codebooks(scheme, std::vector<int>{w, w}, centralized,
+                                              full_information)[0])
+                 .first;
+      cb[i] = it->second;
     }
     return cb;
   }
