@@ -13,8 +13,9 @@ namespace saic::dds {
 
 AgentNode::AgentNode(const AgentOptions& options)
     : options_(options),
-      params_(LoadRunConfig(options.config)),
+      params_(LoadRunConfig(options.config, options.agents)),
       experiment_(std::make_unique<Experiment>(params_)),
+      agents_(experiment_->env().agents()),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
       obs_topic_(MakeTopic<msg::ObservationBatch>(participant_)),
@@ -32,6 +33,9 @@ AgentNode::AgentNode(const AgentOptions& options)
       drops_(AgentProcess(options.id).name, status_),
       store_(options.checkpoint_dir, AgentProcess(options.id).name, /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
+  if (options.id > agents_)
+    throw InputError("agent id " + std::to_string(options.id) + ": the team has " +
+                     std::to_string(agents_) + " agents");
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   observations_ =
@@ -97,7 +101,7 @@ int AgentNode::Run() {
       continue;
     }
     if (next.kind == saic_msg_PHASE_CENTRALIZED || next.hold()) {
-      // The coordinator acts for both agents (or holds the run): this phase's observations
+      // The coordinator acts for every agent (or holds the run): this phase's observations
       // are dropped as they come, a later phase's kept.
       std::lock_guard lock(mutex_);
       have_phase_ = true;
@@ -105,7 +109,10 @@ int AgentNode::Run() {
       current_run_ = next.run_id;
       const EarlyKey past{next.index, ~std::uint64_t{0}, ~std::uint64_t{0}};
       early_.erase(early_.begin(), early_.upper_bound(past));
-      early_delivered_.erase(early_delivered_.begin(), early_delivered_.upper_bound(past));
+      const EarlyDeliveryKey past_delivered{next.index, ~std::uint64_t{0}, ~std::uint64_t{0},
+                                            std::uint16_t{0xffff}};
+      early_delivered_.erase(early_delivered_.begin(),
+                             early_delivered_.upper_bound(past_delivered));
       CountEarly();
       if (next.hold()) {
         spdlog::info("agent {}: hold (control {})", options_.id, next.index);
@@ -222,11 +229,14 @@ void AgentNode::RunActive(const Phase& phase) {
   const ExperimentParams& p = experiment_->params();
   const bool greedy = phase.kind == saic_msg_PHASE_GREEDY_EXECUTION;
   Codebook own;
-  int received = 0;
+  int per_sender = 0, received = 1;
   if (!greedy) {
     own = AwaitCodebook(phase);
-    // The partner's code width is the same B (the scheme's); the channel carries min(B, C).
-    received = ReceivedCodes(own, phase.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : phase.bits);
+    // Every other sender's code width is the same B (the scheme's); the channel carries
+    // min(B, C) of it.
+    per_sender =
+        ReceivedCodes(own, phase.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : phase.bits);
+    for (int j = 1; j < agents_; ++j) received *= per_sender;
   }
   AwaitReaders(codes_, 1, options_.timeout, "channel reading agent " + std::to_string(options_.id));
   AwaitReaders(actions_, 1, options_.timeout,
@@ -249,6 +259,7 @@ void AgentNode::RunActive(const Phase& phase) {
   } else {
     own_ = own;
     received_ = received;
+    per_sender_ = per_sender;
     learner_ = std::make_unique<AgentLearner>(options_.id - 1, own, received, env.num_cells(),
                                               PhaseLearner(p, phase.kind), Options(phase, p));
     spdlog::info("agent {}: phase {} ({} B = {})", options_.id, phase.index,
@@ -272,11 +283,15 @@ void AgentNode::RunActive(const Phase& phase) {
     it = index <= phase.index ? early_.erase(it) : std::next(it);
   }
   for (auto it = early_delivered_.begin(); it != early_delivered_.end();) {
-    const auto& [index, tick, run] = it->first;
+    const auto& [index, tick, run, sender] = it->first;
     if (index == phase.index && run == phase.run_id)
       for (auto& [budget, lanes] : it->second)
         if (drops_.Keep(ValidateDeliveredLanes(lanes, budget, Context(tick)), "early deliveries")) {
-          delivered_by_tick_[tick] = {budget, std::move(lanes)};
+          Deliveries& d = delivered_by_tick_[tick];
+          d.lanes[sender - 1] = std::move(lanes);
+          d.have[sender - 1] = true;
+          ++d.count;
+          d.budget = std::min(d.budget, budget);
           break;
         }
     it = index <= phase.index ? early_delivered_.erase(it) : std::next(it);
@@ -295,7 +310,7 @@ void AgentNode::RunActive(const Phase& phase) {
       lock, changed_, [&] { return done_ || failure_ != nullptr || next_.has_value(); },
       [&] { return tick_; }, StepTimeout(phase, options_.timeout),
       [&] {
-        return (codes_sent_ ? "partner's codes of tick " : "observations of tick ") +
+        return (codes_sent_ ? "the others' codes of tick " : "observations of tick ") +
                std::to_string(tick_);
       },
       [this] { status_.Refresh(); });
@@ -314,7 +329,7 @@ StepContext AgentNode::Context(std::uint64_t tick) const {
   ctx.run_id = phase_.run_id;
   ctx.phase_index = phase_.index;
   ctx.agent_id = options_.id;
-  ctx.agents = kNumAgents;
+  ctx.agents = agents_;
   ctx.lanes = phase_.lanes;
   ctx.cells = experiment_->env().num_cells();
   ctx.episodes = phase_.episodes;
@@ -326,7 +341,7 @@ StepContext AgentNode::Context(std::uint64_t tick) const {
 StepContext AgentNode::EarlyContext(std::uint64_t run_id, std::uint32_t phase_index) const {
   StepContext ctx;  // a later phase whose control has not come: its lanes and K are unknown
   ctx.agent_id = options_.id;
-  ctx.agents = kNumAgents;
+  ctx.agents = agents_;
   ctx.lanes = msg::kMaxLanes;
   ctx.cells = experiment_->env().num_cells();
   ctx.ticks = {0, 1};  // only its first two steps can come before it is set up
@@ -378,20 +393,25 @@ void AgentNode::OnObservations(const msg::ObservationBatch& b) {
 void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
   auto v = View(b.lanes);
   if (active_ && b.run_id == phase_.run_id && b.phase_index == phase_.index) {
-    // The partner's codes of a tick may come before one's own observations of it: kept until
-    // then (at most a tick ahead: the partner cannot send codes of a tick the environment has
-    // not published).
+    // The others' codes of a tick may come before one's own observations of it: kept until
+    // then (at most a tick ahead: no one can send codes of a tick the environment has not
+    // published).
     if (!drops_.Keep(ValidateDelivered(b, Context(tick_)), "deliveries")) return;
-    delivered_by_tick_[b.tick] = {b.budget, {v.begin(), v.end()}};
+    Deliveries& d = delivered_by_tick_[b.tick];
+    const int sender = b.sender_id - 1;
+    if (!d.have[sender]) ++d.count;  // (a second batch of a sender replaces the first)
+    d.have[sender] = true;
+    d.lanes[sender].assign(v.begin(), v.end());
+    d.budget = std::min<int>(d.budget, b.budget);
     Advance();
     return;
   }
   if (have_phase_ && b.phase_index <= current_index_) return;  // a phase we do not act in
-  // The partner started a phase whose control has not reached us yet (or we are still
+  // Another agent started a phase whose control has not reached us yet (or we are still
   // setting it up): kept for it.
   if (!drops_.Keep(ValidateDelivered(b, EarlyContext(b.run_id, b.phase_index)), "early deliveries"))
     return;
-  auto& candidates = early_delivered_[{b.phase_index, b.tick, b.run_id}];
+  auto& candidates = early_delivered_[{b.phase_index, b.tick, b.run_id, b.sender_id}];
   if (const Verdict room = EarlyRoom(candidates);
       !drops_.Keep(room, "early deliveries") && room.reason == Reason::kTooLong)
     return;  // (an evicted oldest candidate is a drop too, and the new one is kept)
@@ -420,25 +440,30 @@ void AgentNode::Advance() {
       SendCodes(greedy_ ? policies_.at(in_use_).codebook : own_);
       codes_sent_ = true;
     }
-    std::vector<msg::DeliveredLane> partner;
+    Deliveries others;
     if (expect_codes_) {
       auto it = delivered_by_tick_.find(tick_);
-      if (it == delivered_by_tick_.end()) return;
-      // The partner's codes come in the order of the observations: one per non-idle entry.
+      if (it == delivered_by_tick_.end() || it->second.count < agents_ - 1) return;
+      // Each sender's codes come in the order of the observations: one per non-idle entry.
       // (each entry was validated when it came, or when it was promoted from the candidates)
-      const bool match =
-          drops_.Keep(ValidateDeliveredMatch(lanes_, it->second.second), "deliveries");
-      if (match) {
-        budget_ = it->second.first;
-        partner = std::move(it->second.second);
-      }
+      bool match = true;
+      for (int j = 0; j < agents_; ++j)
+        if (it->second.have[j] &&
+            !drops_.Keep(ValidateDeliveredMatch(lanes_, it->second.lanes[j]), "deliveries")) {
+          it->second.have[j] = false;  // wait for that sender's deliveries that fit
+          it->second.lanes[j].clear();
+          --it->second.count;
+          match = false;
+        }
+      if (!match) return;
+      others = std::move(it->second);
+      budget_ = others.budget;
       delivered_by_tick_.erase(it);
-      if (!match) return;  // wait for deliveries that fit
     }
     if (greedy_)
-      FinishGreedyStep(partner);
+      FinishGreedyStep(others);
     else
-      FinishLearningStep(partner);
+      FinishLearningStep(others);
     codes_sent_ = false;
     ++tick_;
     if (!lanes_.empty()) status_.Progress(phase_, lanes_.back().episode, tick_);
@@ -470,13 +495,22 @@ void AgentNode::SendCodes(const Codebook& codebook) {
   codes_.Write(cb);
 }
 
-void AgentNode::FinishLearningStep(const std::vector<msg::DeliveredLane>& partner) {
+int AgentNode::Received(const Deliveries& d, std::size_t k, int per_sender) const {
+  int received = 0;
+  for (int j = 0; j < agents_; ++j) {
+    if (j == options_.id - 1) continue;
+    received = received * per_sender + std::min<int>(d.lanes[j][k].code, per_sender - 1);
+  }
+  return received;
+}
+
+void AgentNode::FinishLearningStep(const Deliveries& others) {
   AgentLearner& learner = *learner_;
-  // 1. observe: own cell and the partner's code, entry by entry (the same order both ways)
+  // 1. observe: own cell and the others' codes, entry by entry (the same order every way)
   std::size_t k = 0;
   for (const auto& o : lanes_) {
     if (o.idle) continue;
-    const int code = std::min<int>(partner[k++].code, received_ - 1);
+    const int code = Received(others, k++, per_sender_);
     learner.Observe(o.lane, o.cell - 1, code, o.final_observation ? kFinal : kCurrent);
   }
   // 2. the pending updates, in lane order
@@ -536,16 +570,20 @@ void AgentNode::WriteQTable() {
   qtables_.Write(t);
 }
 
-void AgentNode::FinishGreedyStep(const std::vector<msg::DeliveredLane>& partner) {
+void AgentNode::FinishGreedyStep(const Deliveries& others) {
   action_out_.clear();
   std::size_t k = 0;
   for (const auto& o : lanes_) {
     if (o.idle) continue;
-    const msg::DeliveredLane& d = partner[k++];
+    const std::size_t entry = k++;
     if (o.final_observation) continue;
-    // Act with the policy of the width the partner's code arrived in.
-    const Policy& act = policies_.at(LargestTrainedAtMost(d.bits));
-    const int code = std::min<int>(d.code, act.received_codes - 1);
+    // Act with the policy of the width the others' codes arrived in (the narrowest of them).
+    int bits = kMaxBudget;
+    for (int j = 0; j < agents_; ++j)
+      if (j != options_.id - 1) bits = std::min<int>(bits, others.lanes[j][entry].bits);
+    const Policy& act = policies_.at(LargestTrainedAtMost(bits));
+    // (trained with B = C: each sender's code was one of 2^B)
+    const int code = Received(others, entry, 1 << act.codebook.bits);
     msg::ActionLane a{};
     a.episode = o.episode;
     a.step = o.step;

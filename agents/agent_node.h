@@ -1,9 +1,10 @@
 // saic-agent --id i: one agent as a DDS process. It holds its codebook and its Q-table
 // (the core's AgentLearner); each step it encodes its cell, sends the code to the channel,
-// reads the partner's delivered code, applies the previous step's update, acts, and sends its
-// action to the environment. At the end of a phase it writes its Q-table file.
+// reads every other agent's delivered code, applies the previous step's update, acts, and
+// sends its action to the environment. At the end of a phase it writes its Q-table file.
 #pragma once
 
+#include <array>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -25,6 +26,7 @@ struct AgentOptions {
   int id = 1;  // 1-based
   int domain = 0;
   std::string config;
+  int agents = 0;              // K, the agents of the team (0: the config's)
   std::string out;             // where the Q-table files go
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
   std::chrono::milliseconds timeout{30000};
@@ -38,7 +40,7 @@ class AgentNode {
 
  private:
   // A phase the agent acts in (decentralized learning, or greedy execution with the policies
-  // of every trained B). Its steps run in the listeners of the observations and the partner's
+  // of every trained B). Its steps run in the listeners of the observations and the others'
   // codes, on Cyclone's receive thread, as the samples arrive; the main thread sets the phase
   // up, waits for its end (or a timeout), and reports.
   void RunActive(const Phase& phase);
@@ -51,11 +53,21 @@ class AgentNode {
   void SaveRunState(const Phase& phase);  // the trained policies
   void LoadRunState(const Phase& phase);
   // As many steps as the samples at hand allow: observations of the tick -> codes out; the
-  // partner's codes back -> learn and act (or act greedily) -> actions out.
+  // others' codes back -> learn and act (or act greedily) -> actions out.
   void Advance();
   void SendCodes(const Codebook& codebook);
-  void FinishLearningStep(const std::vector<msg::DeliveredLane>& partner);
-  void FinishGreedyStep(const std::vector<msg::DeliveredLane>& partner);
+  // The others' deliveries of one tick, by sender (0-based; one's own slot stays empty).
+  struct Deliveries {
+    std::array<std::vector<msg::DeliveredLane>, kMaxAgents> lanes;
+    std::array<bool, kMaxAgents> have{};
+    int count = 0;
+    int budget = kMaxBudget;  // the smallest budget they were delivered under
+  };
+  // Entry k of what agent i receives: the mixed-radix number of the senders' codes, in sender
+  // order, each read as one of `per_sender` codes (DecentralizedTeam::Observe's layout).
+  int Received(const Deliveries& d, std::size_t k, int per_sender) const;
+  void FinishLearningStep(const Deliveries& others);
+  void FinishGreedyStep(const Deliveries& others);
   void SendActions();
   void WriteQTable();                             // the file in --out and the sample on saic_qtable
   StepContext Context(std::uint64_t tick) const;  // what the active phase's samples must fit
@@ -72,6 +84,7 @@ class AgentNode {
   AgentOptions options_;
   ExperimentParams params_;
   std::unique_ptr<Experiment> experiment_;
+  int agents_ = kNumAgents;  // K
   Participant participant_;
   Topic<msg::PhaseControl> phase_topic_;
   Topic<msg::ObservationBatch> obs_topic_;
@@ -108,22 +121,23 @@ class AgentNode {
   bool greedy_ = false;
   Phase phase_;
   Codebook own_;
-  int received_ = 0;
+  int received_ = 0;    // the code combinations it receives (R_i: per_sender_^(K - 1))
+  int per_sender_ = 0;  // the codes it can tell apart from each sender, 2^min(B, C)
   std::unique_ptr<AgentLearner> learner_;
   int budget_ = 0;  // greedy execution: the budget the last codes were delivered under
   int in_use_ = 0;  // greedy execution: the B encoding with now
   std::uint64_t tick_ = 0;
   bool codes_sent_ = false;    // for tick_
-  bool expect_codes_ = false;  // tick_ has observations to act on: the partner's codes come
+  bool expect_codes_ = false;  // tick_ has observations to act on: the others' codes come
   bool done_ = false;
   std::vector<msg::ObservationLane> lanes_;  // tick_'s observations
   std::map<std::uint64_t, std::vector<msg::ObservationLane>> obs_by_tick_;
-  std::map<std::uint64_t, std::pair<int, std::vector<msg::DeliveredLane>>> delivered_by_tick_;
+  std::map<std::uint64_t, Deliveries> delivered_by_tick_;
   std::vector<msg::CodeLane> code_out_;
   std::vector<msg::ActionLane> action_out_;
   struct Policy {
     Codebook codebook;
-    int received_codes = 0;
+    int received_codes = 0;   // R_i, the combinations of the others' codes
     std::vector<int> action;  // greedy, extracted once as the coordinator does
   };
   std::map<int, Policy> policies_;  // by B, from the decentralized phases of this run
@@ -136,8 +150,10 @@ class AgentNode {
   static constexpr std::size_t kEarlyTotal = 1024;     // all keys together
   std::size_t early_count_ = 0;
   std::map<EarlyKey, std::deque<std::vector<msg::ObservationLane>>> early_;
-  // The partner's codes of such a phase: (phase, tick) -> (budget, deliveries).
-  std::map<EarlyKey, std::deque<std::pair<int, std::vector<msg::DeliveredLane>>>> early_delivered_;
+  // The others' codes of such a phase: (phase, tick, run, sender) -> (budget, deliveries).
+  using EarlyDeliveryKey = std::tuple<std::uint32_t, std::uint64_t, std::uint64_t, std::uint16_t>;
+  std::map<EarlyDeliveryKey, std::deque<std::pair<int, std::vector<msg::DeliveredLane>>>>
+      early_delivered_;
 
   // Last: the listeners go first when the node is destroyed.
   std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;

@@ -1,5 +1,6 @@
 // saic-agent --id I: one agent as a DDS process.
-//   saic-agent --id I --config F --out DIR [--domain D] [--timeout-s 30] [--checkpoint-dir DIR]
+//   saic-agent --id I --config F --out DIR [--agents K] [--domain D] [--timeout-s 30]
+//              [--checkpoint-dir DIR]
 // Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
 // signal, 1 anything else).
 #include <spdlog/spdlog.h>
@@ -16,7 +17,7 @@ int main(int argc, char** argv) {
   int timeout_s = 30;
   app.add_option("--id", o.id, "agent id (1-based)")
       ->required()
-      ->check(CLI::Range(1, saic::kNumAgents));
+      ->check(CLI::Range(1, saic::kMaxAgents));
   app.add_option("--config", o.config, "experiment config (the coordinator's)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
                  "folder for checkpoints (its agent<i>/ part), to resume after a restart");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   saic::dds::AddTimeoutOption(app, timeout_s);
+  saic::dds::AddAgentsOption(app, o.agents);
   if (const auto rc = saic::dds::ParseOptions(app, argc, argv)) return *rc;
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);

@@ -11,7 +11,8 @@ namespace saic::dds {
 
 ChannelNode::ChannelNode(const ChannelOptions& options)
     : options_(options),
-      params_(LoadRunConfig(options.config)),
+      params_(LoadRunConfig(options.config, options.agents)),
+      agents_(params_.environment.agents),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
       code_topic_(MakeTopic<msg::CodeBatch>(participant_)),
@@ -26,7 +27,7 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
   std::vector<std::string> all;
-  for (int i = 1; i <= kNumAgents; ++i) {
+  for (int i = 1; i <= agents_; ++i) {
     all.push_back(AgentPartition(i));
     publishers_.push_back(
         std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
@@ -44,7 +45,7 @@ ChannelNode::~ChannelNode() {
 
 void ChannelNode::Carry(const msg::CodeBatch& batch) {
   StepContext ctx;
-  ctx.agents = kNumAgents;
+  ctx.agents = agents_;
   ctx.cells = params_.environment.grid * params_.environment.grid;
   if (!have_phase_ || batch.phase_index > phase_.index) {  // its phase control is on the way
     ctx.lanes = msg::kMaxLanes;  // that phase's lanes and K are not known yet
@@ -64,7 +65,7 @@ void ChannelNode::Carry(const msg::CodeBatch& batch) {
   ctx.phase_index = phase_.index;
   ctx.lanes = phase_.lanes;
   ctx.episodes = phase_.episodes;
-  // Both agents' codes of the tick under way, or of the next once the first is carried.
+  // Every agent's codes of the tick under way, or of the next once the first is carried.
   ctx.ticks = TickWindow::From(carried_any_ ? last_tick_ : 0, 1);
   if (!drops_.Keep(ValidateCodes(batch, ctx), "codes")) return;
   CarryLanes(batch.run_id, batch.agent_id, batch.phase_index, batch.tick, View(batch.lanes));
@@ -90,31 +91,34 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
   carried_any_ = true;
   last_tick_ = tick;
   const int sender = agent_id - 1;
-  const int receiver = 1 - sender;
   std::vector<msg::DeliveredLane> out;
-  for (const auto& c : lanes) {  // (lanes, widths and codes in range: ValidateCodeLanes)
-    const Delivery d = channel_->Carry(sender, receiver, c.lane, c.code, c.bits);
-    msg::DeliveredLane o{};
-    o.episode = c.episode;
-    o.step = c.step;
-    o.lane = c.lane;
-    o.code = static_cast<std::uint16_t>(d.code);
-    o.bits = static_cast<std::uint8_t>(d.bits);
-    o.erased = d.erased;
-    o.truncated = d.bits < c.bits;
-    o.final_observation = c.final_observation;
-    out.push_back(o);
+  for (int receiver = 0; receiver < agents_; ++receiver) {  // each link its own streams
+    if (receiver == sender) continue;
+    out.clear();
+    for (const auto& c : lanes) {  // (lanes, widths and codes in range: ValidateCodeLanes)
+      const Delivery d = channel_->Carry(sender, receiver, c.lane, c.code, c.bits);
+      msg::DeliveredLane o{};
+      o.episode = c.episode;
+      o.step = c.step;
+      o.lane = c.lane;
+      o.code = static_cast<std::uint16_t>(d.code);
+      o.bits = static_cast<std::uint8_t>(d.bits);
+      o.erased = d.erased;
+      o.truncated = d.bits < c.bits;
+      o.final_observation = c.final_observation;
+      out.push_back(o);
+    }
+    msg::DeliveredBatch b{};
+    b.run_id = run_id;
+    b.agent_id = static_cast<std::uint16_t>(receiver + 1);
+    b.sender_id = agent_id;
+    b.phase_index = phase_index;
+    b.tick = tick;
+    b.budget = static_cast<std::uint16_t>(channel_->model().params().budget);
+    b.settings_version = applied_version_;
+    Borrow(b.lanes, out);
+    delivered_[receiver]->Write(b);
   }
-  msg::DeliveredBatch b{};
-  b.run_id = run_id;
-  b.agent_id = static_cast<std::uint16_t>(receiver + 1);
-  b.sender_id = agent_id;
-  b.phase_index = phase_index;
-  b.tick = tick;
-  b.budget = static_cast<std::uint16_t>(channel_->model().params().budget);
-  b.settings_version = applied_version_;
-  Borrow(b.lanes, out);
-  delivered_[receiver]->Write(b);
   PublishStats(false);
 }
 
@@ -230,7 +234,7 @@ void ChannelNode::TakeControl(const Phase& next) {
     return;
   }
   const ChannelParams cp = PhaseParams();
-  channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_));
+  channel_ = std::make_unique<LaneChannel>(cp, Options(phase_, params_), agents_);
   model_purpose_ = phase_.purpose;
   // (the centralized phase's codes do not pass the channel: nothing of it to resume)
   if (phase_.first_tick > 0 && phase_.kind != saic_msg_PHASE_CENTRALIZED) {
@@ -247,7 +251,7 @@ void ChannelNode::TakeControl(const Phase& next) {
   // the phase (its lanes and K, the sender, the first step: no later one can come before the
   // channel carried it).
   StepContext ctx;
-  ctx.agents = kNumAgents;
+  ctx.agents = agents_;
   ctx.cells = params_.environment.grid * params_.environment.grid;
   ctx.run_id = phase_.run_id;
   ctx.phase_index = phase_.index;
@@ -275,8 +279,9 @@ void ChannelNode::TakeControl(const Phase& next) {
 int ChannelNode::Run() {
   const auto timeout = options_.timeout;
   AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");
-  AwaitWriters(codes_->reader(), kNumAgents, timeout, "agents' code writers");
-  for (int i = 0; i < kNumAgents; ++i)
+  AwaitWriters(codes_->reader(), static_cast<std::uint32_t>(agents_), timeout,
+               "agents' code writers");
+  for (int i = 0; i < agents_; ++i)
     AwaitReaders(*delivered_[i], 1, timeout, "agent " + std::to_string(i + 1) + " reading codes");
   codes_->Listen(mutex_, [this](const msg::CodeBatch& b) { Carry(b); });
   WaitSet waitset(participant_);

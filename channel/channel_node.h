@@ -1,7 +1,7 @@
 // saic-channel: the rate-limited channel as a DDS process. Each step it takes agent i's
-// CodeBatch, carries every code through the core's channel model (budget C keeps the most
-// significant bits; seeded erasure and flips, a stream per lane and direction) and publishes
-// the DeliveredBatch to the partner.
+// CodeBatch, carries every code through the core's channel model to every other agent (budget
+// C keeps the most significant bits; seeded erasure and flips, a stream per lane and link,
+// sender to receiver) and publishes one DeliveredBatch per receiver.
 #pragma once
 
 #include <chrono>
@@ -19,6 +19,7 @@ namespace saic::dds {
 struct ChannelOptions {
   int domain = 0;
   std::string config;
+  int agents = 0;              // K, the agents of the team (0: the config's)
   std::string checkpoint_dir;  // if set: checkpoints (when the phase asks for them) go here
   std::chrono::milliseconds timeout{30000};  // the wait for its peers' endpoints at start
 };
@@ -43,6 +44,7 @@ class ChannelNode {
 
   ChannelOptions options_;
   ExperimentParams params_;
+  int agents_ = kNumAgents;  // K
   // Codes are carried on Cyclone's receive thread as they arrive (Inbox::Listen); the main
   // thread handles phases, settings and statistics. Everything below is under this mutex.
   std::mutex mutex_;

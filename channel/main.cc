@@ -1,5 +1,5 @@
 // saic-channel: the rate-limited channel between the agents, as a DDS process.
-//   saic-channel --config F [--domain D] [--timeout-s 30] [--checkpoint-dir DIR]
+//   saic-channel --config F [--agents K] [--domain D] [--timeout-s 30] [--checkpoint-dir DIR]
 // Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
 // signal, 1 anything else).
 #include <spdlog/spdlog.h>
@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "folder for checkpoints (its channel/ part), to resume after a restart");
   saic::dds::AddTimeoutOption(app, timeout_s);
+  saic::dds::AddAgentsOption(app, o.agents);
   if (const auto rc = saic::dds::ParseOptions(app, argc, argv)) return *rc;
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launch scripts, tests)
   o.timeout = std::chrono::seconds(timeout_s);

@@ -13,14 +13,28 @@
 
 #include "saic/dds/sequence.h"
 #include "saic/files.h"
+#include "saic/joint.h"
 
 namespace saic::dds {
 namespace {
 
 namespace fs = std::filesystem;
 
+// A decentralized run's record for a team of `agents` (its per-agent parts sized).
+DecentralizedRun TeamRun(int agents) {
+  const auto k = static_cast<std::size_t>(agents);
+  DecentralizedRun run;
+  run.q.resize(k);
+  run.visits.resize(k);
+  run.received_codes.resize(k);
+  run.policy.codebook.resize(k);
+  run.policy.action.resize(k);
+  run.record.visits.resize(k);
+  return run;
+}
+
 ExperimentParams Resolve(const CoordinatorOptions& o) {
-  ExperimentParams p = LoadRunConfig(o.config);
+  ExperimentParams p = LoadRunConfig(o.config, o.agents);
   if (o.episodes > 0) p.episodes = o.episodes;
   if (o.lanes > 0) p.lanes = o.lanes;
   p.bits = p.budget = std::max(o.bits, 1);  // B = C, as in the lab
@@ -33,6 +47,8 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
     : options_(options),
       params_(Resolve(options)),
       experiment_(std::make_unique<Experiment>(params_)),
+      agents_(experiment_->env().agents()),
+      peers_(PeerNames(agents_)),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
       obs_topic_(MakeTopic<msg::ObservationBatch>(participant_)),
@@ -47,7 +63,7 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       status_(participant_, Process(saic_msg_ROLE_COORDINATOR)),
       drops_(Process(saic_msg_ROLE_COORDINATOR).name, status_),
       waitset_(participant_),
-      watchdog_(participant_, PeerNames(), drops_, options.grace),
+      watchdog_(participant_, peers_, drops_, options.grace),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name,
              /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
@@ -55,7 +71,7 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
   identity_ = {options_.run_id, options_.seed,
                options_.config.substr(0, sizeof(msg::PhaseControl{}.config) - 1)};
   std::vector<std::string> all;
-  for (int i = 1; i <= kNumAgents; ++i) {
+  for (int i = 1; i <= agents_; ++i) {
     all.push_back(AgentPartition(i));
     publishers_.push_back(
         std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
@@ -124,7 +140,7 @@ void CoordinatorNode::Resumably(const Phase& phase, const std::function<void(con
       if (!store_.enabled()) throw;
       ++resumes_;
       spdlog::warn("coordinator: {}; holding the run to resume it", e.what());
-      for (const std::string& name : PeerNames()) watchdog_.AwaitBack(name, options_.restart_wait);
+      for (const std::string& name : peers_) watchdog_.AwaitBack(name, options_.restart_wait);
       hold = true;
     }
   }
@@ -140,7 +156,7 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
   phases_.Write(ToWire(h, options_.config));
   status_.Report(saic_msg_STATE_RUNNING,
                  "holding the run (control " + std::to_string(h.index) + ")");
-  const std::vector<std::string> all = PeerNames();
+  const std::vector<std::string>& all = peers_;
   const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
   while (true) {
     watchdog_.Check();
@@ -185,12 +201,12 @@ CentralizedRun CoordinatorNode::CentralFrom(const Phase& phase, std::vector<doub
   const Rendezvous& env = experiment_->env();
   CentralizedRun run;
   run.record = std::move(rec);
-  run.policy.joint_action =
-      GreedyPolicyOf(q, kNumJointActions, LearnerOf(experiment_->params(), PhaseKind::kCentralized),
-                     phase.seed, phase.purpose, 0);
+  run.policy.joint_action = GreedyPolicyOf(
+      q, env.num_joint_actions(), LearnerOf(experiment_->params(), PhaseKind::kCentralized),
+      phase.seed, phase.purpose, 0);
   run.q = std::move(q);
   run.visits = std::move(visits);
-  run.objective = Evaluate(env, run.policy);
+  run.objective = ExactObjective(env, run.policy);
   return run;
 }
 
@@ -207,11 +223,12 @@ void CoordinatorNode::StartPhase(const Phase& phase) {
 PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
   bool done = false, summarized = false;
   PhaseRecord rec;
+  rec.visits.resize(static_cast<std::size_t>(agents_));
   const int cells = experiment_->env().num_cells();
   StepContext results;  // the environment's batch that ends the phase, at whatever tick
   results.run_id = phase.run_id;
   results.phase_index = phase.index;
-  results.agents = kNumAgents;
+  results.agents = agents_;
   results.lanes = phase.lanes;
   results.cells = cells;
   results.episodes = phase.episodes;
@@ -219,7 +236,7 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
   PhaseSummaryContext summary;
   summary.run_id = phase.run_id;
   summary.phase_index = phase.index;
-  summary.agents = kNumAgents;
+  summary.agents = agents_;
   summary.cells = cells;
   summary.episodes = phase.episodes;
   // An earlier phase's sample of the run is no drop: it was taken then, or (durable) comes
@@ -240,7 +257,7 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
         verdict = {Reason::kDuplicate, "a second summary of the phase"};
       if (!drops_.Keep(verdict, "phase summary")) return;
       const auto v = View(m.visits);
-      for (int i = 0; i < kNumAgents; ++i)
+      for (int i = 0; i < agents_; ++i)
         rec.visits[i].assign(v.begin() + i * cells, v.begin() + (i + 1) * cells);
       rec.lane_steps = static_cast<std::int64_t>(m.lane_steps);
       rec.stuck_episodes = static_cast<std::int64_t>(m.stuck_episodes);
@@ -272,28 +289,30 @@ CentralizedRun CoordinatorNode::RunCentralized(const PlannedPhase& planned) {
                run.objective / experiment_->optimum());
   PublishResult(planned, run.objective);
   const Rendezvous& env = experiment_->env();
-  const int n = env.num_cells();
+  std::vector<unsigned> agents;
+  for (int i = 1; i <= agents_; ++i) agents.push_back(static_cast<unsigned>(i));
   WriteMessage((fs::path(options_.out) / "qtable_centralized").string(),
-               QTableProto("centralized", {1, 2}, n * n, kNumJointActions, "joint", 0, run.q,
-                           run.visits, env));
+               QTableProto("centralized", agents, env.num_joint_states(), env.num_joint_actions(),
+                           "joint", 0, run.q, run.visits, env));
   return run;
 }
 
 CentralizedRun CoordinatorNode::CentralizedPhaseOf(const Phase& def) {
   if (const auto* d = Done(def.purpose); d && d->tables_size() == 1) {
     PhaseRecord rec;
+    rec.visits.resize(static_cast<std::size_t>(agents_));
     const int cells = experiment_->env().num_cells();
-    if (d->visits_size() != kNumAgents * cells)
+    if (d->visits_size() != agents_ * cells)
       throw InputError(store_.RunPath() + ": the run state's centralized phase has " +
                        std::to_string(d->visits_size()) + " visit counts");
     CheckTableValues(store_.RunPath() + ": the run state's centralized phase",
                      std::vector<double>{}, d->visits());
-    for (int i = 0; i < kNumAgents; ++i)
+    for (int i = 0; i < agents_; ++i)
       rec.visits[i].assign(d->visits().begin() + i * cells, d->visits().begin() + (i + 1) * cells);
     rec.lane_steps = d->lane_steps();
     const auto& t = d->tables(0);
-    const auto size =
-        static_cast<std::size_t>(experiment_->env().num_joint_states()) * kNumJointActions;
+    const auto size = static_cast<std::size_t>(experiment_->env().num_joint_states()) *
+                      static_cast<std::size_t>(experiment_->env().num_joint_actions());
     if (static_cast<std::size_t>(t.q_size()) != size ||
         static_cast<std::size_t>(t.visits_size()) != size)
       throw InputError(store_.RunPath() + ": the run state's centralized table has " +
@@ -337,25 +356,27 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
   std::exception_ptr failure;
   bool done = false;
   std::uint64_t tick = 0;
-  std::map<std::uint64_t, std::array<std::vector<msg::ObservationLane>, kNumAgents>> obs;
-  std::map<std::uint64_t, std::array<bool, kNumAgents>> have;
-  std::array<std::vector<msg::ActionLane>, kNumAgents> out;
-  auto step = [&](const std::array<std::vector<msg::ObservationLane>, kNumAgents>& lanes) {
+  using ByAgent = std::array<std::vector<msg::ObservationLane>, kMaxAgents>;
+  std::map<std::uint64_t, ByAgent> obs;
+  std::map<std::uint64_t, unsigned> have;  // bit i: agent i's batch of the tick is there
+  std::array<std::vector<msg::ActionLane>, kMaxAgents> out;
+  const int agents = agents_;
+  auto step = [&](const ByAgent& lanes) {
     if (store_.enabled() && phase.CheckpointDue(phase.first_tick + tick)) {
       pb::Checkpoint c = CheckpointOf(phase, phase.first_tick + tick);
       ToProto(team.snapshot(), c.mutable_team());
       store_.Write(Identity(phase), std::move(c));
     }
-    if (Verdict v = ValidateJointObservations(lanes[0], lanes[1]); !v.ok())
-      throw InputError("the agents' observations of tick " + std::to_string(tick) +
-                       " differ: " + v.text);
+    for (int i = 1; i < agents; ++i)
+      if (Verdict v = ValidateJointObservations(lanes[0], lanes[i]); !v.ok())
+        throw InputError("the agents' observations of tick " + std::to_string(tick) +
+                         " differ: " + v.text);
     const std::size_t n = lanes[0].size();
     for (std::size_t k = 0; k < n; ++k) {  // observe
       const auto& a = lanes[0][k];
-      const auto& b = lanes[1][k];
       if (a.idle) continue;
       JointState s;
-      s.cell = {a.cell - 1, b.cell - 1};
+      for (int i = 0; i < agents; ++i) s.cell[i] = lanes[i][k].cell - 1;
       s.step = static_cast<int>(a.step);
       team.Observe(a.lane, s, a.episode, a.final_observation ? kFinal : kCurrent);
     }
@@ -371,10 +392,10 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
       if (a.idle || a.final_observation) continue;
       PerAgent act{};
       team.Act(a.lane, a.episode, act);
-      for (int i = 0; i < kNumAgents; ++i)
+      for (int i = 0; i < agents; ++i)
         out[i].push_back({a.episode, a.step, a.lane, static_cast<std::uint8_t>(act[i])});
     }
-    for (int i = 0; i < kNumAgents; ++i) {
+    for (int i = 0; i < agents; ++i) {
       msg::ActionBatch ab{};
       ab.run_id = phase.run_id;
       ab.agent_id = static_cast<std::uint16_t>(i + 1);
@@ -391,7 +412,7 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
   StepContext ctx;
   ctx.run_id = phase.run_id;
   ctx.phase_index = phase.index;
-  ctx.agents = kNumAgents;
+  ctx.agents = agents;
   ctx.lanes = phase.lanes;
   ctx.cells = experiment_->env().num_cells();
   ctx.episodes = phase.episodes;
@@ -402,8 +423,8 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
       if (!drops_.Keep(ValidateObservations(b, ctx), "observations")) return;
       auto v = View(b.lanes);
       obs[b.tick][b.agent_id - 1].assign(v.begin(), v.end());
-      have[b.tick][b.agent_id - 1] = true;
-      while (!done && have.count(tick) && have[tick][0] && have[tick][1]) {
+      have[b.tick] |= 1u << (b.agent_id - 1);
+      while (!done && have.count(tick) && have[tick] == (1u << agents) - 1) {
         const auto lanes = std::move(obs[tick]);
         obs.erase(tick);
         have.erase(tick);
@@ -422,7 +443,8 @@ CentralizedRun CoordinatorNode::RunCentralizedControl(const Phase& phase) {
     Qos qos = Qos::Of(obs_topic_.handle());
     qos.UserData(CentralObservationsTag(phase.index));
     Inbox<msg::ObservationBatch> observations(participant_, *subscriber_, obs_topic_, qos);
-    AwaitWriters(observations.reader(), kNumAgents, options_.timeout, "environment's observations");
+    AwaitWriters(observations.reader(), static_cast<std::uint32_t>(agents), options_.timeout,
+                 "environment's observations");
     observations.Listen(mutex, consume);
     StartPhase(phase);
     std::unique_lock lock(mutex);
@@ -468,7 +490,7 @@ DecentralizedRun CoordinatorNode::RunDecentralized(const PlannedPhase& planned,
 
 void CoordinatorNode::RecordTables(pb::RunState::DonePhase& done,
                                    const DecentralizedRun& run) const {
-  for (int i = 0; i < kNumAgents; ++i) {
+  for (int i = 0; i < agents_; ++i) {
     auto* t = done.add_tables();
     t->set_agent(static_cast<unsigned>(i + 1));
     t->set_received_codes(static_cast<unsigned>(run.received_codes[i]));
@@ -489,16 +511,16 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(const PlannedPhase& planned,
     return InputError(store_.RunPath() + ": the run state's phase " +
                       std::to_string(phase.purpose) + ": " + what);
   };
-  if (done.tables_size() != kNumAgents) throw bad(std::to_string(done.tables_size()) + " tables");
-  if (done.visits_size() != kNumAgents * cells)
+  if (done.tables_size() != agents_) throw bad(std::to_string(done.tables_size()) + " tables");
+  if (done.visits_size() != agents_ * cells)
     throw bad(std::to_string(done.visits_size()) + " visits");
   CheckTableValues(store_.RunPath() + ": the run state's phase " + std::to_string(phase.purpose),
                    std::vector<double>{}, done.visits());
-  DecentralizedRun run;
+  DecentralizedRun run = TeamRun(agents_);
   run.codebooks.assign(codebooks.begin(), codebooks.end());
-  for (int i = 0; i < kNumAgents; ++i) {
+  for (int i = 0; i < agents_; ++i) {
     const auto& t = done.tables(i);
-    const int received = ReceivedCodes(codebooks[1 - i], planned.channel.budget);
+    const int received = ReceivedFromAll(codebooks, i, planned.channel.budget);
     const auto size = static_cast<std::size_t>(cells) * received * kNumActions;
     if (t.agent() != static_cast<unsigned>(i + 1) ||
         t.received_codes() != static_cast<unsigned>(received) ||
@@ -520,14 +542,14 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(const PlannedPhase& planned,
                                 done.visits().begin() + (i + 1) * cells);
   }
   run.record.lane_steps = done.lane_steps();
-  run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
+  run.objective = ExactObjective(env, run.policy);
   return run;
 }
 
 void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks, int bits) {
   if (!published_.insert(bits).second) return;  // version 1 of this B is out already
   const Rendezvous& env = experiment_->env();
-  for (int i = 0; i < kNumAgents; ++i) {
+  for (int i = 0; i < agents_; ++i) {
     msg::Codebook m{};
     m.run_id = options_.run_id;
     m.agent_id = static_cast<std::uint16_t>(i + 1);
@@ -544,7 +566,8 @@ void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks, int 
 
 DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned) {
   const Phase def = NewPhase(planned);
-  const std::vector<Codebook> full(kNumAgents, FullInformationCodebook(experiment_->env()));
+  const std::vector<Codebook> full(static_cast<std::size_t>(agents_),
+                                   FullInformationCodebook(experiment_->env()));
   DecentralizedRun run;
   if (const auto* d = Done(def.purpose)) {
     spdlog::info("coordinator: the full-information phase is done (run state)");
@@ -570,11 +593,11 @@ DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, con
                                                 std::span<const Codebook> codebooks) {
   const int budget = planned.channel.budget;
   const Rendezvous& env = experiment_->env();
-  DecentralizedRun run;
+  DecentralizedRun run = TeamRun(agents_);
   run.codebooks.assign(codebooks.begin(), codebooks.end());
-  std::array<bool, kNumAgents> have{};
-  std::array<QTableContext, kNumAgents> expected;  // each agent's table of this phase
-  for (int i = 0; i < kNumAgents; ++i) {
+  std::vector<bool> have(static_cast<std::size_t>(agents_), false);
+  std::vector<QTableContext> expected(static_cast<std::size_t>(agents_));  // each agent's table
+  for (int i = 0; i < agents_; ++i) {
     QTableContext& c = expected[i];
     c.run_id = phase.run_id;
     c.phase_index = phase.index;
@@ -582,19 +605,19 @@ DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, con
     c.scheme = ToWire(phase.scheme);
     c.bits = codebooks[i].bits;
     c.cells = env.num_cells();
-    c.received_codes = ReceivedCodes(codebooks[1 - i], budget);
+    c.received_codes = ReceivedFromAll(codebooks, i, budget);
   }
   qtables_->Pump(
       [&](const msg::QTable& t) {
         if (t.run_id == phase.run_id && t.phase_index < phase.index) return;  // (as AwaitPhaseEnd)
         // The table of the agent it names (another id fails agent 1's check, kWrongAgent).
-        const int agent = t.agent_id >= 1 && t.agent_id <= kNumAgents ? t.agent_id : 1;
+        const int agent = t.agent_id >= 1 && t.agent_id <= agents_ ? t.agent_id : 1;
         Verdict verdict = ValidateQTable(t, expected[agent - 1]);
         if (verdict.ok() && have[agent - 1])
           verdict = {Reason::kDuplicate, "a second table of agent " + std::to_string(agent)};
         if (!drops_.Keep(verdict, "Q-table")) return;
         const int i = t.agent_id - 1;
-        const int received = ReceivedCodes(codebooks[1 - i], budget);
+        const int received = ReceivedFromAll(codebooks, i, budget);
         const auto q = View(t.q), visits = View(t.visits);
         run.q[i] = {q.begin(), q.end()};
         run.visits[i] = {visits.begin(), visits.end()};
@@ -608,7 +631,7 @@ DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, con
       [&] { return std::all_of(have.begin(), have.end(), [](bool h) { return h; }); },
       options_.timeout, "the agents' Q-tables of phase " + std::to_string(phase.index),
       [&] { watchdog_.Check(); });
-  run.objective = Evaluate(env, ToJointPolicy(env, run.policy));
+  run.objective = ExactObjective(env, run.policy);
   return run;
 }
 
@@ -616,7 +639,7 @@ void CoordinatorNode::Codebooks(const PlannedPhase& planned, std::span<const Cod
                                 std::span<const std::vector<double>> values) {
   PublishCodebooks(codebooks, planned.bits);
   if (!planned.result) return;
-  for (int i = 0; i < kNumAgents; ++i)
+  for (int i = 0; i < agents_; ++i)
     WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
                  CodebookToProto(codebooks[i], experiment_->env(), SchemeName(planned.scheme),
                                  i + 1, values[i]));
@@ -635,11 +658,11 @@ void CoordinatorNode::PublishResult(const PlannedPhase& planned, double objectiv
 }
 
 void CoordinatorNode::Begin() {
-  // Everyone is there and matched with everyone: the environment, the channel and both agents
+  // Everyone is there and matched with everyone: the environment, the channel and every agent
   // say READY once their own endpoints matched their peers'.
-  AwaitReaders(phases_, static_cast<std::uint32_t>(PeerNames().size()), options_.timeout,
+  AwaitReaders(phases_, static_cast<std::uint32_t>(peers_.size()), options_.timeout,
                "environment, channel and agents");
-  AwaitReady(participant_, PeerNames(), options_.timeout, drops_);
+  AwaitReady(participant_, peers_, options_.timeout, drops_);
   status_.Report(saic_msg_STATE_READY);
 }
 

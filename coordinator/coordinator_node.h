@@ -2,7 +2,7 @@
 // protobuf config as saic-lab, and writes the same result files as `saic-lab train`.
 //
 // How phase 1 travels: the environment publishes every agent's observations as usual; the
-// coordinator reads both agents' batches (it subscribes in both agent partitions), is the
+// coordinator reads every agent's batches (it subscribes in every agent partition), is the
 // centralized learner (the core's CentralizedTeam), and answers with one ActionBatch per agent
 // id, which the environment reads exactly as it reads the agents' own. The agents sit the phase
 // out. (CIC's phase 1 is instead a full-information phase that the agents run themselves.)
@@ -30,6 +30,7 @@ namespace saic::dds {
 struct CoordinatorOptions {
   int domain = 0;
   std::string config;
+  int agents = 0;  // K, the agents of the team (0: the config's)
   std::string out;
   Scheme scheme = Scheme::kPac;
   int bits = 1;
@@ -103,10 +104,10 @@ class CoordinatorNode : private PlanExecutor {
   void StartPhase(const Phase& phase);
   // Waits for the environment's end of the phase and returns its account (PhaseSummary).
   PhaseRecord AwaitPhaseEnd(const Phase& phase);
-  // Version 1 of both agents' codebooks of width `bits` (once per width).
+  // Version 1 of every agent's codebooks of width `bits` (once per width).
   void PublishCodebooks(std::span<const Codebook> codebooks, int bits);
   // The agents' tables of a learning phase (saic_qtable), their greedy policies and the exact
-  // objective of the pair.
+  // objective of the team.
   DecentralizedRun CollectTables(const PlannedPhase& planned, const Phase& phase,
                                  std::span<const Codebook> codebooks);
   // Publishes the exact objective of the policy of `planned` (saic_result).
@@ -117,6 +118,8 @@ class CoordinatorNode : private PlanExecutor {
   CoordinatorOptions options_;
   ExperimentParams params_;
   std::unique_ptr<Experiment> experiment_;
+  int agents_;                      // K
+  std::vector<std::string> peers_;  // every process but itself (PeerNames)
   Participant participant_;
   Topic<msg::PhaseControl> phase_topic_;
   Topic<msg::ObservationBatch> obs_topic_;
@@ -140,10 +143,10 @@ class CoordinatorNode : private PlanExecutor {
   std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition
   std::vector<std::unique_ptr<Writer<msg::ActionBatch>>> actions_;
   std::vector<std::unique_ptr<Writer<msg::Codebook>>> codebooks_;
-  std::unique_ptr<Subscriber> subscriber_;  // both agent partitions
+  std::unique_ptr<Subscriber> subscriber_;  // every agent partition
   std::unique_ptr<Inbox<msg::StepResultBatch>> results_;
   std::unique_ptr<Inbox<msg::PhaseSummary>> summaries_;
-  std::unique_ptr<Inbox<msg::QTable>> qtables_;  // both agent partitions
+  std::unique_ptr<Inbox<msg::QTable>> qtables_;  // every agent partition
   std::uint32_t next_index_ = 0;
   std::set<int> published_;  // the widths whose codebooks are out
   CheckpointStore store_;    // its own: the run state, the centralized learner's checkpoints

@@ -1,6 +1,6 @@
 // saic-coordinator: one experiment over DDS (phase 1 centralized, codebooks, phase 2).
 //   saic-coordinator --config F --scheme S --bits B --seed S --out DIR [--episodes K]
-//                    [--lanes L] [--domain D] [--run R] [--timeout-s 30] [--grace-s 5]
+//                    [--lanes L] [--agents K] [--domain D] [--run R] [--timeout-s 30] [--grace-s 5]
 //                    [--checkpoint-dir DIR [--checkpoint-every 2000] [--restart-wait-s 120]]
 // Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
 // signal, 1 anything else).
@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
                  "episodes of greedy execution (with --rate-set)")
       ->check(CLI::Range(static_cast<std::int64_t>(1), static_cast<std::int64_t>(1) << 40));
   saic::dds::AddTimeoutOption(app, timeout_s);
+  saic::dds::AddAgentsOption(app, o.agents);
   double grace_s = 5.0;
   app.add_option("--grace-s", grace_s,
                  "how long a process whose status lost liveliness may take "

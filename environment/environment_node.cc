@@ -20,10 +20,11 @@ namespace saic::dds {
 // step publishes them and waits for the agents' actions; the rest of the step's Acts read them.
 class EnvironmentNode::WireTeam {
  public:
-  WireTeam(EnvironmentNode& node, const Phase& phase, int stuck_steps)
+  WireTeam(EnvironmentNode& node, const Phase& phase, const LearnerParams& learner)
       : node_(node),
         phase_(phase),
-        stuck_steps_(stuck_steps),
+        stuck_steps_(learner.stuck_steps),
+        shaping_(learner.shaping),
         lanes_(static_cast<std::size_t>(phase.lanes)) {}
 
   // At a tick boundary: the final observations not sent yet and the episode each lane acted in
@@ -35,7 +36,7 @@ class EnvironmentNode::WireTeam {
       for (const Entry& e : lanes_[l].entries) {  // at a boundary: at most the final one
         out->set_has_final(true);
         out->clear_final_cell();
-        for (int c : e.s.cell) out->add_final_cell(c);
+        for (int i = 0; i < node_.agents_; ++i) out->add_final_cell(e.s.cell[i]);
         out->set_final_step(e.s.step);
         out->set_final_episode(e.episode);
       }
@@ -53,11 +54,11 @@ class EnvironmentNode::WireTeam {
       lanes_[l].episode = in.acted_episode();
       lanes_[l].entries.clear();
       if (!in.has_final()) continue;
-      if (in.final_cell_size() != kNumAgents)
+      if (in.final_cell_size() != env.agents())
         throw InputError("environment checkpoint: a final observation of " +
                          std::to_string(in.final_cell_size()) + " agents");
       Entry e{};
-      for (int i = 0; i < kNumAgents; ++i) {
+      for (int i = 0; i < env.agents(); ++i) {
         if (in.final_cell(i) < 0 || in.final_cell(i) >= env.num_cells())
           throw InputError("environment checkpoint: lane " + std::to_string(l) + "'s final cell " +
                            std::to_string(in.final_cell(i)) + " is off the grid");
@@ -76,6 +77,8 @@ class EnvironmentNode::WireTeam {
   }
 
   int stuck_steps() const { return stuck_steps_; }
+  // The learners' shaping of the rewards the agents are sent (learner.h; J is never shaped).
+  RewardShaping reward_shaping() const { return shaping_; }
 
   void Observe(int lane, const JointState& s, std::int64_t episode, Slot slot) {
     exchanged_ = false;
@@ -119,7 +122,8 @@ class EnvironmentNode::WireTeam {
   void Exchange() {
     const int lanes = static_cast<int>(lanes_.size());
     std::vector<msg::ObservationLane> out;
-    for (int i = 0; i < kNumAgents; ++i) {
+    const int agents = node_.agents_;
+    for (int i = 0; i < agents; ++i) {
       out.clear();
       for (int l = 0; l < lanes; ++l) {
         LaneState& ln = lanes_[l];
@@ -163,13 +167,13 @@ class EnvironmentNode::WireTeam {
       node_.obs_writers_[i]->Write(b);
     }
     // Wait for every agent's actions of this tick (the listener collects them).
-    std::array<std::vector<msg::ActionLane>, kNumAgents> got;
+    std::array<std::vector<msg::ActionLane>, kMaxAgents> got;
     {
       std::unique_lock lock(node_.mutex_);
       auto ready = [&] {
         auto it = node_.actions_by_tick_.find(tick_);
         return node_.action_failure_ || node_.next_ ||
-               (it != node_.actions_by_tick_.end() && it->second.count == kNumAgents);
+               (it != node_.actions_by_tick_.end() && it->second.count == agents);
       };
       AwaitListeners(
           lock, node_.actions_changed_, ready, [] { return std::uint64_t{0}; },
@@ -183,7 +187,7 @@ class EnvironmentNode::WireTeam {
       node_.actions_by_tick_.erase(node_.actions_by_tick_.begin(), std::next(it));
       node_.tick_ = tick_ + 1;  // later samples of this tick are duplicates
     }
-    for (int i = 0; i < kNumAgents; ++i)  // (lanes and actions in range: ValidateActions)
+    for (int i = 0; i < agents; ++i)  // (lanes and actions in range: ValidateActions)
       for (const auto& al : got[i]) lanes_[al.lane].actions[i] = al.action;
     for (auto& ln : lanes_) {
       ln.entries.clear();
@@ -200,6 +204,7 @@ class EnvironmentNode::WireTeam {
   EnvironmentNode& node_;
   Phase phase_;
   int stuck_steps_;
+  RewardShaping shaping_;
   std::vector<LaneState> lanes_;
   std::uint64_t tick_ = 0;  // this control's
   std::uint64_t base_ = 0;  // the phase's tick this control started at
@@ -268,7 +273,7 @@ class EnvironmentNode::ProgressReporter {
 
 EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
     : options_(options),
-      params_(LoadRunConfig(options.config)),
+      params_(LoadRunConfig(options.config, options.agents)),
       experiment_(std::make_unique<Experiment>(params_)),
       participant_(static_cast<dds_domainid_t>(options.domain)),
       phase_topic_(MakeTopic<msg::PhaseControl>(participant_)),
@@ -285,8 +290,9 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name,
              /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
+  agents_ = experiment_->env().agents();
   std::vector<std::string> all;
-  for (int i = 1; i <= kNumAgents; ++i) {
+  for (int i = 1; i <= agents_; ++i) {
     publishers_.push_back(
         std::make_unique<Publisher>(participant_, std::vector{AgentPartition(i)}));
     obs_writers_.push_back(
@@ -300,12 +306,13 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
 }
 
 int EnvironmentNode::Run() {
-  // Matched with everyone before saying READY: the coordinator, both agents (and the
+  // Matched with everyone before saying READY: the coordinator, every agent (and the
   // coordinator's action writers for the centralized phase; its observation readers exist
   // only while that phase runs).
   AwaitWriters(phases_->reader(), 1, options_.timeout, "coordinator's phase control");
-  AwaitWriters(actions_->reader(), 2 * kNumAgents, options_.timeout, "action writers");
-  for (int i = 0; i < kNumAgents; ++i)  // the coordinator's reader comes with phase 1
+  AwaitWriters(actions_->reader(), static_cast<std::uint32_t>(2 * agents_), options_.timeout,
+               "action writers");
+  for (int i = 0; i < agents_; ++i)  // the coordinator's reader comes with phase 1
     AwaitReaders(*obs_writers_[i], 1, options_.timeout,
                  "agent " + std::to_string(i + 1) + " reading its observations");
   actions_->Listen(mutex_, [this](const msg::ActionBatch& a) {
@@ -368,7 +375,7 @@ void EnvironmentNode::OnActions(const msg::ActionBatch& a) {
   StepContext ctx;
   ctx.run_id = phase_run_;
   ctx.phase_index = phase_index_;
-  ctx.agents = kNumAgents;
+  ctx.agents = agents_;
   ctx.lanes = phase_lanes_;
   ctx.cells = experiment_->env().num_cells();
   ctx.episodes = phase_episodes_;
@@ -380,7 +387,7 @@ void EnvironmentNode::OnActions(const msg::ActionBatch& a) {
   auto v = View(a.lanes);
   slot.assign(v.begin(), v.end());
   p.have[a.agent_id - 1] = true;
-  if (++p.count == kNumAgents) actions_changed_.notify_all();
+  if (++p.count == agents_) actions_changed_.notify_all();
 }
 
 void EnvironmentNode::AwaitCoordinatorReader(int agent, const Phase& phase,
@@ -405,7 +412,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   const ExperimentParams& p = experiment_->params();
   // Every agent partition: its agent and, in the centralized phase, the coordinator.
   const std::uint32_t readers = phase.kind == saic_msg_PHASE_CENTRALIZED ? 2 : 1;
-  for (int i = 0; i < kNumAgents; ++i) {
+  for (int i = 0; i < agents_; ++i) {
     const std::string whose = "agent " + std::to_string(i + 1) + "'s observations";
     AwaitReaders(*obs_writers_[i], readers, options_.timeout, "reader of " + whose);
     // The count alone may count a killed coordinator's reader (matched until its lease ends):
@@ -449,7 +456,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
       n.active_ = false;
     }
   } deactivate{*this};
-  WireTeam team(*this, phase, PhaseLearner(p, phase.kind).stuck_steps);
+  WireTeam team(*this, phase, PhaseLearner(p, phase.kind));
   PhaseRun run(experiment_->env(), team, opt);
   if (phase.first_tick > 0) {  // resumed: the state at the start of first_tick
     store_.Resume(Identity(phase), phase.purpose, phase.first_tick, phase.lanes, phase.episodes,
@@ -523,7 +530,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   // batch with the final count that says the phase is over.
   const int cells = experiment_->env().num_cells();
   std::vector<double> visits;
-  visits.reserve(static_cast<std::size_t>(kNumAgents * cells));
+  visits.reserve(static_cast<std::size_t>(agents_ * cells));
   for (const auto& v : rec.visits) {
     if (static_cast<int>(v.size()) != cells)
       throw std::logic_error("phase record: visits of " + std::to_string(v.size()) + " cells");
@@ -538,7 +545,7 @@ void EnvironmentNode::RunOnePhase(const Phase& phase) {
   summary.stuck_episodes = static_cast<std::uint64_t>(rec.stuck_episodes);
   summary.truncated_episodes = static_cast<std::uint64_t>(rec.truncated_episodes);
   summary.visit_tail_fraction = opt.visit_tail_fraction;
-  summary.agents = static_cast<std::uint16_t>(kNumAgents);
+  summary.agents = static_cast<std::uint16_t>(agents_);
   summary.cells = static_cast<std::uint16_t>(cells);
   Borrow(summary.visits, visits);
   summaries_.Write(summary);

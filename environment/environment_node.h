@@ -1,7 +1,7 @@
 // saic-environment: runs the rendezvous task for L lanes over DDS. It drives the core's own
 // lockstep loop (runner.h RunPhase) with a team whose calls become samples: each step it
 // publishes every agent's ObservationBatch (with the previous transition's outcome) and waits
-// for every agent's ActionBatch; in the centralized phase the coordinator answers for both.
+// for every agent's ActionBatch; in the centralized phase the coordinator answers for all of them.
 #pragma once
 
 #include <array>
@@ -21,6 +21,7 @@ namespace saic::dds {
 struct EnvironmentOptions {
   int domain = 0;
   std::string config;
+  int agents = 0;  // K, the agents of the team (0: the config's)
   std::chrono::milliseconds timeout{30000};
   std::string
       out;  // if set: greedy_execution_returns.csv of every greedy-execution phase goes here
@@ -74,10 +75,11 @@ class EnvironmentNode {
 
   // Shared with the actions listener, under mutex_.
   struct Pending {
-    std::array<std::vector<msg::ActionLane>, kNumAgents> lanes;
-    std::array<bool, kNumAgents> have{};
+    std::array<std::vector<msg::ActionLane>, kMaxAgents> lanes;
+    std::array<bool, kMaxAgents> have{};
     int count = 0;
   };
+  int agents_ = kNumAgents;  // K, the team's size (the config's, or --agents)
   std::mutex mutex_;
   std::condition_variable actions_changed_;
   std::exception_ptr action_failure_;

@@ -1,6 +1,6 @@
 // saic-environment: the rendezvous task as a DDS process.
-//   saic-environment --config F [--domain D] [--timeout-s 30] [--out DIR] [--checkpoint-dir DIR]
-//                    [--progress-s 10]
+//   saic-environment --config F [--agents K] [--domain D] [--timeout-s 30] [--out DIR]
+//                    [--checkpoint-dir DIR] [--progress-s 10]
 // Exit codes: saic/dds/process_main.h (0 done, 2 bad input, 3 a peer lost or silent, 130 a
 // signal, 1 anything else).
 #include <spdlog/spdlog.h>
@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-dir", o.checkpoint_dir,
                  "folder for checkpoints (its environment/ part), to resume after a restart");
   saic::dds::AddTimeoutOption(app, timeout_s);
+  saic::dds::AddAgentsOption(app, o.agents);
   double progress_s = 10.0;
   app.add_option("--progress-s", progress_s,
                  "log the phase's progress and rate this often (0: never)")

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Starts the five saic processes on this machine over DDS (loopback only: every process uses the
-# project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment.
+# Starts the saic processes on this machine over DDS (loopback only: every process uses the
+# project's configuration, launch/dds/loopback.xml, multicast off) and runs one experiment: the
+# environment, the channel, one agent per agent of the team and the coordinator.
 #   launch/run-local.sh --config F [--scheme pac] [--bits 1] [--seed 1] [--episodes K]
-#                       [--lanes L] [--domain 7] [--out DIR] [--build DIR] [--timeout-s 60]
+#                       [--lanes L] [--agents K] [--domain 7] [--out DIR] [--build DIR]
+#                       [--timeout-s 60]
 #                       [--rate-set "1 2 3" [--greedy-episodes E]] [--skip NAME] [--progress]
 #                       [--dds-config FILE] [--secure DIR]
 #                       [--checkpoint-dir DIR [--checkpoint-every N] [--restart]]
@@ -15,7 +17,9 @@
 # launch/dds/loopback.xml); it must keep multicast off and name its unicast peers.
 # --secure DIR: DDS Security; DIR is made by security/make-identities.sh and each process uses
 # its own DIR/NAME.xml (identity, permissions, loopback settings; it replaces --dds-config).
-# --skip NAME (environment, channel, agent1, agent2) leaves that process out, to be started by
+# --agents K: a team of K agents (2..4; default: the config's environment { agents }, else 2);
+# every process is given it, and agent1 .. agentK are started.
+# --skip NAME (environment, channel, agent<i>) leaves that process out, to be started by
 # hand (a late joiner); the coordinator waits --timeout-s for it.
 # --progress-s S: the environment logs the phase's progress and rate every S s (default 10; 0:
 # never). One log per process in DIR; Ctrl-C stops everything; the exit code is non-zero if any
@@ -27,7 +31,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 config="$root/launch/configs/best.pbtxt" scheme=pac bits=1 seed=1 episodes="" lanes="" domain=7
 out="$root/results/dds" build="${SAIC_BUILD_DIR:-$root/build}" timeout_s=60 rate_set="" greedy_episodes=""
 skip="" progress=0 dds_config="$root/launch/dds/loopback.xml" secure=""
-checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100 progress_s="" web_port=""
+checkpoint_dir="" checkpoint_every="" restart=0 max_restarts=100 progress_s="" web_port="" agents=""
 while (($#)); do
   case $1 in
     --config) config=$2; shift 2 ;;
@@ -36,6 +40,7 @@ while (($#)); do
     --seed) seed=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
     --lanes) lanes=$2; shift 2 ;;
+    --agents) agents=$2; shift 2 ;;
     --domain) domain=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --build) build=$2; shift 2 ;;
@@ -57,8 +62,17 @@ while (($#)); do
   esac
 done
 mkdir -p "$out"
+given_agents=$agents
+if [[ -z $agents ]]; then  # the config's team: its environment message's agents (default 2)
+  agents=$(sed 's/#.*//' "$config" | tr '\n' ' ' | grep -o 'environment *:\? *{[^}]*}' |
+    grep -o '[^_a-z]agents *: *[0-9]*' | grep -o '[0-9]*$' | head -1 || true)
+  agents=${agents:-2}
+fi
+[[ $agents =~ ^[2-4]$ ]] || { echo "run-local.sh: --agents must be 2..4, got $agents" >&2; exit 2; }
+agent_names=()
+for ((i = 1; i <= agents; i++)); do agent_names+=("agent$i"); done
 if [[ -n $secure ]]; then  # saic-ctl (--progress) runs as ctl, each process as itself (start)
-  for n in environment channel agent1 agent2 coordinator ctl ${web_port:+web}; do
+  for n in environment channel "${agent_names[@]}" coordinator ctl ${web_port:+web}; do
     [[ -r $secure/$n.xml ]] || { echo "run-local.sh: no $secure/$n.xml (security/make-identities.sh DIR)" >&2; exit 2; }
   done
   dds_config=$secure/ctl.xml
@@ -69,6 +83,7 @@ if ((restart)) && [[ -z $checkpoint_dir ]]; then
   echo "run-local.sh: --restart needs --checkpoint-dir" >&2; exit 2
 fi
 common=(--config "$config" --domain "$domain")
+[[ -n $given_agents ]] && common+=(--agents "$agents")  # (else every process reads the config's)
 [[ -n $checkpoint_dir ]] && common+=(--checkpoint-dir "$checkpoint_dir")
 pids=() names=()
 declare -A cmds=()
@@ -120,8 +135,10 @@ env_cmd=("$build/environment/saic-environment" "${common[@]}" --timeout-s "$time
 [[ -n $progress_s ]] && env_cmd+=(--progress-s "$progress_s")
 start environment "${env_cmd[@]}"
 start channel "$build/channel/saic-channel" "${common[@]}" --timeout-s "$timeout_s"
-start agent1 "$build/agents/saic-agent" --id 1 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
-start agent2 "$build/agents/saic-agent" --id 2 "${common[@]}" --out "$out" --timeout-s "$timeout_s"
+for ((i = 1; i <= agents; i++)); do
+  start "agent$i" "$build/agents/saic-agent" --id "$i" "${common[@]}" --out "$out" \
+    --timeout-s "$timeout_s"
+done
 coord=("$build/coordinator/saic-coordinator" "${common[@]}" --scheme "$scheme" --bits "$bits"
        --seed "$seed" --out "$out" --timeout-s "$timeout_s")
 [[ -n $episodes ]] && coord+=(--episodes "$episodes")

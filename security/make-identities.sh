@@ -3,25 +3,30 @@
 #   identity_ca.pem / permissions_ca.pem      the two CAs' certificates (their keys: *_ca_key.pem)
 #   NAME_key.pem, NAME_cert.pem               one identity per participant (ECDSA P-256, signed
 #                                             by the identity CA): environment channel agent1
-#                                             agent2 coordinator ctl web, and intruder (for the tests:
-#                                             a genuine certificate with no useful permissions)
+#                                             .. agentK coordinator ctl web, and intruder (for the
+#                                             tests: a genuine certificate with no useful
+#                                             permissions)
 #   governance.p7s, permissions.p7s           security/*.xml.in filled in and S/MIME-signed by
 #                                             the permissions CA (the .xml beside them)
 #   NAME.xml                                  the Cyclone configuration of NAME: the project's
 #                                             launch/dds/loopback.xml (multicast off, unicast
 #                                             peer) plus its <Security> element
-# Usage: security/make-identities.sh OUTDIR [--days N] [--data-protection ENCRYPT|SIGN|NONE]
+# Usage: security/make-identities.sh OUTDIR [--agents K] [--days N]
+#                                           [--data-protection ENCRYPT|SIGN|NONE]
 #                                           [--metadata-protection ENCRYPT|SIGN|NONE]
+# --agents K (2..4, default 2): a team of K agents; agent i may write and read its own
+# partition agent<i> only, as with two.
 # Run a process with CYCLONEDDS_URI=file://OUTDIR/NAME.xml (launch/run-local.sh --secure OUTDIR
 # does it for the five; saic-ctl needs CYCLONEDDS_URI=file://OUTDIR/ctl.xml). The keys are
 # unencrypted files readable by the user only: OUTDIR is for one run or test, not for keeping.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-usage() { sed -n '2,17p' "$0"; }
-out="" days=30 data=ENCRYPT metadata=SIGN
+usage() { sed -n '2,20p' "$0"; }
+out="" days=30 data=ENCRYPT metadata=SIGN agents=2
 while (($#)); do
   case $1 in
     --days) days=$2; shift 2 ;;
+    --agents) agents=$2; shift 2 ;;
     --data-protection) data=$2; shift 2 ;;
     --metadata-protection) metadata=$2; shift 2 ;;
     -h|--help) usage; exit 0 ;;
@@ -33,13 +38,18 @@ done
 for k in "$data" "$metadata"; do
   [[ $k =~ ^(ENCRYPT|SIGN|NONE)$ ]] || { echo "make-identities.sh: protection kind $k?" >&2; exit 2; }
 done
+[[ $agents =~ ^[2-4]$ ]] || { echo "make-identities.sh: --agents must be 2..4, got $agents" >&2; exit 2; }
 command -v openssl >/dev/null || { echo "make-identities.sh: openssl is missing (tools/setup.sh)" >&2; exit 2; }
 
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 umask 077
 subject="C=ZZ,O=saic"                       # Cyclone wants it without spaces
-names=(environment channel agent1 agent2 coordinator ctl web intruder)
+agent_names=() agent_partitions=""
+for ((i = 1; i <= agents; i++)); do
+  agent_names+=("agent$i") agent_partitions+="<partition>agent$i</partition>"
+done
+names=(environment channel "${agent_names[@]}" coordinator ctl web intruder)
 ossl() { openssl "$@" 2>"$out/openssl.err" || { cat "$out/openssl.err" >&2; exit 1; }; }
 
 # 1. the two CAs, self-signed
@@ -62,8 +72,17 @@ not_before=$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)
 not_after=$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)
 sed -e "s/@DATA_PROTECTION@/$data/g" -e "s/@METADATA_PROTECTION@/$metadata/g" \
   "$root/security/governance.xml.in" >"$out/governance.xml"
-sed -e "s/@SUBJECT@/$subject/g" -e "s/@NOT_BEFORE@/$not_before/g" -e "s/@NOT_AFTER@/$not_after/g" \
-  "$root/security/permissions.xml.in" >"$out/permissions.xml"
+# (the agent grant once per agent, every agent partition where the template lists them)
+awk -v k="$agents" '
+  /@AGENT_GRANT_BEGIN@/ { grant = 1; block = ""; next }
+  /@AGENT_GRANT_END@/ {
+    for (i = 1; i <= k; i++) { b = block; gsub(/@ID@/, i, b); printf "%s", b }
+    grant = 0; next
+  }
+  grant { block = block $0 "\n"; next }
+  { gsub(/@ID@/, "1..K"); print }' "$root/security/permissions.xml.in" |
+  sed -e "s/@SUBJECT@/$subject/g" -e "s/@NOT_BEFORE@/$not_before/g" -e "s/@NOT_AFTER@/$not_after/g" \
+    -e "s|@AGENT_PARTITIONS@|$agent_partitions|g" >"$out/permissions.xml"
 for doc in governance permissions; do
   ossl smime -sign -text -in "$out/$doc.xml" -out "$out/$doc.p7s" \
     -signer "$out/permissions_ca.pem" -inkey "$out/permissions_ca_key.pem"

@@ -58,6 +58,7 @@ saic_test_domain(SYSTEM_SWITCH 137)
 saic_test_domain(SYSTEM_LATE 138)
 saic_test_domain(SYSTEM_PIPELINE 139)
 saic_test_domain(SYSTEM_PROGRESS 143)
+saic_test_domain(SYSTEM_AGENTS 144)
 saic_test_domain(EXIT_CODES 140)
 # tests/idl: every topic type, every enum through Cyclone
 saic_test_domain(IDL_TOPICS 141)

@@ -121,7 +121,7 @@ void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
       throw InputError(of + ": " + std::to_string(d.lane_steps()) + " lane-steps");
     CheckTableValues(of, std::vector<double>{}, d.visits());
     for (const auto& t : d.tables()) {
-      if (t.agent() > static_cast<unsigned>(kNumAgents))
+      if (t.agent() > static_cast<unsigned>(env.agents()))
         throw InputError(of + ": a table of agent " + std::to_string(t.agent()));
       CheckTableValues(of + ": agent " + std::to_string(t.agent()) + "'s table", t.q(), t.visits());
     }
@@ -242,13 +242,18 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
   r.started = s.started();
   r.finished = s.finished();
   r.active = s.active();
+  // The team's size is the lanes' (every lane holds one cell, action and slip stream per agent).
+  const int k = s.lanes_size() > 0 ? s.lanes(0).cell_size() : kNumAgents;
+  if (k < kNumAgents || k > kMaxAgents)
+    throw InputError("phase state: lanes of " + std::to_string(k) + " agents (" +
+                     std::to_string(kNumAgents) + ".." + std::to_string(kMaxAgents) + ")");
   for (const auto& l : s.lanes()) {
     PhaseLane ln;
-    if (l.cell_size() != kNumAgents || l.actions_size() != kNumAgents)
+    if (l.cell_size() != k || l.actions_size() != k)
       throw InputError("phase state: a lane of " + std::to_string(l.cell_size()) + " cells and " +
-                       std::to_string(l.actions_size()) + " actions (" +
-                       std::to_string(kNumAgents) + " agents)");
-    for (int i = 0; i < kNumAgents; ++i) {
+                       std::to_string(l.actions_size()) + " actions (" + std::to_string(k) +
+                       " agents)");
+    for (int i = 0; i < k; ++i) {
       ln.s.cell[static_cast<std::size_t>(i)] = l.cell(i);
       ln.actions[static_cast<std::size_t>(i)] = l.actions(i);
     }
@@ -263,18 +268,19 @@ PhaseRunSnapshot FromProto(const pb::PhaseRunState& s) {
     ln.truncated = l.truncated();
     ln.reward = l.reward();
     ln.rng.set_state(FromProto(l.rng()));
-    if (l.slip_size() != kNumAgents)
+    if (l.slip_size() != k)
       throw InputError("phase state: a lane of " + std::to_string(l.slip_size()) +
-                       " slip streams (" + std::to_string(kNumAgents) + " agents)");
-    for (int i = 0; i < kNumAgents; ++i)
+                       " slip streams (" + std::to_string(k) + " agents)");
+    for (int i = 0; i < k; ++i)
       ln.slip[static_cast<std::size_t>(i)].set_state(FromProto(l.slip(i)));
     r.lanes.push_back(ln);
   }
   r.record.return_sum = s.return_sum();
-  const auto cells = s.visits_size() / kNumAgents;
-  if (s.visits_size() % kNumAgents != 0)
+  const auto cells = s.visits_size() / k;
+  if (s.visits_size() % k != 0)
     throw InputError("phase state: " + std::to_string(s.visits_size()) + " visit counts");
-  for (int i = 0; i < kNumAgents; ++i)
+  r.record.visits.assign(static_cast<std::size_t>(k), {});
+  for (int i = 0; i < k; ++i)
     r.record.visits[static_cast<std::size_t>(i)].assign(s.visits().begin() + i * cells,
                                                         s.visits().begin() + (i + 1) * cells);
   r.record.lane_steps = s.lane_steps();

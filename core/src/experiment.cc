@@ -136,8 +136,7 @@ CentralizedRun Experiment::RunCentralized(std::uint64_t seed, const Progress& pr
   run.q = team.learner().q_values();
   run.visits = team.learner().visit_counts();
   run.policy.joint_action = GreedyPolicyOf(team.learner(), seed, opt.purpose, 0);
-  run.objective = env_.agents() == kNumAgents ? Evaluate(env_, run.policy)
-                                              : EvaluateJoint(env_, run.policy.joint_action);
+  run.objective = ExactObjective(env_, run.policy);
   return run;
 }
 
@@ -172,16 +171,12 @@ DecentralizedRun Experiment::RunDecentralized(const PlannedPhase& phase,
   }
   bool ideal = channel.erasure == 0.0 && channel.flip == 0.0;
   for (const Codebook& cb : codebooks) ideal = ideal && cb.bits <= channel.budget;
-  if (env_.agents() != kNumAgents) {
-    if (!ideal)
-      throw InputError(std::to_string(env_.agents()) +
-                       " agents over an impaired channel (erasure, flips or a budget below a "
-                       "width): exact evaluation of that is for two agents so far");
-    run.objective = EvaluateDecentralized(env_, run.policy.codebook, run.policy.action);
-  } else {
-    run.objective = ideal ? Evaluate(env_, ToJointPolicy(env_, run.policy))
-                          : EvaluateImpaired(env_, run.policy, channel);
-  }
+  if (env_.agents() != kNumAgents && !ideal)
+    throw InputError(std::to_string(env_.agents()) +
+                     " agents over an impaired channel (erasure, flips or a budget below a "
+                     "width): exact evaluation of that is for two agents so far");
+  run.objective =
+      ideal ? ExactObjective(env_, run.policy) : EvaluateImpaired(env_, run.policy, channel);
   return run;
 }
 

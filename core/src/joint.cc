@@ -211,4 +211,14 @@ double EvaluateJoint(const Rendezvous& env, const std::vector<int>& joint_action
   return j;
 }
 
+double ExactObjective(const Rendezvous& env, const JointPolicy& policy) {
+  return env.agents() == kNumAgents ? Evaluate(env, policy)
+                                    : EvaluateJoint(env, policy.joint_action);
+}
+
+double ExactObjective(const Rendezvous& env, const DecentralizedPolicy& policy) {
+  return env.agents() == kNumAgents ? Evaluate(env, ToJointPolicy(env, policy))
+                                    : EvaluateDecentralized(env, policy.codebook, policy.action);
+}
+
 }  // namespace saic

@@ -15,9 +15,16 @@ namespace saic::dds {
 
 // The IDL's Scheme enum is in the order of the core's scheme table (scheme.h; the IDL test
 // checks it), so a scheme crosses the wire as its index.
-ExperimentParams LoadRunConfig(const std::string& path) {
+ExperimentParams LoadRunConfig(const std::string& path, int agents) {
   ExperimentParams p = LoadConfig(path);
-  RequireTwoAgents(p.environment, "a run over DDS");
+  if (agents != 0) {
+    p.environment.agents = agents;
+    Validate(p);  // (the same checks as the config's own count)
+  }
+  if (p.codebook_from_agents != 0 && p.codebook_from_agents != p.environment.agents)
+    throw InputError(path +
+                     ": codebook from_agents: the 2-agent shortcut is for saic-lab so far; " +
+                     "a run over DDS makes its codebooks in its own task");
   if (!p.widths.empty())
     throw InputError(path + ": communication bits: a width per sender is for saic-lab so far; " +
                      "a run over DDS gives every sender the same width");

@@ -44,4 +44,11 @@ CLI::Option* AddTimeoutOption(CLI::App& app, int& seconds) {
       ->check(CLI::Range(1, 86400));
 }
 
+CLI::Option* AddAgentsOption(CLI::App& app, int& agents) {
+  return app
+      .add_option("--agents", agents,
+                  "K, the agents of the team (default: the config's; every process the same)")
+      ->check(CLI::Range(kNumAgents, kMaxAgents));
+}
+
 }  // namespace saic::dds

@@ -24,10 +24,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Rendezvous SmallGrid() {
+Rendezvous SmallGrid(int agents = kNumAgents) {
   EnvironmentParams e;
   e.grid = 4;
   e.goal = 5;
+  e.agents = agents;
   e.step_cap = 12;  // truncations happen: final observations cross the checkpoint
   return Rendezvous(e);
 }
@@ -50,9 +51,9 @@ M RoundTrip(const M& m) {
   return back;
 }
 
-std::array<Codebook, kNumAgents> Codes(const Rendezvous& env) {
-  std::array<Codebook, kNumAgents> c;
-  for (int i = 0; i < kNumAgents; ++i) {
+std::vector<Codebook> Codes(const Rendezvous& env) {
+  std::vector<Codebook> c(static_cast<std::size_t>(env.agents()));
+  for (int i = 0; i < env.agents(); ++i) {
     c[i].bits = 2;
     for (int x = 0; x < env.num_cells(); ++x) c[i].code.push_back((x + i) % 4);
   }
@@ -94,11 +95,13 @@ void ExpectSameReturns(const std::vector<Ended>& whole, const std::vector<Ended>
 struct DecentralizedCase {
   LearnerParams learner;
   ChannelParams channel;
+  int agents = kNumAgents;
 };
 
 // Runs the whole phase, then again stopped at `cut` and resumed from protobuf bytes.
 void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, std::int64_t cut) {
-  const Rendezvous env = SmallGrid();
+  const Rendezvous env = SmallGrid(c.agents);
+  const int k = env.agents();
   LearnerParams lp = c.learner;
   lp.gamma = env.gamma();
   const PhaseOptions opt = Opt(lanes);
@@ -107,7 +110,7 @@ void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, st
   const PhaseRecord want = RunPhase(env, whole, Reporting(opt, ended_whole));
 
   pb::PhaseRunState phase;
-  std::array<pb::TeamState, kNumAgents> agents;
+  std::vector<pb::TeamState> agents(static_cast<std::size_t>(k));
   pb::ChannelState channel;
   {
     DecentralizedTeam first(env, Codes(env), lp, opt, c.channel);
@@ -116,11 +119,11 @@ void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, st
     }
     ASSERT_EQ(run.tick(), cut) << "the phase ended before the cut";
     ToProto(run.snapshot(), &phase);
-    for (int i = 0; i < kNumAgents; ++i) ToProto(first.agent(i).snapshot(), &agents[i]);
+    for (int i = 0; i < k; ++i) ToProto(first.agent(i).snapshot(), &agents[i]);
     ToProto(first.lane_channel().snapshot(), &channel);
   }  // everything of the first part is gone
   DecentralizedTeam second(env, Codes(env), lp, opt, c.channel);
-  for (int i = 0; i < kNumAgents; ++i) second.agent(i).Restore(FromProto(RoundTrip(agents[i])));
+  for (int i = 0; i < k; ++i) second.agent(i).Restore(FromProto(RoundTrip(agents[i])));
   second.lane_channel().Restore(FromProto(RoundTrip(channel)));
   PhaseRun run(env, second, Reporting(opt, ended_after));
   run.Restore(FromProto(RoundTrip(phase)));
@@ -128,7 +131,8 @@ void ExpectDecentralizedResumesExactly(const DecentralizedCase& c, int lanes, st
   }
   const PhaseRecord& got = run.record();
   ExpectSameReturns(ended_whole, ended_before, ended_after, want, got);
-  for (int i = 0; i < kNumAgents; ++i) {
+  ASSERT_EQ(got.visits.size(), static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i) {
     EXPECT_EQ(second.learner(i).q_values(), whole.learner(i).q_values()) << "agent " << i;
     EXPECT_EQ(second.learner(i).visit_counts(), whole.learner(i).visit_counts());
     EXPECT_EQ(got.visits[i], want.visits[i]);
@@ -146,6 +150,18 @@ TEST(CheckpointTest, DecentralizedUcbWithAnImpairedChannelResumesExactly) {
   c.channel = {.budget = 2, .erasure = 0.1, .flip = 0.05};
   for (std::int64_t cut : {1, 37, 2000}) ExpectDecentralizedResumesExactly(c, 4, cut);
   ExpectDecentralizedResumesExactly(c, 1, 555);
+}
+
+// A team of three and of four: a cell, an action and a slip stream per agent in every lane,
+// a stream per lane and link in the channel.
+TEST(CheckpointTest, TeamsOfThreeAndFourResumeExactly) {
+  DecentralizedCase c;
+  c.channel = {.budget = 2, .erasure = 0.1, .flip = 0.05};
+  c.agents = 3;
+  ExpectDecentralizedResumesExactly(c, 4, 300);
+  c.agents = 4;
+  c.channel = {.budget = 1};
+  ExpectDecentralizedResumesExactly(c, 2, 150);
 }
 
 TEST(CheckpointTest, EpsilonGreedyLenientAndHystereticResumeExactly) {

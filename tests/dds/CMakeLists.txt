@@ -62,9 +62,9 @@ set_tests_properties(dds_exit_codes PROPERTIES TIMEOUT 180 LABELS dds)
 
 # The five processes end to end (launch/run-local.sh, system_test.sh), each case on its own
 # domain (SAIC_DOMAIN_SYSTEM_<CASE>); the ctl case also gets an empty one.
-set(system_cases equivalence killed ctl pcap rate switch late pipeline intruder progress)
-set(system_names equivalence killed_agent ctl pcap rate_change rate_switch late_agent pipeline
-                 intruder progress)
+set(system_cases equivalence agents killed ctl pcap rate switch late pipeline intruder progress)
+set(system_names equivalence agents killed_agent ctl pcap rate_change rate_switch late_agent
+                 pipeline intruder progress)
 foreach(case name IN ZIP_LISTS system_cases system_names)
   string(TOUPPER ${case} key)
   set(extra)

@@ -5,6 +5,9 @@
 #                EMPIRICAL p and pac with moves that slip complete, and their Q-tables,
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
+#   agents:      teams of K > 2, one agent process each (run-local.sh --agents K): pac, saic and
+#                cic with 3 agents, pac with 4 and shaped arrivals; Q-tables, codebooks and
+#                objective identical to `saic-lab train --agents K`;
 #   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
 #   intruder:    a foreign participant writes bad samples all along: dropped, counted, shown in
 #                saic-ctl status; the result is saic-lab's;
@@ -60,6 +63,39 @@ equivalence)
   # The slips were drawn: pac's tables differ from the run without them.
   ! cmp -s "$workdir/dds_pac/qtable_centralized.pb" "$workdir/dds_pac_slip/qtable_centralized.pb" ||
     fail "pac with slip 0.1 learned the same centralized Q-table as without"
+  ;;
+agents)
+  sed 's/^name: "small"/name: "small_shaped"/; s/^decentralized { /decentralized { reward_shaping: ARRIVALS /' \
+    "$workdir/small.pbtxt" >"$workdir/shaped.pbtxt"
+  grep -q 'reward_shaping: ARRIVALS' "$workdir/shaped.pbtxt" || fail "shaped.pbtxt: $(cat "$workdir/shaped.pbtxt")"
+  for case in pac:3 saic:3 cic:3 pac:4:shaped; do
+    IFS=: read -r scheme k shaped <<<"$case"
+    config=$workdir/small.pbtxt name=${scheme}_$k
+    [[ -n $shaped ]] && config=$workdir/shaped.pbtxt name=${name}_shaped
+    start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$config" \
+      --agents "$k" --scheme "$scheme" --bits 1 --seed 3 --domain "$domain" \
+      --out "$workdir/dds_$name" --timeout-s 20
+    finish run || fail "the distributed $name run failed: $(tail -n 3 "$workdir"/dds_$name/*.log)"
+    for ((i = 1; i <= k; i++)); do  # one process per agent
+      grep -q "saic-agent $i: config" "$workdir/dds_$name/agent$i.log" || fail "$name: no agent $i"
+    done
+    "$build/tools/lab/saic-lab" train --config "$config" --agents "$k" --scheme "$scheme" \
+      --bits 1 --seed 3 --out "$workdir/lab_$name" >"$workdir/lab_$name.out" 2>&1 ||
+      fail "saic-lab train: $(tail -n 3 "$workdir/lab_$name.out")"
+    files=0
+    for path in "$workdir/lab_$name"/*.pb; do
+      f=$(basename "$path")
+      [[ $f == result.pb ]] && continue
+      cmp "$path" "$workdir/dds_$name/$f" || fail "$name: $f differs (or is missing)"
+      files=$((files + 1))
+    done
+    # every agent's Q-table, and a codebook per agent where the scheme has them
+    ((files >= k + 1)) || fail "$name: only $files files to compare"
+    lab=$(grep -o 'objective [0-9.]*' "$workdir/lab_$name.out")
+    dds=$(grep -o 'objective [0-9.]*' "$workdir/dds_$name/coordinator.log" | tail -1)
+    [[ -n $lab && $lab == "$dds" ]] || fail "$name: objective '$dds' over DDS vs '$lab' in-process"
+    echo "$name: $files identical Q-table and codebook files, $dds"
+  done
   ;;
 killed)
   start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \

@@ -854,7 +854,10 @@ TEST(ProcessStatusTest, AcceptsAndChecksEveryField) {
   reject([](P& x) { SetRaw(x.state, 6); }, Reason::kBadValue, {"state 6"});
   reject([](P& x) { SetRaw(x.kind, 77); }, Reason::kBadValue, {"kind 77"});
   reject([](P& x) { x.agent_id = 0; }, Reason::kWrongAgent);
+  reject([](P& x) { x.agent_id = 5; }, Reason::kWrongAgent);  // (agents 4 by default)
+  ctx.agents = 2;
   reject([](P& x) { x.agent_id = 3; }, Reason::kWrongAgent);
+  ctx.agents = 4;
   reject([](P& x) { x.role = saic_msg_ROLE_CHANNEL; }, Reason::kWrongAgent);  // agent_id 1
   reject([](P& x) { x.ticks_per_s = kNaN; }, Reason::kBadValue);
   reject([](P& x) { x.ticks_per_s = -1.0; }, Reason::kBadValue);

@@ -13,7 +13,8 @@
 #                a listener with the ctl identity reads the same topics;
 #   agents:      each agent's identity may create exactly its own endpoints: reading the other
 #                agent's codes, observations or deliveries, writing deliveries, codebooks or the
-#                other agent's codes or actions is refused (the channel is the only path).
+#                other agent's codes or actions is refused (the channel is the only path), with
+#                a third agent's identity too (make-identities.sh --agents 3).
 # Exit 77 (skipped) only when Cyclone's security plugins or openssl are missing.
 root=$1 build=$2 domain=$3 case_name=$4
 source "$root/tests/dds/lib.sh"
@@ -30,7 +31,7 @@ command -v openssl >/dev/null || { echo "SKIP: openssl is not installed"; exit 7
 peer="$build/tests/dds/saic_dds_peer"
 ctl="$build/tools/ctl/saic-ctl"
 ids=$workdir/ids
-bash "$root/security/make-identities.sh" "$ids" >"$workdir/ids.log" || fail "make-identities.sh: $(cat "$workdir/ids.log")"
+bash "$root/security/make-identities.sh" "$ids" --agents 3 >"$workdir/ids.log" || fail "make-identities.sh: $(cat "$workdir/ids.log")"
 as() { local who=$1; shift; CYCLONEDDS_URI="file://$ids/$who.xml" "$@"; }  # as NAME CMD...
 uri() { echo "CYCLONEDDS_URI=file://$ids/$1.xml"; }  # for start: start X S env "$(uri NAME)" CMD
 
@@ -230,6 +231,15 @@ agents)
     check $a write saic_phase_control 0 refused
     check $a write saic_channel_settings 0 refused
   done
+  # a third agent (make-identities.sh --agents 3): its own partition, and no other's
+  check agent3 write saic_code 3 allowed
+  check agent3 read saic_delivered 3 allowed
+  check agent3 read saic_observation 1 refused
+  check agent3 read saic_delivered 2 refused
+  check agent1 read saic_delivered 3 refused
+  check agent2 write saic_code 3 refused
+  check channel write saic_delivered 3 allowed
+  check coordinator write saic_action 3 allowed
   # only the channel writes deliveries, only the coordinator codebooks and phase control, only
   # ctl the channel settings
   check channel write saic_delivered 1 allowed

@@ -226,7 +226,7 @@ void PrintStats(const msg::ChannelStats& s) {
 
 std::vector<std::string> AllAgentPartitions() {
   std::vector<std::string> v;
-  for (int i = 1; i <= saic::kNumAgents; ++i) v.push_back(AgentPartition(i));
+  for (int i = 1; i <= saic::kMaxAgents; ++i) v.push_back(AgentPartition(i));
   return v;
 }
 
@@ -265,7 +265,7 @@ int main(int argc, char** argv) {
                    "saic_result")
       ->required();
   echo->add_option("--agent", agent, "only this agent's partition (per-agent topics)")
-      ->check(CLI::Range(1, saic::kNumAgents));
+      ->check(CLI::Range(1, saic::kMaxAgents));
   echo->add_option("--count", count, "stop after N samples (0: until --seconds)")
       ->check(CLI::Range(0, 1000000));
   echo->add_option("--seconds", echo_s, "stop after S seconds");
@@ -274,7 +274,7 @@ int main(int argc, char** argv) {
   auto* show = codebook->add_subcommand("show", "the agent's latest codebooks as grid maps");
   int cb_agent = 1;
   double cb_s = 2.0;
-  show->add_option("--agent", cb_agent, "agent id")->check(CLI::Range(1, saic::kNumAgents));
+  show->add_option("--agent", cb_agent, "agent id")->check(CLI::Range(1, saic::kMaxAgents));
   show->add_option("--seconds", cb_s, "how long to listen");
   codebook->require_subcommand(1);
 

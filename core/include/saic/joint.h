@@ -21,6 +21,7 @@
 
 #include "saic/codebook.h"
 #include "saic/environment.h"
+#include "saic/evaluation.h"
 
 namespace saic {
 
@@ -38,5 +39,11 @@ double EvaluateDecentralized(const Rendezvous& env, std::span<const Codebook> co
 // the most significant base-5 digit; entries of states with an agent on the goal ignored).
 double EvaluateJoint(const Rendezvous& env, const std::vector<int>& joint_action,
                      std::vector<double>* values = nullptr);
+
+// J^pi of a team's policy over an ideal channel, whatever its size: two agents through the
+// two-agent evaluator (evaluation.h), more through the K-agent ones above. saic-lab and the
+// coordinator evaluate every policy with these.
+double ExactObjective(const Rendezvous& env, const JointPolicy& policy);
+double ExactObjective(const Rendezvous& env, const DecentralizedPolicy& policy);
 
 }  // namespace saic

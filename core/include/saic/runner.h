@@ -296,6 +296,14 @@ class LaneChannel {
 inline int ReceivedCodes(const Codebook& partner, int budget) {
   return 1 << std::min(partner.bits, budget);
 }
+// What agent `agent` receives from all the others under budget C: the product of their
+// ReceivedCodes, the size of its received part of the observation (R_i).
+inline int ReceivedFromAll(std::span<const Codebook> codebooks, int agent, int budget) {
+  int combinations = 1;
+  for (int j = 0; j < static_cast<int>(codebooks.size()); ++j)
+    if (j != agent) combinations *= ReceivedCodes(codebooks[j], budget);
+  return combinations;
+}
 
 // Independent learners, one per agent (codebooks.size() = env.agents() of them), over (own
 // cell, received codes): agent i receives every other agent's code, and its observation is the

@@ -40,9 +40,10 @@ msg::PhaseKind ToWire(PhaseKind kind);
 // The core's kind of a phase control's kind (none for a hold and the end).
 std::optional<PhaseKind> CoreKind(msg::PhaseKind kind);
 
-// The experiment config of a run over DDS (LoadConfig), refused with InputError unless it has
-// two agents: the processes run two so far.
-ExperimentParams LoadRunConfig(const std::string& path);
+// The experiment config of a run over DDS (LoadConfig) with `agents` agents (0: the config's;
+// every process of a run is given the same). Refused with InputError where the processes do not
+// follow saic-lab yet: a width per sender, and ESAIC's 2-agent shortcut.
+ExperimentParams LoadRunConfig(const std::string& path, int agents = 0);
 
 // Logs the stale temporary files a process removed at start (RemoveStaleTemporaries), one line
 // each: "<who>: removed <file>, a write cut short".

@@ -32,5 +32,8 @@ int RunProcess(const std::string& who, const std::function<int()>& body);
 
 // The --timeout-s option every process takes: give up when a peer is silent this long.
 CLI::Option* AddTimeoutOption(CLI::App& app, int& seconds);
+// --agents K: the team's size, overriding the config's (as saic-lab's --agents does); every
+// process of a run must be given the same. 0, the default, keeps the config's.
+CLI::Option* AddAgentsOption(CLI::App& app, int& agents);
 
 }  // namespace saic::dds

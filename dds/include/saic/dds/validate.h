@@ -214,7 +214,7 @@ struct ChannelStatsContext {
 Verdict ValidateChannelStats(const msg::ChannelStats& s, const ChannelStatsContext& ctx);
 
 struct ProcessStatusContext {
-  int agents = 2;
+  int agents = 4;  // (kMaxAgents: a status reader need not know the run's team)
   int max_bits = 16;
 };
 // A non-empty NUL-terminated name, known role, state and kind, agent_id in 1..agents for an
