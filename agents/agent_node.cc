@@ -211,7 +211,7 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
   };
   ctx.grid = env.grid();
   ctx.goal = env.goal() + 1;
-  const auto key = std::make_pair(phase.scheme, phase.bits);
+  const auto key = std::make_pair(phase.scheme, SenderWidth(params_, options_.id - 1, phase.bits));
   codebooks_->Pump(
       [&](const msg::Codebook& m) {
         if (!drops_.Keep(ValidateCodebook(m, ctx), "codebook")) return;
@@ -229,14 +229,21 @@ void AgentNode::RunActive(const Phase& phase) {
   const ExperimentParams& p = experiment_->params();
   const bool greedy = phase.kind == saic_msg_PHASE_GREEDY_EXECUTION;
   Codebook own;
-  int per_sender = 0, received = 1;
+  PerAgent per_sender{};
+  int received = 1;
   if (!greedy) {
     own = AwaitCodebook(phase);
-    // Every other sender's code width is the same B (the scheme's); the channel carries
-    // min(B, C) of it.
-    per_sender =
-        ReceivedCodes(own, phase.kind == saic_msg_PHASE_FULL_INFORMATION ? 30 : phase.bits);
-    for (int j = 1; j < agents_; ++j) received *= per_sender;
+    // Each sender's width is the scheme's B, or its own where the config gives one per sender;
+    // the channel carries min(B_j, C) of it.
+    const bool full = phase.kind == saic_msg_PHASE_FULL_INFORMATION;
+    const int budget = full ? kPerfectChannelBudget : phase.bits;
+    for (int j = 0; j < agents_; ++j) {
+      if (j == options_.id - 1) continue;
+      Codebook sender;
+      sender.bits = full ? own.bits : SenderWidth(params_, j, phase.bits);
+      per_sender[j] = ReceivedCodes(sender, budget);
+      received *= per_sender[j];
+    }
   }
   AwaitReaders(codes_, 1, options_.timeout, "channel reading agent " + std::to_string(options_.id));
   AwaitReaders(actions_, 1, options_.timeout,
@@ -495,11 +502,11 @@ void AgentNode::SendCodes(const Codebook& codebook) {
   codes_.Write(cb);
 }
 
-int AgentNode::Received(const Deliveries& d, std::size_t k, int per_sender) const {
+int AgentNode::Received(const Deliveries& d, std::size_t k, const PerAgent& per_sender) const {
   int received = 0;
   for (int j = 0; j < agents_; ++j) {
     if (j == options_.id - 1) continue;
-    received = received * per_sender + std::min<int>(d.lanes[j][k].code, per_sender - 1);
+    received = received * per_sender[j] + std::min<int>(d.lanes[j][k].code, per_sender[j] - 1);
   }
   return received;
 }
@@ -583,7 +590,9 @@ void AgentNode::FinishGreedyStep(const Deliveries& others) {
       if (j != options_.id - 1) bits = std::min<int>(bits, others.lanes[j][entry].bits);
     const Policy& act = policies_.at(LargestTrainedAtMost(bits));
     // (trained with B = C: each sender's code was one of 2^B)
-    const int code = Received(others, entry, 1 << act.codebook.bits);
+    PerAgent per_sender{};
+    per_sender.fill(1 << act.codebook.bits);
+    const int code = Received(others, entry, per_sender);
     msg::ActionLane a{};
     a.episode = o.episode;
     a.step = o.step;

@@ -64,8 +64,8 @@ class AgentNode {
     int budget = kMaxBudget;  // the smallest budget they were delivered under
   };
   // Entry k of what agent i receives: the mixed-radix number of the senders' codes, in sender
-  // order, each read as one of `per_sender` codes (DecentralizedTeam::Observe's layout).
-  int Received(const Deliveries& d, std::size_t k, int per_sender) const;
+  // order, sender j's read as one of per_sender[j] codes (DecentralizedTeam::Observe's layout).
+  int Received(const Deliveries& d, std::size_t k, const PerAgent& per_sender) const;
   void FinishLearningStep(const Deliveries& others);
   void FinishGreedyStep(const Deliveries& others);
   void SendActions();
@@ -121,8 +121,8 @@ class AgentNode {
   bool greedy_ = false;
   Phase phase_;
   Codebook own_;
-  int received_ = 0;    // the code combinations it receives (R_i: per_sender_^(K - 1))
-  int per_sender_ = 0;  // the codes it can tell apart from each sender, 2^min(B, C)
+  int received_ = 0;       // the code combinations it receives (R_i: per_sender_^(K - 1))
+  PerAgent per_sender_{};  // the codes it can tell apart from each sender j, 2^min(B_j, C)
   std::unique_ptr<AgentLearner> learner_;
   int budget_ = 0;  // greedy execution: the budget the last codes were delivered under
   int in_use_ = 0;  // greedy execution: the B encoding with now

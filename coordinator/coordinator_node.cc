@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <exception>
@@ -37,6 +38,15 @@ ExperimentParams Resolve(const CoordinatorOptions& o) {
   ExperimentParams p = LoadRunConfig(o.config, o.agents);
   if (o.episodes > 0) p.episodes = o.episodes;
   if (o.lanes > 0) p.lanes = o.lanes;
+  if (!p.widths.empty()) {  // a width per sender: the run's B is their largest, as in the lab
+    const int top = *std::max_element(p.widths.begin(), p.widths.end());
+    if (o.bits != top)
+      throw InputError(o.config + ": communication bits gives a width per sender, the largest " +
+                       std::to_string(top) + ": --bits must be " + std::to_string(top) + ", not " +
+                       std::to_string(o.bits));
+    if (!o.rate_set.empty())
+      throw InputError(o.config + ": a width per sender trains one combination: no --rate-set");
+  }
   p.bits = p.budget = std::max(o.bits, 1);  // B = C, as in the lab
   return p;
 }
@@ -283,7 +293,22 @@ PhaseRecord CoordinatorNode::AwaitPhaseEnd(const Phase& phase) {
   return rec;
 }
 
+CentralizedRun CoordinatorNode::CodebookTaskCentralized(const PlannedPhase& planned) {
+  const Experiment& pair = experiment_->codebook_task();
+  status_.Report(saic_msg_STATE_RUNNING, planned.name + ", in-process");
+  CentralizedRun run = pair.RunCentralized(options_.seed);
+  spdlog::info("coordinator: {} in-process: J = {:.6f} ({:.4f} of its J*)", planned.name,
+               run.objective, run.objective / pair.optimum());
+  const Rendezvous& env = pair.env();
+  WriteMessage((fs::path(options_.out) / "qtable_centralized").string(),
+               QTableProto("centralized", {1, 2}, env.num_joint_states(), env.num_joint_actions(),
+                           "joint", 0, run.q, run.visits, env));
+  return run;
+}
+
 CentralizedRun CoordinatorNode::RunCentralized(const PlannedPhase& planned) {
+  if (planned.agents == kNumAgents && agents_ != kNumAgents)
+    return CodebookTaskCentralized(planned);
   CentralizedRun run = CentralizedPhaseOf(NewPhase(planned));
   spdlog::info("coordinator: centralized J = {:.6f} ({:.4f} of J*)", run.objective,
                run.objective / experiment_->optimum());
@@ -550,6 +575,7 @@ void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks, int 
   if (!published_.insert(bits).second) return;  // version 1 of this B is out already
   const Rendezvous& env = experiment_->env();
   for (int i = 0; i < agents_; ++i) {
+    bits = codebooks[i].bits;  // (each at its own width where the senders' differ)
     msg::Codebook m{};
     m.run_id = options_.run_id;
     m.agent_id = static_cast<std::uint16_t>(i + 1);
@@ -565,6 +591,14 @@ void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks, int 
 }
 
 DecentralizedRun CoordinatorNode::RunFullInformation(const PlannedPhase& planned) {
+  if (planned.agents == kNumAgents && agents_ != kNumAgents) {  // (as CodebookTaskCentralized)
+    const Experiment& pair = experiment_->codebook_task();
+    status_.Report(saic_msg_STATE_RUNNING, planned.name + ", in-process");
+    DecentralizedRun run = pair.RunFullInformation(options_.seed);
+    spdlog::info("coordinator: {} in-process: J = {:.6f} ({:.4f} of its J*)", planned.name,
+                 run.objective, run.objective / pair.optimum());
+    return run;
+  }
   const Phase def = NewPhase(planned);
   const std::vector<Codebook> full(static_cast<std::size_t>(agents_),
                                    FullInformationCodebook(experiment_->env()));
@@ -708,8 +742,11 @@ int CoordinatorNode::Run() {
   // The scheme's plan: its phases, their codebooks (those made from nothing go out first, for
   // every width of the run, so that an agent that starts late still gets them), the result
   // (written as soon as its phase is over), then greedy execution with a rate set.
-  const Plan plan = MakePlan(options_.scheme, params_, std::max(options_.bits, 1),
-                             options_.rate_set, /*greedy_execution=*/true);
+  // (a width per sender: the lab's plan of those widths, `saic-lab train` without --bits)
+  const Plan plan = params_.widths.empty()
+                        ? MakePlan(options_.scheme, params_, std::max(options_.bits, 1),
+                                   options_.rate_set, /*greedy_execution=*/true)
+                        : MakePlan(options_.scheme, params_, params_.widths);
   Execute(plan, *experiment_, *this);
   // Tell everyone to stop, and make sure they heard it.
   Phase done;

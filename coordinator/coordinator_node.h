@@ -99,6 +99,10 @@ class CoordinatorNode : private PlanExecutor {
                                      const pb::RunState::DonePhase& done) const;
   void RecordTables(pb::RunState::DonePhase& done, const DecentralizedRun& run) const;
 
+  // ESAIC's shortcut (codebook { from_agents: 2 }): the phases that only make codebooks are
+  // those of the 2-agent task, a design step no agent process of the run takes part in; the
+  // coordinator runs them in-process (Experiment::codebook_task()), exactly as saic-lab does.
+  CentralizedRun CodebookTaskCentralized(const PlannedPhase& planned);
   CentralizedRun CentralizedPhaseOf(const Phase& def);       // from the run state, or run resumably
   CentralizedRun RunCentralizedControl(const Phase& phase);  // one control of it
   void StartPhase(const Phase& phase);

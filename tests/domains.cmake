@@ -85,6 +85,7 @@ saic_test_domain(DOCKER_RATE 174)
 saic_test_domain(DOCKER_DISCONNECT 175)
 saic_test_domain(DOCKER_KILL 176)
 saic_test_domain(DOCKER_WEB 183)
+saic_test_domain(DOCKER_TEAM 145)
 # tests/web: saic-web beside a small run (the API, the two setters, 20 streams), the browser
 saic_test_domain(WEB_SYSTEM 180)
 saic_test_domain(WEB_BROWSER 181)

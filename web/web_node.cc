@@ -14,7 +14,7 @@ namespace {
 
 std::vector<std::string> AgentPartitions() {
   std::vector<std::string> v;
-  for (int i = 1; i <= saic::kNumAgents; ++i) v.push_back(sd::AgentPartition(i));
+  for (int i = 1; i <= saic::kMaxAgents; ++i) v.push_back(sd::AgentPartition(i));
   return v;
 }
 
@@ -103,7 +103,7 @@ void WebNode::Run(const std::atomic<bool>& stop) {
       // Any run's, scheme's, width's and grid's codebook (saic-web has no config), of an
       // agent of the team.
       sd::CodebookContext ctx;
-      ctx.agent_id = m.agent_id >= 1 && m.agent_id <= saic::kNumAgents ? m.agent_id : 0;
+      ctx.agent_id = m.agent_id >= 1 && m.agent_id <= saic::kMaxAgents ? m.agent_id : 0;
       Keep(sd::ValidateCodebook(m, ctx), "codebook", ok);
       if (ok) view_.OnCodebook(m);
     });

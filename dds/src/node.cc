@@ -21,14 +21,11 @@ ExperimentParams LoadRunConfig(const std::string& path, int agents) {
     p.environment.agents = agents;
     Validate(p);  // (the same checks as the config's own count)
   }
-  if (p.codebook_from_agents != 0 && p.codebook_from_agents != p.environment.agents)
-    throw InputError(path +
-                     ": codebook from_agents: the 2-agent shortcut is for saic-lab so far; " +
-                     "a run over DDS makes its codebooks in its own task");
-  if (!p.widths.empty())
-    throw InputError(path + ": communication bits: a width per sender is for saic-lab so far; " +
-                     "a run over DDS gives every sender the same width");
   return p;
+}
+
+int SenderWidth(const ExperimentParams& params, int agent, int bits) {
+  return params.widths.empty() ? bits : params.widths[static_cast<std::size_t>(agent)];
 }
 
 void LogRemoved(const std::string& who, const std::vector<std::string>& removed) {

@@ -6,8 +6,9 @@
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
 #   agents:      teams of K > 2, one agent process each (run-local.sh --agents K): pac, saic and
-#                cic with 3 agents, pac with 4 and shaped arrivals; Q-tables, codebooks and
-#                objective identical to `saic-lab train --agents K`;
+#                cic with 3 agents, pac with 4 and shaped arrivals, and a width per sender (pac
+#                at [0, 2], saic at [1, 2, 0]); Q-tables, codebooks, objective (and widths)
+#                identical to `saic-lab train --agents K`;
 #   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
 #   intruder:    a foreign participant writes bad samples all along: dropped, counted, shown in
 #                saic-ctl status; the result is saic-lab's;
@@ -68,19 +69,29 @@ agents)
   sed 's/^name: "small"/name: "small_shaped"/; s/^decentralized { /decentralized { reward_shaping: ARRIVALS /' \
     "$workdir/small.pbtxt" >"$workdir/shaped.pbtxt"
   grep -q 'reward_shaping: ARRIVALS' "$workdir/shaped.pbtxt" || fail "shaped.pbtxt: $(cat "$workdir/shaped.pbtxt")"
-  for case in pac:3 saic:3 cic:3 pac:4:shaped; do
-    IFS=: read -r scheme k shaped <<<"$case"
+  # a width per sender (communication { bits: [...] }): a silent sender among two, and three
+  # senders of three widths
+  { sed 's/^name: "small"/name: "small_w02"/' "$workdir/small.pbtxt"
+    echo 'communication { bits: [0, 2] budget: 2 }'; } >"$workdir/w02.pbtxt"
+  { sed 's/^name: "small"/name: "small_w120"/; s/^environment { grid: 4 goal: 6 }/environment { grid: 4 goal: 6 agents: 3 }/' \
+      "$workdir/small.pbtxt"
+    echo 'communication { bits: [1, 2, 0] budget: 2 }'; } >"$workdir/w120.pbtxt"
+  grep -q 'agents: 3' "$workdir/w120.pbtxt" || fail "w120.pbtxt: $(cat "$workdir/w120.pbtxt")"
+  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shaped pac:2:2:w02 saic:3:2:w120; do
+    IFS=: read -r scheme k bits variant <<<"$case"
     config=$workdir/small.pbtxt name=${scheme}_$k
-    [[ -n $shaped ]] && config=$workdir/shaped.pbtxt name=${name}_shaped
+    [[ -n $variant ]] && config=$workdir/$variant.pbtxt name=${name}_$variant
     start run 120 bash "$root/launch/run-local.sh" --build "$build" --config "$config" \
-      --agents "$k" --scheme "$scheme" --bits 1 --seed 3 --domain "$domain" \
+      --agents "$k" --scheme "$scheme" --bits "$bits" --seed 3 --domain "$domain" \
       --out "$workdir/dds_$name" --timeout-s 20
     finish run || fail "the distributed $name run failed: $(tail -n 3 "$workdir"/dds_$name/*.log)"
     for ((i = 1; i <= k; i++)); do  # one process per agent
       grep -q "saic-agent $i: config" "$workdir/dds_$name/agent$i.log" || fail "$name: no agent $i"
     done
+    widths=()  # (the lab takes the config's widths per sender without --bits)
+    [[ $variant == w* ]] || widths=(--bits "$bits")
     "$build/tools/lab/saic-lab" train --config "$config" --agents "$k" --scheme "$scheme" \
-      --bits 1 --seed 3 --out "$workdir/lab_$name" >"$workdir/lab_$name.out" 2>&1 ||
+      "${widths[@]}" --seed 3 --out "$workdir/lab_$name" >"$workdir/lab_$name.out" 2>&1 ||
       fail "saic-lab train: $(tail -n 3 "$workdir/lab_$name.out")"
     files=0
     for path in "$workdir/lab_$name"/*.pb; do
@@ -94,6 +105,11 @@ agents)
     lab=$(grep -o 'objective [0-9.]*' "$workdir/lab_$name.out")
     dds=$(grep -o 'objective [0-9.]*' "$workdir/dds_$name/coordinator.log" | tail -1)
     [[ -n $lab && $lab == "$dds" ]] || fail "$name: objective '$dds' over DDS vs '$lab' in-process"
+    if [[ $variant == w* ]]; then  # the result names the widths, as saic-lab's
+      diff <(tr -d ' \n' <"$workdir/lab_$name/result.json" | grep -o '"widths":\[[0-9,]*\]') \
+        <(tr -d ' \n' <"$workdir/dds_$name/result.json" | grep -o '"widths":\[[0-9,]*\]') ||
+        fail "$name: the result's widths differ"
+    fi
     echo "$name: $files identical Q-table and codebook files, $dds"
   done
   ;;

@@ -8,6 +8,9 @@
 #                the end with exit code 0; its Q-tables, codebooks and result equal
 #                `saic-lab train`'s on this host (same config, seed and lanes); a capture on the
 #                project's bridge shows RTPS, nothing but unicast inside the private subnet;
+#   team:        a team of three (docker/make-team.sh 3: the override with agent-3, the DDS peers
+#                of all three): the run ends with exit code 0, one container per agent, and its
+#                Q-tables, codebooks and result equal `saic-lab train --agents 3`'s;
 #   rate:        during greedy execution `docker compose run --rm ctl channel set --bits 1` (and
 #                back to 2) takes effect at a step boundary: both agents switch B in the next
 #                step, and the truncations at the change are counted (as tests/dds switch);
@@ -123,6 +126,33 @@ equivalence)
     ((v6 == 0)) || fail "$v6 IPv6 packets (not ICMPv6) on $bridge"
     echo "capture on $bridge: $frames frames, $rtps RTPS, all unicast between containers of $subnet; no multicast, no DNS, no IPv6 but the host kernel's $icmp6 link-local ICMPv6"
   fi
+  ;;
+
+team)
+  build_image
+  sed 's/^environment { grid: 4 goal: 6 }/environment { grid: 4 goal: 6 agents: 3 }/; s/^name: "small"/name: "team"/' \
+    "$workdir/config/small.pbtxt" >"$workdir/config/team.pbtxt"
+  grep -q 'agents: 3' "$workdir/config/team.pbtxt" || fail "team.pbtxt: $(cat "$workdir/config/team.pbtxt")"
+  "$root/docker/make-team.sh" 3 --out "$workdir" 2>"$workdir/team.log" || fail "make-team.sh: $(cat "$workdir/team.log")"
+  export SAIC_CONFIG=team.pbtxt SAIC_SCHEME=pac SAIC_BITS=1 SAIC_SEED=3 SAIC_TIMEOUT_S=20
+  export SAIC_COORDINATOR_ARGS="--lanes 4"
+  compose_file_team=$workdir/team.yaml
+  t=$(now)
+  rc=0
+  timeout 150 "${compose_cmd[@]}" -p "$project" -f "$compose_file" -f "$compose_file_team" \
+    up --exit-code-from coordinator >"$workdir/up.log" 2>&1 || rc=$?
+  elapsed=$(secs "$t")
+  ((rc == 0)) || fail "docker compose up (team of 3) ended with exit code $rc after $elapsed s: $(tail -n 5 "$workdir/up.log")"
+  for s in agent-1 agent-2 agent-3; do
+    [[ -n $("${compose_cmd[@]}" -p "$project" -f "$compose_file" -f "$compose_file_team" ps -q "$s") ]] ||
+      fail "no container of $s"
+    grep -q "saic-agent ${s#agent-}: config" "$workdir/out/$(tr -d - <<<"$s").log" || fail "no log of $s"
+  done
+  echo "compose run of a team of 3: exit code 0 in $elapsed s, a container per agent"
+  check_build_unchanged
+  cp "$workdir/config/team.pbtxt" "$workdir/config/small.pbtxt"  # (run_lab reads small.pbtxt)
+  run_lab "$workdir/lab" --scheme pac --bits 1 --seed 3 --lanes 4
+  compare_with_lab "$workdir/out" "$workdir/lab" "$workdir/lab.log"
   ;;
 
 rate)

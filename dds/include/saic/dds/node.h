@@ -41,9 +41,13 @@ msg::PhaseKind ToWire(PhaseKind kind);
 std::optional<PhaseKind> CoreKind(msg::PhaseKind kind);
 
 // The experiment config of a run over DDS (LoadConfig) with `agents` agents (0: the config's;
-// every process of a run is given the same). Refused with InputError where the processes do not
-// follow saic-lab yet: a width per sender, and ESAIC's 2-agent shortcut.
+// every process of a run is given the same). A width per sender (communication { bits: [...] })
+// is the config's too: every process reads each sender's width from there, as it reads the
+// grid, and each delivered code carries its width on the wire (DeliveredLane.bits).
 ExperimentParams LoadRunConfig(const std::string& path, int agents = 0);
+// Agent i's width (0-based) in a phase of width `bits`: the config's width per sender where it
+// gives them (then `bits` is their largest), else `bits`.
+int SenderWidth(const ExperimentParams& params, int agent, int bits);
 
 // Logs the stale temporary files a process removed at start (RemoveStaleTemporaries), one line
 // each: "<who>: removed <file>, a write cut short".

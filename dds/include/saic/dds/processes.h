@@ -5,7 +5,7 @@
 //   name          role              agent id
 //   environment   ROLE_ENVIRONMENT  0
 //   channel       ROLE_CHANNEL      0
-//   agent<i>      ROLE_AGENT        i = 1..kNumAgents
+//   agent<i>      ROLE_AGENT        i = 1..K (the team's size, 2..kMaxAgents)
 //   coordinator   ROLE_COORDINATOR  0
 //   (ctl          ROLE_CTL          0: saic-ctl, the operator's tool, not part of a run)
 //
