@@ -8,7 +8,8 @@
 #   agents:      teams of K > 2, one agent process each (run-local.sh --agents K): pac, saic and
 #                cic with 3 agents, pac with 4 and shaped arrivals, and a width per sender (pac
 #                at [0, 2], saic at [1, 2, 0]); Q-tables, codebooks, objective (and widths)
-#                identical to `saic-lab train --agents K`;
+#                identical to `saic-lab train --agents K`; and a resumable run of three in
+#                which agent 2 is killed (-9) and restarted ends with the same files;
 #   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
 #   intruder:    a foreign participant writes bad samples all along: dropped, counted, shown in
 #                saic-ctl status; the result is saic-lab's;
@@ -112,6 +113,32 @@ agents)
     fi
     echo "$name: $files identical Q-table and codebook files, $dds"
   done
+  # Resumable with three: agent 2 killed (-9) in the decentralized phase and started again;
+  # the run resumes from the common checkpoint (every process's, per agent and link) and ends
+  # byte-identical to saic-lab's.
+  start resume 150 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
+    --agents 3 --scheme saic --bits 1 --seed 5 --episodes 20000 --lanes 8 --domain "$domain" \
+    --out "$workdir/dds_resume" --timeout-s 20 --checkpoint-dir "$workdir/ckpt" \
+    --checkpoint-every 300 --restart
+  await_log "$workdir/dds_resume/agent2.log" '(saic B = 1)' 120 ||
+    fail "the decentralized phase did not start: $(tail -n 3 "$workdir"/dds_resume/*.log)"
+  # (killed once agent 2 holds a checkpoint of the phase: one file, written in the phase)
+  for _ in $(seq 1 200); do compgen -G "$workdir/ckpt/agent2/*.ckpt" >/dev/null && break; sleep 0.05; done
+  victim=$(pgrep -f "saic-agent --id 2 .*--out $workdir/dds_resume" | head -1 || true)
+  [[ -n $victim ]] || fail "agent 2 is not running: $(tail -n 2 "$workdir"/dds_resume/*.log)"
+  kill -KILL "$victim"
+  finish resume || fail "the resumable run of three failed"
+  grep -q 'hold .*the phase resumes from tick [1-9]' "$workdir/dds_resume/coordinator.log" ||
+    fail "the run of three did not resume from a checkpoint: $(grep -h hold "$workdir/dds_resume/coordinator.log")"
+  "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --agents 3 --scheme saic \
+    --bits 1 --seed 5 --episodes 20000 --lanes 8 --out "$workdir/lab_resume" \
+    >"$workdir/lab_resume.out" 2>&1 || fail "saic-lab train: $(tail -n 3 "$workdir/lab_resume.out")"
+  for path in "$workdir/lab_resume"/*.pb; do
+    f=$(basename "$path")
+    [[ $f == result.pb ]] && continue
+    cmp "$path" "$workdir/dds_resume/$f" || fail "resumed run of three: $f differs"
+  done
+  echo "three agents, agent 2 killed and restarted: $(grep -h 'hold .*resumes' "$workdir/dds_resume/coordinator.log" | sed 's/.*the phase/the phase/'), files identical"
   ;;
 killed)
   start run 60 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
