@@ -2,7 +2,8 @@
 // p = 0 draws nothing, exact evaluation of the Markov chain a slip makes (the sparse LU solve)
 // against an independent Bellman iteration and against Monte Carlo, value iteration with slip
 // against the exact value of its own greedy policy, slip over an impaired channel, the
-// ceilings, and the runner drawing the slips from a stream of their own.
+// ceilings, the runner drawing the slips from a stream of their own, and the slip preset's
+// learners against the planner on pac's codebooks.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include "saic/environment.h"
 #include "saic/evaluation.h"
 #include "saic/experiment.h"
+#include "saic/files.h"
 #include "saic/plan.h"
 #include "saic/rng.h"
 #include "saic/streams.h"
@@ -355,6 +357,30 @@ TEST(SlipCeilings, BoundAbovePlannerAboveLearned) {
   EXPECT_NEAR(plan.objective, Evaluate(ex.env(), ToJointPolicy(ex.env(), plan.policy)), 1e-12);
   EXPECT_LE(plan.objective, bound + 1e-12);
   EXPECT_LE(bound, ex.optimum() + 1e-12);
+}
+
+// launch/configs/slip.pbtxt's learners on a small slipping task (5 x 5, goal 7, p = 0.1): pac's
+// learned policy at B = 1 and 2 comes within 0.01 of J*(p) of the best policy a planner finds
+// with the same codebooks, and reaches 0.97 of J*(p) (docs/results.md, "Moves that slip").
+TEST(SlipPreset, PacLearnsWithinAHundredthOfItsCodebooksPlanner) {
+  ExperimentParams p = LoadConfig(std::string(SAIC_CONFIG_DIR) + "/slip.pbtxt");
+  ASSERT_DOUBLE_EQ(p.environment.slip, 0.1);
+  p.environment.grid = 5;
+  p.environment.goal = 7;
+  p.episodes = 50000;
+  const Experiment ex(p);
+  const CentralizedRun central = ex.RunCentralized(1);
+  for (int bits : {1, 2}) {
+    const auto cb = ex.Codebooks(Scheme::kPac, bits, &central, nullptr);
+    const DecentralizedRun run = ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, bits), cb, 1);
+    PlannerOptions po;
+    po.restarts = 0;
+    const PlannerResult plan = PlanDecentralized(ex.env(), cb, {run.policy}, po);
+    EXPECT_GE(run.objective, plan.objective - 0.01 * ex.optimum())
+        << "B = " << bits << ": learned " << run.objective / ex.optimum() << ", planner "
+        << plan.objective / ex.optimum();
+    EXPECT_GE(run.objective, 0.97 * ex.optimum()) << "B = " << bits;
+  }
 }
 
 }  // namespace
