@@ -437,6 +437,42 @@ std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
   return q;
 }
 
+std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy) {
+  SAIC_CHECK_EQ(env.agents(), kNumAgents);
+  const int n = env.num_cells();
+  const int states = n * n;
+  SAIC_CHECK_EQ(policy.joint_action.size(), static_cast<std::size_t>(states));
+  std::vector<double> now(static_cast<std::size_t>(states), 0.0), next(now.size()), d(now.size());
+  for (int s = 0; s < states; ++s)
+    if (!Terminal(env, s)) now[s] = env.StartProbability(s / n) * env.StartProbability(s % n);
+  std::vector<std::pair<int, double>> next0, next1;
+  double discount = 1.0;
+  for (int t = 0; t < 100000; ++t) {
+    double mass = 0.0;
+    std::fill(next.begin(), next.end(), 0.0);
+    for (int s = 0; s < states; ++s) {
+      if (now[s] <= 0.0) continue;
+      d[s] += discount * now[s];
+      const int a = policy.joint_action[s];
+      next0.clear();
+      next1.clear();
+      SlipNext(env, s / n, JointActionOf(a, 0), 1.0, next0);
+      SlipNext(env, s % n, JointActionOf(a, 1), 1.0, next1);
+      for (const auto& [c0, p0] : next0)
+        for (const auto& [c1, p1] : next1) {
+          const int to = env.JointIndex(c0, c1);
+          if (Terminal(env, to)) continue;
+          next[to] += now[s] * p0 * p1;
+          mass += now[s] * p0 * p1;
+        }
+    }
+    now.swap(next);
+    discount *= env.gamma();
+    if (discount * mass < 1e-12) break;  // a policy that never ends decays with gamma
+  }
+  return d;
+}
+
 namespace {
 
 // One agent's next cell for each of the five actions.

@@ -50,6 +50,10 @@ void Validate(const ExperimentParams& p) {
     err << "pac_tolerance " << p.pac_tolerance << " is outside [0,1)";
   else if (!(p.pac_gap_fraction >= 0 && p.pac_gap_fraction <= 1))
     err << "pac_gap_fraction " << p.pac_gap_fraction << " is outside [0,1]";
+  else if (p.pac_weights == PacWeights::kOccupancy &&
+           (p.q_source == QSource::kExact || p.environment.agents != kNumAgents))
+    err << "pac_weights OCCUPANCY weighs by the learned centralized policy's occupancy: it needs "
+           "q_source LEARNED or POLICY and two agents";
   for (const LearnerParams* l : {&p.centralized, &p.full_information, &p.decentralized})
     if (err.str().empty() && l->shaping == RewardShaping::kArrivals &&
         !(p.environment.reward_one > 0.0 && p.environment.reward_both > 0.0))
@@ -289,6 +293,7 @@ std::vector<Codebook> Experiment::Codebooks(Scheme scheme, std::span<const int> 
   }
   std::vector<double> q;  // the Q the codebooks are made from (SAIC, pac)
   if (InfoOf(scheme).codebooks == CodebookSource::kCentralizedQ) q = CodebookQ(centralized);
+  std::vector<double> occupancy;  // pac's state weights (pac_weights OCCUPANCY), made once
   for (int i = 0; i < env_.agents(); ++i) {
     const int bits = widths[static_cast<std::size_t>(i)];
     if (bits == 0) {  // a silent sender
@@ -310,8 +315,11 @@ std::vector<Codebook> Experiment::Codebooks(Scheme scheme, std::span<const int> 
       case Scheme::kPac: {
         const std::vector<double> partner_p = PartnerDistribution(centralized, i);
         const std::vector<double> own_p = CellDistribution(centralized, i);
+        if (params_.pac_weights == PacWeights::kOccupancy && occupancy.empty())
+          occupancy = Occupancy(env_, centralized->policy);
         cb[i] = PacCodebook(env_, q, i, own_p, partner_p, CellValues(q, i, partner_p), bits,
-                            params_.pac_tolerance, params_.pac_gap_fraction);
+                            params_.pac_tolerance, params_.pac_gap_fraction,
+                            occupancy.empty() ? nullptr : &occupancy);
         break;
       }
       case Scheme::kNoComm:
@@ -361,7 +369,7 @@ double GroupValue(const double* sum, const std::vector<double>& w, int actions) 
 Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int agent,
                      const std::vector<double>& own_p, const std::vector<double>& partner_p,
                      const std::vector<double>& cell_values, int bits, double tolerance,
-                     double gap_fraction) {
+                     double gap_fraction, const std::vector<double>* state_weights) {
   const int n = env.num_cells();
   const int k = 1 << bits;
   // The others (every agent but `agent`) act as one partner: its observation is their joint
@@ -403,6 +411,27 @@ Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int ag
                      std::to_string(env.grid()) + "x" + std::to_string(env.grid()) +
                      " grid needs " + std::to_string(nc) + " x " + std::to_string(width) +
                      " values, more than 2 GiB");
+  // With state weights w(s) (normalized here over the non-terminal states) each state's
+  // contribution carries w(s) and the partner's observations weigh 1; otherwise p(o_i) and
+  // p(o_-i).
+  std::vector<double> weight_of_state, unit_w;
+  if (state_weights != nullptr) {
+    SAIC_CHECK_EQ(env.agents(), kNumAgents);
+    SAIC_CHECK_EQ(state_weights->size(), static_cast<std::size_t>(env.num_joint_states()));
+    double mass = 0.0;
+    for (int ci = 0; ci < nc; ++ci)
+      for (int pj = 0; pj < np; ++pj) {
+        PerAgent all{};
+        all[agent] = cells[ci];
+        all[1 - agent] = partners[pj][0];
+        mass += (*state_weights)[env.JointIndexOf(all)];
+      }
+    SAIC_CHECK(mass > 0.0);
+    weight_of_state.assign(state_weights->begin(), state_weights->end());
+    for (double& w : weight_of_state) w /= mass;
+    unit_w.assign(partner_w.size(), 1.0);
+  }
+  const std::vector<double>& group_w = state_weights != nullptr ? unit_w : partner_w;
   const int actions = env.num_joint_actions();
   // The joint action of agent's a_i and the others' joint action b (agent order).
   const auto joint = [&](int ai, int b) {
@@ -445,13 +474,14 @@ Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int ag
         double best = -std::numeric_limits<double>::infinity();
         const int* of = &joint_of[static_cast<std::size_t>(b) * kNumActions];
         for (int ai = 0; ai < kNumActions; ++ai) best = std::max(best, row[of[ai]]);
-        contribution[ci][static_cast<std::size_t>(pj) * partner_actions + b] = own_p[oi] * best;
+        contribution[ci][static_cast<std::size_t>(pj) * partner_actions + b] =
+            (state_weights != nullptr ? weight_of_state[s] : own_p[oi]) * best;
       }
     }
   auto value = [&](const std::vector<double>& sum) {
     return partner_actions == kNumActions
-               ? GroupValue<kNumActions>(sum.data(), partner_w, partner_actions)
-               : GroupValue<0>(sum.data(), partner_w, partner_actions);
+               ? GroupValue<kNumActions>(sum.data(), group_w, partner_actions)
+               : GroupValue<0>(sum.data(), group_w, partner_actions);
   };
   // Groups: member lists, summed contributions and values.
   std::vector<std::vector<int>> members(static_cast<std::size_t>(nc));

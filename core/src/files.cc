@@ -231,6 +231,7 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                                             : QSource::kLearned;
   p.pac_tolerance = b.pac_tolerance();
   p.pac_gap_fraction = b.pac_gap_fraction();
+  p.pac_weights = b.pac_weights() == pb::OCCUPANCY ? PacWeights::kOccupancy : PacWeights::kStart;
   p.codebook_from_agents = b.from_agents();
   p.bits = top;
   if (std::adjacent_find(widths.begin(), widths.end(), std::not_equal_to<>()) != widths.end())

@@ -303,6 +303,55 @@ TEST(PacCodebookTest, MoreBitsStayInRange) {
   }
 }
 
+// pac_weights OCCUPANCY: Q* of 6 x 6 (goal 15) with its values off by up to +-10 % wherever both
+// agents are two or more steps from the goal. Weighed by the start distribution, that noise
+// outweighs the one-step loss of the states beside the goal (about 16 of 1225 starts) and the bit
+// stops saying "next to the goal"; weighed by the occupancy of Q*'s greedy policy, which every
+// episode leaves through those states, it still says it.
+TEST(PacCodebookTest, OccupancyWeightsKeepTheBitThroughNoise) {
+  const Experiment ex(ExactParams(6, 15, 1));
+  const Rendezvous& env = ex.env();
+  const int n = env.num_cells();
+  std::vector<double> q = ex.exact().q;
+  Rng rng(7);
+  for (int s = 0; s < n * n; ++s) {
+    if (env.Distance(s / n) < 2 || env.Distance(s % n) < 2) continue;
+    for (int a = 0; a < kNumJointActions; ++a)
+      q[static_cast<std::size_t>(s) * kNumJointActions + a] *= 1.0 + 0.2 * (rng.Uniform() - 0.5);
+  }
+  JointPolicy greedy;
+  greedy.joint_action.resize(static_cast<std::size_t>(n * n));
+  for (int s = 0; s < n * n; ++s) {
+    const double* row = &ex.exact().q[static_cast<std::size_t>(s) * kNumJointActions];
+    greedy.joint_action[s] = static_cast<int>(std::max_element(row, row + kNumJointActions) - row);
+  }
+  const std::vector<double> occupancy = Occupancy(env, greedy);
+  std::vector<double> p(static_cast<std::size_t>(n));
+  for (int c = 0; c < n; ++c) p[c] = env.StartProbability(c);
+  const auto says_next_to_the_goal = [&](const Codebook& cb) {
+    int adjacent = -1, other = -1;
+    for (int c = 0; c < n; ++c) {
+      if (c == env.goal()) continue;
+      int& code = env.Distance(c) == 1 ? adjacent : other;
+      if (code < 0) code = cb.code[c];
+      if (cb.code[c] != code) return false;
+    }
+    return adjacent != other;
+  };
+  const std::vector<double> values = ex.CellValues(q, 0, p);
+  EXPECT_FALSE(says_next_to_the_goal(PacCodebook(env, q, 0, p, p, values, 1, 1e-3, 0.5)));
+  EXPECT_TRUE(
+      says_next_to_the_goal(PacCodebook(env, q, 0, p, p, values, 1, 1e-3, 0.5, &occupancy)));
+}
+
+TEST(PacCodebookTest, OccupancyWeightsNeedALearnedCentralizedPolicy) {
+  ExperimentParams p = ExactParams(4, 6, 1);
+  p.pac_weights = PacWeights::kOccupancy;
+  EXPECT_THROW(Validate(p), InputError);  // q_source EXACT has no centralized phase
+  p.q_source = QSource::kPolicy;
+  EXPECT_NO_THROW(Validate(p));
+}
+
 TEST(SchemeCodebookTest, NoCommAndCentralized) {
   const Experiment ex(ExactParams(4, 6, 1));
   for (const Codebook& cb : ex.Codebooks(Scheme::kNoComm, 1, nullptr, nullptr)) {

@@ -216,6 +216,37 @@ TEST(SlipEvaluation, MatchesMonteCarlo) {
   EXPECT_GT(Evaluate(still, policies[0]), Evaluate(env, policies[0]) + 0.1);
 }
 
+// The discounted occupancy d(s) = sum_t gamma^t P(s_t = s) weighs each state's expected reward
+// to J: J^pi = sum_s d(s) E[r | s, pi(s)], the rewards from the spec's law written out here.
+TEST(SlipEvaluation, OccupancyWeighsTheRewardsToJ) {
+  for (double slip : {0.0, 0.1}) {
+    const EnvironmentParams p = SlipParams(4, 6, slip);
+    const Rendezvous env(p);
+    Rng rng(5);
+    for (const JointPolicy& jp :
+         {GreedyOf(env, ValueIteration(env)), RandomJointPolicy(env, rng)}) {
+      const std::vector<double> d = Occupancy(env, jp);
+      const int cells = p.grid * p.grid, goal = p.goal - 1;
+      double j = 0.0;
+      for (int s = 0; s < cells * cells; ++s) {
+        const int a0 = s / cells, a1 = s % cells;
+        if (a0 == goal || a1 == goal) {
+          EXPECT_EQ(d[s], 0.0);
+          continue;
+        }
+        for (int x = 0; x < 5; ++x)
+          for (int y = 0; y < 5; ++y) {
+            const double w = ((x == jp.joint_action[s] / 5 ? 1.0 - slip : 0.0) + slip / 5) *
+                             ((y == jp.joint_action[s] % 5 ? 1.0 - slip : 0.0) + slip / 5);
+            const int arrived = (Move(p.grid, a0, x) == goal) + (Move(p.grid, a1, y) == goal);
+            j += d[s] * w * (arrived == 2 ? p.reward_both : arrived == 1 ? p.reward_one : 0.0);
+          }
+      }
+      EXPECT_NEAR(j, EvaluateLinear(env, jp), 1e-9) << "slip " << slip;
+    }
+  }
+}
+
 TEST(SlipValueIteration, ItsGreedyPolicyIsWorthItsOptimum) {
   for (double p : {0.05, 0.1, 0.2, 1.0}) {
     const Rendezvous env(SlipParams(5, 13, p));

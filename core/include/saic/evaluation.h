@@ -90,6 +90,12 @@ double AverageOverStart(const Rendezvous& env, const std::vector<double>& values
 // evaluation; 0 at states on the goal, as Q* is.
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy);
 
+// The discounted occupancy of a joint policy, d(s) = sum_t gamma^t P(s_t = s), from the start
+// distribution, over the non-terminal joint states of two agents (0 at the others), with the
+// slips where moves slip: d = p0 + gamma P^T d, summed term by term until what is left is below
+// 1e-12 of the total.
+std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy);
+
 // Value iteration (Gauss-Seidel sweeps) over the joint states of env.agents() agents; with
 // moves that slip each backup mixes the 5^K carried joint actions one agent at a time.
 struct ValueIterationResult {

@@ -46,6 +46,11 @@ enum class ValueDistribution { kUniform, kEmpirical };
 // follow from its decisions, so a Q whose values are off while its decisions are right gives
 // codebooks as if its values were right).
 enum class QSource { kLearned, kExact, kPolicy };
+// What pac weighs each joint state's one-step loss by: the start distribution p(o_i) p(o_j), or
+// the discounted occupancy sum_t gamma^t P(s_t = s) of the learned centralized greedy policy
+// from the starts (Occupancy in evaluation.h), so that a state every episode passes through (both
+// agents waiting beside the goal) counts for what it is worth, not as one start among n^2.
+enum class PacWeights { kStart, kOccupancy };
 
 struct ExperimentParams {
   EnvironmentParams environment;
@@ -60,6 +65,7 @@ struct ExperimentParams {
   QSource q_source = QSource::kLearned;  // see QSource
   double pac_tolerance = 1e-3;  // a merge losing <= this fraction of one cell's mean value is free
   double pac_gap_fraction = 0.5;  // near-optimal: within this fraction of (1 - gamma) V(s)
+  PacWeights pac_weights = PacWeights::kStart;  // see PacWeights
   // ESAIC's shortcut (codebook { from_agents: 2 }): with K > 2 agents, the codebooks come from
   // the 2-agent task, each agent's the 2-agent task's first agent's (the task is symmetric);
   // 0: from the run's own task.
@@ -170,7 +176,7 @@ Codebook LloydCodebook(int num_cells, const std::vector<double>& p, int bits);
 Codebook PacCodebook(const Rendezvous& env, const std::vector<double>& q, int agent,
                      const std::vector<double>& own_p, const std::vector<double>& partner_p,
                      const std::vector<double>& cell_values, int bits, double tolerance,
-                     double gap_fraction);
+                     double gap_fraction, const std::vector<double>* state_weights = nullptr);
 
 // Mean of returns[from, to).
 double MeanReturn(const std::vector<float>& returns, std::int64_t from, std::int64_t to);
