@@ -92,6 +92,11 @@ TEST(Config, ReadsValues) {
   EXPECT_EQ(p.budget, 3);
   EXPECT_EQ(p.rates, (std::vector<int>{1, 2}));
   EXPECT_EQ(p.q_source, QSource::kExact);
+  EXPECT_EQ(p.pac_weights, PacWeights::kStart);
+  const ExperimentParams occupancy =
+      ParseConfig("codebook { q_source: POLICY pac_weights: OCCUPANCY }\n", "y");
+  EXPECT_EQ(occupancy.pac_weights, PacWeights::kOccupancy);
+  EXPECT_NE(ConfigErrorOf("codebook { q_source: EXACT pac_weights: OCCUPANCY }\n"), "");
 }
 
 struct Case {
