@@ -2,7 +2,8 @@
 // p = 0 draws nothing, exact evaluation of the Markov chain a slip makes (the sparse LU solve)
 // against an independent Bellman iteration and against Monte Carlo, value iteration with slip
 // against the exact value of its own greedy policy, slip over an impaired channel, the
-// ceilings, and the runner drawing the slips from a stream of their own.
+// ceilings, the runner drawing the slips from a stream of their own, and the slip preset's
+// learners against the planner on pac's codebooks.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include "saic/environment.h"
 #include "saic/evaluation.h"
 #include "saic/experiment.h"
+#include "saic/files.h"
 #include "saic/plan.h"
 #include "saic/rng.h"
 #include "saic/streams.h"
@@ -214,6 +216,37 @@ TEST(SlipEvaluation, MatchesMonteCarlo) {
   EXPECT_GT(Evaluate(still, policies[0]), Evaluate(env, policies[0]) + 0.1);
 }
 
+// The discounted occupancy d(s) = sum_t gamma^t P(s_t = s) weighs each state's expected reward
+// to J: J^pi = sum_s d(s) E[r | s, pi(s)], the rewards from the spec's law written out here.
+TEST(SlipEvaluation, OccupancyWeighsTheRewardsToJ) {
+  for (double slip : {0.0, 0.1}) {
+    const EnvironmentParams p = SlipParams(4, 6, slip);
+    const Rendezvous env(p);
+    Rng rng(5);
+    for (const JointPolicy& jp :
+         {GreedyOf(env, ValueIteration(env)), RandomJointPolicy(env, rng)}) {
+      const std::vector<double> d = Occupancy(env, jp);
+      const int cells = p.grid * p.grid, goal = p.goal - 1;
+      double j = 0.0;
+      for (int s = 0; s < cells * cells; ++s) {
+        const int a0 = s / cells, a1 = s % cells;
+        if (a0 == goal || a1 == goal) {
+          EXPECT_EQ(d[s], 0.0);
+          continue;
+        }
+        for (int x = 0; x < 5; ++x)
+          for (int y = 0; y < 5; ++y) {
+            const double w = ((x == jp.joint_action[s] / 5 ? 1.0 - slip : 0.0) + slip / 5) *
+                             ((y == jp.joint_action[s] % 5 ? 1.0 - slip : 0.0) + slip / 5);
+            const int arrived = (Move(p.grid, a0, x) == goal) + (Move(p.grid, a1, y) == goal);
+            j += d[s] * w * (arrived == 2 ? p.reward_both : arrived == 1 ? p.reward_one : 0.0);
+          }
+      }
+      EXPECT_NEAR(j, EvaluateLinear(env, jp), 1e-9) << "slip " << slip;
+    }
+  }
+}
+
 TEST(SlipValueIteration, ItsGreedyPolicyIsWorthItsOptimum) {
   for (double p : {0.05, 0.1, 0.2, 1.0}) {
     const Rendezvous env(SlipParams(5, 13, p));
@@ -355,6 +388,30 @@ TEST(SlipCeilings, BoundAbovePlannerAboveLearned) {
   EXPECT_NEAR(plan.objective, Evaluate(ex.env(), ToJointPolicy(ex.env(), plan.policy)), 1e-12);
   EXPECT_LE(plan.objective, bound + 1e-12);
   EXPECT_LE(bound, ex.optimum() + 1e-12);
+}
+
+// launch/configs/slip.pbtxt's learners on a small slipping task (5 x 5, goal 7, p = 0.1): pac's
+// learned policy at B = 1 and 2 comes within 0.01 of J*(p) of the best policy a planner finds
+// with the same codebooks, and reaches 0.97 of J*(p) (docs/results.md, "Moves that slip").
+TEST(SlipPreset, PacLearnsWithinAHundredthOfItsCodebooksPlanner) {
+  ExperimentParams p = LoadConfig(std::string(SAIC_CONFIG_DIR) + "/slip.pbtxt");
+  ASSERT_DOUBLE_EQ(p.environment.slip, 0.1);
+  p.environment.grid = 5;
+  p.environment.goal = 7;
+  p.episodes = 50000;
+  const Experiment ex(p);
+  const CentralizedRun central = ex.RunCentralized(1);
+  for (int bits : {1, 2}) {
+    const auto cb = ex.Codebooks(Scheme::kPac, bits, &central, nullptr);
+    const DecentralizedRun run = ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, bits), cb, 1);
+    PlannerOptions po;
+    po.restarts = 0;
+    const PlannerResult plan = PlanDecentralized(ex.env(), cb, {run.policy}, po);
+    EXPECT_GE(run.objective, plan.objective - 0.01 * ex.optimum())
+        << "B = " << bits << ": learned " << run.objective / ex.optimum() << ", planner "
+        << plan.objective / ex.optimum();
+    EXPECT_GE(run.objective, 0.97 * ex.optimum()) << "B = " << bits;
+  }
 }
 
 }  // namespace
