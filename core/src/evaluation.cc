@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "saic/check.h"
+#include "saic/joint.h"
 
 namespace saic {
 namespace {
@@ -408,7 +409,28 @@ double Evaluate(const Rendezvous& env, const JointPolicy& policy) {
 }
 
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
-  SAIC_CHECK_EQ(env.agents(), kNumAgents);
+  if (env.agents() != kNumAgents) {  // K agents (whose moves do not slip): one successor each
+    SAIC_CHECK(env.slip() == 0.0);
+    std::vector<double> v;
+    EvaluateJoint(env, policy.joint_action, &v);
+    const int k = env.agents(), actions = env.num_joint_actions();
+    std::vector<double> q(static_cast<std::size_t>(env.num_joint_states()) *
+                              static_cast<std::size_t>(actions),
+                          0.0);
+    PerAgent cells{}, next{};
+    for (int s = 0; s < env.num_joint_states(); ++s) {
+      env.CellsOf(s, cells);
+      if (env.AnyOnGoal(cells)) continue;
+      for (int a = 0; a < actions; ++a) {
+        for (int i = k - 1, rest = a; i >= 0; --i, rest /= kNumActions)  // agent 0 most significant
+          next[i] = env.NextCell(cells[i], rest % kNumActions);
+        q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions) +
+          static_cast<std::size_t>(a)] =
+            env.AnyOnGoal(next) ? env.ArrivalReward(next) : env.gamma() * v[env.JointIndexOf(next)];
+      }
+    }
+    return q;
+  }
   const int n = env.num_cells();
   const int states = n * n;
   std::vector<double> v;

@@ -23,10 +23,6 @@ void Validate(const ExperimentParams& p) {
   else if (p.codebook_from_agents != 0 && p.codebook_from_agents != kNumAgents)
     err << "codebook from_agents " << p.codebook_from_agents
         << ": the codebooks come from the run's own task (0) or from the 2-agent task (2)";
-  else if (p.environment.agents != kNumAgents && p.q_source == QSource::kPolicy &&
-           p.codebook_from_agents != kNumAgents)
-    err << "agents " << p.environment.agents
-        << " with codebooks from the centralized policy's Q (q_source POLICY): two agents so far";
   else if (p.episodes < 1)
     err << "episodes " << p.episodes << " must be >= 1";
   else if (p.lanes < 1 || p.lanes > 4096)

@@ -15,6 +15,7 @@
 #include "core/grid_cases.h"
 #include "saic/codebook.h"
 #include "saic/environment.h"
+#include "saic/joint.h"
 #include "saic/rng.h"
 
 namespace saic {
@@ -201,6 +202,44 @@ TEST(EvaluationTest, PolicyQOfTheGreedyPolicyOfQStarIsQStar) {
     ASSERT_EQ(q.size(), vi.q.size());
     for (std::size_t k = 0; k < q.size(); ++k) ASSERT_NEAR(q[k], vi.q[k], 1e-9) << slip << " " << k;
   }
+}
+
+// Three agents (4 x 4: 4096 joint states x 125 joint actions): Q^pi of Q*'s greedy policy is Q*,
+// and a random policy's Q^pi at its own action is its V^pi (EvaluateJoint).
+TEST(EvaluationTest, PolicyQOfThreeAgents) {
+  EnvironmentParams p = Params(4, 6);
+  p.agents = 3;
+  const Rendezvous env(p);
+  const int actions = env.num_joint_actions();
+  const ValueIterationResult vi = ValueIteration(env);
+  JointPolicy greedy;
+  greedy.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
+  for (int s = 0; s < env.num_joint_states(); ++s) {
+    const double* q = &vi.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+    greedy.joint_action[s] = static_cast<int>(std::max_element(q, q + actions) - q);
+  }
+  const std::vector<double> q = PolicyQ(env, greedy);
+  ASSERT_EQ(q.size(), vi.q.size());
+  for (std::size_t k = 0; k < q.size(); ++k) ASSERT_NEAR(q[k], vi.q[k], 1e-9) << k;
+  Rng rng(5);
+  JointPolicy random;
+  for (int s = 0; s < env.num_joint_states(); ++s)
+    random.joint_action.push_back(static_cast<int>(rng.Below(static_cast<std::uint32_t>(actions))));
+  std::vector<double> v;
+  EvaluateJoint(env, random.joint_action, &v);
+  const std::vector<double> qr = PolicyQ(env, random);
+  PerAgent cells{};
+  int checked = 0;
+  for (int s = 0; s < env.num_joint_states(); ++s) {
+    env.CellsOf(s, cells);
+    if (env.AnyOnGoal(cells)) continue;
+    ASSERT_NEAR(qr[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions) +
+                   static_cast<std::size_t>(random.joint_action[s])],
+                v[s], 1e-9)
+        << "state " << s;
+    ++checked;
+  }
+  EXPECT_GT(checked, 3000);
 }
 
 TEST(EvaluationTest, PolicyQAtThePolicysActionIsItsValue) {

@@ -85,9 +85,9 @@ double EvaluateImpairedPerBit(const Rendezvous& env, const DecentralizedPolicy& 
 // the initial distribution.
 double AverageOverStart(const Rendezvous& env, const std::vector<double>& values);
 
-// Q^pi[joint_state * 25 + joint_action] of a deterministic joint policy: the expected reward of
-// the joint action plus gamma V^pi of where it leads (moves that slip included), V^pi by exact
-// evaluation; 0 at states on the goal, as Q* is.
+// Q^pi[joint_state * 5^K + joint_action] of a deterministic joint policy of the env.agents()
+// agents: the expected reward of the joint action plus gamma V^pi of where it leads (moves that
+// slip included, for two agents), V^pi by exact evaluation; 0 at states on the goal, as Q* is.
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy);
 
 // The discounted occupancy of a joint policy, d(s) = sum_t gamma^t P(s_t = s), from the start
