@@ -414,9 +414,8 @@ std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
     std::vector<double> v;
     EvaluateJoint(env, policy.joint_action, &v);
     const int k = env.agents(), actions = env.num_joint_actions();
-    std::vector<double> q(static_cast<std::size_t>(env.num_joint_states()) *
-                              static_cast<std::size_t>(actions),
-                          0.0);
+    std::vector<double> q(
+        static_cast<std::size_t>(env.num_joint_states()) * static_cast<std::size_t>(actions), 0.0);
     PerAgent cells{}, next{};
     for (int s = 0; s < env.num_joint_states(); ++s) {
       env.CellsOf(s, cells);
