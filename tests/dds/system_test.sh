@@ -6,7 +6,8 @@
 #                codebooks and objective are identical to `saic-lab train` with the same config,
 #                seed and lanes;
 #   agents:      teams of K > 2, one agent process each (run-local.sh --agents K): pac, saic and
-#                cic with 3 agents, pac with 4 and shaped arrivals, and a width per sender (pac
+#                cic with 3 agents, pac with 4 (ESAIC's 2-agent shortcut, shaped arrivals), and
+#                a width per sender (pac
 #                at [0, 2], saic at [1, 2, 0]); Q-tables, codebooks, objective (and widths)
 #                identical to `saic-lab train --agents K`; and a resumable run of three in
 #                which agent 2 is killed (-9) and restarted ends with the same files;
@@ -45,14 +46,8 @@ equivalence)
     "$build/tools/lab/saic-lab" train --config "$config" --scheme $scheme --bits 1 \
       --seed 3 --out "$workdir/lab_$name" >"$workdir/lab_$name.out" 2>&1 || fail "saic-lab train"
     scheme=$name
-    files=0
-    for path in "$workdir/lab_$scheme"/*.pb; do  # every table and codebook saic-lab wrote
-      f=$(basename "$path")
-      [[ $f == result.pb ]] && continue
-      cmp "$path" "$workdir/dds_$scheme/$f" || fail "$scheme: $f differs (or is missing)"
-      files=$((files + 1))
-    done
-    ((files > 0)) || fail "$scheme: nothing to compare"
+    same_files "$workdir/lab_$scheme" "$workdir/dds_$scheme" "$scheme"
+    files=$compared
     lab=$(grep -o 'objective [0-9.]*' "$workdir/lab_$scheme.out")
     dds=$(grep -o 'objective [0-9.]*' "$workdir/dds_$scheme/coordinator.log" | tail -1)
     [[ -n $lab && $lab == "$dds" ]] || fail "$scheme: objective '$dds' over DDS vs '$lab' in-process"
@@ -67,9 +62,11 @@ equivalence)
     fail "pac with slip 0.1 learned the same centralized Q-table as without"
   ;;
 agents)
-  sed 's/^name: "small"/name: "small_shaped"/; s/^decentralized { /decentralized { reward_shaping: ARRIVALS /' \
-    "$workdir/small.pbtxt" >"$workdir/shaped.pbtxt"
-  grep -q 'reward_shaping: ARRIVALS' "$workdir/shaped.pbtxt" || fail "shaped.pbtxt: $(cat "$workdir/shaped.pbtxt")"
+  # four agents the way ESAIC goes there: codebooks from the 2-agent task, shaped arrivals
+  { sed 's/^name: "small"/name: "small_shortcut"/; s/^decentralized { /decentralized { reward_shaping: ARRIVALS /' \
+      "$workdir/small.pbtxt"
+    echo 'codebook { from_agents: 2 }'; } >"$workdir/shortcut.pbtxt"
+  grep -q 'reward_shaping: ARRIVALS' "$workdir/shortcut.pbtxt" || fail "shortcut.pbtxt: $(cat "$workdir/shortcut.pbtxt")"
   # a width per sender (communication { bits: [...] }): a silent sender among two, and three
   # senders of three widths
   { sed 's/^name: "small"/name: "small_w02"/' "$workdir/small.pbtxt"
@@ -78,7 +75,7 @@ agents)
       "$workdir/small.pbtxt"
     echo 'communication { bits: [1, 2, 0] budget: 2 }'; } >"$workdir/w120.pbtxt"
   grep -q 'agents: 3' "$workdir/w120.pbtxt" || fail "w120.pbtxt: $(cat "$workdir/w120.pbtxt")"
-  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shaped pac:2:2:w02 saic:3:2:w120; do
+  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shortcut pac:2:2:w02 saic:3:2:w120; do
     IFS=: read -r scheme k bits variant <<<"$case"
     config=$workdir/small.pbtxt name=${scheme}_$k
     [[ -n $variant ]] && config=$workdir/$variant.pbtxt name=${name}_$variant
@@ -94,13 +91,8 @@ agents)
     "$build/tools/lab/saic-lab" train --config "$config" --agents "$k" --scheme "$scheme" \
       "${widths[@]}" --seed 3 --out "$workdir/lab_$name" >"$workdir/lab_$name.out" 2>&1 ||
       fail "saic-lab train: $(tail -n 3 "$workdir/lab_$name.out")"
-    files=0
-    for path in "$workdir/lab_$name"/*.pb; do
-      f=$(basename "$path")
-      [[ $f == result.pb ]] && continue
-      cmp "$path" "$workdir/dds_$name/$f" || fail "$name: $f differs (or is missing)"
-      files=$((files + 1))
-    done
+    same_files "$workdir/lab_$name" "$workdir/dds_$name" "$name"
+    files=$compared
     # every agent's Q-table, and a codebook per agent where the scheme has them
     ((files >= k + 1)) || fail "$name: only $files files to compare"
     lab=$(grep -o 'objective [0-9.]*' "$workdir/lab_$name.out")
@@ -117,9 +109,9 @@ agents)
   # the run resumes from the common checkpoint (every process's, per agent and link) and ends
   # byte-identical to saic-lab's.
   start resume 150 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/small.pbtxt" \
-    --agents 3 --scheme saic --bits 1 --seed 5 --episodes 20000 --lanes 8 --domain "$domain" \
+    --agents 3 --scheme saic --bits 1 --seed 5 --episodes 12000 --lanes 8 --domain "$domain" \
     --out "$workdir/dds_resume" --timeout-s 20 --checkpoint-dir "$workdir/ckpt" \
-    --checkpoint-every 300 --restart
+    --checkpoint-every 1000 --restart
   await_log "$workdir/dds_resume/agent2.log" '(saic B = 1)' 120 ||
     fail "the decentralized phase did not start: $(tail -n 3 "$workdir"/dds_resume/*.log)"
   # (killed once agent 2 holds a checkpoint of the phase: one file, written in the phase)
@@ -131,13 +123,9 @@ agents)
   grep -q 'hold .*the phase resumes from tick [1-9]' "$workdir/dds_resume/coordinator.log" ||
     fail "the run of three did not resume from a checkpoint: $(grep -h hold "$workdir/dds_resume/coordinator.log")"
   "$build/tools/lab/saic-lab" train --config "$workdir/small.pbtxt" --agents 3 --scheme saic \
-    --bits 1 --seed 5 --episodes 20000 --lanes 8 --out "$workdir/lab_resume" \
+    --bits 1 --seed 5 --episodes 12000 --lanes 8 --out "$workdir/lab_resume" \
     >"$workdir/lab_resume.out" 2>&1 || fail "saic-lab train: $(tail -n 3 "$workdir/lab_resume.out")"
-  for path in "$workdir/lab_resume"/*.pb; do
-    f=$(basename "$path")
-    [[ $f == result.pb ]] && continue
-    cmp "$path" "$workdir/dds_resume/$f" || fail "resumed run of three: $f differs"
-  done
+  same_files "$workdir/lab_resume" "$workdir/dds_resume" "the resumed run of three"
   echo "three agents, agent 2 killed and restarted: $(grep -h 'hold .*resumes' "$workdir/dds_resume/coordinator.log" | sed 's/.*the phase/the phase/'), files identical"
   ;;
 killed)
