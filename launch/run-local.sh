@@ -17,8 +17,9 @@
 # launch/dds/loopback.xml); it must keep multicast off and name its unicast peers.
 # --secure DIR: DDS Security; DIR is made by security/make-identities.sh and each process uses
 # its own DIR/NAME.xml (identity, permissions, loopback settings; it replaces --dds-config).
-# --agents K: a team of K agents (2..4; default: the config's environment { agents }, else 2);
-# every process is given it, and agent1 .. agentK are started.
+# --agents K: a team of K agents (2..4), given to every process; without it the config's
+# environment { agents } (else 2) decides, which every process reads itself. agent1 .. agentK
+# are started.
 # --skip NAME (environment, channel, agent<i>) leaves that process out, to be started by
 # hand (a late joiner); the coordinator waits --timeout-s for it.
 # --progress-s S: the environment logs the phase's progress and rate every S s (default 10; 0:
