@@ -24,24 +24,25 @@ AgentNode::AgentNode(const AgentOptions& options)
       action_topic_(MakeTopic<msg::ActionBatch>(participant_)),
       codebook_topic_(MakeTopic<msg::Codebook>(participant_)),
       qtable_topic_(MakeTopic<msg::QTable>(participant_)),
+      status_(participant_, AgentProcess(options.id)),
+      drops_(AgentProcess(options.id).name, status_),
+      pins_(participant_, drops_),
+      roster_(participant_, pins_, AgentProcess(options.id).name, RunNames(agents_)),
       publisher_(participant_, std::vector{AgentPartition(options.id)}),
       subscriber_(participant_, std::vector{AgentPartition(options.id)}),
       codes_(publisher_, code_topic_),
       actions_(publisher_, action_topic_),
       qtables_(publisher_, qtable_topic_),
-      status_(participant_, AgentProcess(options.id)),
-      drops_(AgentProcess(options.id).name, status_),
       store_(options.checkpoint_dir, AgentProcess(options.id).name, /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
   if (options.id > agents_)
     throw InputError("agent id " + std::to_string(options.id) + ": the team has " +
                      std::to_string(agents_) + " agents");
-  codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
-  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
-  observations_ =
-      std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
-  delivered_ =
-      std::make_unique<Inbox<msg::DeliveredBatch>>(participant_, subscriber_, delivered_topic_);
+  // Its readers believe the run's processes only, from the start handshake on (Run).
+  pins_.Guard(codebook_topic_, "codebook");
+  pins_.Guard(phase_topic_, "phase control");
+  pins_.Guard(obs_topic_, "observations");
+  pins_.Guard(delivered_topic_, "deliveries");
 }
 
 AgentNode::~AgentNode() {
@@ -51,6 +52,14 @@ AgentNode::~AgentNode() {
 
 int AgentNode::Run() {
   const auto& t = options_.timeout;
+  status_.Report(saic_msg_STATE_STARTING, "start handshake");
+  roster_.Handshake(t);
+  codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
+  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
+  observations_ =
+      std::make_unique<Inbox<msg::ObservationBatch>>(participant_, subscriber_, obs_topic_);
+  delivered_ =
+      std::make_unique<Inbox<msg::DeliveredBatch>>(participant_, subscriber_, delivered_topic_);
   AwaitWriters(phases_->reader(), 1, t, "coordinator's phase control");
   AwaitWriters(codebooks_->reader(), 1, t, "coordinator's codebooks");
   AwaitWriters(observations_->reader(), 1, t, "environment's observations");
@@ -114,12 +123,15 @@ int AgentNode::Run() {
       early_delivered_.erase(early_delivered_.begin(),
                              early_delivered_.upper_bound(past_delivered));
       CountEarly();
-      if (next.hold()) {
-        spdlog::info("agent {}: hold (control {})", options_.id, next.index);
-        status_.Report(saic_msg_STATE_READY, "holding");
-      } else {
+      if (!next.hold()) {
         spdlog::info("agent {}: phase {} is centralized; waiting", options_.id, next.index);
+        continue;
       }
+    }
+    if (next.hold()) {  // (the listeners go on meanwhile)
+      spdlog::info("agent {}: hold (control {})", options_.id, next.index);
+      roster_.AwaitLive(StepTimeout(next, options_.timeout));
+      status_.Report(saic_msg_STATE_READY, "holding");
       continue;
     }
     RunActive(next);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "saic/dds/node.h"
+#include "saic/dds/pin.h"
 #include "saic/runner.h"
 
 namespace saic::dds {
@@ -93,13 +94,15 @@ class AgentNode {
   Topic<msg::ActionBatch> action_topic_;
   Topic<msg::Codebook> codebook_topic_;
   Topic<msg::QTable> qtable_topic_;
+  StatusReporter status_;
+  DropLog drops_;       // what its readers refuse
+  PinnedWriters pins_;  // whose writers its readers believe (saic/dds/pin.h): before subscriber_
+  Roster roster_;       // which participant is which process
   Publisher publisher_;
   Subscriber subscriber_;
   Writer<msg::CodeBatch> codes_;
   Writer<msg::ActionBatch> actions_;
   Writer<msg::QTable> qtables_;  // each learning phase's table, for the coordinator
-  StatusReporter status_;
-  DropLog drops_;  // what its readers refuse
   CheckpointStore store_;
   bool run_state_loaded_ = false;
   bool first_control_ = true;  // none taken yet by this process

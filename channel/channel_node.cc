@@ -21,8 +21,12 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
       stats_topic_(MakeTopic<msg::ChannelStats>(participant_)),
       status_(participant_, Process(saic_msg_ROLE_CHANNEL)),
       drops_(Process(saic_msg_ROLE_CHANNEL).name, status_),
+      pins_(participant_, drops_),
+      roster_(participant_, pins_, Process(saic_msg_ROLE_CHANNEL).name, RunNames(agents_)),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_CHANNEL).name, /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
+  // Channel settings are the operator's (saic-ctl, saic-web: not processes of the run), so
+  // their topic is not guarded; only DDS Security's permissions say who may write them.
   settings_inbox_ =
       std::make_unique<Inbox<msg::ChannelSettings>>(participant_, participant_, settings_topic_);
   stats_ = std::make_unique<Writer<msg::ChannelStats>>(participant_, stats_topic_);
@@ -35,8 +39,9 @@ ChannelNode::ChannelNode(const ChannelOptions& options)
         std::make_unique<Writer<msg::DeliveredBatch>>(*publishers_.back(), delivered_topic_));
   }
   code_subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  codes_ = std::make_unique<Inbox<msg::CodeBatch>>(participant_, *code_subscriber_, code_topic_);
-  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
+  // Its other readers believe the run's processes only, from the start handshake on (Run).
+  pins_.Guard(code_topic_, "codes");
+  pins_.Guard(phase_topic_, "phase control");
 }
 
 ChannelNode::~ChannelNode() {
@@ -231,7 +236,7 @@ void ChannelNode::TakeControl(const Phase& next) {
   carried_any_ = false;
   if (next.hold()) {
     spdlog::info("channel: hold (control {})", next.index);
-    status_.Report(saic_msg_STATE_READY, "holding");
+    hold_due_ = true;  // reported by Run, without the lock (Roster::AwaitLive)
     stash_.clear();
     return;
   }
@@ -280,6 +285,10 @@ void ChannelNode::TakeControl(const Phase& next) {
 
 int ChannelNode::Run() {
   const auto timeout = options_.timeout;
+  status_.Report(saic_msg_STATE_STARTING, "start handshake");
+  roster_.Handshake(timeout);
+  codes_ = std::make_unique<Inbox<msg::CodeBatch>>(participant_, *code_subscriber_, code_topic_);
+  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");
   AwaitWriters(codes_->reader(), static_cast<std::uint32_t>(agents_), timeout,
                "agents' code writers");
@@ -325,7 +334,12 @@ int ChannelNode::Run() {
     if (done) break;
     PublishStats(false);  // about once a second, whatever the phase
     status_.Refresh();    // (a hold, between phases: still there)
+    const bool hold = std::exchange(hold_due_, false);
     lock.unlock();
+    if (hold) {
+      roster_.AwaitLive(StepTimeout(phase_, timeout));
+      status_.Report(saic_msg_STATE_READY, "holding");
+    }
     for (dds_attach_t t : waitset.Wait(DDS_MSECS(200)))
       if (t == WaitSet::kShutdown) throw Interrupted("interrupted");
   }

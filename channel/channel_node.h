@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "saic/dds/node.h"
+#include "saic/dds/pin.h"
 #include "saic/runner.h"
 
 namespace saic::dds {
@@ -55,7 +56,9 @@ class ChannelNode {
   Topic<msg::ChannelSettings> settings_topic_;
   Topic<msg::ChannelStats> stats_topic_;
   StatusReporter status_;
-  DropLog drops_;  // what its readers refuse
+  DropLog drops_;       // what its readers refuse
+  PinnedWriters pins_;  // whose writers its readers believe (saic/dds/pin.h)
+  Roster roster_;       // which participant is which process
   std::unique_ptr<Subscriber> code_subscriber_;
   std::unique_ptr<Inbox<msg::CodeBatch>> codes_;
   std::unique_ptr<Inbox<msg::PhaseControl>> phases_;
@@ -73,6 +76,7 @@ class ChannelNode {
   CheckpointStore store_;
   bool run_state_loaded_ = false;
   bool first_control_ = true;        // none taken yet by this process
+  bool hold_due_ = false;            // a hold taken, its status not yet reported
   std::uint64_t model_purpose_ = 0;  // the phase channel_ carries
   std::unique_ptr<Inbox<msg::ChannelSettings>> settings_inbox_;
   std::unique_ptr<Writer<msg::ChannelStats>> stats_;

@@ -72,8 +72,10 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
       evaluated_(participant_, evaluated_topic_),
       status_(participant_, Process(saic_msg_ROLE_COORDINATOR)),
       drops_(Process(saic_msg_ROLE_COORDINATOR).name, status_),
+      pins_(participant_, drops_),
+      roster_(participant_, pins_, Process(saic_msg_ROLE_COORDINATOR).name, RunNames(agents_)),
       waitset_(participant_),
-      watchdog_(participant_, peers_, drops_, options.grace),
+      watchdog_(participant_, roster_.topic(), peers_, drops_, &pins_, options.grace),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_COORDINATOR).name,
              /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
@@ -91,13 +93,12 @@ CoordinatorNode::CoordinatorNode(const CoordinatorOptions& options)
         std::make_unique<Writer<msg::Codebook>>(*publishers_.back(), codebook_topic_));
   }
   subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  results_ =
-      std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
-  summaries_ =
-      std::make_unique<Inbox<msg::PhaseSummary>>(participant_, participant_, summary_topic_);
-  qtables_ = std::make_unique<Inbox<msg::QTable>>(participant_, *subscriber_, qtable_topic_);
-  waitset_.Attach(results_->reader().condition(), 2);
-  waitset_.Attach(summaries_->reader().condition(), 3);
+  // Its readers believe the run's processes only; they are created once those are known
+  // (Begin), so that no sample of a peer arrives before the peer is pinned.
+  pins_.Guard(obs_topic_, "observations");
+  pins_.Guard(result_topic_, "step results");
+  pins_.Guard(summary_topic_, "phase summary");
+  pins_.Guard(qtable_topic_, "Q-table");
 }
 
 Phase CoordinatorNode::NewPhase(const PlannedPhase& planned) const {
@@ -711,11 +712,21 @@ void CoordinatorNode::PublishResult(const PlannedPhase& planned, double objectiv
 }
 
 void CoordinatorNode::Begin() {
+  // The start handshake: every process's participant pinned, then the readers.
+  status_.Report(saic_msg_STATE_STARTING, "start handshake");
+  roster_.Handshake(options_.timeout);
+  results_ =
+      std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
+  summaries_ =
+      std::make_unique<Inbox<msg::PhaseSummary>>(participant_, participant_, summary_topic_);
+  qtables_ = std::make_unique<Inbox<msg::QTable>>(participant_, *subscriber_, qtable_topic_);
+  waitset_.Attach(results_->reader().condition(), 2);
+  waitset_.Attach(summaries_->reader().condition(), 3);
   // Everyone is there and matched with everyone: the environment, the channel and every agent
   // say READY once their own endpoints matched their peers'.
   AwaitReaders(phases_, static_cast<std::uint32_t>(peers_.size()), options_.timeout,
                "environment, channel and agents");
-  AwaitReady(participant_, peers_, options_.timeout, drops_);
+  AwaitReady(participant_, roster_.topic(), peers_, options_.timeout, drops_);
   status_.Report(saic_msg_STATE_READY);
 }
 

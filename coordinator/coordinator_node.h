@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "saic/dds/node.h"
+#include "saic/dds/pin.h"
 #include "saic/plan.h"
 #include "saic/runner.h"
 
@@ -145,9 +146,11 @@ class CoordinatorNode : private PlanExecutor {
   // under way (its own ticks in the centralized phase; the environment's episode in the
   // others), DONE or FAILED at the end.
   StatusReporter status_;
-  DropLog drops_;      // what its readers refuse
-  WaitSet waitset_;    // the step results, while the agents run a phase
-  Watchdog watchdog_;  // names a process that died
+  DropLog drops_;       // what its readers refuse
+  PinnedWriters pins_;  // whose writers its readers believe (saic/dds/pin.h)
+  Roster roster_;       // which participant is which process
+  WaitSet waitset_;     // the step results, while the agents run a phase
+  Watchdog watchdog_;   // names a process that died
   std::vector<std::unique_ptr<Publisher>> publishers_;  // per agent partition
   std::vector<std::unique_ptr<Writer<msg::ActionBatch>>> actions_;
   std::vector<std::unique_ptr<Writer<msg::Codebook>>> codebooks_;

@@ -44,7 +44,7 @@ target_link_libraries(saic_validate PUBLIC saic_dds saic::core)
 saic_set_warnings(saic_validate)
 
 # saic_node: what the saic processes share (phases, inboxes, wire conversions), over the core.
-add_library(saic_node STATIC src/node.cc src/process_main.cc src/processes.cc)
+add_library(saic_node STATIC src/node.cc src/pin.cc src/process_main.cc src/processes.cc)
 add_library(saic::node ALIAS saic_node)
 target_link_libraries(saic_node PUBLIC saic_dds saic_validate saic::core saic::files spdlog::spdlog CLI11::CLI11)
 saic_set_warnings(saic_node)

@@ -287,6 +287,9 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
       progress_(participant_, progress_topic_),
       status_(participant_, Process(saic_msg_ROLE_ENVIRONMENT)),
       drops_(Process(saic_msg_ROLE_ENVIRONMENT).name, status_),
+      pins_(participant_, drops_),
+      roster_(participant_, pins_, Process(saic_msg_ROLE_ENVIRONMENT).name,
+              RunNames(experiment_->env().agents())),
       store_(options.checkpoint_dir, Process(saic_msg_ROLE_ENVIRONMENT).name,
              /*background=*/true) {
   LogRemoved(store_.process(), store_.removed());
@@ -300,12 +303,17 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
     all.push_back(AgentPartition(i));
   }
   action_subscriber_ = std::make_unique<Subscriber>(participant_, all);
-  actions_ =
-      std::make_unique<Inbox<msg::ActionBatch>>(participant_, *action_subscriber_, action_topic_);
-  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
+  // Its readers believe the run's processes only, from the start handshake on (Run).
+  pins_.Guard(action_topic_, "actions");
+  pins_.Guard(phase_topic_, "phase control");
 }
 
 int EnvironmentNode::Run() {
+  status_.Report(saic_msg_STATE_STARTING, "start handshake");
+  roster_.Handshake(options_.timeout);
+  actions_ =
+      std::make_unique<Inbox<msg::ActionBatch>>(participant_, *action_subscriber_, action_topic_);
+  phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   // Matched with everyone before saying READY: the coordinator, every agent (and the
   // coordinator's action writers for the centralized phase; its observation readers exist
   // only while that phase runs).
@@ -349,6 +357,7 @@ int EnvironmentNode::Run() {
     if (SkipsResumeAfterRestart(first_control_, next, "environment")) continue;
     if (next.hold()) {
       spdlog::info("environment: hold (control {})", next.index);
+      roster_.AwaitLive(StepTimeout(next, options_.timeout));
       status_.Report(saic_msg_STATE_READY, "holding");
       continue;
     }

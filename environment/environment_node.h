@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "saic/dds/node.h"
+#include "saic/dds/pin.h"
 
 namespace saic::dds {
 
@@ -69,7 +70,9 @@ class EnvironmentNode {
   Topic<msg::Progress> progress_topic_;
   Writer<msg::Progress> progress_;  // saic_progress (Monitor: never slows the run)
   StatusReporter status_;
-  DropLog drops_;  // what its readers refuse
+  DropLog drops_;       // what its readers refuse
+  PinnedWriters pins_;  // whose writers its readers believe (saic/dds/pin.h)
+  Roster roster_;       // which participant is which process
   CheckpointStore store_;
   bool first_control_ = true;  // none taken yet by this process
 

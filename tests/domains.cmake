@@ -34,6 +34,8 @@ saic_test_domain(EXCHANGE 111)
 saic_test_domain(LATE_JOINER 112)
 saic_test_domain(MULTICAST_OFF 113)
 # tests/dds/dds_layer_test.cc, one per test that creates a participant
+saic_test_domain(LAYER_PIN 114)
+saic_test_domain(FLOOD 115)
 saic_test_domain(LAYER_MATCH 118)
 saic_test_domain(LAYER_WAITSET 119)
 saic_test_domain(LAYER_SIZING 120)

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "saic/check.h"
+#include "saic/dds/pin.h"
 #include "saic/files.h"
 
 namespace saic::dds {
@@ -155,7 +156,8 @@ void StatusReporter::Fill(msg::ProcessStatus& st) const {
   st.checkpoint_purpose = checkpoint_purpose_;
   st.checkpoint_tick = checkpoint_tick_.value_or(0);
   st.bits = bits_;
-  std::copy(drops_.begin(), drops_.end(), st.drops);
+  for (std::size_t r = 0; r < drops_.size(); ++r)
+    st.drops[r] = drops_[r].load(std::memory_order_relaxed);
 }
 
 void StatusReporter::SetBits(int bits) {
@@ -164,9 +166,11 @@ void StatusReporter::SetBits(int bits) {
 }
 
 void StatusReporter::SetDrops(const DropCounter& counter) {
-  std::lock_guard lock(mutex_);
+  // No lock: a topic filter (saic/dds/pin.h) counts drops with a reader's history locked, and
+  // Send holds mutex_ while it writes to this process's own status readers.
   for (int r = 1; r < kNumReasons; ++r)
-    drops_[static_cast<std::size_t>(r)] = counter.count(static_cast<Reason>(r));
+    drops_[static_cast<std::size_t>(r)].store(counter.count(static_cast<Reason>(r)),
+                                              std::memory_order_relaxed);
 }
 
 void StatusReporter::Send(const msg::ProcessStatus& st) {
@@ -201,13 +205,14 @@ void StatusReporter::Report(msg::ProcessState state, const std::string& detail) 
   Send(st);
 }
 
-Watchdog::Watchdog(const Participant& participant, std::vector<std::string> names, DropLog& drops,
+Watchdog::Watchdog(const Participant& participant, const Topic<msg::ProcessStatus>& topic,
+                   std::vector<std::string> names, DropLog& drops, const PinnedWriters* pins,
                    std::chrono::milliseconds grace)
-    : topic_(MakeTopic<msg::ProcessStatus>(participant)),
-      reader_(participant, topic_),
+    : reader_(participant, topic),
       samples_(32),
       names_(std::move(names)),
       drops_(drops),
+      pins_(pins),
       grace_(grace) {}
 
 void Watchdog::Take() {
@@ -219,6 +224,13 @@ void Watchdog::Take() {
       if (samples_.info(i).valid_data &&
           !drops_.Keep(ValidateProcessStatus(samples_[i], {}), "process status"))
         continue;
+      if (!samples_.info(i).valid_data && pins_ != nullptr &&
+          samples_.info(i).instance_state == DDS_IST_NOT_ALIVE_DISPOSED &&
+          !pins_->Believes(samples_.info(i))) {
+        (void)drops_.Keep({Reason::kForeignWriter, "a dispose by a writer not of the run's"},
+                          "process status");
+        continue;
+      }
       const std::string name = samples_[i].name;
       if (std::find(names_.begin(), names_.end(), name) == names_.end()) continue;
       const auto state = samples_.info(i).instance_state;
@@ -319,9 +331,9 @@ std::string DropLog::Summary() const {
   return counter_.Summary();
 }
 
-void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
-                std::chrono::milliseconds timeout, DropLog& drops) {
-  Topic<msg::ProcessStatus> topic = MakeTopic<msg::ProcessStatus>(participant);
+void AwaitReady(const Participant& participant, const Topic<msg::ProcessStatus>& topic,
+                const std::vector<std::string>& names, std::chrono::milliseconds timeout,
+                DropLog& drops) {
   Inbox<msg::ProcessStatus> inbox(participant, participant, topic);
   std::set<std::string> ready;
   try {

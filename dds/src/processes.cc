@@ -55,6 +55,12 @@ std::vector<ProcessId> RunProcesses(int agents) {
   return out;
 }
 
+std::vector<std::string> RunNames(int agents) {
+  std::vector<std::string> out;
+  for (const ProcessId& p : RunProcesses(agents)) out.push_back(p.name);
+  return out;
+}
+
 std::vector<std::string> PeerNames(int agents) {
   std::vector<std::string> out;
   for (const ProcessId& p : RunProcesses(agents))

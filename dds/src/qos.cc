@@ -89,6 +89,28 @@ Qos& Qos::ResourceLimits(std::int32_t max_samples, std::int32_t max_instances,
   dds_qset_resource_limits(qos_, max_samples, max_instances, max_samples_per_instance);
   return *this;
 }
+Qos& Qos::Bounded(std::int32_t max_instances) {
+  std::int32_t samples = DDS_LENGTH_UNLIMITED, instances = DDS_LENGTH_UNLIMITED,
+               per_instance = DDS_LENGTH_UNLIMITED;
+  if (dds_qget_resource_limits(qos_, &samples, &instances, &per_instance) &&
+      (samples != DDS_LENGTH_UNLIMITED || instances != DDS_LENGTH_UNLIMITED ||
+       per_instance != DDS_LENGTH_UNLIMITED))
+    return *this;  // limits of its own
+  per_instance = history_kind() == DDS_HISTORY_KEEP_LAST ? history_depth() : kKeepAllPerInstance;
+  return ResourceLimits(max_instances * per_instance, max_instances, per_instance);
+}
+std::int32_t Qos::max_instances() const {
+  std::int32_t samples = DDS_LENGTH_UNLIMITED, instances = DDS_LENGTH_UNLIMITED,
+               per_instance = DDS_LENGTH_UNLIMITED;
+  (void)dds_qget_resource_limits(qos_, &samples, &instances, &per_instance);
+  return instances;
+}
+std::int32_t Qos::max_samples_per_instance() const {
+  std::int32_t samples = DDS_LENGTH_UNLIMITED, instances = DDS_LENGTH_UNLIMITED,
+               per_instance = DDS_LENGTH_UNLIMITED;
+  (void)dds_qget_resource_limits(qos_, &samples, &instances, &per_instance);
+  return per_instance;
+}
 Qos& Qos::Volatile() {
   dds_qset_durability(qos_, DDS_DURABILITY_VOLATILE);
   return *this;

@@ -209,6 +209,8 @@ std::string_view ReasonName(Reason r) {
       return "mismatch";
     case Reason::kBadValue:
       return "bad_value";
+    case Reason::kForeignWriter:
+      return "foreign_writer";
   }
   return "unknown";
 }

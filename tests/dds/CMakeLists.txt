@@ -35,7 +35,15 @@ target_link_libraries(saic_processes_test PRIVATE saic::node GTest::gtest_main)
 saic_set_warnings(saic_processes_test)
 gtest_discover_tests(saic_processes_test TEST_PREFIX "processes." DISCOVERY_TIMEOUT 60)
 
-add_executable(saic_dds_peer dds_peer.cc)
+# Writers pinned (saic/dds/pin.h): three participants of one process on a domain of its own.
+add_executable(saic_pin_test pin_test.cc)
+target_link_libraries(saic_pin_test PRIVATE saic::node GTest::gtest_main)
+target_compile_definitions(saic_pin_test PRIVATE SAIC_DOMAIN_LAYER_PIN=${SAIC_DOMAIN_LAYER_PIN})
+saic_set_warnings(saic_pin_test)
+gtest_discover_tests(saic_pin_test TEST_PREFIX "dds_layer." NO_PRETTY_VALUES DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 60 LABELS dds ENVIRONMENT "CYCLONEDDS_URI=")
+
+add_executable(saic_dds_peer dds_peer.cc flood.cc)
 target_link_libraries(saic_dds_peer PRIVATE saic::dds CLI11::CLI11)
 saic_set_warnings(saic_dds_peer)
 

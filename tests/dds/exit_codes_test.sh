@@ -40,7 +40,8 @@ for p in "${procs[@]}"; do
   t0=$SECONDS
   expect 3 "$name waiting for absent peers" "${cmd[@]}" --config "$workdir/small.pbtxt" --timeout-s 1
   ((SECONDS - t0 <= 5)) || fail "$name took $((SECONDS - t0)) s to give up with --timeout-s 1"
-  grep -q 'matched within 1000 ms' "$workdir/out.log" || fail "$name did not say what it waited for: $(cat "$workdir/out.log")"
+  # (the first wait of every process is the start handshake, which names the processes missing)
+  grep -q 'start handshake: no status within 1000 ms from ' "$workdir/out.log" || fail "$name did not say what it waited for: $(cat "$workdir/out.log")"
   # SIGTERM while it waits for its peers: 130, at once.
   start "$name" 20 "${cmd[@]}" --config "$workdir/small.pbtxt" --timeout-s 30
   sleep 1

@@ -1353,8 +1353,12 @@ TEST(Reasons, EveryReasonHasASampleThatGetsIt) {
   b.lanes.pop_back();
   note(ValidateJointObservations(a.lanes, b.lanes));
   EXPECT_EQ(seen.count(Reason::kOk), 0u);
-  for (int i = 1; i < kNumReasons; ++i)
+  // foreign_writer is no validator's: the writers' filter gives it (saic/dds/pin.h, pin_test).
+  EXPECT_EQ(seen.count(Reason::kForeignWriter), 0u);
+  for (int i = 1; i < kNumReasons; ++i) {
+    if (static_cast<Reason>(i) == Reason::kForeignWriter) continue;
     EXPECT_EQ(seen.count(static_cast<Reason>(i)), 1u) << ReasonName(static_cast<Reason>(i));
+  }
 }
 
 // --- the drop counter ---------------------------------------------------------------------------

@@ -92,8 +92,9 @@ const char* ReasonName(int r) {
                                       "duplicate",
                                       "out_of_order",
                                       "mismatch",
-                                      "bad_value"};
-  return r >= 0 && r < 16 ? names[r] : "unknown";
+                                      "bad_value",
+                                      "foreign_writer"};
+  return r >= 0 && r < 17 ? names[r] : "unknown";
 }
 unsigned long long U(std::uint64_t v) { return static_cast<unsigned long long>(v); }
 unsigned U(std::uint32_t v) { return v; }

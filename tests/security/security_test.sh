@@ -207,6 +207,7 @@ agents)
     check $a read saic_codebook $i allowed
     check $a read saic_phase_control 0 allowed
     check $a write saic_process_status 0 allowed
+    check $a read saic_process_status 0 allowed  # the start handshake (saic/dds/pin.h)
     # around the channel: the other agent's codes, or deliveries of its own making
     check $a read saic_code $j refused
     check $a read saic_code $i refused

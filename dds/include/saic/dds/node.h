@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -54,6 +55,7 @@ int SenderWidth(const ExperimentParams& params, int agent, int bits);
 void LogRemoved(const std::string& who, const std::vector<std::string>& removed);
 
 struct Phase;
+class PinnedWriters;  // saic/dds/pin.h
 
 // A process's status on saic_process_status (reliable, transient-local, keep-last 1): the
 // coordinator starts a run only when every process says READY, i.e. has matched its peers.
@@ -86,7 +88,7 @@ class StatusReporter {
   bool have_sent_ = false;
   std::chrono::steady_clock::time_point sent_at_{};
   std::uint8_t bits_ = 0;
-  std::array<std::uint64_t, kNumReasons> drops_{};
+  std::array<std::atomic<std::uint64_t>, kNumReasons> drops_{};  // lock-free (SetDrops)
   std::uint64_t incarnation_;
   std::uint32_t control_index_ = 0;
   std::uint64_t checkpoint_purpose_ = 0;
@@ -145,7 +147,12 @@ class PeerRestarted : public PeerLost {
 class Watchdog {
  public:
   // A status sample of a watched process that fails ValidateProcessStatus is dropped in `drops`.
-  Watchdog(const Participant& participant, std::vector<std::string> names, DropLog& drops,
+  // `topic`: the status topic it reads (a Roster's, whose filter believes only the run's
+  // processes); it must outlive the watchdog.
+  // A dispose of a status instance counts only when `pins` (if given) believes its writer
+  // (Cyclone's topic filter sees data only, saic/dds/pin.h).
+  Watchdog(const Participant& participant, const Topic<msg::ProcessStatus>& topic,
+           std::vector<std::string> names, DropLog& drops, const PinnedWriters* pins = nullptr,
            std::chrono::milliseconds grace = std::chrono::seconds(5));
   void Check();
   // Waits until `name`'s status is alive again (throws Timeout after `timeout`).
@@ -160,11 +167,11 @@ class Watchdog {
     std::chrono::steady_clock::time_point since;
     bool disposed = false;
   };
-  Topic<msg::ProcessStatus> topic_;
   Reader<msg::ProcessStatus> reader_;
   Samples<msg::ProcessStatus> samples_;
   std::vector<std::string> names_;
   DropLog& drops_;
+  const PinnedWriters* pins_;
   std::chrono::milliseconds grace_;
   std::map<std::string, Lost> lost_;
   std::map<std::string, msg::ProcessStatus> latest_;
@@ -173,9 +180,11 @@ class Watchdog {
 };
 
 // Waits until every named process reported READY (or later states); throws Timeout naming the
-// ones missing. Status samples that fail ValidateProcessStatus are dropped in `drops`.
-void AwaitReady(const Participant& participant, const std::vector<std::string>& names,
-                std::chrono::milliseconds timeout, DropLog& drops);
+// ones missing. Status samples that fail ValidateProcessStatus are dropped in `drops`. `topic`:
+// the status topic to read (a Roster's).
+void AwaitReady(const Participant& participant, const Topic<msg::ProcessStatus>& topic,
+                const std::vector<std::string>& names, std::chrono::milliseconds timeout,
+                DropLog& drops);
 
 // A setter's id for one ChannelSettings request (ChannelSettings.request_id): random, never 0.
 // The channel names the applied one in ChannelStats.settings_request_id, so that a setter

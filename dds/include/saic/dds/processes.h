@@ -35,6 +35,8 @@ ProcessId Process(msg::Role role, int agent_id = 0);
 inline ProcessId AgentProcess(int agent_id) { return Process(saic_msg_ROLE_AGENT, agent_id); }
 // Every process of a run, in the table's order (saic-ctl status lists them so).
 std::vector<ProcessId> RunProcesses(int agents = kNumAgents);
+// The names of every process of a run (the start handshake's, saic/dds/pin.h's Roster).
+std::vector<std::string> RunNames(int agents = kNumAgents);
 // The names of the processes the coordinator runs an experiment with: every one but itself.
 std::vector<std::string> PeerNames(int agents = kNumAgents);
 

@@ -60,6 +60,12 @@ class Qos {
   Qos& KeepAll();
   Qos& ResourceLimits(std::int32_t max_samples, std::int32_t max_instances,
                       std::int32_t max_samples_per_instance);
+  // Resource limits for a reader, unless it has its own: at most `max_instances` instances of
+  // at most its history's depth each (keep-all: kKeepAllPerInstance), so that no flood grows
+  // its memory without bound. Every Reader gets them (saic/dds/reader.h).
+  static constexpr std::int32_t kReaderInstances = 1024;
+  static constexpr std::int32_t kKeepAllPerInstance = 4096;
+  Qos& Bounded(std::int32_t max_instances = kReaderInstances);
   Qos& Volatile();
   Qos& TransientLocal();
   // The writer's history for late joiners (keep-last `depth` per instance).
@@ -76,6 +82,8 @@ class Qos {
   dds_durability_kind_t durability() const;
   dds_history_kind_t history_kind() const;
   std::int32_t history_depth() const;
+  std::int32_t max_instances() const;             // DDS_LENGTH_UNLIMITED when unset
+  std::int32_t max_samples_per_instance() const;  // DDS_LENGTH_UNLIMITED when unset
   std::vector<std::string> partitions() const;
   std::string user_data() const;                        // empty when unset
   static std::string UserDataOf(const dds_qos_t* qos);  // a discovered endpoint's, say

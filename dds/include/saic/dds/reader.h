@@ -136,10 +136,12 @@ class Reader : public Entity {
  private:
   using ReceiveFn = dds_return_t (*)(dds_entity_t, void**, dds_sample_info_t*, size_t, uint32_t);
 
+  // Every reader is bounded (Qos::Bounded): the given QoS, or the topic's, with resource limits.
   Reader(const Entity& parent, const Topic<T>& topic, const Qos* qos)
       : Entity(0, "reader of topic '" + topic.name() + "'"), topic_name_(topic.name()) {
-    Adopt(Check(dds_create_reader(parent.handle(), topic.handle(),
-                                  qos != nullptr ? qos->get() : nullptr, nullptr),
+    Qos bounded = qos != nullptr ? *qos : Qos::Of(topic.handle());
+    bounded.Bounded();
+    Adopt(Check(dds_create_reader(parent.handle(), topic.handle(), bounded.get(), nullptr),
                 "dds_create_reader", description()));
     condition_ = Check(dds_create_readcondition(handle(), DDS_ANY_STATE),
                        "dds_create_readcondition", description());

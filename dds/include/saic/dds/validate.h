@@ -70,8 +70,9 @@ enum class Reason : std::uint8_t {
   kOutOfOrder,        // lanes not in increasing order
   kMismatch,          // two batches of one step disagree (lanes, episodes, steps, flags)
   kBadValue,          // any other field outside its range: NaN, unknown enum, flags, strings
+  kForeignWriter,     // written by a participant that is not one of the run's (saic/dds/pin.h)
 };
-inline constexpr int kNumReasons = static_cast<int>(Reason::kBadValue) + 1;
+inline constexpr int kNumReasons = static_cast<int>(Reason::kForeignWriter) + 1;
 // ProcessStatus.drops has one count per Reason, indexed by its value.
 static_assert(kNumReasons == msg::kDropReasons);
 
