@@ -106,6 +106,13 @@ add_test(NAME dds_resume_greedy
                  ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_RESUME_GREEDY})
 set_tests_properties(dds_resume_greedy PROPERTIES TIMEOUT 600 LABELS dds)
 
+# Writers pinned: a foreign participant floods every topic for 30 s after the start handshake;
+# the run ends as saic-lab's and no process's RSS grows by more than 10 % (flood_test.sh).
+add_test(NAME dds_flood
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/flood_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_FLOOD} ${SAIC_SANITIZE})
+set_tests_properties(dds_flood PROPERTIES TIMEOUT 240 LABELS dds)
+
 # 10 % packet loss on loopback (Cyclone's XmitLossiness, tests/dds/lossy.xml): the five
 # processes' result is byte-identical to saic-lab's, and every process retransmitted.
 add_test(NAME dds_loss10

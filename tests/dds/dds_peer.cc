@@ -22,6 +22,9 @@
 //   --role access           creates one endpoint (--access read|write, --topic, partition
 //                           agent<--agent> or the default one with --agent 0): exit 0 when
 //                           allowed, 3 when DDS Security refuses it
+//   --role flood            a participant that joins a running system and writes well-formed
+//                           (the run's own samples, altered) and malformed samples on every
+//                           topic in every partition as fast as it can, for --seconds (flood.h)
 //   --role probe            a participant with the default configuration that checks it really
 //                           is loopback-only: its sockets, the kernel's multicast memberships and
 //                           a packet capture of its own traffic (see multicast_off_test.sh)
@@ -46,6 +49,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "flood.h"
 #include "pcap_summary.h"
 #include "saic/dds/dds.h"
 #include "saic/dds/topics.h"  // the protocol's topics, over the transport
@@ -68,6 +72,7 @@ struct Options {
   std::string ready;
   std::string pcap;
   int peers = 1;
+  int agents = 2;
   bool decoy = false;
   std::vector<std::string> topics = {"saic_code", "saic_delivered"};
   std::string topic = "saic_code";
@@ -288,7 +293,10 @@ int RunCodebookReader(const Options& o) {
   }
   auto text = [](const std::vector<std::uint32_t>& v) {
     std::string s;
-    for (auto x : v) s += (s.empty() ? "" : ",") + std::to_string(x);
+    for (auto x : v) {
+      if (!s.empty()) s += ',';
+      s += std::to_string(x);
+    }
     return s.empty() ? std::string("none") : s;
   };
   std::printf(
@@ -786,10 +794,10 @@ int main(int argc, char** argv) {
   CLI::App app{"saic_dds_peer: one side of a multi-process DDS test"};
   app.add_option("--role", o.role,
                  "writer|reader|codebook-writer|codebook-reader|probe|intruder|control-intruder|"
-                 "listen|access")
+                 "flood|listen|access")
       ->required()
       ->check(CLI::IsMember({"writer", "reader", "codebook-writer", "codebook-reader", "probe",
-                             "intruder", "control-intruder", "listen", "access"}));
+                             "intruder", "control-intruder", "flood", "listen", "access"}));
   app.add_option("--domain", o.domain, "DDS domain id (tests use 10..200)")
       ->required()
       ->check(CLI::Range(0, 230));
@@ -808,6 +816,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"latest", "none"}));
   app.add_option("--ready", o.ready, "codebook-writer: file to create once published");
   app.add_option("--pcap", o.pcap, "probe: let Cyclone capture the traffic to this file");
+  app.add_option("--agents", o.agents, "flood: the team's size")->check(CLI::Range(2, 4));
   app.add_option("--peers", o.peers, "probe: other probes to wait for");
   app.add_flag("--decoy", o.decoy,
                "probe: also bind a UDP socket to 127.0.0.1 on the multicast discovery port (no "
@@ -842,6 +851,8 @@ int main(int argc, char** argv) {
       rc = RunIntruder(o);
     else if (o.role == "control-intruder")
       rc = RunControlIntruder(o);
+    else if (o.role == "flood")
+      rc = saic::test::RunFlood(o.domain, o.agents, o.seconds);
     else if (o.role == "listen")
       rc = RunListen(o);
     else if (o.role == "access")
