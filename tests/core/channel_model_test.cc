@@ -228,6 +228,68 @@ TEST(ChannelModelTest, InvalidParamsThrow) {
   }
   EXPECT_NO_THROW(Validate({.budget = 0, .erasure = 1.0, .flip = 1.0}));
   EXPECT_NO_THROW(Validate({.budget = 30, .erasure = 0.0, .flip = 0.0}));
+  // Budgets per sender: each in range, and `budget` their smallest.
+  EXPECT_NO_THROW(Validate({.budget = 1, .sender_budgets = {2, 1, 2}}));
+  EXPECT_THROW(Validate({.budget = 2, .sender_budgets = {2, 1, 2}}), InputError);
+  EXPECT_THROW(Validate({.budget = -1, .sender_budgets = {2, -1}}), InputError);
+  EXPECT_THROW(Validate({.budget = 2, .sender_budgets = {2, 31}}), InputError);
+}
+
+// Each sender's codes are carried under its own budget: truncation per sender, the counters
+// shared.
+TEST(ChannelModelTest, BudgetPerSender) {
+  ChannelModel ch(WithSenderBudgets(Budget(2), std::vector<int>{2, 1, 3}));
+  EXPECT_EQ(ch.params().budget, 1);
+  Rng rng(1);
+  const Delivery a = ch.Carry(0, 3, 2, rng);  // sender 1: 2 bits fit
+  EXPECT_EQ(a.code, 3);
+  EXPECT_EQ(a.bits, 2);
+  const Delivery b = ch.Carry(1, 3, 2, rng);  // sender 2: 1 bit, the most significant
+  EXPECT_EQ(b.code, 1);
+  EXPECT_EQ(b.bits, 1);
+  const Delivery c = ch.Carry(2, 5, 3, rng);  // sender 3: 3 bits fit
+  EXPECT_EQ(c.code, 5);
+  EXPECT_EQ(ch.stats().messages, 3u);
+  EXPECT_EQ(ch.stats().truncated, 1u);
+  EXPECT_EQ(ch.stats().bits, 6u);
+}
+
+// Budgets that are all equal are no budgets per sender (today's channel, bit for bit).
+TEST(ChannelModelTest, EqualBudgetsPerSenderAreOneBudget) {
+  const ChannelParams p = WithSenderBudgets(Budget(3), std::vector<int>{2, 2, 2});
+  EXPECT_TRUE(p.sender_budgets.empty());
+  EXPECT_EQ(p.budget, 2);
+  EXPECT_EQ(p.budget_of(1), 2);
+  const ChannelParams none = WithSenderBudgets(Budget(3), std::vector<int>{});
+  EXPECT_TRUE(none.sender_budgets.empty());
+  EXPECT_EQ(none.budget, 3);
+  const ChannelParams uneven = WithSenderBudgets(Budget(3), std::vector<int>{0, 2});
+  EXPECT_EQ(uneven.sender_budgets, (std::vector<int>{0, 2}));
+  EXPECT_EQ(uneven.budget, 0);
+  EXPECT_EQ(uneven.budget_of(1), 2);
+}
+
+// The combination the agents switch to: the largest trained one under every sender's budget.
+TEST(ChannelModelTest, ChooseCombination) {
+  auto all = [](int b) { return std::vector<int>(3, b); };
+  const std::vector<std::vector<int>> uniform = {all(1), all(2), all(3)};
+  auto pick = [](const std::vector<std::vector<int>>& trained, std::vector<int> budgets) {
+    return ChooseCombination(trained, budgets);
+  };
+  EXPECT_EQ(pick(uniform, {3, 3, 3}), 2u);
+  EXPECT_EQ(pick(uniform, {2, 2, 2}), 1u);
+  EXPECT_EQ(pick(uniform, {3, 1, 3}), 0u);  // one sender at 1 bit: every agent at B = 1
+  EXPECT_EQ(pick(uniform, {30, 2, 30}), 1u);
+  EXPECT_EQ(pick(uniform, {0, 3, 3}), 0u);  // none fits: the smallest
+  // Today's rule with one budget C: the largest trained B <= C, else the smallest.
+  const std::vector<std::vector<int>> pair = {{1, 1}, {2, 2}};
+  for (int c = 0; c <= 4; ++c) EXPECT_EQ(pick(pair, {c, c}), c >= 2 ? 1u : 0u) << c;
+  // Uneven combinations: the one under every budget with the most bits.
+  const std::vector<std::vector<int>> mixed = {all(1), {2, 1, 2}, all(2)};
+  EXPECT_EQ(pick(mixed, {2, 1, 2}), 1u);
+  EXPECT_EQ(pick(mixed, {2, 2, 2}), 2u);
+  EXPECT_EQ(pick(mixed, {1, 2, 2}), 0u);
+  EXPECT_THROW(pick({}, {1, 1}), CheckError);
 }
 
 }  // namespace

@@ -6,9 +6,13 @@
 // Optional impairments (seeded): erasure with probability p_erase (the receiver then sees code
 // 0 and the erased flag), then independent bit flips with probability p_flip per carried bit.
 // Delivery is accounted in one public method whatever the impairment model (style lesson 3).
+// A budget per sender (rendezvous-spec.md section 7): C_j bounds sender j's codes on every link
+// from j; without one every sender has C.
 #pragma once
 
 #include <cstdint>
+#include <span>
+#include <vector>
 
 #include "saic/rng.h"
 
@@ -25,7 +29,27 @@ struct ChannelParams {
   int budget = 2;        // C, bits per step per direction
   double erasure = 0.0;  // probability a message is lost
   double flip = 0.0;     // probability each carried bit is inverted
+  // C_j per sender j (0-based), where they differ; empty: `budget` for every sender. With
+  // budgets per sender `budget` is their smallest (Validate checks).
+  std::vector<int> sender_budgets{};
+
+  int budget_of(int sender) const {
+    return sender_budgets.empty() ? budget : sender_budgets[static_cast<std::size_t>(sender)];
+  }
 };
+
+// The budgets per sender of a team of `agents` in canonical form: empty when all are equal
+// (then `budget` is that value), else one per sender; `budget` always their smallest.
+ChannelParams WithSenderBudgets(ChannelParams p, std::span<const int> budgets);
+
+// Which trained combination the agents switch to under the budgets per sender: a combination
+// is every sender's width B_j (trained[k][j]); it fits when B_j <= budgets[j] for every j. The
+// index of the largest that fits (by total bits, then the first in `trained`), else of the
+// smallest (every sender as narrow as trained; the channel then truncates). With every
+// combination one B for all senders this is the largest trained B <= min_j C_j, as before
+// budgets per sender. `trained` must not be empty.
+std::size_t ChooseCombination(std::span<const std::vector<int>> trained,
+                              std::span<const int> budgets);
 
 struct ChannelStats {
   std::uint64_t messages = 0;
@@ -59,20 +83,24 @@ class ChannelModel {
   const ChannelStats& stats() const { return stats_; }
   void set_stats(const ChannelStats& stats) { stats_ = stats; }  // a checkpoint's counters
 
-  // Carries one code of width `bits`. rng is used only when an impairment is on.
-  // Inline fast path for the ideal channel (no impairment, the code fits the budget); all else,
-  // including the checks that fail, goes through CarryGeneral.
-  Delivery Carry(int code, int bits, Rng& rng) {
-    if (ideal_ && bits <= params_.budget && bits >= 0 && code >= 0 && code < (1 << bits)) {
+  // Carries one code of width `bits` of sender `sender` (0-based) under its budget. rng is
+  // used only when an impairment is on. Inline fast path for the ideal channel (no
+  // impairment, the code fits the budget); all else, including the checks that fail, goes
+  // through CarryGeneral.
+  Delivery Carry(int sender, int code, int bits, Rng& rng) {
+    const int budget = params_.budget_of(sender);
+    if (ideal_ && bits <= budget && bits >= 0 && code >= 0 && code < (1 << bits)) {
       ++stats_.messages;
       stats_.bits += static_cast<std::uint64_t>(bits);
       return Delivery{code, bits, false};
     }
-    return CarryGeneral(code, bits, rng);
+    return CarryGeneral(code, bits, budget, rng);
   }
+  // The same under `budget` (every sender's without budgets per sender).
+  Delivery Carry(int code, int bits, Rng& rng) { return Carry(0, code, bits, rng); }
 
  private:
-  Delivery CarryGeneral(int code, int bits, Rng& rng);
+  Delivery CarryGeneral(int code, int bits, int budget, Rng& rng);
   bool ideal_ = true;  // erasure == 0 and flip == 0
   ChannelParams params_;
   ChannelStats stats_;

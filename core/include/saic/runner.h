@@ -241,17 +241,21 @@ class LaneChannel {
  public:
   LaneChannel(const ChannelParams& params, const PhaseOptions& opt, int agents = kNumAgents)
       : model_(params), agents_(agents), rng_(static_cast<std::size_t>(agents * (agents - 1))) {
+    if (!params.sender_budgets.empty() && static_cast<int>(params.sender_budgets.size()) != agents)
+      throw InputError("channel: " + std::to_string(params.sender_budgets.size()) +
+                       " budgets per sender for a team of " + std::to_string(agents));
     for (std::size_t link = 0; link < rng_.size(); ++link)
       for (int l = 0; l < opt.lanes; ++l)
         rng_[link].push_back(
             Rng::Stream(opt.seed, opt.purpose, kRoleChannel + link, static_cast<std::uint64_t>(l)));
   }
+  // One code of `sender` to `receiver` under the sender's budget.
   Delivery Carry(int sender, int receiver, int lane, int code, int bits) {
-    return CarryOn(LinkOf(sender, receiver, agents_), lane, code, bits);
+    return CarryOn(sender, LinkOf(sender, receiver, agents_), lane, code, bits);
   }
-  // The same on a link given by its index (LinkOf).
-  Delivery CarryOn(int link, int lane, int code, int bits) {
-    return model_.Carry(code, bits, rng_[static_cast<std::size_t>(link)][lane]);
+  // The same on a link given by its index (LinkOf) from `sender`.
+  Delivery CarryOn(int sender, int link, int lane, int code, int bits) {
+    return model_.Carry(sender, code, bits, rng_[static_cast<std::size_t>(link)][lane]);
   }
   ChannelModel& model() { return model_; }
   const ChannelModel& model() const { return model_; }
@@ -320,7 +324,7 @@ class DecentralizedTeam {
     const int k = env.agents();
     for (int j = 0; j < k; ++j) {
       Validate(codebooks[j], env);
-      received_[j] = ReceivedCodes(codebooks[j], channel.budget);
+      received_[j] = ReceivedCodes(codebooks[j], channel.budget_of(j));
       bits_[j] = codebooks[j].bits;
     }
     for (int i = 0; i < k; ++i) {
@@ -344,7 +348,7 @@ class DecentralizedTeam {
       int received = 0;
       for (int j = 0; j < k; ++j) {
         if (j == i) continue;
-        const Delivery d = channel_.CarryOn(LinkOf(j, i, k), lane, code[j], bits_[j]);
+        const Delivery d = channel_.CarryOn(j, LinkOf(j, i, k), lane, code[j], bits_[j]);
         received = received * received_[j] + d.code;
       }
       agents_[i].Observe(lane, s.cell[i], received, slot);
