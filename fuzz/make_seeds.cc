@@ -152,6 +152,11 @@ void Delivered() {
   d.elements[0].flipped = 2;  // more bits flipped than carried
   Borrow(d.sample.lanes, d.elements);
   Save("delivered", "flipped", Ctx(), d, own);
+  d.elements[0].flipped = 0;  // budgets per sender: sender 2's is the batch's
+  Borrow(d.sample.lanes, d.elements);
+  d.budgets = {2, 1};
+  Borrow(d.sample.sender_budgets, d.budgets);
+  Save("delivered", "per_sender", Ctx(), d, own);
 }
 
 void Actions() {
@@ -241,21 +246,27 @@ void Codebook() {
 }
 
 void ChannelSettings() {
-  msg::ChannelSettings s{};
+  Owned<msg::ChannelSettings, std::uint16_t> o;
+  msg::ChannelSettings& s = o.sample;
   s.version = 3;
   s.budget = 1;
   s.erasure = 0.25;
   s.flip = 0.1;
   ContextBytes c = Ctx();
   c.version = 2;
-  Save("channel_settings", "set_bits_1", c, s);
+  Save("channel_settings", "set_bits_1", c, o);
   s.flip = -0.0;
   s.erasure = 1.0;
-  Save("channel_settings", "edges", c, s);
+  Save("channel_settings", "edges", c, o);
+  o.elements = {2, 1, 2};  // saic-ctl channel set --agent 2 --bits 1 in a team of three
+  Borrow(s.sender_budgets, o.elements);
+  c.flags = 2 << 1;
+  Save("channel_settings", "per_sender", c, o);
 }
 
 void ChannelStats() {
-  msg::ChannelStats s{};
+  Owned<msg::ChannelStats, std::uint16_t> o;
+  msg::ChannelStats& s = o.sample;
   s.run_id = 42;
   s.phase_index = 2;
   s.tick = 1000;
@@ -271,7 +282,13 @@ void ChannelStats() {
   s.flipped_bits = 15;
   s.messages_per_s = 28000.0;
   s.bits_per_s = 42000.0;
-  Save("channel_stats", "running", Ctx(), s);
+  o.elements = {2, 2};  // the channel names every sender's budget
+  Borrow(s.sender_budgets, o.elements);
+  Save("channel_stats", "running", Ctx(), o);
+  o.elements = {2, 1, 2};
+  Borrow(s.sender_budgets, o.elements);
+  s.budget = 1;
+  Save("channel_stats", "per_sender", Ctx(), o);
 }
 
 void ProcessStatus() {

@@ -177,6 +177,7 @@ template <class Sample, class Element>
 struct Owned {
   Sample sample{};
   std::vector<Element> elements;
+  std::vector<std::uint16_t> budgets;  // a second sequence: DeliveredBatch.sender_budgets
 };
 
 inline constexpr auto kElementFields = [](auto& io, auto& e) { Fields(io, e); };
@@ -211,6 +212,7 @@ void Fields(IO& io, Owned<msg::DeliveredBatch, msg::DeliveredLane>& o) {
   io.Raw(b.budget);
   io.Raw(b.settings_version);
   io.Seq(b.lanes, o.elements, msg::kMaxLaneEntries, kElementFields);
+  io.Seq(b.sender_budgets, o.budgets, msg::kMaxAgents, kU16Field);
 }
 template <class IO>
 void Fields(IO& io, Owned<msg::ActionBatch, msg::ActionLane>& o) {
@@ -258,16 +260,19 @@ void Fields(IO& io, msg::PhaseControl& c) {
   io.Raw(c.checkpoint_every);
 }
 template <class IO>
-void Fields(IO& io, msg::ChannelSettings& s) {
+void Fields(IO& io, Owned<msg::ChannelSettings, std::uint16_t>& o) {
+  msg::ChannelSettings& s = o.sample;
   io.Raw(s.run_id);
   io.Raw(s.version);
   io.Raw(s.budget);
   io.Raw(s.erasure);
   io.Raw(s.flip);
   io.Raw(s.request_id);
+  io.Seq(s.sender_budgets, o.elements, msg::kMaxAgents, kU16Field);
 }
 template <class IO>
-void Fields(IO& io, msg::ChannelStats& s) {
+void Fields(IO& io, Owned<msg::ChannelStats, std::uint16_t>& o) {
+  msg::ChannelStats& s = o.sample;
   io.Raw(s.run_id);
   io.Raw(s.phase_index);
   io.Raw(s.tick);
@@ -287,6 +292,7 @@ void Fields(IO& io, msg::ChannelStats& s) {
   io.Raw(s.erased_per_s);
   io.Raw(s.flipped_bits_per_s);
   io.Raw(s.settings_request_id);
+  io.Seq(s.sender_budgets, o.elements, msg::kMaxAgents, kU16Field);
 }
 template <class IO>
 void Fields(IO& io, msg::ProcessStatus& s) {
@@ -402,8 +408,15 @@ struct ContextBytes {
   std::uint8_t scheme = 0;    // % 6
   std::uint8_t bits = 0;      // % 17: the phase's B (codebooks)
   std::uint16_t goal = 0;     // 1 + goal % cells
-  std::uint8_t flags = 0;     // bit 0: PhaseControlContext.have_phase
+  std::uint8_t flags = 0;     // bit 0: PhaseControlContext.have_phase; bits 1-2: the team of
+                              // the channel's contexts (0: any, else 1 + value: 2..4 agents)
 };
+
+// ChannelSettingsContext / ChannelStatsContext.agents from the flags.
+inline int TeamOf(const ContextBytes& c) {
+  const int v = (c.flags >> 1) & 3;
+  return v == 0 ? 0 : 1 + v;
+}
 
 template <class IO>
 void Fields(IO& io, ContextBytes& c) {

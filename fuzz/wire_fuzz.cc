@@ -193,6 +193,20 @@ void CheckCodes(const Verdict& v, std::span<const msg::CodeLane> lanes, const St
   if (v.ok()) CheckCodes(v, more.elements, ctx);
 }
 
+// An accepted sample's budgets per sender: none, or one per agent of the team (any of 2..4
+// when the context names none), each in range, `budget` (>= 0) their smallest.
+template <class Seq>
+void CheckSenderBudgets(const Verdict& v, const Seq& seq, int budget, int agents, int max_budget) {
+  const auto budgets = dds::View(seq);
+  PROMISE(budgets.size() == seq._length);
+  if (budgets.empty()) return;
+  PROMISE(agents == 0 ? budgets.size() >= 2 && budgets.size() <= msg::kMaxAgents
+                      : budgets.size() == static_cast<std::size_t>(agents));
+  for (auto c : budgets) PROMISE(static_cast<int>(c) <= max_budget);
+  if (budget >= 0)
+    PROMISE(static_cast<int>(*std::min_element(budgets.begin(), budgets.end())) == budget);
+}
+
 void CheckDelivered(const Verdict& v, std::span<const msg::DeliveredLane> lanes, int budget,
                     const StepContext& ctx) {
   CheckEntries(v, lanes, ctx, 2, msg::kMaxLaneEntries, kAlways);
@@ -221,6 +235,9 @@ void CheckDelivered(const Verdict& v, std::span<const msg::DeliveredLane> lanes,
       PROMISE(s.sample.sender_id >= 1 && static_cast<int>(s.sample.sender_id) <= ctx.agents);
       PROMISE(s.sample.sender_id != s.sample.agent_id);
       PROMISE(static_cast<int>(s.sample.budget) <= ctx.max_budget);
+      CheckSenderBudgets(v, s.sample.sender_budgets, -1, ctx.agents, ctx.max_budget);
+      const auto senders = dds::View(s.sample.sender_budgets);
+      PROMISE(senders.empty() || senders[s.sample.sender_id - 1] == s.sample.budget);
       CheckDelivered(v, dds::View(s.sample.lanes), s.sample.budget, ctx);
     }
   }
@@ -393,28 +410,33 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
 [[maybe_unused]] void FuzzChannelSettings(ByteReader& in) {
   ContextBytes cb;
   Fields(in, cb);
-  msg::ChannelSettings s{};
-  Fields(in, s);
+  Owned<msg::ChannelSettings, std::uint16_t> o;
+  Fields(in, o);
+  const msg::ChannelSettings& s = o.sample;
   dds::ChannelSettingsContext ctx;
   ctx.run_id = cb.match & kMatchRun ? s.run_id : cb.run_id;
   ctx.version = cb.version;
   ctx.max_budget = cb.max_budget % 31;
+  ctx.agents = TeamOf(cb);
   const Verdict v = dds::ValidateChannelSettings(s, ctx);
   Account(v, cb.first_tick);
   if (!v.ok()) return;
   PROMISE(s.run_id == 0 || ctx.run_id == 0 || s.run_id == ctx.run_id);
   PROMISE(s.version > ctx.version && static_cast<int>(s.budget) <= ctx.max_budget);
   PROMISE(InUnit(s.erasure) && InUnit(s.flip));
+  CheckSenderBudgets(v, s.sender_budgets, s.budget, ctx.agents, ctx.max_budget);
 }
 
 [[maybe_unused]] void FuzzChannelStats(ByteReader& in) {
   ContextBytes cb;
   Fields(in, cb);
-  msg::ChannelStats s{};
-  Fields(in, s);
+  Owned<msg::ChannelStats, std::uint16_t> o;
+  Fields(in, o);
+  const msg::ChannelStats& s = o.sample;
   dds::ChannelStatsContext ctx;
   ctx.run_id = cb.match & kMatchRun ? s.run_id : cb.run_id;
   ctx.max_budget = cb.max_budget % 31;
+  ctx.agents = TeamOf(cb);
   const Verdict v = dds::ValidateChannelStats(s, ctx);
   Account(v, cb.first_tick);
   if (!v.ok()) return;
@@ -424,6 +446,7 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
   PROMISE(s.settings_version > 0 || s.settings_request_id == 0);
   PROMISE(Rate(s.messages_per_s) && Rate(s.bits_per_s) && Rate(s.truncated_per_s) &&
           Rate(s.erased_per_s) && Rate(s.flipped_bits_per_s));
+  CheckSenderBudgets(v, s.sender_budgets, s.budget, ctx.agents, ctx.max_budget);
 }
 
 [[maybe_unused]] void FuzzProcessStatus(ByteReader& in) {

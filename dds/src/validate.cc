@@ -104,6 +104,33 @@ Verdict CheckHeader(std::uint64_t run_id, std::uint32_t phase_index, std::uint64
   return CheckTick(tick, ctx);
 }
 
+// A budget per sender (ChannelSettings, ChannelStats, DeliveredBatch.sender_budgets): empty,
+// or one per agent of the run (agents; 0: a team of any size, 2..kMaxAgents), each in
+// 0..max_budget, with `budget` their smallest (-1: not checked).
+template <class Seq>
+Verdict CheckSenderBudgets(const Seq& seq, int budget, int agents, int max_budget) {
+  if (seq._length == 0) return {};
+  if (seq._buffer == nullptr)
+    return Fail(Reason::kBadValue, seq._length, " budgets per sender without a buffer");
+  const bool any = agents == 0;
+  if (any ? (seq._length < 2 || seq._length > msg::kMaxAgents)
+          : seq._length != static_cast<std::uint32_t>(agents))
+    return Fail(Reason::kTooLong, seq._length, " budgets per sender, the run has ",
+                any ? std::string("2..") + std::to_string(msg::kMaxAgents) : std::to_string(agents),
+                " agents");
+  unsigned smallest = seq._buffer[0];
+  for (std::uint32_t j = 0; j < seq._length; ++j) {
+    if (static_cast<int>(seq._buffer[j]) > max_budget)
+      return Fail(Reason::kBudgetOutOfRange, "budget of agent ", j + 1, ", ", seq._buffer[j],
+                  ", is outside 0..", max_budget);
+    smallest = std::min<unsigned>(smallest, seq._buffer[j]);
+  }
+  if (budget >= 0 && smallest != static_cast<unsigned>(budget))
+    return Fail(Reason::kBadValue, "budget ", budget,
+                " is not the smallest of the budgets per sender, ", smallest);
+  return {};
+}
+
 // The entries a batch may hold: at most `per_lane` per lane of the phase, within the bound.
 std::uint64_t MaxEntries(const StepContext& ctx, int per_lane, int bound) {
   const std::uint64_t lanes = ctx.lanes > 0 ? static_cast<std::uint64_t>(ctx.lanes) : 0;
@@ -320,6 +347,15 @@ Verdict ValidateDelivered(const msg::DeliveredBatch& b, const StepContext& ctx) 
     return Fail(Reason::kWrongAgent, "sender ", b.sender_id, " is the receiver itself");
   if (static_cast<int>(b.budget) > ctx.max_budget)
     return Fail(Reason::kBudgetOutOfRange, "budget ", b.budget, " is outside 0..", ctx.max_budget);
+  // Every sender's budget: the run's team, and this sender's the batch's own.
+  if (Verdict v = CheckSenderBudgets(b.sender_budgets, -1, ctx.agents, ctx.max_budget); !v)
+    return v;
+  if (b.sender_budgets._length > 0) {
+    if (b.sender_id <= b.sender_budgets._length &&
+        b.sender_budgets._buffer[b.sender_id - 1] != b.budget)
+      return Fail(Reason::kBadValue, "budget ", b.budget, " is not sender ", b.sender_id,
+                  "'s of the budgets per sender, ", b.sender_budgets._buffer[b.sender_id - 1]);
+  }
   std::span<const msg::DeliveredLane> lanes;
   if (Verdict v = Entries(b.lanes, MaxEntries(ctx, 2, msg::kMaxLaneEntries), &lanes); !v) return v;
   return ValidateDeliveredLanes(lanes, b.budget, ctx);
@@ -512,6 +548,8 @@ Verdict ValidateChannelSettings(const msg::ChannelSettings& s, const ChannelSett
     return Fail(Reason::kStale, "version ", s.version, " is not after ", ctx.version);
   if (static_cast<int>(s.budget) > ctx.max_budget)
     return Fail(Reason::kBudgetOutOfRange, "budget ", s.budget, " is outside 0..", ctx.max_budget);
+  if (Verdict v = CheckSenderBudgets(s.sender_budgets, s.budget, ctx.agents, ctx.max_budget); !v)
+    return v;
   if (!InUnit(s.erasure))
     return Fail(Reason::kBadValue, "erasure probability ", s.erasure, " is outside [0,1]");
   if (!InUnit(s.flip))
@@ -524,6 +562,8 @@ Verdict ValidateChannelStats(const msg::ChannelStats& s, const ChannelStatsConte
     return Fail(Reason::kWrongRun, "run ", s.run_id, ", expected ", ctx.run_id);
   if (static_cast<int>(s.budget) > ctx.max_budget)
     return Fail(Reason::kBudgetOutOfRange, "budget ", s.budget, " is outside 0..", ctx.max_budget);
+  if (Verdict v = CheckSenderBudgets(s.sender_budgets, s.budget, ctx.agents, ctx.max_budget); !v)
+    return v;
   if (!InUnit(s.erasure) || !InUnit(s.flip))
     return Fail(Reason::kBadValue, "probabilities ", s.erasure, ", ", s.flip, " outside [0,1]");
   if (s.settings_version == 0 && s.settings_request_id != 0)

@@ -759,6 +759,75 @@ TEST(CodebookTest, AWatcherTakesAnyRunAndGrid) {
   ExpectReject(ValidateCodebook(x, ctx), Reason::kWrongRun, {"run 0"});
 }
 
+// Budgets per sender (saic-ctl channel set --agent I): none, or one per agent of the run, each
+// in range, and the one budget their smallest; a delivery names its sender's as its budget.
+TEST(DeliveredTest, BudgetsPerSender) {
+  DeliveredBatchOf db;
+  StepContext three = Ctx();
+  three.agents = 3;
+  std::vector<std::uint16_t> budgets{1, 2, 1};  // sender 2 (this batch's) at 2 bits
+  Borrow(db.b.sender_budgets, budgets);
+  EXPECT_OK(ValidateDelivered(db.get(), three));
+  ExpectReject(ValidateDelivered(db.get(), Ctx()), Reason::kTooLong, {"3 budgets per sender"});
+  budgets = {1, 1, 2};  // sender 2's is 1, the batch says 2
+  Borrow(db.b.sender_budgets, budgets);
+  ExpectReject(ValidateDelivered(db.get(), three), Reason::kBadValue, {"sender 2"});
+  budgets = {31, 2, 2};
+  Borrow(db.b.sender_budgets, budgets);
+  ExpectReject(ValidateDelivered(db.get(), three), Reason::kBudgetOutOfRange, {"agent 1"});
+  db.b.sender_budgets._buffer = nullptr;  // a length without elements
+  ExpectReject(ValidateDelivered(db.get(), three), Reason::kBadValue);
+  db.b.sender_budgets = {};
+  EXPECT_OK(ValidateDelivered(db.get(), three));  // none: every sender's is the budget
+}
+
+TEST(ChannelSettingsTest, BudgetsPerSender) {
+  msg::ChannelSettings s{};
+  s.version = 3;
+  s.budget = 1;
+  std::vector<std::uint16_t> budgets{2, 1, 2};
+  Borrow(s.sender_budgets, budgets);
+  ChannelSettingsContext ctx;
+  ctx.version = 2;
+  EXPECT_OK(ValidateChannelSettings(s, ctx));  // any team
+  ctx.agents = 3;
+  EXPECT_OK(ValidateChannelSettings(s, ctx));
+  ctx.agents = 2;
+  ExpectReject(ValidateChannelSettings(s, ctx), Reason::kTooLong, {"3 budgets", "2 agents"});
+  ctx.agents = 3;
+  s.budget = 2;  // not their smallest
+  ExpectReject(ValidateChannelSettings(s, ctx), Reason::kBadValue, {"smallest"});
+  s.budget = 1;
+  budgets = {2, 1, 31};
+  Borrow(s.sender_budgets, budgets);
+  ExpectReject(ValidateChannelSettings(s, ctx), Reason::kBudgetOutOfRange, {"agent 3"});
+  budgets = {1};
+  Borrow(s.sender_budgets, budgets);
+  ctx.agents = 0;  // any team: 2..4
+  ExpectReject(ValidateChannelSettings(s, ctx), Reason::kTooLong);
+  budgets = {1, 1, 1, 1, 1};
+  Borrow(s.sender_budgets, budgets);
+  ExpectReject(ValidateChannelSettings(s, ctx), Reason::kTooLong);
+}
+
+TEST(ChannelStatsTest, BudgetsPerSender) {
+  msg::ChannelStats s{};
+  s.run_id = 42;
+  s.budget = 1;
+  std::vector<std::uint16_t> budgets{2, 1, 2};
+  Borrow(s.sender_budgets, budgets);
+  ChannelStatsContext ctx;
+  EXPECT_OK(ValidateChannelStats(s, ctx));
+  ctx.agents = 2;
+  ExpectReject(ValidateChannelStats(s, ctx), Reason::kTooLong);
+  ctx.agents = 3;
+  s.budget = 2;
+  ExpectReject(ValidateChannelStats(s, ctx), Reason::kBadValue, {"smallest"});
+  budgets = {2, 2, 2};  // one budget, named for every sender (what the channel writes)
+  Borrow(s.sender_budgets, budgets);
+  EXPECT_OK(ValidateChannelStats(s, ctx));
+}
+
 TEST(ChannelSettingsTest, AcceptsAndChecksEveryField) {
   msg::ChannelSettings s{};
   s.run_id = 0;  // whatever run is current

@@ -114,7 +114,7 @@ void Fields(msg::DeliveredLane& s, V& v) {
 template <class V>
 void Fields(msg::DeliveredBatch& s, V& v) {
   F(run_id), F(agent_id), F(sender_id), F(phase_index), F(tick), F(budget), F(settings_version),
-      F(lanes);
+      F(lanes), F(sender_budgets);
 }
 template <class V>
 void Fields(msg::ActionLane& s, V& v) {
@@ -144,14 +144,14 @@ void Fields(msg::Codebook& s, V& v) {
 }
 template <class V>
 void Fields(msg::ChannelSettings& s, V& v) {
-  F(run_id), F(version), F(budget), F(erasure), F(flip), F(request_id);
+  F(run_id), F(version), F(budget), F(erasure), F(flip), F(request_id), F(sender_budgets);
 }
 template <class V>
 void Fields(msg::ChannelStats& s, V& v) {
   F(run_id), F(phase_index), F(tick), F(settings_version), F(settings_tick), F(budget), F(erasure),
       F(flip), F(messages), F(bits), F(truncated), F(erased), F(flipped_bits), F(messages_per_s),
       F(bits_per_s), F(truncated_per_s), F(erased_per_s), F(flipped_bits_per_s),
-      F(settings_request_id);
+      F(settings_request_id), F(sender_budgets);
 }
 template <class V>
 void Fields(msg::ProcessStatus& s, V& v) {
@@ -425,11 +425,13 @@ TEST(TopicTypes, EveryEnumOfTheIdlIsCovered) {
 
 TEST(TopicTypes, ConstantsAreTheGeneratedOnes) {
   const auto& c = TheIdl().constants;
-  ASSERT_EQ(c.size(), 4u);
+  ASSERT_EQ(c.size(), 5u);
   EXPECT_EQ(c.at("MAX_LANES"), msg::kMaxLanes);
   EXPECT_EQ(c.at("DROP_REASONS"), msg::kDropReasons);
   EXPECT_EQ(c.at("MAX_LANE_ENTRIES"), msg::kMaxLaneEntries);
   EXPECT_EQ(c.at("MAX_CELLS"), msg::kMaxCells);
+  EXPECT_EQ(c.at("MAX_AGENTS"), msg::kMaxAgents);
+  EXPECT_EQ(msg::kMaxAgents, saic::kMaxAgents);  // the core's team bound
 }
 
 // msg::Scheme is saic::Scheme on the wire: the same schemes in the same order.

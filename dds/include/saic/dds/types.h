@@ -40,6 +40,7 @@ inline constexpr int kMaxLanes = saic_msg_MAX_LANES;
 inline constexpr int kMaxLaneEntries = saic_msg_MAX_LANE_ENTRIES;
 inline constexpr int kMaxCells = saic_msg_MAX_CELLS;
 inline constexpr int kDropReasons = saic_msg_DROP_REASONS;
+inline constexpr int kMaxAgents = saic_msg_MAX_AGENTS;  // saic::kMaxAgents (node.cc checks)
 }  // namespace saic::msg
 
 SAIC_DDS_TYPE_SUPPORT(saic_msg_ObservationBatch);

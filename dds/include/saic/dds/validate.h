@@ -135,7 +135,9 @@ Verdict ValidateObservationLanes(std::span<const msg::ObservationLane> lanes,
 // Agent -> channel.
 Verdict ValidateCodes(const msg::CodeBatch& b, const StepContext& ctx);
 Verdict ValidateCodeLanes(std::span<const msg::CodeLane> lanes, const StepContext& ctx);
-// Channel -> agent: ctx.agent_id is the receiver; the sender must be another agent.
+// Channel -> agent: ctx.agent_id is the receiver; the sender must be another agent. Budgets
+// per sender none or one per agent (ctx.agents), each in range, the sender's the batch's
+// budget.
 Verdict ValidateDelivered(const msg::DeliveredBatch& b, const StepContext& ctx);
 Verdict ValidateDeliveredLanes(std::span<const msg::DeliveredLane> lanes, int budget,
                                const StepContext& ctx);
@@ -199,18 +201,22 @@ struct ChannelSettingsContext {
   std::uint64_t run_id = 0;   // the current run; 0: none yet (settings for any run pass)
   std::uint32_t version = 0;  // the newest version applied or pending; only newer pass
   int max_budget = 30;
+  int agents = 0;  // the run's team (budgets per sender: one each); 0: any of 2..kMaxAgents
 };
 // run_id 0 (whatever run) or the current run, a newer version, budget in 0..max_budget,
-// erasure and flip probabilities finite and in [0, 1]. Any request_id (the setter's; 0 names
-// none).
+// budgets per sender none or one per agent, each in 0..max_budget and `budget` their
+// smallest, erasure and flip probabilities finite and in [0, 1]. Any request_id (the setter's;
+// 0 names none).
 Verdict ValidateChannelSettings(const msg::ChannelSettings& s, const ChannelSettingsContext& ctx);
 
 struct ChannelStatsContext {
   std::uint64_t run_id = 0;  // the run watched; 0: any
   int max_budget = 30;
+  int agents = 0;  // the run's team (budgets per sender: one each); 0: any of 2..kMaxAgents
 };
-// The run, budget in range, probabilities in [0, 1], no request id with the defaults (settings
-// version 0), counts consistent (truncated and erased <= messages), rates finite and >= 0.
+// The run, budget in range (and the budgets per sender as ChannelSettings'), probabilities in [0,
+// 1], no request id with the defaults (settings version 0), counts consistent (truncated and erased
+// <= messages), rates finite and >= 0.
 Verdict ValidateChannelStats(const msg::ChannelStats& s, const ChannelStatsContext& ctx);
 
 struct ProcessStatusContext {
