@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <utility>
@@ -168,10 +169,16 @@ void AgentNode::SaveRunState(const Phase& phase) {
 
 void AgentNode::Checkpoint(std::uint64_t step) {
   pb::Checkpoint c = CheckpointOf(phase_, step);
-  if (greedy_)
-    c.set_greedy_execution_budget(static_cast<std::uint64_t>(budget_));
-  else
+  if (greedy_) {
+    const int smallest = *std::min_element(budgets_.begin(), budgets_.begin() + agents_);
+    c.set_greedy_execution_budget(static_cast<std::uint64_t>(smallest));
+    if (std::any_of(budgets_.begin(), budgets_.begin() + agents_,
+                    [&](int b) { return b != smallest; }))
+      for (int j = 0; j < agents_; ++j)
+        c.add_greedy_execution_sender_budgets(static_cast<unsigned>(budgets_[j]));
+  } else {
     ToProto(learner_->snapshot(), c.mutable_team());
+  }
   // Reported once on disk (the store writes it in the background).
   store_.Write(Identity(phase_), std::move(c),
                [this, index = phase_.index, purpose = phase_.purpose](std::uint64_t t) {
@@ -186,8 +193,19 @@ void AgentNode::Resume(const Phase& phase) {
         if (greedy_) {
           if (!c.has_greedy_execution_budget() || c.greedy_execution_budget() > kMaxBudget)
             throw InputError("not an agent's greedy-execution checkpoint");
-          budget_ = static_cast<int>(c.greedy_execution_budget());
-          in_use_ = LargestTrainedAtMost(budget_);
+          budgets_ = UniformBudgets(static_cast<int>(c.greedy_execution_budget()));
+          const auto& per_sender = c.greedy_execution_sender_budgets();
+          if (!per_sender.empty()) {
+            if (per_sender.size() != agents_ ||
+                *std::min_element(per_sender.begin(), per_sender.end()) !=
+                    c.greedy_execution_budget() ||
+                *std::max_element(per_sender.begin(), per_sender.end()) > kMaxBudget)
+              throw InputError("greedy-execution checkpoint: " + std::to_string(per_sender.size()) +
+                               " budgets per sender that do not fit a team of " +
+                               std::to_string(agents_) + " and its budget");
+            for (int j = 0; j < agents_; ++j) budgets_[j] = static_cast<int>(per_sender[j]);
+          }
+          in_use_ = WidthUnder(budgets_);
         } else {
           if (!c.has_team()) throw InputError("not an agent's learning checkpoint");
           learner_->Restore(FromProto(c.team()));
@@ -257,8 +275,8 @@ void AgentNode::RunActive(const Phase& phase) {
   greedy_ = greedy;
   if (greedy) {
     if (policies_.empty()) throw InputError("greedy execution without a trained policy");
-    budget_ = phase.bits;
-    in_use_ = LargestTrainedAtMost(budget_);
+    budgets_ = UniformBudgets(phase.bits);
+    in_use_ = WidthUnder(budgets_);
     std::string trained;
     for (const auto& [b, pol] : policies_) trained.append(" ").append(std::to_string(b));
     spdlog::info("agent {}: phase {} (greedy execution, trained B:{}), B = {} from tick 0",
@@ -292,13 +310,14 @@ void AgentNode::RunActive(const Phase& phase) {
   for (auto it = early_delivered_.begin(); it != early_delivered_.end();) {
     const auto& [index, tick, run, sender] = it->first;
     if (index == phase.index && run == phase.run_id)
-      for (auto& [budget, lanes] : it->second)
-        if (drops_.Keep(ValidateDeliveredLanes(lanes, budget, Context(tick)), "early deliveries")) {
+      for (auto& e : it->second)
+        if (drops_.Keep(ValidateDeliveredLanes(e.lanes, e.budget, Context(tick)),
+                        "early deliveries")) {
           Deliveries& d = delivered_by_tick_[tick];
-          d.lanes[sender - 1] = std::move(lanes);
+          d.lanes[sender - 1] = std::move(e.lanes);
           d.have[sender - 1] = true;
           ++d.count;
-          d.budget = std::min(d.budget, budget);
+          d.Add(e.budget, e.sender_budgets);
           break;
         }
     it = index <= phase.index ? early_delivered_.erase(it) : std::next(it);
@@ -409,7 +428,7 @@ void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
     if (!d.have[sender]) ++d.count;  // (a second batch of a sender replaces the first)
     d.have[sender] = true;
     d.lanes[sender].assign(v.begin(), v.end());
-    d.budget = std::min<int>(d.budget, b.budget);
+    d.Add(b.budget, View(b.sender_budgets));
     Advance();
     return;
   }
@@ -422,7 +441,9 @@ void AgentNode::OnDelivered(const msg::DeliveredBatch& b) {
   if (const Verdict room = EarlyRoom(candidates);
       !drops_.Keep(room, "early deliveries") && room.reason == Reason::kTooLong)
     return;  // (an evicted oldest candidate is a drop too, and the new one is kept)
-  candidates.emplace_back(b.budget, std::vector<msg::DeliveredLane>(v.begin(), v.end()));
+  const auto senders = View(b.sender_budgets);
+  candidates.push_back({b.budget, std::vector<std::uint16_t>(senders.begin(), senders.end()),
+                        std::vector<msg::DeliveredLane>(v.begin(), v.end())});
   ++early_count_;
 }
 
@@ -435,11 +456,11 @@ void AgentNode::Advance() {
       obs_by_tick_.erase(it);
       if (store_.enabled() && phase_.CheckpointDue(phase_.first_tick + tick_))
         Checkpoint(phase_.first_tick + tick_);
-      if (greedy_) {  // switch within one step: the width follows the last budget delivered
-        const int want = LargestTrainedAtMost(budget_);
+      if (greedy_) {  // switch within one step: the width follows the last budgets delivered
+        const int want = WidthUnder(budgets_);
         if (want != in_use_) {
           spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick_,
-                       budget_);
+                       BudgetsText(budgets_));
           in_use_ = want;
           status_.SetBits(in_use_);
         }
@@ -464,7 +485,7 @@ void AgentNode::Advance() {
         }
       if (!match) return;
       others = std::move(it->second);
-      budget_ = others.budget;
+      budgets_ = others.budgets;
       delivered_by_tick_.erase(it);
     }
     if (greedy_)
@@ -613,6 +634,34 @@ void AgentNode::SendActions() {
   ab.tick = tick_;
   Borrow(ab.lanes, action_out_);
   actions_.Write(ab);
+}
+
+void AgentNode::Deliveries::Add(int batch_budget, std::span<const std::uint16_t> sender_budgets) {
+  // (validated: none, or one per agent of the run with the sender's the batch's budget)
+  for (std::size_t j = 0; j < budgets.size(); ++j)
+    budgets[j] = std::min(budgets[j], sender_budgets.empty()      ? batch_budget
+                                      : j < sender_budgets.size() ? int{sender_budgets[j]}
+                                                                  : kMaxBudget);
+}
+
+int AgentNode::WidthUnder(const PerAgent& budgets) const {
+  std::vector<std::vector<int>> trained;  // every trained B as a combination: all senders at B
+  std::vector<int> widths;
+  for (const auto& [b, pol] : policies_) {
+    trained.emplace_back(static_cast<std::size_t>(agents_), b);
+    widths.push_back(b);
+  }
+  const std::vector<int> c(budgets.begin(), budgets.begin() + agents_);
+  return widths[ChooseCombination(trained, c)];
+}
+
+std::string AgentNode::BudgetsText(const PerAgent& budgets) const {
+  std::string text = std::to_string(budgets[0]);
+  bool uneven = false;
+  for (int j = 1; j < agents_; ++j) uneven = uneven || budgets[j] != budgets[0];
+  if (!uneven) return text;
+  for (int j = 1; j < agents_; ++j) text.append(",").append(std::to_string(budgets[j]));
+  return text;
 }
 
 int AgentNode::LargestTrainedAtMost(int bits) const {

@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -61,8 +62,16 @@ class AgentNode {
     std::array<std::vector<msg::DeliveredLane>, kMaxAgents> lanes;
     std::array<bool, kMaxAgents> have{};
     int count = 0;
-    int budget = kMaxBudget;  // the smallest budget they were delivered under
+    // Every sender's budget (own included) they were delivered under, the smallest named
+    // (DeliveredBatch.sender_budgets, or its budget for all).
+    PerAgent budgets = UniformBudgets(kMaxBudget);
+    void Add(int batch_budget, std::span<const std::uint16_t> sender_budgets);
   };
+  static PerAgent UniformBudgets(int budget) {
+    PerAgent b{};
+    b.fill(budget);
+    return b;
+  }
   // Entry k of what agent i receives: the mixed-radix number of the senders' codes, in sender
   // order, sender j's read as one of per_sender[j] codes (DecentralizedTeam::Observe's layout).
   int Received(const Deliveries& d, std::size_t k, const PerAgent& per_sender) const;
@@ -79,6 +88,10 @@ class AgentNode {
   Verdict EarlyRoom(Candidates& candidates);
   void CountEarly();
   int LargestTrainedAtMost(int bits) const;  // the largest trained B <= bits (else the smallest)
+  // The B of the largest trained combination (every sender at one B) that fits under every
+  // sender's budget (ChooseCombination); with one budget C for all, LargestTrainedAtMost(C).
+  int WidthUnder(const PerAgent& budgets) const;
+  std::string BudgetsText(const PerAgent& budgets) const;  // "2" or "2,1,2" (per sender)
   Codebook AwaitCodebook(const Phase& phase);
 
   AgentOptions options_;
@@ -124,8 +137,8 @@ class AgentNode {
   int received_ = 0;       // the code combinations it receives (R_i: per_sender_^(K - 1))
   PerAgent per_sender_{};  // the codes it can tell apart from each sender j, 2^min(B_j, C)
   std::unique_ptr<AgentLearner> learner_;
-  int budget_ = 0;  // greedy execution: the budget the last codes were delivered under
-  int in_use_ = 0;  // greedy execution: the B encoding with now
+  PerAgent budgets_{};  // greedy execution: every sender's budget the last codes came under
+  int in_use_ = 0;      // greedy execution: the B encoding with now
   std::uint64_t tick_ = 0;
   bool codes_sent_ = false;    // for tick_
   bool expect_codes_ = false;  // tick_ has observations to act on: the others' codes come
@@ -150,10 +163,15 @@ class AgentNode {
   static constexpr std::size_t kEarlyTotal = 1024;     // all keys together
   std::size_t early_count_ = 0;
   std::map<EarlyKey, std::deque<std::vector<msg::ObservationLane>>> early_;
-  // The others' codes of such a phase: (phase, tick, run, sender) -> (budget, deliveries).
+  // The others' codes of such a phase: (phase, tick, run, sender) -> (budget, the budgets per
+  // sender, deliveries).
   using EarlyDeliveryKey = std::tuple<std::uint32_t, std::uint64_t, std::uint64_t, std::uint16_t>;
-  std::map<EarlyDeliveryKey, std::deque<std::pair<int, std::vector<msg::DeliveredLane>>>>
-      early_delivered_;
+  struct EarlyDelivery {
+    int budget;
+    std::vector<std::uint16_t> sender_budgets;
+    std::vector<msg::DeliveredLane> lanes;
+  };
+  std::map<EarlyDeliveryKey, std::deque<EarlyDelivery>> early_delivered_;
 
   // Last: the listeners go first when the node is destroyed.
   std::unique_ptr<Inbox<msg::ObservationBatch>> observations_;

@@ -108,15 +108,20 @@ void ChannelNode::CarryLanes(std::uint64_t run_id, std::uint16_t agent_id,
       o.final_observation = c.final_observation;
       out.push_back(o);
     }
+    const ChannelParams& cp = channel_->model().params();
     msg::DeliveredBatch b{};
     b.run_id = run_id;
     b.agent_id = static_cast<std::uint16_t>(receiver + 1);
     b.sender_id = agent_id;
     b.phase_index = phase_index;
     b.tick = tick;
-    b.budget = static_cast<std::uint16_t>(channel_->model().params().budget);
+    b.budget = static_cast<std::uint16_t>(cp.budget_of(sender));
     b.settings_version = applied_version_;
     Borrow(b.lanes, out);
+    // Every sender's budget, so that each agent knows its own and the others' (empty: all
+    // `budget`, as before budgets per sender).
+    wire_budgets_.assign(cp.sender_budgets.begin(), cp.sender_budgets.end());
+    Borrow(b.sender_budgets, wire_budgets_);
     delivered_[receiver]->Write(b);
   }
   PublishStats(false);
@@ -131,6 +136,7 @@ ChannelParams ChannelNode::PhaseParams() const {
     cp.budget = settings_.budget;
     cp.erasure = settings_.erasure;
     cp.flip = settings_.flip;
+    cp = WithSenderBudgets(cp, settings_senders_);
   }
   return cp;
 }
@@ -143,10 +149,14 @@ void ChannelNode::ApplyPendingSettings(std::uint64_t tick) {
   applied_request_ = settings_.request_id;
   settings_tick_ = tick;
   channel_->model().set_params(PhaseParams());
+  std::string per_sender;  // (only with budgets per sender: the line as before without them)
+  for (std::size_t j = 0; j < settings_senders_.size(); ++j)
+    per_sender.append(j == 0 ? " (per sender " : ",").append(std::to_string(settings_senders_[j]));
+  if (!per_sender.empty()) per_sender += ")";
   spdlog::info(
-      "channel: settings version {} (request {:x}) from tick {}: budget {} bits, erasure {}, "
+      "channel: settings version {} (request {:x}) from tick {}: budget {} bits{}, erasure {}, "
       "flip {}",
-      applied_version_, applied_request_, tick, settings_.budget, settings_.erasure,
+      applied_version_, applied_request_, tick, settings_.budget, per_sender, settings_.erasure,
       settings_.flip);
   SaveRunState();
   PublishStats(true);
@@ -168,6 +178,11 @@ void ChannelNode::PublishStats(bool force) {
   st.settings_request_id = applied_request_;
   const ChannelParams cp = channel_ ? channel_->model().params() : ChannelParams{};
   st.budget = static_cast<std::uint16_t>(cp.budget);
+  // One per sender, always: a watcher learns the team's size from it (saic-ctl --agent).
+  wire_budgets_.clear();
+  for (int j = 0; j < agents_; ++j)
+    wire_budgets_.push_back(static_cast<std::uint16_t>(cp.budget_of(j)));
+  Borrow(st.sender_budgets, wire_budgets_);
   st.erasure = cp.erasure;
   st.flip = cp.flip;
   st.messages = t.messages;
@@ -196,6 +211,7 @@ void ChannelNode::SaveRunState() {
   rs.set_erasure(settings_.erasure);
   rs.set_flip(settings_.flip);
   rs.set_settings_request_id(applied_request_);
+  for (int c : settings_senders_) rs.add_sender_budgets(static_cast<unsigned>(c));
   store_.WriteRun(Identity(phase_), std::move(rs));
 }
 
@@ -214,6 +230,7 @@ void ChannelNode::TakeControl(const Phase& next) {
         settings_.budget = static_cast<std::uint16_t>(rs->budget());
         settings_.erasure = rs->erasure();
         settings_.flip = rs->flip();
+        settings_senders_.assign(rs->sender_budgets().begin(), rs->sender_budgets().end());
         settings_pending_ = true;
         spdlog::info("channel: settings version {} (request {:x}) from before the restart",
                      settings_.version, settings_.request_id);
@@ -298,8 +315,12 @@ int ChannelNode::Run() {
       ChannelSettingsContext ctx;  // newer than applied or pending, for this run (or any)
       ctx.run_id = have_phase_ ? phase_.run_id : 0;
       ctx.version = std::max(applied_version_, settings_pending_ ? settings_.version : 0u);
+      ctx.agents = agents_;
       if (!drops_.Keep(ValidateChannelSettings(c, ctx), "channel settings")) return;
       settings_ = c;
+      const auto senders = View(c.sender_budgets);  // (the sample's: copied, not kept)
+      settings_senders_.assign(senders.begin(), senders.end());
+      settings_.sender_budgets = {};
       settings_pending_ = true;
     });
     phases_->Drain([&](const msg::PhaseControl& c) {

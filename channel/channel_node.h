@@ -1,7 +1,8 @@
 // saic-channel: the rate-limited channel as a DDS process. Each step it takes agent i's
 // CodeBatch, carries every code through the core's channel model to every other agent (budget
 // C keeps the most significant bits; seeded erasure and flips, a stream per lane and link,
-// sender to receiver) and publishes one DeliveredBatch per receiver.
+// sender to receiver) and publishes one DeliveredBatch per receiver. saic-ctl may give each
+// sender a budget of its own (ChannelSettings.sender_budgets): its codes are carried under it.
 #pragma once
 
 #include <chrono>
@@ -78,7 +79,11 @@ class ChannelNode {
   std::unique_ptr<Writer<msg::ChannelStats>> stats_;
   bool have_settings_ = false;  // saic-ctl set something: it overrides the phase's budget
   bool settings_pending_ = false;
-  msg::ChannelSettings settings_{};  // the latest received (pending or applied)
+  // The latest received (pending or applied); its sender_budgets (a view into a sample) are
+  // copied into settings_senders_ (empty: the budget for every sender).
+  msg::ChannelSettings settings_{};
+  std::vector<int> settings_senders_;
+  std::vector<std::uint16_t> wire_budgets_;  // the budgets per sender of the samples written
   std::uint32_t applied_version_ = 0;
   std::uint64_t applied_request_ = 0;  // the setter's request id of the applied settings
   std::uint64_t settings_tick_ = 0;    // the step at which the applied settings took effect

@@ -111,9 +111,16 @@ void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
     probe.budget = static_cast<int>(std::min(s.budget(), 1000u));
     probe.erasure = s.erasure();
     probe.flip = s.flip();
+    for (unsigned c : s.sender_budgets())
+      probe.sender_budgets.push_back(static_cast<int>(std::min(c, 1000u)));
+    if (!probe.sender_budgets.empty() && s.sender_budgets_size() != env.agents())
+      throw InputError("the channel settings: " + std::to_string(s.sender_budgets_size()) +
+                       " budgets per sender for a team of " + std::to_string(env.agents()));
     InFile("the channel settings", [&] { Validate(probe); });
   } else if (s.settings_request_id() != 0) {
     throw InputError("a settings request id without settings (settings_version 0)");
+  } else if (s.sender_budgets_size() != 0) {
+    throw InputError("budgets per sender without settings (settings_version 0)");
   }
   std::set<std::uint64_t> done;
   for (const auto& d : s.done()) {

@@ -865,6 +865,34 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
         s.set_settings_request_id(0x5a1c);
       },
       "a settings request id without settings");
+  // Budgets per sender: one per agent of the task, each in range, `budget` their smallest.
+  with(
+      [](pb::RunState& s) {
+        s.add_sender_budgets(1);
+        s.add_sender_budgets(2);
+      },
+      "ok");
+  with([](pb::RunState& s) { s.add_sender_budgets(1); }, "1 budgets per sender for a team of 2");
+  with(
+      [](pb::RunState& s) {
+        s.add_sender_budgets(1);
+        s.add_sender_budgets(31);
+      },
+      "channel budget of agent 2, 31");
+  with(
+      [](pb::RunState& s) {
+        s.add_sender_budgets(2);
+        s.add_sender_budgets(3);
+      },
+      "not the smallest of the budgets per sender");
+  with(
+      [](pb::RunState& s) {
+        s.set_settings_version(0);
+        s.set_settings_request_id(0);
+        s.add_sender_budgets(1);
+        s.add_sender_budgets(2);
+      },
+      "budgets per sender without settings");
   with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_q(3, kNaN); }, "q[3]");
   with([](pb::RunState& s) { s.mutable_done(0)->mutable_tables(0)->set_visits(3, -1); },
        "visit count 3");
