@@ -4,7 +4,9 @@
 //   saic-ctl [--domain D] topics                 the topics on the domain (discovery)
 //   saic-ctl [--domain D] echo TOPIC [--agent I] [--count N] [--seconds S]   samples as text
 //   saic-ctl [--domain D] codebook show --agent I                the agent's codebook map
-//   saic-ctl [--domain D] channel set --bits C [--erasure P] [--flip P]   new channel settings
+//   saic-ctl [--domain D] channel set [--agent I] --bits C [--erasure P] [--flip P]
+//                                                   new channel settings (--agent: sender I's
+//                                                   budget only, the others' kept)
 //   saic-ctl [--domain D] channel show                              what the channel applies
 // It reads, and writes nothing but the channel settings (`channel set`); it uses the project's
 // loopback configuration like every saic process. What it reads is checked with the validators
@@ -123,6 +125,16 @@ void PrintObservation(const msg::ObservationBatch& b) {
                 o.pending ? " pending" : "", o.idle ? " idle" : "");
   std::printf("\n");
 }
+// " (per sender 2,1,2)" when the senders' budgets differ; "" when they are one budget.
+std::string PerSender(std::span<const std::uint16_t> budgets) {
+  if (std::all_of(budgets.begin(), budgets.end(), [&](auto c) { return c == budgets[0]; }))
+    return "";
+  std::string text = " (per sender ";
+  for (std::size_t j = 0; j < budgets.size(); ++j)
+    text.append(j == 0 ? "" : ",").append(std::to_string(budgets[j]));
+  return text + ")";
+}
+
 void PrintCode(const msg::CodeBatch& b) {
   std::printf(
       "code run %llu agent %u phase %u tick %llu:", static_cast<unsigned long long>(b.run_id),
@@ -132,9 +144,10 @@ void PrintCode(const msg::CodeBatch& b) {
   std::printf("\n");
 }
 void PrintDelivered(const msg::DeliveredBatch& b) {
-  std::printf("delivered run %llu to agent %u from %u phase %u tick %llu budget %u:",
+  std::printf("delivered run %llu to agent %u from %u phase %u tick %llu budget %u%s:",
               static_cast<unsigned long long>(b.run_id), b.agent_id, b.sender_id, b.phase_index,
-              static_cast<unsigned long long>(b.tick), b.budget);
+              static_cast<unsigned long long>(b.tick), b.budget,
+              PerSender(View(b.sender_budgets)).c_str());
   for (const auto& d : View(b.lanes))
     std::printf(" [lane %u code %u/%u bits%s%s]", d.lane, d.code, d.bits,
                 d.truncated ? " truncated" : "", d.erased ? " erased" : "");
@@ -212,12 +225,13 @@ void PrintCodebook(const msg::Codebook& m) {
 void PrintStats(const msg::ChannelStats& s) {
   std::printf(
       "channel run %llu phase %u tick %llu settings version %u (from tick %llu): budget %u "
-      "bits, erasure %g, flip %g\n"
+      "bits%s, erasure %g, flip %g\n"
       "  messages %llu bits %llu truncated %llu erased %llu flipped_bits %llu\n"
       "  per second: messages %.0f bits %.0f truncated %.0f erased %.0f flipped %.0f\n",
       static_cast<unsigned long long>(s.run_id), s.phase_index,
       static_cast<unsigned long long>(s.tick), s.settings_version,
-      static_cast<unsigned long long>(s.settings_tick), s.budget, s.erasure, s.flip,
+      static_cast<unsigned long long>(s.settings_tick), s.budget,
+      PerSender(View(s.sender_budgets)).c_str(), s.erasure, s.flip,
       static_cast<unsigned long long>(s.messages), static_cast<unsigned long long>(s.bits),
       static_cast<unsigned long long>(s.truncated), static_cast<unsigned long long>(s.erased),
       static_cast<unsigned long long>(s.flipped_bits), s.messages_per_s, s.bits_per_s,
@@ -281,11 +295,16 @@ int main(int argc, char** argv) {
   auto* channel = app.add_subcommand("channel", "the rate-limited channel");
   channel->require_subcommand(1);
   auto* ch_set = channel->add_subcommand("set", "new settings, applied from the next tick");
-  int budget = -1;
+  int budget = -1, budget_agent = 0;
   double erasure = 0.0, flip = 0.0, wait_s = 10.0;
   ch_set->add_option("--bits", budget, "C, bits per step per direction")
       ->required()
       ->check(CLI::Range(0, 30));
+  ch_set
+      ->add_option("--agent", budget_agent,
+                   "only sender I's budget (1..K; the others' stay as they are); "
+                   "without: every sender's")
+      ->check(CLI::Range(1, saic::kMaxAgents));
   ch_set->add_option("--erasure", erasure, "probability a message is lost")
       ->check(CLI::Range(0.0, 1.0));
   ch_set->add_option("--flip", flip, "probability a carried bit is inverted")
@@ -437,6 +456,14 @@ int main(int argc, char** argv) {
     // arrives first, then about one sample a second), over a window of `seconds` once the
     // first came; the wait for the first lasts --timeout-s (the channel is a peer).
     Topic<msg::ChannelStats> stats_topic = MakeTopic<msg::ChannelStats>(p);
+    // (a sample's sequences are views into DDS's buffer: the budgets per sender are copied)
+    std::vector<std::uint16_t> latest_senders;
+    auto keep = [&](msg::ChannelStats* out, const msg::ChannelStats& st) {
+      *out = st;
+      const auto v = View(st.sender_budgets);
+      latest_senders.assign(v.begin(), v.end());
+      Borrow(out->sender_budgets, latest_senders);
+    };
     auto latest_stats = [&](Inbox<msg::ChannelStats>& stats, double seconds,
                             msg::ChannelStats* out) {
       const Ms window(static_cast<long>(seconds * 1000));
@@ -448,7 +475,7 @@ int main(int argc, char** argv) {
             (st.run_id == out->run_id &&
              (st.settings_version > out->settings_version ||
               (st.settings_version == out->settings_version && st.tick >= out->tick))))
-          *out = st;
+          keep(out, st);
         have = true;
       };
       try {
@@ -486,6 +513,28 @@ int main(int argc, char** argv) {
       set.run_id = latest.run_id;
       set.version = latest.settings_version + 1;
       set.budget = static_cast<std::uint16_t>(budget);
+      // --agent I: sender I's budget, the others' as the channel applies them now (one per
+      // agent of the run in its statistics); the settings name every sender's.
+      std::vector<std::uint16_t> senders;
+      if (budget_agent > 0) {
+        const auto now = View(latest.sender_budgets);
+        if (now.empty()) {
+          spdlog::error("saic-ctl: --agent {}: the channel reports no budgets per sender",
+                        budget_agent);
+          return kExitFailed;
+        }
+        if (budget_agent > static_cast<int>(now.size())) {
+          spdlog::error("saic-ctl: --agent {}: the run has {} agents (1..{})", budget_agent,
+                        now.size(), now.size());
+          return kExitBadInput;
+        }
+        senders.assign(now.begin(), now.end());
+        senders[static_cast<std::size_t>(budget_agent - 1)] = static_cast<std::uint16_t>(budget);
+        set.budget = *std::min_element(senders.begin(), senders.end());
+        if (std::all_of(senders.begin(), senders.end(), [&](auto c) { return c == senders[0]; }))
+          senders.clear();  // one budget for all again
+        Borrow(set.sender_budgets, senders);
+      }
       set.erasure = erasure;
       set.flip = flip;
       set.request_id = NewRequestId();
@@ -499,9 +548,9 @@ int main(int argc, char** argv) {
             [&](const msg::ChannelStats& st) {
               if (!Drops().Keep(ValidateChannelStats(st, {}), "channel statistics")) return;
               if (st.settings_request_id == set.request_id)
-                latest = st, applied = true;
+                keep(&latest, st), applied = true;
               else if (st.settings_version >= set.version)
-                latest = st, taken = true;
+                keep(&latest, st), taken = true;
             },
             [&] { return applied || taken; }, Ms(static_cast<long>(wait_s * 1000)),
             "applied settings");
@@ -519,10 +568,11 @@ int main(int argc, char** argv) {
         return kExitFailed;
       }
       std::printf(
-          "channel settings version %u applied from tick %llu: budget %u bits, erasure %g, "
+          "channel settings version %u applied from tick %llu: budget %u bits%s, erasure %g, "
           "flip %g\n",
           latest.settings_version, static_cast<unsigned long long>(latest.settings_tick),
-          latest.budget, latest.erasure, latest.flip);
+          latest.budget, PerSender(View(latest.sender_budgets)).c_str(), latest.erasure,
+          latest.flip);
       return kExitOk;
     }
     return kExitOk;
