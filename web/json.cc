@@ -217,7 +217,7 @@ std::variant<ChannelRequest, std::string> ParseChannelRequest(std::string_view b
   if (!in.Eat('{'))
     return std::string("not a JSON object: {\"bits\": 1, \"erasure\": 0, \"flip\": 0}");
   ChannelRequest r;
-  bool have_bits = false, have_erasure = false, have_flip = false;
+  bool have_bits = false, have_erasure = false, have_flip = false, have_agent = false;
   if (!in.Eat('}')) {
     while (true) {
       const auto key = in.ReadString();
@@ -226,8 +226,9 @@ std::variant<ChannelRequest, std::string> ParseChannelRequest(std::string_view b
       bool* seen = *key == "bits"      ? &have_bits
                    : *key == "erasure" ? &have_erasure
                    : *key == "flip"    ? &have_flip
+                   : *key == "agent"   ? &have_agent
                                        : nullptr;
-      if (seen == nullptr) return "unknown field \"" + *key + "\" (bits, erasure, flip)";
+      if (seen == nullptr) return "unknown field \"" + *key + "\" (bits, erasure, flip, agent)";
       if (*seen) return "field \"" + *key + "\" given twice";
       *seen = true;
       const auto v = in.ReadNumber();
@@ -236,6 +237,10 @@ std::variant<ChannelRequest, std::string> ParseChannelRequest(std::string_view b
         if (*v < 0 || *v > kMaxBudget) return Range("bits", *v, "0..30");
         if (std::floor(*v) != *v) return Range("bits", *v, "a whole number of bits, 0..30");
         r.bits = static_cast<int>(*v);
+      } else if (*key == "agent") {
+        if (*v < 1 || *v > kMaxAgents || std::floor(*v) != *v)
+          return Range("agent", *v, "an agent id, 1..4");
+        r.agent = static_cast<int>(*v);
       } else if (*key == "erasure") {
         if (!(*v >= 0 && *v <= 1)) return Range("erasure", *v, "a probability, 0..1");
         r.erasure = *v;

@@ -40,15 +40,19 @@ class JsonWriter {
   bool after_key_ = false;
 };
 
-// The body of POST /api/channel: {"bits": C, "erasure": e, "flip": f}, what `saic-ctl channel
-// set --bits C --erasure e --flip f` sends (erasure and flip default to 0, as there).
+// The body of POST /api/channel: {"bits": C, "erasure": e, "flip": f, "agent": I}, what
+// `saic-ctl channel set [--agent I] --bits C --erasure e --flip f` sends (erasure and flip
+// default to 0, as there; without "agent" C is every sender's budget, with it sender I's, the
+// others' kept).
 struct ChannelRequest {
   int bits = 0;
   double erasure = 0.0;
   double flip = 0.0;
+  int agent = 0;  // 0: every sender; else 1..kMaxAgents (the run's K: checked by the node)
 };
 inline constexpr std::size_t kMaxChannelBody = 1024;  // bytes
 inline constexpr int kMaxBudget = 30;                 // ChannelParams: 0..30 bits
+inline constexpr int kMaxAgents = 4;                  // saic::kMaxAgents: agent ids 1..4
 
 // The request, or a message that names what is wrong: not JSON, not an object, an unknown or
 // repeated field, a value that is not a number, out of range, a body too large.

@@ -124,6 +124,9 @@ void View::OnChannel(const msg::ChannelStats& s, Clock::time_point now) {
                        channel_->settings_request_id != s.settings_request_id ||
                        channel_->run_id != s.run_id;
   channel_ = s;
+  const auto senders = saic::dds::View(s.sender_budgets);  // (the sample's buffer: copied)
+  channel_senders_.assign(senders.begin(), senders.end());
+  channel_->sender_budgets = {};
   channel_seen_ = now;
   if (changed && s.settings_version > 0) {
     Applied a;
@@ -131,6 +134,7 @@ void View::OnChannel(const msg::ChannelStats& s, Clock::time_point now) {
     a.version = s.settings_version;
     a.from_tick = s.settings_tick;
     a.budget = s.budget;
+    a.sender_budgets = channel_senders_;
     a.erasure = s.erasure;
     a.flip = s.flip;
     a.seen = now;
@@ -140,6 +144,9 @@ void View::OnChannel(const msg::ChannelStats& s, Clock::time_point now) {
     w.BeginObject().Key("type").String("rate").Key("t").Number(Seconds(now));
     w.Key("version").Uint(s.settings_version).Key("from_tick").Uint(s.settings_tick);
     w.Key("phase").Uint(s.phase_index).Key("budget").Int(s.budget);
+    w.Key("sender_budgets").BeginArray();
+    for (int c : channel_senders_) w.Int(c);
+    w.EndArray();
     w.Key("erasure").Number(s.erasure).Key("flip").Number(s.flip);
     w.Key("request").String(Hex(s.settings_request_id)).EndObject();
     Mark(w.Take());
@@ -248,6 +255,9 @@ std::string View::ChannelJson() const {
   w.Key("settings_tick").Uint(s.settings_tick);
   w.Key("settings_request").String(Hex(s.settings_request_id));
   w.Key("budget").Int(s.budget).Key("erasure").Number(s.erasure).Key("flip").Number(s.flip);
+  w.Key("sender_budgets").BeginArray();  // agent i's at i - 1, one per agent of the run
+  for (int c : channel_senders_) w.Int(c);
+  w.EndArray();
   w.Key("messages").Uint(s.messages).Key("bits").Uint(s.bits);
   w.Key("truncated").Uint(s.truncated).Key("erased").Uint(s.erased);
   w.Key("flipped_bits").Uint(s.flipped_bits);
@@ -345,9 +355,11 @@ void View::WakeAll() const {
   changed_.notify_all();
 }
 
-std::optional<msg::ChannelStats> View::Channel(Clock::duration max_age) const {
+std::optional<msg::ChannelStats> View::Channel(Clock::duration max_age,
+                                               std::vector<int>* sender_budgets) const {
   std::lock_guard lock(mutex_);
   if (!channel_ || Clock::now() - channel_seen_ > max_age) return std::nullopt;
+  if (sender_budgets != nullptr) *sender_budgets = channel_senders_;
   return channel_;
 }
 

@@ -42,6 +42,7 @@ struct Applied {
   std::uint32_t version = 0;
   std::uint64_t from_tick = 0;
   int budget = 0;
+  std::vector<int> sender_budgets;  // every sender's (ChannelStats.sender_budgets)
   double erasure = 0, flip = 0;
   std::chrono::steady_clock::time_point seen{};  // when saic-web learnt of it
 };
@@ -81,7 +82,9 @@ class View {
   // Wakes every EventsAfter (the server stops).
   void WakeAll() const;
   // The channel's latest statistics if they are at most `max_age` old.
-  std::optional<msg::ChannelStats> Channel(Clock::duration max_age) const;
+  // (its sender_budgets are not kept: they come in `sender_budgets`, one per agent of the run)
+  std::optional<msg::ChannelStats> Channel(Clock::duration max_age,
+                                           std::vector<int>* sender_budgets = nullptr) const;
   // Waits until the channel acknowledges `request_id` or applies a version >= `version` by
   // another request (returned too: the caller's was dropped), of the changes seen from `since`
   // on (the request's start: not an earlier channel's versions); nullopt after `deadline`.
@@ -118,8 +121,9 @@ class View {
   std::deque<Event> events_;
   std::map<std::string, ProcessRow> processes_;
   std::deque<Point> points_;
-  std::deque<std::string> marks_;  // JSON objects
-  std::optional<msg::ChannelStats> channel_;
+  std::deque<std::string> marks_;             // JSON objects
+  std::optional<msg::ChannelStats> channel_;  // (its sender_budgets: channel_senders_)
+  std::vector<int> channel_senders_;
   Clock::time_point channel_seen_{};
   std::deque<Applied> applied_;  // the latest settings changes the channel reported
   struct CodebookEntry {

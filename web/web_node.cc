@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
@@ -118,10 +119,22 @@ SetOutcome WebNode::SetChannel(const ChannelRequest& request, std::chrono::milli
   if (!lock.try_lock_for(wait + std::chrono::milliseconds(500)))
     return {503, Error("busy: another channel request is under way")};
   // The channel publishes its statistics about once a second: 3 s without any is no channel.
-  const auto latest = view_.Channel(std::chrono::seconds(3));
+  std::vector<int> now_budgets;  // every sender's, as the channel applies them now
+  const auto latest = view_.Channel(std::chrono::seconds(3), &now_budgets);
   if (!latest)
     return {503, Error("no channel answers on domain " + std::to_string(domain_) +
                        " (no channel statistics for 3 s)")};
+  // "agent": sender I's budget, the others' kept; the settings then name every sender's.
+  std::vector<std::uint16_t> senders;
+  if (request.agent > 0) {
+    if (now_budgets.empty()) return {503, Error("the channel reports no budgets per sender")};
+    if (request.agent > static_cast<int>(now_budgets.size()))
+      return {400, Error("agent " + std::to_string(request.agent) + ": the run has " +
+                         std::to_string(now_budgets.size()) + " agents (1.." +
+                         std::to_string(now_budgets.size()) + ")")};
+    for (int c : now_budgets) senders.push_back(static_cast<std::uint16_t>(c));
+    senders[static_cast<std::size_t>(request.agent - 1)] = static_cast<std::uint16_t>(request.bits);
+  }
   sd::Writer<msg::ChannelSettings> writer(participant_, settings_topic_);
   const auto left = [&] {
     return std::max<std::int64_t>(
@@ -134,6 +147,12 @@ SetOutcome WebNode::SetChannel(const ChannelRequest& request, std::chrono::milli
   set.run_id = latest->run_id;
   set.version = latest->settings_version + 1;
   set.budget = static_cast<std::uint16_t>(request.bits);
+  if (!senders.empty()) {
+    set.budget = *std::min_element(senders.begin(), senders.end());
+    if (std::all_of(senders.begin(), senders.end(), [&](auto c) { return c == senders[0]; }))
+      senders.clear();  // one budget for every sender again
+    sd::Borrow(set.sender_budgets, senders);
+  }
   set.erasure = request.erasure;
   set.flip = request.flip;
   set.request_id = sd::NewRequestId();
@@ -162,7 +181,10 @@ SetOutcome WebNode::SetChannel(const ChannelRequest& request, std::chrono::milli
       applied->flip);
   JsonWriter w;
   w.BeginObject().Key("version").Uint(applied->version).Key("from_tick").Uint(applied->from_tick);
-  w.Key("budget").Int(applied->budget).Key("erasure").Number(applied->erasure);
+  w.Key("budget").Int(applied->budget).Key("sender_budgets").BeginArray();
+  for (int c : applied->sender_budgets) w.Int(c);
+  w.EndArray();
+  w.Key("erasure").Number(applied->erasure);
   w.Key("flip").Number(applied->flip).Key("request").String(request_hex).EndObject();
   return {200, w.Take()};
 }

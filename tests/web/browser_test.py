@@ -24,6 +24,7 @@ import time
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import Select
 
 argv = sys.argv[1:]
 agents = 2
@@ -145,6 +146,30 @@ def main(driver_box):
     wait_for("the maps of B = 1 outlined", lambda: d.execute_script(
         "return document.querySelectorAll(\".map.in-use[data-bits='1']\").length") == agents, 5)
     log(f"the page's control: version {answer[1]} applied from tick {answer[2]}; agents at B = 1")
+    # The sender selector: 'all' (the default), then one entry per agent of the run; agent 2
+    # alone at 2 bits: every sender's budget shown, the agents stay at the largest trained B
+    # under all of them (1).
+    options = d.execute_script(
+        "return [...document.querySelectorAll('#set-agent option')].map((o) => [o.value, o.textContent])")
+    want = [["0", "all"]] + [[str(i), f"agent {i}"] for i in range(1, agents + 1)]
+    if options != want or d.find_element(By.ID, "set-agent").get_attribute("value") != "0":
+        fail(f"the sender selector: {options}, expected {want} with 'all' chosen")
+    Select(d.find_element(By.ID, "set-agent")).select_by_value("2")
+    field.clear()
+    field.send_keys("2")
+    d.find_element(By.ID, "set-apply").click()
+    per_sender = ", ".join("2" if i == 2 else "1" for i in range(1, agents + 1))
+    answer = wait_for("the control's answer for agent 2", lambda: re.search(
+        rf"applied: version (\d+), budget 1 bits \(per sender {per_sender}\) from tick (\d+)",
+        d.find_element(By.ID, "channel-answer").text), 10)
+    wait_for("the channel panel showing every sender's budget",
+             lambda: f"budget C = 1 bits (per sender {per_sender})" in
+             d.find_element(By.ID, "channel-state").text, 5)
+    time.sleep(1)
+    if _bits(d) != ["1"] * agents:
+        fail(f"the agents' widths after agent 2's budget rose alone: {_bits(d)}")
+    log(f"the sender selector: agent 2 at 2 bits from version {answer[1]}; budgets {per_sender}, "
+        "agents still at B = 1")
     time.sleep(2.5)  # the width marks in the chart, a few more points
     if screenshot:
         d.save_screenshot(screenshot)

@@ -7,9 +7,11 @@
 #include <cstring>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "access.h"
 #include "json.h"
+#include "saic/dds/sequence.h"
 #include "view.h"
 
 namespace saic::web {
@@ -36,6 +38,10 @@ TEST(WebJson, ReadsTheChannelRequest) {
   ASSERT_TRUE(std::holds_alternative<ChannelRequest>(d));
   EXPECT_EQ(std::get<ChannelRequest>(d).bits, 30);
   EXPECT_EQ(std::get<ChannelRequest>(d).flip, 0.0);
+  EXPECT_EQ(std::get<ChannelRequest>(d).agent, 0);  // every sender
+  const auto a = ParseChannelRequest(R"({"bits": 1, "agent": 3})");
+  ASSERT_TRUE(std::holds_alternative<ChannelRequest>(a)) << ErrorOf(R"({"bits": 1, "agent": 3})");
+  EXPECT_EQ(std::get<ChannelRequest>(a).agent, 3);
 }
 
 TEST(WebJson, RefusesEveryBadBodyWithWhatIsWrong) {
@@ -52,6 +58,11 @@ TEST(WebJson, RefusesEveryBadBodyWithWhatIsWrong) {
   EXPECT_NE(ErrorOf(R"({"bits": 1, "budget": 2})").find("unknown field \"budget\""),
             std::string::npos);
   EXPECT_NE(ErrorOf(R"({"bits": 1, "bits": 2})").find("twice"), std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"bits": 1, "agent": 0})").find("agent 0 is out of range"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"bits": 1, "agent": 5})").find("1..4"), std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"bits": 1, "agent": 1.5})").find("agent"), std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"bits": 1, "agent": "2"})").find("not a number"), std::string::npos);
   EXPECT_NE(ErrorOf(R"({"erasure": 0})").find("\"bits\" is missing"), std::string::npos);
   EXPECT_NE(ErrorOf("[1]").find("not a JSON object"), std::string::npos);
   EXPECT_NE(ErrorOf("").find("not a JSON object"), std::string::npos);
@@ -216,6 +227,34 @@ TEST(WebView, AcknowledgesByRequestId) {
   // A version seen before the request began (an earlier channel's) is not an answer to it.
   EXPECT_FALSE(view.AwaitApplied(0xdd, 4, now + std::chrono::milliseconds(1), soon));
   ASSERT_TRUE(view.Channel(std::chrono::seconds(3)));
+}
+
+// Every sender's budget: copied out of the sample (whose buffer is DDS's), in the state, the
+// rate mark and the acknowledgement.
+TEST(WebView, BudgetsPerSender) {
+  View view;
+  const auto now = View::Clock::now();
+  msg::ChannelStats st{};
+  st.run_id = 1;
+  st.settings_version = 2;
+  st.settings_request_id = 0xab;
+  st.budget = 1;
+  {
+    std::vector<std::uint16_t> budgets{2, 1, 2};
+    saic::dds::Borrow(st.sender_budgets, budgets);
+    view.OnChannel(st, now);
+    budgets.assign(3, 9);  // the sample's buffer changes: the view kept its own copy
+  }
+  std::vector<int> senders;
+  const auto c = view.Channel(std::chrono::seconds(3), &senders);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(senders, (std::vector<int>{2, 1, 2}));
+  EXPECT_EQ(c->sender_budgets._length, 0u);  // not a view into a buffer that is gone
+  const auto mine = view.AwaitApplied(0xab, 2, now, now + std::chrono::milliseconds(10));
+  ASSERT_TRUE(mine);
+  EXPECT_EQ(mine->sender_budgets, (std::vector<int>{2, 1, 2}));
+  EXPECT_NE(view.StateJson().find(R"("sender_budgets":[2,1,2])"), std::string::npos)
+      << view.StateJson();
 }
 
 }  // namespace

@@ -241,6 +241,7 @@ def main():
         ('{"bits": null}', 400, "not a number"), ({"bits": 1, "budget": 2}, 400, "unknown field"),
         ({"erasure": 0.1}, 400, "missing"), ("bits=1", 400, "not a JSON object"),
         ('{"bits": 1', 400, "not JSON"), (big, 400, "body too large"),
+        ({"bits": 1, "agent": 0}, 400, "agent 0"), ({"bits": 1, "agent": 3}, 400, "the run has 2 agents"),
         ("x" * 100000, 413, ""),
     ]
     for body, code, words in bad:
@@ -306,6 +307,25 @@ def main():
     if s != 200 or out2["version"] != out["version"] + 1:
         fail(f"POST with the token: {s} {out2}")
     log(f"rate change applied from tick {t}, agents at B = 1 from {t + 1}; token write applied")
+    # A budget for one sender ("agent"): the other's kept; every sender's in the answer and the
+    # state; both agents at the largest trained B under both budgets (1); then one budget again.
+    s, out = post(port, {"bits": 1, "agent": 2})
+    if s != 200 or out["budget"] != 1 or out["sender_budgets"] != [2, 1]:
+        fail(f"POST bits 1 agent 2: {s} {out}")
+    t = out["from_tick"]
+    if not re.search(rf"settings version {out['version']} \(request {out['request']}\) from tick "
+                     rf"{t}: budget 1 bits \(per sender 2,1\)", read("dds/channel.log")):
+        fail(f"the channel's log lacks version {out['version']} per sender from tick {t}")
+    for agent in (1, 2):
+        if not await_text(f"dds/agent{agent}.log", rf"B = 1 from tick {t + 1} \(budget 2,1\)", 5):
+            fail(f"agent {agent} did not switch to B = 1 at tick {t + 1} under budgets 2,1")
+    if state(port)["channel"]["sender_budgets"] != [2, 1]:
+        fail(f"the state's channel: {state(port)['channel']}")
+    s, out3 = post(port, {"bits": 2})
+    if s != 200 or out3["sender_budgets"] != [2, 2]:
+        fail(f"POST bits 2 after agent 2's: {s} {out3}")
+    log(f"sender 2 alone at 1 bit from tick {t}: budgets [2, 1], agents at B = 1 from {t + 1}; "
+        "one budget again")
 
     # 5. Two setters at once, each asking for its own budget: saic-ctl (1) and saic-web (2);
     #    then the two saic-webs (1 and 2), which read the same version and so collide: the

@@ -109,7 +109,7 @@ const markPlugin = {
       ctx.beginPath(); ctx.moveTo(px, area.top); ctx.lineTo(px, area.bottom); ctx.stroke();
       ctx.fillStyle = ctx.strokeStyle;
       const label = m.type === 'phase' ? `phase ${m.phase} ${m.kind}` :
-        m.type === 'rate' ? `C = ${m.budget} (tick ${m.from_tick})` : `${m.process} B = ${m.bits}`;
+        m.type === 'rate' ? `C = ${m.budget}${perSender(m.sender_budgets)} (tick ${m.from_tick})` : `${m.process} B = ${m.bits}`;
       // Labels in four rows, so that marks close together stay readable.
       const y = area.top + 10 + 12 * (row++ % 4);
       ctx.fillText(label, px + 3, y);
@@ -159,13 +159,36 @@ function drawChart() {
   chart.update('none');
 }
 
+// ' (per sender 2, 1, 2)' when the senders' budgets differ, '' when they are one budget.
+function perSender(budgets) {
+  if (!budgets || budgets.every((b) => b === budgets[0])) return '';
+  return ` (per sender ${budgets.join(', ')})`;
+}
+
+// The sender selector: 'all', then one entry per agent of the run (from the channel's budgets).
+function drawAgentSelector(c) {
+  const select = document.getElementById('set-agent');
+  const agents = c && c.sender_budgets ? c.sender_budgets.length : 0;
+  if (select.options.length === agents + 1) return;
+  const chosen = select.value;
+  select.replaceChildren(el('option', 'all'));
+  select.options[0].value = '0';
+  for (let i = 1; i <= agents; ++i) {
+    const o = el('option', `agent ${i}`);
+    o.value = String(i);
+    select.append(o);
+  }
+  select.value = Number(chosen) <= agents ? chosen : '0';
+}
+
 function drawChannel() {
   const box = document.getElementById('channel-state');
   box.replaceChildren();
   const c = model.channel;
+  drawAgentSelector(c);
   if (!c) { box.textContent = 'no channel statistics yet'; return; }
   const rows = [
-    ['in effect', `budget C = ${c.budget} bits, erasure ${c.erasure}, flip ${c.flip}` +
+    ['in effect', `budget C = ${c.budget} bits${perSender(c.sender_budgets)}, erasure ${c.erasure}, flip ${c.flip}` +
       ` (settings version ${c.settings_version}, from tick ${c.settings_tick})`],
     ['phase, tick', `${c.phase}, ${c.tick}`],
     ['counts', `messages ${c.messages}, bits ${c.bits}, truncated ${c.truncated}, erased ${c.erased}, flipped bits ${c.flipped_bits}`],
@@ -266,6 +289,8 @@ async function applyChannel(ev) {
     erasure: Number(document.getElementById('set-erasure').value),
     flip: Number(document.getElementById('set-flip').value),
   };
+  const agent = Number(document.getElementById('set-agent').value);
+  if (agent > 0) body.agent = agent;
   const headers = { 'Content-Type': 'application/json' };
   const token = document.getElementById('set-token').value;
   if (token) headers.Authorization = `Bearer ${token}`;
@@ -275,7 +300,7 @@ async function applyChannel(ev) {
     const res = await fetch('/api/channel', { method: 'POST', headers, body: JSON.stringify(body) });
     const out = await res.json();
     if (res.ok) {
-      answer.textContent = `applied: version ${out.version}, budget ${out.budget} bits from tick ${out.from_tick}`;
+      answer.textContent = `applied: version ${out.version}, budget ${out.budget} bits${perSender(out.sender_budgets)} from tick ${out.from_tick}`;
     } else {
       answer.className = 'error';
       answer.textContent = `refused (${res.status}): ${out.error}`;
