@@ -17,6 +17,8 @@ void Validate(const ChannelParams& p) {
   else if (!(p.flip >= 0.0 && p.flip <= 1.0))
     err << "flip probability " << p.flip << " is outside [0,1]";
   else if (!p.sender_budgets.empty()) {
+    if (p.sender_budgets.size() > static_cast<std::size_t>(kMaxSenders))
+      err << p.sender_budgets.size() << " budgets per sender, at most " << kMaxSenders;
     for (std::size_t j = 0; j < p.sender_budgets.size() && err.str().empty(); ++j)
       if (p.sender_budgets[j] < 0 || p.sender_budgets[j] > kMaxBudget)
         err << "channel budget of agent " << j + 1 << ", " << p.sender_budgets[j]
@@ -53,15 +55,14 @@ std::size_t ChooseCombination(std::span<const std::vector<int>> trained,
   return best == trained.size() ? smallest : best;
 }
 
-ChannelModel::ChannelModel(const ChannelParams& params) : params_(params) {
-  Validate(params_);
-  ideal_ = params_.erasure == 0.0 && params_.flip == 0.0;
-}
+ChannelModel::ChannelModel(const ChannelParams& params) { set_params(params); }
 
 void ChannelModel::set_params(const ChannelParams& params) {
   Validate(params);
   params_ = params;
   ideal_ = params_.erasure == 0.0 && params_.flip == 0.0;
+  for (std::size_t j = 0; j < budget_of_.size(); ++j)  // (beyond the team: its one budget)
+    budget_of_[j] = j < params_.sender_budgets.size() ? params_.sender_budgets[j] : params_.budget;
 }
 
 Delivery ChannelModel::CarryGeneral(int code, int bits, int budget, Rng& rng) {

@@ -233,6 +233,7 @@ TEST(ChannelModelTest, InvalidParamsThrow) {
   EXPECT_THROW(Validate({.budget = 2, .sender_budgets = {2, 1, 2}}), InputError);
   EXPECT_THROW(Validate({.budget = -1, .sender_budgets = {2, -1}}), InputError);
   EXPECT_THROW(Validate({.budget = 2, .sender_budgets = {2, 31}}), InputError);
+  EXPECT_THROW(Validate({.budget = 1, .sender_budgets = {1, 1, 1, 1, 2}}), InputError);  // > 4
 }
 
 // Each sender's codes are carried under its own budget: truncation per sender, the counters

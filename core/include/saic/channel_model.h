@@ -10,6 +10,7 @@
 // from j; without one every sender has C.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -20,6 +21,8 @@ namespace saic {
 
 // The largest budget C a channel takes, in bits per step per direction.
 inline constexpr int kMaxBudget = 30;
+// The most senders with a budget of their own (environment.h's kMaxAgents; runner.h checks).
+inline constexpr int kMaxSenders = 4;
 // The budget of a perfect channel (the full-information phase runs over one): wider than any
 // code (codebook.h: at most 16 bits), so every code passes whole.
 inline constexpr int kPerfectChannelBudget = 30;
@@ -88,7 +91,7 @@ class ChannelModel {
   // impairment, the code fits the budget); all else, including the checks that fail, goes
   // through CarryGeneral.
   Delivery Carry(int sender, int code, int bits, Rng& rng) {
-    const int budget = params_.budget_of(sender);
+    const int budget = budget_of_[static_cast<std::size_t>(sender)];
     if (ideal_ && bits <= budget && bits >= 0 && code >= 0 && code < (1 << bits)) {
       ++stats_.messages;
       stats_.bits += static_cast<std::uint64_t>(bits);
@@ -101,7 +104,8 @@ class ChannelModel {
 
  private:
   Delivery CarryGeneral(int code, int bits, int budget, Rng& rng);
-  bool ideal_ = true;  // erasure == 0 and flip == 0
+  bool ideal_ = true;                         // erasure == 0 and flip == 0
+  std::array<int, kMaxSenders> budget_of_{};  // params_.budget_of(j), one load on the hot path
   ChannelParams params_;
   ChannelStats stats_;
 };

@@ -235,6 +235,8 @@ inline int LinkOf(int sender, int receiver, int agents) {
   return sender * (agents - 1) + (receiver < sender ? receiver : receiver - 1);
 }
 
+static_assert(kMaxSenders == kMaxAgents);
+
 // The channel of a phase: the channel model with a stream per lane and link (sender to
 // receiver; with two agents, per direction).
 class LaneChannel {
