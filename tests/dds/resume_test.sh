@@ -8,10 +8,11 @@
 # runs is sampled: within one phase of one process, a checkpoint late in the phase is at most
 # 256 bytes larger than an early one (varints of counters and episode numbers grow, a lane may
 # hold a final observation; format 3's environment checkpoints grew by 4 bytes per episode).
-# In the killed run, a `saic-ctl channel set` (the budget it already had) precedes the kill, and
-# once the run has resumed the channel is kill -9ed too: the restarted channel applies the
-# settings of its run state and still names the request that set them (the setter's id), and
-# the files stay the uninterrupted run's.
+# In the killed run, a `saic-ctl channel set --agent 2 --bits 3` (agent 1 keeps the budget 2 it
+# had, agent 2's 2-bit codes fit under 3, so the agents keep B = 2) precedes the kill, and once
+# the run has resumed the channel is kill -9ed too: the restarted channel applies the settings
+# of its run state, budgets per sender included, and still names the request that set them (the
+# setter's id), and the files stay the uninterrupted run's.
 #   resume_test.sh ROOT BUILD_DIR DOMAIN
 root=$1 build=$2 domain=$3
 source "$(dirname "$0")/lib.sh"
@@ -54,7 +55,7 @@ for _ in $(seq 1 1800); do
 done
 grep -q 'started (greedy_execution' "$log" || fail "no greedy execution within 180 s"
 ctl=$build/tools/ctl/saic-ctl
-"$ctl" --domain "$domain" channel set --bits 2 >"$workdir/set.txt" ||
+"$ctl" --domain "$domain" channel set --agent 2 --bits 3 >"$workdir/set.txt" ||
   fail "channel set: $(cat "$workdir/set.txt")"
 chan_log=$workdir/killed/channel.log
 applied=$(grep -o 'settings version 1 (request [0-9a-f]*) from tick' "$chan_log" | head -1)
@@ -88,8 +89,8 @@ finish killed >"$workdir/killed.out" || fail "the resumed run failed: $(tail -n 
 grep -q 'the phase resumes from tick' "$log" || fail "the coordinator did not resume the phase"
 grep -q "settings version 1 (request $request) from before the restart" "$chan_log" ||
   fail "the restarted channel did not restore request $request: $(grep settings "$chan_log")"
-(($(grep -c "settings version 1 (request $request) from tick" "$chan_log") >= 2)) ||
-  fail "the restarted channel did not apply version 1 as request $request: $(grep settings "$chan_log")"
+(($(grep -c "settings version 1 (request $request) from tick [0-9]*: budget 2 bits (per sender 2,3)" "$chan_log") >= 2)) ||
+  fail "the restarted channel did not apply version 1 (budgets 2,3) as request $request: $(grep settings "$chan_log")"
 cut=$(grep -h 'greedy_execution_returns.csv cut back' "$workdir/killed/environment.log" | tail -1)
 [[ -n $cut ]] || fail "the restarted environment did not cut greedy_execution_returns.csv back"
 echo "resumed: ${cut#*environment: }"
