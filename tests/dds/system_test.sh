@@ -410,6 +410,8 @@ CFG
   bits3=$(awk 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "bits") c = i }
                $1 ~ /^agent[123]$/ { printf "%s=%s ", $1, $c }' "$workdir/status3.txt")
   [[ $bits3 == "agent1=1 agent2=1 agent3=1 " ]] || fail "status widths '$bits3': $(cat "$workdir/status3.txt")"
+  grep -q '^budgets per sender: 2,1,2 (budget 1 bits, settings version' "$workdir/status3.txt" ||
+    fail "status shows no budgets per sender: $(cat "$workdir/status3.txt")"
   "$ctl" --domain "$domain" channel set --agent 2 --bits 2 >"$workdir/set3_2.txt" || fail "set --agent 2 2"
   up=$(grep -oE 'applied from tick [0-9]+' "$workdir/set3_2.txt" | grep -oE '[0-9]+$')
   grep -q "budget 2 bits, erasure" "$workdir/set3_2.txt" || fail "back to one budget: $(cat "$workdir/set3_2.txt")"

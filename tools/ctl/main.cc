@@ -125,14 +125,19 @@ void PrintObservation(const msg::ObservationBatch& b) {
                 o.pending ? " pending" : "", o.idle ? " idle" : "");
   std::printf("\n");
 }
-// " (per sender 2,1,2)" when the senders' budgets differ; "" when they are one budget.
-std::string PerSender(std::span<const std::uint16_t> budgets) {
+// "2,1,2" when the senders' budgets differ; "" when they are one budget (or none is named).
+std::string Uneven(std::span<const std::uint16_t> budgets) {
   if (std::all_of(budgets.begin(), budgets.end(), [&](auto c) { return c == budgets[0]; }))
     return "";
-  std::string text = " (per sender ";
+  std::string text;
   for (std::size_t j = 0; j < budgets.size(); ++j)
     text.append(j == 0 ? "" : ",").append(std::to_string(budgets[j]));
-  return text + ")";
+  return text;
+}
+// " (per sender 2,1,2)", or "" for one budget.
+std::string PerSender(std::span<const std::uint16_t> budgets) {
+  const std::string u = Uneven(budgets);
+  return u.empty() ? "" : " (per sender " + u + ")";
 }
 
 void PrintCode(const msg::CodeBatch& b) {
@@ -325,6 +330,9 @@ int main(int argc, char** argv) {
       // The environment's progress, read while the status comes in (Monitor: best effort).
       Topic<msg::Progress> pt = MakeTopic<msg::Progress>(p);
       Inbox<msg::Progress> progress(p, p, pt, Qos::Monitor());
+      // The channel's statistics (durable: the latest comes at once), for budgets per sender.
+      Topic<msg::ChannelStats> ct = MakeTopic<msg::ChannelStats>(p);
+      Inbox<msg::ChannelStats> channel_stats(p, p, ct);
       try {
         inbox.Pump(
             [&](const msg::ProcessStatus& s) {
@@ -336,6 +344,23 @@ int main(int argc, char** argv) {
       std::optional<msg::Progress> last;
       progress.Drain([&](const msg::Progress& s) {
         if (Drops().Keep(ValidateProgress(s, {}), "progress")) last = s;
+      });
+      // The newest settings' budgets per sender, when they differ (else nothing is printed).
+      std::string budgets;
+      std::uint64_t budgets_run = 0;
+      std::uint32_t budgets_version = 0;
+      channel_stats.Drain([&](const msg::ChannelStats& s) {
+        if (!Drops().Keep(ValidateChannelStats(s, {}), "channel statistics")) return;
+        if (s.run_id < budgets_run ||
+            (s.run_id == budgets_run && s.settings_version < budgets_version))
+          return;
+        budgets_run = s.run_id;
+        budgets_version = s.settings_version;
+        const std::string u = Uneven(View(s.sender_budgets));
+        budgets = u.empty() ? ""
+                            : "budgets per sender: " + u + " (budget " + std::to_string(s.budget) +
+                                  " bits, settings version " + std::to_string(s.settings_version) +
+                                  " from tick " + std::to_string(s.settings_tick) + ")";
       });
       std::printf("%-12s %-12s %5s %8s %8s %5s %-16s %9s %9s %10s %4s  %-24s %s\n", "process",
                   "role", "agent", "pid", "state", "phase", "kind", "episode", "ticks/s",
@@ -365,6 +390,7 @@ int main(int argc, char** argv) {
       } else if (!latest.empty()) {
         std::printf("\nprogress: none (no phase stepping)\n");
       }
+      if (!budgets.empty()) std::printf("%s\n", budgets.c_str());
       return latest.empty() ? kExitPeer : kExitOk;
     }
     if (*results) {
