@@ -118,6 +118,7 @@ int RunFlood(int domain, int agents, double seconds) {
   std::map<int, msg::CodeBatch> code_heard;
   std::map<int, std::vector<msg::CodeLane>> code_lanes;
   std::map<int, msg::DeliveredBatch> delivered_heard;
+  std::map<int, std::vector<std::uint16_t>> delivered_budgets;
   std::map<int, std::vector<msg::DeliveredLane>> delivered_lanes;
   std::map<int, msg::ActionBatch> action_heard;
   std::map<int, std::vector<msg::ActionLane>> action_lanes;
@@ -129,6 +130,7 @@ int RunFlood(int domain, int agents, double seconds) {
   std::vector<msg::StepResultLane> result_lanes;
   std::optional<msg::PhaseControl> control_heard;
   std::optional<msg::ChannelStats> stats_heard;
+  std::vector<std::uint16_t> stats_budgets;
   std::map<std::string, msg::ProcessStatus> status_heard;
   std::optional<msg::PhaseSummary> summary_heard;
   std::vector<double> summary_visits;
@@ -148,8 +150,10 @@ int RunFlood(int domain, int agents, double seconds) {
       obs[i]->Hear(
           [&](const auto& h) { obs_heard[a] = h, obs_lanes[a] = Copy(h.lanes), run = h.run_id; });
       codes[i]->Hear([&](const auto& h) { code_heard[a] = h, code_lanes[a] = Copy(h.lanes); });
-      delivered[i]->Hear(
-          [&](const auto& h) { delivered_heard[a] = h, delivered_lanes[a] = Copy(h.lanes); });
+      delivered[i]->Hear([&](const auto& h) {
+        delivered_heard[a] = h, delivered_lanes[a] = Copy(h.lanes);
+        delivered_budgets[a] = Copy(h.sender_budgets);
+      });
       actions[i]->Hear(
           [&](const auto& h) { action_heard[a] = h, action_lanes[a] = Copy(h.lanes); });
       codebooks[i]->Hear(
@@ -176,6 +180,7 @@ int RunFlood(int domain, int agents, double seconds) {
       }
       if (delivered_heard.count(a)) {
         msg::DeliveredBatch b = delivered_heard[a];
+        sd::Borrow(b.sender_budgets, delivered_budgets[a]);
         auto lanes = delivered_lanes[a];
         for (auto& l : lanes)
           if (!l.erased)
@@ -224,7 +229,7 @@ int RunFlood(int domain, int agents, double seconds) {
     }
     results.Hear([&](const auto& h) { result_heard = h, result_lanes = Copy(h.lanes); });
     settings.Hear([](const auto&) {});
-    stats.Hear([&](const auto& h) { stats_heard = h; });
+    stats.Hear([&](const auto& h) { stats_heard = h, stats_budgets = Copy(h.sender_budgets); });
     statuses.Hear([&](const auto& h) {
       const std::string name(h.name, strnlen(h.name, sizeof h.name));
       status_heard[name] = h;
@@ -271,6 +276,7 @@ int RunFlood(int domain, int agents, double seconds) {
     }
     if (stats_heard) {
       msg::ChannelStats c = *stats_heard;
+      sd::Borrow(c.sender_budgets, stats_budgets);
       c.budget = bad ? 999 : 0;
       c.settings_version += 1000;
       stats.Write(c);
