@@ -15,7 +15,10 @@ root=$1 build=$2 domain=$3 sanitized=$4 baseline=${5:-}
 source "$(dirname "$0")/lib.sh"
 
 cp "$root/tests/data/small.pbtxt" "$workdir/small.pbtxt"
+# 60000 episodes: phase 1 outlasts the 30 s flood here; with the sanitizers (3-5 times slower)
+# fewer, and the flood goes on into the later phases.
 episodes=60000 flood_s=30
+[[ $sanitized == ON ]] && episodes=20000
 names=(environment channel agent1 agent2 coordinator)
 run_args=(--config "$workdir/small.pbtxt" --scheme pac --bits 1 --seed 3 --episodes $episodes
           --lanes 4 --domain "$domain" --timeout-s 60)
