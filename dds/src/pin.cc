@@ -333,19 +333,24 @@ void Roster::Handshake(std::chrono::milliseconds timeout) {
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + timeout;
   std::optional<Clock::time_point> complete;  // when the last one reported
+  std::optional<Clock::time_point> conflict;  // when a second claimant showed
   constexpr auto kSettle = std::chrono::milliseconds(300);
+  // A claimant that found its double stays a second longer, so that every other process sees
+  // both (the first to leave would otherwise leave the other alone, unnoticed).
+  constexpr auto kStay = std::chrono::seconds(1);
   while (true) {
     std::vector<std::string> missing;
     {
       std::lock_guard lock(mutex_);
       for (const auto& n : names_)
         if (n != me_ && pinned_.count(n) == 0) missing.push_back(n);
-      if (!conflicts_.empty()) {
+      if (!conflicts_.empty() && !conflict) conflict = Clock::now();
+      if (conflict && Clock::now() - *conflict >= kStay) {
         std::string all;
         for (const auto& c : conflicts_) all += (all.empty() ? "" : "; ") + c;
         throw DuplicateProcess("two participants claim one process of the run: " + all);
       }
-      if (missing.empty()) {
+      if (missing.empty() && !conflict) {
         if (!complete) complete = Clock::now();
         if (Clock::now() - *complete >= kSettle) {
           started_ = true;

@@ -51,6 +51,32 @@ for p in "${procs[@]}"; do
   ((rc == 130)) || fail "$name on SIGTERM: exit $rc, expected 130: $(tail -n 3 "$workdir/$name.log")"
   checks=$((checks + 1))
 done
+# Two participants claiming one process of the run end the start handshake: the environment
+# beside two channels exits 3 at once, naming both; so does each channel, naming the other (a
+# claimant that found its double stays a second, so that every process sees both).
+start channel_a 20 "$channel" --domain "$domain" --config "$workdir/small.pbtxt" --timeout-s 5
+start channel_b 20 "$channel" --domain "$domain" --config "$workdir/small.pbtxt" --timeout-s 5
+start environment 20 "$env" --domain "$domain" --config "$workdir/small.pbtxt" --timeout-s 15
+t0=$SECONDS
+rc=0
+wait "${pid[environment]}" || rc=$?
+((rc == 3)) || fail "the environment beside two channels: exit $rc, expected 3: $(tail -n 3 "$workdir/environment.log")"
+((SECONDS - t0 <= 4)) || fail "the environment took $((SECONDS - t0)) s to refuse two channels"
+for p in channel_a channel_b; do
+  rc=0
+  wait "${pid[$p]}" || rc=$?
+  ((rc == 3)) || fail "$p beside another channel: exit $rc, expected 3: $(tail -n 3 "$workdir/$p.log")"
+  checks=$((checks + 1))
+done
+claim='two participants claim one process of the run: channel:'
+named=$(cat "$workdir"/channel_?.log | grep -o "$claim this process and participant [0-9a-f]* (pid [0-9]*)" | grep -o '[0-9]*)$' | tr -d ')' | sort -u)
+[[ $(wc -w <<<"$named") == 2 ]] || fail "the channels did not name each other: $(tail -n 2 "$workdir"/channel_?.log)"
+both=$(grep "$claim" "$workdir/environment.log" | grep -o '(pid [0-9]*)' | sort -u | wc -l)
+((both == 2)) || fail "the environment did not name two channels: $(tail -n 2 "$workdir/environment.log")"
+for p in $named; do  # whom a channel named is one of the two the environment named
+  grep "$claim" "$workdir/environment.log" | grep -q "(pid $p)" || fail "pid $p is not one the environment named"
+done
+checks=$((checks + 1))
 expect 2 "saic-coordinator with an unknown scheme" "$coordinator" --out "$workdir/out" \
   --domain "$domain" --config "$workdir/small.pbtxt" --scheme nosuch
 expect 2 "saic-coordinator with a rate set for a scheme without B" "$coordinator" --out "$workdir/out" \
@@ -75,4 +101,4 @@ rc=0
 wait "${pid[ctl]}" || rc=$?
 ((rc == 130)) || fail "saic-ctl on SIGTERM: exit $rc, expected 130"
 checks=$((checks + 1))
-echo "exit codes: $checks checks (0 --help, 2 bad input, 3 absent peers with --timeout-s 1, 130 SIGTERM)"
+echo "exit codes: $checks checks (0 --help, 2 bad input, 3 absent peers with --timeout-s 1 and two participants as one process, 130 SIGTERM)"

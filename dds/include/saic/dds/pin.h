@@ -133,7 +133,9 @@ class DuplicateProcess : public PeerLost {
 //     out): then the newcomer is its restarted successor, pinned in its place, and the old one
 //     unpinned. A newcomer refused while its predecessor was still alive is remembered and
 //     pinned as soon as the predecessor's status writer loses liveliness;
-//   * before Handshake() ends, two live participants under one name end the start (exit 3).
+//   * before Handshake() ends, two live participants under one name end the start (exit 3); a
+//     process that found a double of itself or of a peer stays a second first, so that every
+//     process sees both.
 // Statuses of names outside the run (saic-ctl, saic-web) pass only from pinned participants.
 // Readers of the processes' status (the watchdog, AwaitReady) use topic(); the roster's own
 // reader keeps the filter running in every process, so each one follows restarts.
