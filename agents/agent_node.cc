@@ -54,7 +54,7 @@ AgentNode::~AgentNode() {
 int AgentNode::Run() {
   const auto& t = options_.timeout;
   status_.Report(saic_msg_STATE_STARTING, "start handshake");
-  roster_.Handshake(t);
+  if (!roster_.Handshake(t)) return 0;  // restarted after the run's end
   codebooks_ = std::make_unique<Inbox<msg::Codebook>>(participant_, subscriber_, codebook_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   observations_ =

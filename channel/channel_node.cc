@@ -303,7 +303,7 @@ void ChannelNode::TakeControl(const Phase& next) {
 int ChannelNode::Run() {
   const auto timeout = options_.timeout;
   status_.Report(saic_msg_STATE_STARTING, "start handshake");
-  roster_.Handshake(timeout);
+  if (!roster_.Handshake(timeout)) return 0;  // restarted after the run's end
   codes_ = std::make_unique<Inbox<msg::CodeBatch>>(participant_, *code_subscriber_, code_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);
   AwaitWriters(phases_->reader(), 1, timeout, "coordinator's phase control");

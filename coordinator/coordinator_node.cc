@@ -714,7 +714,11 @@ void CoordinatorNode::PublishResult(const PlannedPhase& planned, double objectiv
 void CoordinatorNode::Begin() {
   // The start handshake: every process's participant pinned, then the readers.
   status_.Report(saic_msg_STATE_STARTING, "start handshake");
-  roster_.Handshake(options_.timeout);
+  (void)roster_.Handshake(options_.timeout);  // (its own DONE is the only one)
+  if (must_hold_) {  // restarted: the others pin this participant in its predecessor's place
+    spdlog::info("coordinator: restarted; the others pin it before its hold");
+    Roster::AwaitSuccession(start_);
+  }
   results_ =
       std::make_unique<Inbox<msg::StepResultBatch>>(participant_, participant_, result_topic_);
   summaries_ =
@@ -785,10 +789,12 @@ int CoordinatorNode::Run() {
   SaveRunState();
   done.kind = saic_msg_PHASE_DONE;
   done.scheme = options_.scheme;
+  // DONE first: a process restarted now learns from its start handshake that the run is over
+  // (Roster::Handshake), however many of the others have left already.
+  status_.Report(saic_msg_STATE_DONE, "the run is over");
   phases_.Write(ToWire(done, options_.config));
   phases_.WaitForAcks(
       std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
-  status_.Report(saic_msg_STATE_DONE);
   spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", seconds_,
                resumes_ > 0 ? " (resumed " + std::to_string(resumes_) + " times)" : std::string(),
                Describe(SumWriterStatistics(participant_)));

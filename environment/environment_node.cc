@@ -310,7 +310,7 @@ EnvironmentNode::EnvironmentNode(const EnvironmentOptions& options)
 
 int EnvironmentNode::Run() {
   status_.Report(saic_msg_STATE_STARTING, "start handshake");
-  roster_.Handshake(options_.timeout);
+  if (!roster_.Handshake(options_.timeout)) return 0;  // restarted after the run's end
   actions_ =
       std::make_unique<Inbox<msg::ActionBatch>>(participant_, *action_subscriber_, action_topic_);
   phases_ = std::make_unique<Inbox<msg::PhaseControl>>(participant_, participant_, phase_topic_);

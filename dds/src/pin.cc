@@ -9,6 +9,7 @@
 
 #include "saic/dds/error.h"
 #include "saic/dds/node.h"
+#include "saic/dds/processes.h"
 #include "saic/dds/topics.h"
 #include "saic/dds/waitset.h"
 
@@ -214,6 +215,13 @@ Roster::Roster(const Participant& participant, PinnedWriters& pins, std::string 
   pins_.OnWriterLost([this](dds_instance_handle_t w) { Lost(w); });
 }
 
+void Roster::NoteEnd(const std::string& name, const msg::ProcessStatus& st) {
+  std::int32_t state;  // the wire's value (an enum field may hold anything, validate.h)
+  static_assert(sizeof state == sizeof st.state);
+  std::memcpy(&state, &st.state, sizeof state);
+  if (name == Process(saic_msg_ROLE_COORDINATOR).name && state == saic_msg_STATE_DONE) over_ = true;
+}
+
 std::string Roster::Describe(const Claim& c) {
   return "participant " + ToString(c.participant) + " (pid " + std::to_string(c.pid) + ")";
 }
@@ -248,12 +256,14 @@ bool Roster::Judge(const msg::ProcessStatus& st, dds_instance_handle_t writer) {
     pinned_.emplace(name, claim);
     pins_.Pin(claim.participant);
     if (started_) spdlog::info("{}: {} is {}", me_, name, Describe(claim));
+    NoteEnd(name, st);
     return true;
   }
   Claim& held = it->second;
   if (held.participant == claim.participant) {
     held.writer = writer;
     held.pid = st.pid;
+    NoteEnd(name, st);
     return true;
   }
   if (!pins_.Alive(held.writer)) {
@@ -295,6 +305,14 @@ std::optional<Guid> Roster::Of(const std::string& name) const {
   return it->second.participant;
 }
 
+void Roster::AwaitSuccession(std::chrono::steady_clock::time_point started) {
+  const auto until = started + kSuccession;
+  while (std::chrono::steady_clock::now() < until) {
+    if (ShutdownSignal::requested()) throw Interrupted("interrupted after a restart");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
 void Roster::AwaitLive(std::chrono::milliseconds timeout) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -329,7 +347,7 @@ void Roster::AwaitLive(std::chrono::milliseconds timeout) {
   }
 }
 
-void Roster::Handshake(std::chrono::milliseconds timeout) {
+bool Roster::Handshake(std::chrono::milliseconds timeout) {
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + timeout;
   std::optional<Clock::time_point> complete;  // when the last one reported
@@ -342,6 +360,10 @@ void Roster::Handshake(std::chrono::milliseconds timeout) {
     std::vector<std::string> missing;
     {
       std::lock_guard lock(mutex_);
+      if (over_) {
+        spdlog::info("{}: the coordinator says the run is over", me_);
+        return false;
+      }
       for (const auto& n : names_)
         if (n != me_ && pinned_.count(n) == 0) missing.push_back(n);
       if (!conflicts_.empty() && !conflict) conflict = Clock::now();
@@ -356,7 +378,7 @@ void Roster::Handshake(std::chrono::milliseconds timeout) {
           started_ = true;
           for (const auto& [name, c] : pinned_)
             spdlog::info("{}: {} is {}", me_, name, Describe(c));
-          return;
+          return true;
         }
       }
     }

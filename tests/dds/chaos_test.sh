@@ -14,7 +14,7 @@ cat >"$workdir/chaos.pbtxt" <<'CFG'
 format_version: 1
 name: "chaos"
 environment { grid: 4 goal: 6 }
-training { episodes: 40000 lanes: 4 }
+training { episodes: 60000 lanes: 4 }
 centralized { alpha: 1.0 }
 decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 CFG

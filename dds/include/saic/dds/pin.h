@@ -149,8 +149,9 @@ class Roster {
 
   // The start handshake: waits until every other process of the run reported a status, and for
   // a short while after, so that a second claimant shows (DuplicateProcess); throws Timeout
-  // naming the missing ones, Interrupted on SIGINT/SIGTERM.
-  void Handshake(std::chrono::milliseconds timeout);
+  // naming the missing ones, Interrupted on SIGINT/SIGTERM. False when the coordinator's status
+  // says DONE: the run is over (a process restarted at its end; the others may be gone).
+  [[nodiscard]] bool Handshake(std::chrono::milliseconds timeout);
   // At a hold: waits until every other process's pinned participant is alive and no live
   // newcomer waits under its name (a restarted process's successor pinned in its predecessor's
   // place), so that once the run resumes no sample of the successor is refused here. Each
@@ -160,6 +161,12 @@ class Roster {
   // restart cannot be told from an impostor but by the predecessor's death.) Throws Timeout
   // naming the ones still not back, Interrupted on SIGINT/SIGTERM.
   void AwaitLive(std::chrono::milliseconds timeout);
+  // A restarted process that writes what its peers must not miss (the coordinator's hold, its
+  // codebooks) waits first until `started` + kSuccession: by then every peer's lease timer has
+  // seen its predecessor die (2 s lease) and pinned it in its place, so that no sample of it is
+  // refused (a refused sample is acknowledged, and a durable writer does not send it again).
+  static constexpr std::chrono::milliseconds kSuccession{3500};
+  static void AwaitSuccession(std::chrono::steady_clock::time_point started);
   const Topic<msg::ProcessStatus>& topic() const { return topic_; }
   // The participant pinned as `name`, if any.
   std::optional<Guid> Of(const std::string& name) const;
@@ -173,6 +180,7 @@ class Roster {
   static bool Filter(const void* sample, const dds_sample_info_t* info, void* arg);
   bool Judge(const msg::ProcessStatus& st, dds_instance_handle_t writer);
   void Lost(dds_instance_handle_t writer);
+  void NoteEnd(const std::string& name, const msg::ProcessStatus& st);  // under mutex_
   static std::string Describe(const Claim& c);
 
   PinnedWriters& pins_;
@@ -184,6 +192,7 @@ class Roster {
   std::map<std::string, Claim> waiting_;  // a successor refused while its predecessor lived
   std::vector<std::string> conflicts_;    // during the handshake
   bool started_ = false;                  // the handshake ended
+  bool over_ = false;                     // the coordinator's status said DONE
   Topic<msg::ProcessStatus> topic_;
   Reader<msg::ProcessStatus> reader_;
 };
