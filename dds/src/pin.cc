@@ -102,7 +102,6 @@ void PinnedWriters::OnLiveliness(dds_entity_t /*reader*/, dds_liveliness_changed
   // One transition of one writer: alive -> +1 alive; lost -> -1 alive, +1 not alive; gone
   // (unmatched) -> -1 of either; matched not alive -> +1 not alive.
   const bool alive = status.alive_count_change > 0;
-  std::function<void(dds_instance_handle_t)> hook;
   {
     std::lock_guard lock(self->mutex_);
     if (alive) {
@@ -110,9 +109,11 @@ void PinnedWriters::OnLiveliness(dds_entity_t /*reader*/, dds_liveliness_changed
       return;
     }
     if (!self->not_alive_.insert(w).second) return;  // reported already (by another reader)
-    hook = self->on_lost_;
   }
-  if (hook) hook(w);
+  // Outside mutex_ (the hook takes the roster's lock, which is taken before mutex_), under
+  // hook_mutex_, so that OnWriterLost({}) waits for a call under way.
+  std::lock_guard lock(self->hook_mutex_);
+  if (self->on_lost_) self->on_lost_(w);
 }
 
 bool PinnedWriters::Alive(dds_instance_handle_t publication) const {
@@ -121,7 +122,7 @@ bool PinnedWriters::Alive(dds_instance_handle_t publication) const {
 }
 
 void PinnedWriters::OnWriterLost(std::function<void(dds_instance_handle_t)> hook) {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(hook_mutex_);
   on_lost_ = std::move(hook);
 }
 
@@ -214,6 +215,8 @@ Roster::Roster(const Participant& participant, PinnedWriters& pins, std::string 
       reader_(participant, topic_) {
   pins_.OnWriterLost([this](dds_instance_handle_t w) { Lost(w); });
 }
+
+Roster::~Roster() { pins_.OnWriterLost({}); }  // (waits for a call under way)
 
 void Roster::NoteEnd(const std::string& name, const msg::ProcessStatus& st) {
   std::int32_t state;  // the wire's value (an enum field may hold anything, validate.h)

@@ -85,6 +85,7 @@ class PinnedWriters {
   // by a LIVELINESS_CHANGED listener beside the matched one (nothing else waits on that status).
   bool Alive(dds_instance_handle_t publication) const;
   // Called (outside this object's lock) with each writer that lost its liveliness or went away.
+  // Setting another (or none) waits for a call under way.
   void OnWriterLost(std::function<void(dds_instance_handle_t)> hook);
 
   // Samples dropped by the filters so far.
@@ -112,6 +113,7 @@ class PinnedWriters {
   std::unordered_set<dds_instance_handle_t> believed_;       // writers of pinned participants
   std::set<Guid> pinned_;
   std::unordered_set<dds_instance_handle_t> not_alive_;  // writers that lost liveliness
+  std::mutex hook_mutex_;                                // on_lost_ and its calls
   std::function<void(dds_instance_handle_t)> on_lost_;
   std::deque<Guarded> guarded_;  // the filters' arguments (stable addresses)
   std::atomic<std::uint64_t> dropped_{0};
@@ -144,6 +146,7 @@ class Roster {
   // `me`: this process's name; `names`: every process of the run (RunProcesses(K)'s names).
   Roster(const Participant& participant, PinnedWriters& pins, std::string me,
          std::vector<std::string> names);
+  ~Roster();
   Roster(const Roster&) = delete;
   Roster& operator=(const Roster&) = delete;
 
