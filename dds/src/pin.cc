@@ -190,6 +190,15 @@ bool PinnedWriters::Filter(const dds_sample_info_t* info, void* arg) {
 
 namespace {
 
+std::string Join(const std::vector<std::string>& parts, const char* separator) {
+  std::string out;
+  for (const auto& p : parts) {
+    if (!out.empty()) out += separator;
+    out += p;
+  }
+  return out;
+}
+
 Topic<msg::ProcessStatus> FilteredStatusTopic(const Participant& participant,
                                               dds_topic_filter_sample_sampleinfo_arg_fn fn,
                                               void* arg) {
@@ -301,13 +310,6 @@ void Roster::Lost(dds_instance_handle_t writer) {
   }
 }
 
-std::optional<Guid> Roster::Of(const std::string& name) const {
-  std::lock_guard lock(mutex_);
-  auto it = pinned_.find(name);
-  if (it == pinned_.end()) return std::nullopt;
-  return it->second.participant;
-}
-
 void Roster::AwaitSuccession(std::chrono::steady_clock::time_point started) {
   const auto until = started + kSuccession;
   while (std::chrono::steady_clock::now() < until) {
@@ -341,11 +343,9 @@ void Roster::AwaitLive(std::chrono::milliseconds timeout) {
       return;
     }
     if (ShutdownSignal::requested()) throw Interrupted("interrupted while holding");
-    std::string list;
-    for (const auto& n : stale) list += (list.empty() ? "" : ", ") + n;
     if (Clock::now() - start >= timeout)
       throw Timeout("hold: no live participant within " + std::to_string(timeout.count()) +
-                    " ms for " + list);
+                    " ms for " + Join(stale, ", "));
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 }
@@ -371,9 +371,8 @@ bool Roster::Handshake(std::chrono::milliseconds timeout) {
         if (n != me_ && pinned_.count(n) == 0) missing.push_back(n);
       if (!conflicts_.empty() && !conflict) conflict = Clock::now();
       if (conflict && Clock::now() - *conflict >= kStay) {
-        std::string all;
-        for (const auto& c : conflicts_) all += (all.empty() ? "" : "; ") + c;
-        throw DuplicateProcess("two participants claim one process of the run: " + all);
+        throw DuplicateProcess("two participants claim one process of the run: " +
+                               Join(conflicts_, "; "));
       }
       if (missing.empty() && !conflict) {
         if (!complete) complete = Clock::now();
@@ -387,10 +386,8 @@ bool Roster::Handshake(std::chrono::milliseconds timeout) {
     }
     if (ShutdownSignal::requested()) throw Interrupted("interrupted in the start handshake");
     if (Clock::now() >= deadline) {
-      std::string list;
-      for (const auto& n : missing) list += (list.empty() ? "" : ", ") + n;
       throw Timeout("start handshake: no status within " + std::to_string(timeout.count()) +
-                    " ms from " + list);
+                    " ms from " + Join(missing, ", "));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }

@@ -171,8 +171,6 @@ class Roster {
   static constexpr std::chrono::milliseconds kSuccession{3500};
   static void AwaitSuccession(std::chrono::steady_clock::time_point started);
   const Topic<msg::ProcessStatus>& topic() const { return topic_; }
-  // The participant pinned as `name`, if any.
-  std::optional<Guid> Of(const std::string& name) const;
 
  private:
   struct Claim {
