@@ -143,6 +143,7 @@ void AgentNode::OnControl(const msg::PhaseControl& c) {
   PhaseControlContext ctx;
   ctx.have_phase = have_phase_;
   ctx.last_phase = current_index_;
+  ctx.agents = agents_;
   if (next_ && (!have_phase_ || next_->index > current_index_))
     ctx.last_phase = next_->index, ctx.have_phase = true;
   if (!drops_.Keep(ValidatePhaseControl(c, ctx), "phase control")) return;
@@ -156,22 +157,35 @@ void AgentNode::LoadRunState(const Phase& phase) {
   const auto rs = store_.ReadRun(
       Identity(phase), [&](const pb::RunState& s) { CheckRunState(s, experiment_->env()); });
   if (!rs) return;
-  for (const auto& p : rs->policies()) {  // (checked)
+  for (const auto& p : rs->policies()) {  // (checked: CheckRunState)
     Policy pol;
     pol.codebook.bits = static_cast<int>(p.bits());
     pol.codebook.code.assign(p.code().begin(), p.code().end());
     pol.received_codes = static_cast<int>(p.received_codes());
     pol.action.assign(p.action().begin(), p.action().end());
-    policies_[pol.codebook.bits] = std::move(pol);
+    std::vector<int> widths(p.widths().begin(), p.widths().end());
+    if (widths.empty()) widths.assign(static_cast<std::size_t>(agents_), pol.codebook.bits);
+    int received = 1;  // (trained with C = the combination's largest width: 2^B_j of each)
+    for (int j = 0; j < agents_; ++j)
+      if (j != options_.id - 1) received *= 1 << widths[static_cast<std::size_t>(j)];
+    if (widths[static_cast<std::size_t>(options_.id - 1)] != pol.codebook.bits ||
+        received != pol.received_codes)
+      throw InputError(store_.RunPath() + ": the policy of widths " + WidthsText(widths) +
+                       " is not agent " + std::to_string(options_.id) + "'s: its own B " +
+                       std::to_string(pol.codebook.bits) + ", " +
+                       std::to_string(pol.received_codes) + " received codes");
+    policies_[widths] = std::move(pol);
   }
   spdlog::info("agent {}: run state: {} trained policies", options_.id, policies_.size());
 }
 
 void AgentNode::SaveRunState(const Phase& phase) {
   pb::RunState rs;
-  for (const auto& [bits, pol] : policies_) {
+  for (const auto& [widths, pol] : policies_) {
     auto* p = rs.add_policies();
-    p->set_bits(static_cast<unsigned>(bits));
+    p->set_bits(static_cast<unsigned>(pol.codebook.bits));
+    if (std::adjacent_find(widths.begin(), widths.end(), std::not_equal_to<>()) != widths.end())
+      for (int w : widths) p->add_widths(static_cast<unsigned>(w));
     for (int c : pol.codebook.code) p->add_code(static_cast<unsigned>(c));
     p->set_received_codes(static_cast<unsigned>(pol.received_codes));
     for (int a : pol.action) p->add_action(static_cast<unsigned>(a));
@@ -217,7 +231,7 @@ void AgentNode::Resume(const Phase& phase) {
                                std::to_string(agents_) + " and its budget");
             for (int j = 0; j < agents_; ++j) budgets_[j] = static_cast<int>(per_sender[j]);
           }
-          in_use_ = WidthUnder(budgets_);
+          in_use_ = CombinationUnder(budgets_);
         } else {
           if (!c.has_team()) throw InputError("not an agent's learning checkpoint");
           learner_->Restore(FromProto(c.team()));
@@ -241,7 +255,7 @@ Codebook AgentNode::AwaitCodebook(const Phase& phase) {
   };
   ctx.grid = env.grid();
   ctx.goal = env.goal() + 1;
-  const auto key = std::make_pair(phase.scheme, SenderWidth(params_, options_.id - 1, phase.bits));
+  const auto key = std::make_pair(phase.scheme, SenderWidth(phase, options_.id - 1));
   codebooks_->Pump(
       [&](const msg::Codebook& m) {
         if (!drops_.Keep(ValidateCodebook(m, ctx), "codebook")) return;
@@ -263,14 +277,14 @@ void AgentNode::RunActive(const Phase& phase) {
   int received = 1;
   if (!greedy) {
     own = AwaitCodebook(phase);
-    // Each sender's width is the scheme's B, or its own where the config gives one per sender;
-    // the channel carries min(B_j, C) of it.
+    // Each sender's width is the phase's B, or its own where the phase control gives one per
+    // sender; the channel carries min(B_j, C) of it.
     const bool full = phase.kind == saic_msg_PHASE_FULL_INFORMATION;
     const int budget = full ? kPerfectChannelBudget : phase.bits;
     for (int j = 0; j < agents_; ++j) {
       if (j == options_.id - 1) continue;
       Codebook sender;
-      sender.bits = full ? own.bits : SenderWidth(params_, j, phase.bits);
+      sender.bits = full ? own.bits : SenderWidth(phase, j);
       per_sender[j] = ReceivedCodes(sender, budget);
       received *= per_sender[j];
     }
@@ -288,11 +302,14 @@ void AgentNode::RunActive(const Phase& phase) {
   if (greedy) {
     if (policies_.empty()) throw InputError("greedy execution without a trained policy");
     budgets_ = UniformBudgets(phase.bits);
-    in_use_ = WidthUnder(budgets_);
-    std::string trained;
-    for (const auto& [b, pol] : policies_) trained.append(" ").append(std::to_string(b));
+    in_use_ = CombinationUnder(budgets_);
+    std::string trained;  // (one width for all first, then those with a width per sender)
+    for (bool uneven : {false, true})
+      for (const auto& [w, pol] : policies_)
+        if ((std::adjacent_find(w.begin(), w.end(), std::not_equal_to<>()) != w.end()) == uneven)
+          trained.append(" ").append(WidthsText(w));
     spdlog::info("agent {}: phase {} (greedy execution, trained B:{}), B = {} from tick 0",
-                 options_.id, phase.index, trained, in_use_);
+                 options_.id, phase.index, trained, WidthsText(in_use_));
   } else {
     own_ = own;
     received_ = received;
@@ -303,7 +320,7 @@ void AgentNode::RunActive(const Phase& phase) {
                  SchemeName(phase.scheme), own.bits);
   }
   if (phase.first_tick > 0) Resume(phase);
-  status_.SetBits(greedy ? in_use_ : own_.bits);
+  status_.SetBits(greedy ? in_use_[static_cast<std::size_t>(options_.id - 1)] : own_.bits);
   tick_ = 0;
   codes_sent_ = expect_codes_ = done_ = false;
   obs_by_tick_.clear();
@@ -469,12 +486,12 @@ void AgentNode::Advance() {
       if (store_.enabled() && phase_.CheckpointDue(phase_.first_tick + tick_))
         Checkpoint(phase_.first_tick + tick_);
       if (greedy_) {  // switch within one step: the width follows the last budgets delivered
-        const int want = WidthUnder(budgets_);
+        std::vector<int> want = CombinationUnder(budgets_);
         if (want != in_use_) {
-          spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, want, tick_,
-                       BudgetsText(budgets_));
-          in_use_ = want;
-          status_.SetBits(in_use_);
+          spdlog::info("agent {}: B = {} from tick {} (budget {})", options_.id, WidthsText(want),
+                       tick_, WidthsText(budgets_));
+          in_use_ = std::move(want);
+          status_.SetBits(in_use_[static_cast<std::size_t>(options_.id - 1)]);
         }
       }
       SendCodes(greedy_ ? policies_.at(in_use_).codebook : own_);
@@ -571,12 +588,15 @@ void AgentNode::FinishLearningStep(const Deliveries& others) {
   }
   done_ = action_out_.empty();
   if (done_) {  // nothing to act on: the phase is over; keep the table before saying so
-    if (phase_.kind == saic_msg_PHASE_DECENTRALIZED) {  // keep the greedy policy of this B
+    if (phase_.kind == saic_msg_PHASE_DECENTRALIZED) {  // keep the policy of this combination
       Policy pol;
       pol.codebook = own_;
       pol.received_codes = received_;
       pol.action = GreedyPolicyOf(learner.learner(), phase_.seed, phase_.purpose, options_.id - 1);
-      policies_[own_.bits] = std::move(pol);
+      std::vector<int> widths(static_cast<std::size_t>(agents_));
+      for (int j = 0; j < agents_; ++j)
+        widths[static_cast<std::size_t>(j)] = SenderWidth(phase_, j);
+      policies_[widths] = std::move(pol);
       SaveRunState(phase_);  // before the coordinator can hear of it
     }
     WriteQTable();
@@ -617,14 +637,16 @@ void AgentNode::FinishGreedyStep(const Deliveries& others) {
     if (o.idle) continue;
     const std::size_t entry = k++;
     if (o.final_observation) continue;
-    // Act with the policy of the width the others' codes arrived in (the narrowest of them).
-    int bits = kMaxBudget;
+    // Act with the policy of the widths the others' codes arrived in (min(B_j, C_j) each).
+    PerAgent received{};
     for (int j = 0; j < agents_; ++j)
-      if (j != options_.id - 1) bits = std::min<int>(bits, others.lanes[j][entry].bits);
-    const Policy& act = policies_.at(LargestTrainedAtMost(bits));
-    // (trained with B = C: each sender's code was one of 2^B)
+      received[j] = j == options_.id - 1 ? in_use_[static_cast<std::size_t>(j)]
+                                         : int{others.lanes[j][entry].bits};
+    const std::vector<int>& widths = CombinationOf(received);
+    const Policy& act = policies_.at(widths);
+    // (trained with C = the combination's largest width: sender j's code was one of 2^B_j)
     PerAgent per_sender{};
-    per_sender.fill(1 << act.codebook.bits);
+    for (int j = 0; j < agents_; ++j) per_sender[j] = 1 << widths[static_cast<std::size_t>(j)];
     const int code = Received(others, entry, per_sender);
     msg::ActionLane a{};
     a.episode = o.episode;
@@ -656,29 +678,27 @@ void AgentNode::Deliveries::Add(int batch_budget, std::span<const std::uint16_t>
                                                                   : kMaxBudget);
 }
 
-int AgentNode::WidthUnder(const PerAgent& budgets) const {
-  std::vector<std::vector<int>> trained;  // every trained B as a combination: all senders at B
-  std::vector<int> widths;
-  for (const auto& [b, pol] : policies_) {
-    trained.emplace_back(static_cast<std::size_t>(agents_), b);
-    widths.push_back(b);
-  }
+std::vector<int> AgentNode::CombinationUnder(const PerAgent& budgets) const {
+  std::vector<std::vector<int>> trained;
+  for (const auto& [widths, pol] : policies_) trained.push_back(widths);
   const std::vector<int> c(budgets.begin(), budgets.begin() + agents_);
-  return widths[ChooseCombination(trained, c)];
+  return trained[ChooseCombination(trained, c)];
 }
 
-std::string AgentNode::BudgetsText(const PerAgent& budgets) const {
-  std::string text = std::to_string(budgets[0]);
+const std::vector<int>& AgentNode::CombinationOf(const PerAgent& received) const {
+  for (const auto& [widths, pol] : policies_)  // (every step: no allocation)
+    if (std::equal(widths.begin(), widths.end(), received.begin())) return widths;
+  // A step of a change (a code cut to a new budget, one's own still of the old combination)
+  return policies_.find(CombinationUnder(received))->first;
+}
+
+std::string AgentNode::WidthsText(std::span<const int> widths) const {
+  std::string text = std::to_string(widths[0]);
   bool uneven = false;
-  for (int j = 1; j < agents_; ++j) uneven = uneven || budgets[j] != budgets[0];
+  for (int j = 1; j < agents_; ++j) uneven = uneven || widths[j] != widths[0];
   if (!uneven) return text;
-  for (int j = 1; j < agents_; ++j) text.append(",").append(std::to_string(budgets[j]));
+  for (int j = 1; j < agents_; ++j) text.append(",").append(std::to_string(widths[j]));
   return text;
-}
-
-int AgentNode::LargestTrainedAtMost(int bits) const {
-  auto it = policies_.upper_bound(bits);
-  return it == policies_.begin() ? it->first : std::prev(it)->first;
 }
 
 }  // namespace saic::dds

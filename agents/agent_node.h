@@ -88,11 +88,15 @@ class AgentNode {
   template <class Candidates>
   Verdict EarlyRoom(Candidates& candidates);
   void CountEarly();
-  int LargestTrainedAtMost(int bits) const;  // the largest trained B <= bits (else the smallest)
-  // The B of the largest trained combination (every sender at one B) that fits under every
-  // sender's budget (ChooseCombination); with one budget C for all, LargestTrainedAtMost(C).
-  int WidthUnder(const PerAgent& budgets) const;
-  std::string BudgetsText(const PerAgent& budgets) const;  // "2" or "2,1,2" (per sender)
+  // The largest trained width combination that fits under every sender's budget
+  // (ChooseCombination); with one budget C for all and every combination one B for all, the
+  // largest trained B <= C.
+  std::vector<int> CombinationUnder(const PerAgent& budgets) const;
+  // The trained policy to act with on codes that came in `received` widths (one per sender, its
+  // own slot the width it sent): the combination of those widths, else the largest under them.
+  const std::vector<int>& CombinationOf(const PerAgent& received) const;
+  // "2" or "2,1,2" (per sender), of the team's first agents_ entries.
+  std::string WidthsText(std::span<const int> widths) const;
   Codebook AwaitCodebook(const Phase& phase);
 
   AgentOptions options_;
@@ -140,8 +144,8 @@ class AgentNode {
   int received_ = 0;       // the code combinations it receives (R_i: per_sender_^(K - 1))
   PerAgent per_sender_{};  // the codes it can tell apart from each sender j, 2^min(B_j, C)
   std::unique_ptr<AgentLearner> learner_;
-  PerAgent budgets_{};  // greedy execution: every sender's budget the last codes came under
-  int in_use_ = 0;      // greedy execution: the B encoding with now
+  PerAgent budgets_{};       // greedy execution: every sender's budget the last codes came under
+  std::vector<int> in_use_;  // greedy execution: the combination encoding with now
   std::uint64_t tick_ = 0;
   bool codes_sent_ = false;    // for tick_
   bool expect_codes_ = false;  // tick_ has observations to act on: the others' codes come
@@ -152,11 +156,12 @@ class AgentNode {
   std::vector<msg::CodeLane> code_out_;
   std::vector<msg::ActionLane> action_out_;
   struct Policy {
-    Codebook codebook;
+    Codebook codebook;        // its own, at its width in the combination
     int received_codes = 0;   // R_i, the combinations of the others' codes
     std::vector<int> action;  // greedy, extracted once as the coordinator does
   };
-  std::map<int, Policy> policies_;  // by B, from the decentralized phases of this run
+  // By width combination (every sender's B_j), from the decentralized phases of this run.
+  std::map<std::vector<int>, Policy> policies_;
   // Observations of a later phase that arrived before its phase control: (phase, tick).
   // (phase, tick, run): only ticks 0 and 1 of a phase can come before it is set up. Without
   // the phase's context a foreign sample cannot always be told from the genuine one, so up to

@@ -336,6 +336,7 @@ int ChannelNode::Run() {
       PhaseControlContext ctx;
       ctx.have_phase = have_phase_;
       ctx.last_phase = phase_.index;
+      ctx.agents = agents_;
       if (!drops_.Keep(ValidatePhaseControl(c, ctx), "phase control")) return;
       const Phase next = FromWire(c);
       if (next.kind == saic_msg_PHASE_DONE) {

@@ -44,8 +44,6 @@ ExperimentParams Resolve(const CoordinatorOptions& o) {
       throw InputError(o.config + ": communication bits gives a width per sender, the largest " +
                        std::to_string(top) + ": --bits must be " + std::to_string(top) + ", not " +
                        std::to_string(o.bits));
-    if (!o.rate_set.empty())
-      throw InputError(o.config + ": a width per sender trains one combination: no --rate-set");
   }
   p.bits = p.budget = std::max(o.bits, 1);  // B = C, as in the lab
   return p;
@@ -107,6 +105,7 @@ Phase CoordinatorNode::NewPhase(const PlannedPhase& planned) const {
   p.kind = ToWire(planned.kind);
   p.scheme = planned.scheme;
   p.bits = planned.bits;
+  p.widths = planned.widths;
   p.episodes =
       planned.kind == PhaseKind::kGreedyExecution ? options_.greedy_episodes : params_.episodes;
   p.lanes = params_.lanes;
@@ -183,7 +182,8 @@ std::uint64_t CoordinatorNode::Hold(const Phase& phase) {
   h.first_tick = 0;
   h.checkpoint_every = options_.checkpoint_every;
   SaveRunState();
-  phases_.Write(ToWire(h, options_.config));
+  std::vector<std::uint8_t> widths;
+  phases_.Write(ToWire(h, options_.config, widths));
   status_.Report(saic_msg_STATE_RUNNING,
                  "holding the run (control " + std::to_string(h.index) + ")");
   const std::vector<std::string>& all = peers_;
@@ -241,7 +241,8 @@ CentralizedRun CoordinatorNode::CentralFrom(const Phase& phase, std::vector<doub
 }
 
 void CoordinatorNode::StartPhase(const Phase& phase) {
-  phases_.Write(ToWire(phase, options_.config));
+  std::vector<std::uint8_t> widths;
+  phases_.Write(ToWire(phase, options_.config, widths));
   spdlog::info(
       "coordinator: phase {} started ({}{}, {} episodes, {} lanes{})", phase.index,
       PhaseKindName(phase.kind),
@@ -526,8 +527,11 @@ DecentralizedRun CoordinatorNode::RunDecentralized(const PlannedPhase& planned,
     SaveRunState();
   }
   // (launch/pipeline.sh reads these lines)
-  spdlog::info("coordinator: {}{}: J = {:.6f} ({:.4f} of J*)", SchemeName(planned.scheme),
-               planned.bits > 0 ? " B = " + std::to_string(planned.bits) : std::string(),
+  std::string widths = planned.bits > 0 ? " B = " + std::to_string(planned.bits) : std::string();
+  if (!planned.widths.empty())  // a width per sender: " B = 2,1,2"
+    for (std::size_t j = 0; j < planned.widths.size(); ++j)
+      (j == 0 ? widths = " B = " : widths += ",") += std::to_string(planned.widths[j]);
+  spdlog::info("coordinator: {}{}: J = {:.6f} ({:.4f} of J*)", SchemeName(planned.scheme), widths,
                run.objective, run.objective / experiment_->optimum());
   PublishResult(planned, run.objective);
   return run;
@@ -591,11 +595,13 @@ DecentralizedRun CoordinatorNode::DecentralizedFrom(const PlannedPhase& planned,
   return run;
 }
 
-void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks, int bits) {
-  if (!published_.insert(bits).second) return;  // version 1 of this B is out already
+void CoordinatorNode::PublishCodebooks(std::span<const Codebook> codebooks) {
   const Rendezvous& env = experiment_->env();
   for (int i = 0; i < agents_; ++i) {
-    bits = codebooks[i].bits;  // (each at its own width where the senders' differ)
+    const int bits = codebooks[i].bits;  // (each at its own width where the senders' differ)
+    // Version 1 of each (agent, B) once: an agent's codebook at a width is the same in every
+    // combination that gives it that width (Experiment::Codebooks).
+    if (!published_.insert({i, bits}).second) continue;
     msg::Codebook m{};
     m.run_id = options_.run_id;
     m.agent_id = static_cast<std::uint16_t>(i + 1);
@@ -691,7 +697,7 @@ DecentralizedRun CoordinatorNode::CollectTables(const PlannedPhase& planned, con
 
 void CoordinatorNode::Codebooks(const PlannedPhase& planned, std::span<const Codebook> codebooks,
                                 std::span<const std::vector<double>> values) {
-  PublishCodebooks(codebooks, planned.bits);
+  PublishCodebooks(codebooks);
   if (!planned.result) return;
   for (int i = 0; i < agents_; ++i)
     WriteMessage((fs::path(options_.out) / ("codebook_agent" + std::to_string(i + 1))).string(),
@@ -777,10 +783,13 @@ int CoordinatorNode::Run() {
   // every width of the run, so that an agent that starts late still gets them), the result
   // (written as soon as its phase is over), then greedy execution with a rate set.
   // (a width per sender: the lab's plan of those widths, `saic-lab train` without --bits)
-  const Plan plan = params_.widths.empty()
-                        ? MakePlan(options_.scheme, params_, std::max(options_.bits, 1),
-                                   options_.rate_set, /*greedy_execution=*/true)
-                        : MakePlan(options_.scheme, params_, params_.widths);
+  // The rate set: --rate-set's widths (each for every sender) and the config's combinations.
+  std::vector<std::vector<int>> rate_set;
+  for (int b : options_.rate_set) rate_set.push_back({b});
+  for (const auto& c : params_.combinations) rate_set.push_back(CombinationWidths(c, agents_));
+  const std::vector<int> widths =
+      params_.widths.empty() ? std::vector<int>{std::max(options_.bits, 1)} : params_.widths;
+  const Plan plan = MakePlan(options_.scheme, params_, widths, rate_set, /*greedy_execution=*/true);
   Execute(plan, *experiment_, *this);
   // Tell everyone to stop, and make sure they heard it.
   Phase done;
@@ -792,7 +801,8 @@ int CoordinatorNode::Run() {
   // DONE first: a process restarted now learns from its start handshake that the run is over
   // (Roster::Handshake), however many of the others have left already.
   status_.Report(saic_msg_STATE_DONE, "the run is over");
-  phases_.Write(ToWire(done, options_.config));
+  std::vector<std::uint8_t> wire_widths;
+  phases_.Write(ToWire(done, options_.config, wire_widths));
   phases_.WaitForAcks(
       std::chrono::duration_cast<std::chrono::nanoseconds>(options_.timeout).count());
   spdlog::info("coordinator: done in {:.1f} s{}; DDS {}", seconds_,

@@ -39,8 +39,9 @@ struct CoordinatorOptions {
   std::int64_t episodes = 0;  // 0: the config's
   int lanes = 0;              // 0: the config's
   std::uint64_t run_id = 1;
-  // The rate set: train phase 2 for every B in it, then run greedy execution for
-  // greedy_episodes with the agents switching B as the channel's budget changes.
+  // The rate set: train phase 2 for every B in it (each for all senders) and for every width
+  // combination of the config (communication { combinations }), then run greedy execution for
+  // greedy_episodes with the agents switching combination as the channel's budgets change.
   std::vector<int> rate_set;
   std::int64_t greedy_episodes = 20000;
   std::chrono::milliseconds timeout{30000};
@@ -113,8 +114,8 @@ class CoordinatorNode : private PlanExecutor {
   void StartPhase(const Phase& phase);
   // Waits for the environment's end of the phase and returns its account (PhaseSummary).
   PhaseRecord AwaitPhaseEnd(const Phase& phase);
-  // Version 1 of every agent's codebooks of width `bits` (once per width).
-  void PublishCodebooks(std::span<const Codebook> codebooks, int bits);
+  // Version 1 of every agent's codebook at its width (once per agent and width).
+  void PublishCodebooks(std::span<const Codebook> codebooks);
   // The agents' tables of a learning phase (saic_qtable), their greedy policies and the exact
   // objective of the team.
   DecentralizedRun CollectTables(const PlannedPhase& planned, const Phase& phase,
@@ -159,8 +160,8 @@ class CoordinatorNode : private PlanExecutor {
   std::unique_ptr<Inbox<msg::PhaseSummary>> summaries_;
   std::unique_ptr<Inbox<msg::QTable>> qtables_;  // every agent partition
   std::uint32_t next_index_ = 0;
-  std::set<int> published_;  // the widths whose codebooks are out
-  CheckpointStore store_;    // its own: the run state, the centralized learner's checkpoints
+  std::set<std::pair<int, int>> published_;  // the (agent, B) whose codebooks are out
+  CheckpointStore store_;  // its own: the run state, the centralized learner's checkpoints
   RunIdentity identity_;
   pb::RunState run_state_;
   bool must_hold_ = false;  // restarted: hold before the first unfinished phase

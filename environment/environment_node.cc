@@ -373,6 +373,7 @@ void EnvironmentNode::OnControl(const msg::PhaseControl& c) {
   PhaseControlContext ctx;
   ctx.have_phase = have_phase_;
   ctx.last_phase = last_phase_;
+  ctx.agents = agents_;
   if (next_ && next_->index > last_phase_) ctx.last_phase = next_->index, ctx.have_phase = true;
   if (!drops_.Keep(ValidatePhaseControl(c, ctx), "phase control")) return;
   next_ = FromWire(c);

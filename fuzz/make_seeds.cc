@@ -187,7 +187,8 @@ void StepResults() {
 }
 
 void PhaseControl() {
-  msg::PhaseControl p{};
+  Owned<msg::PhaseControl, std::uint8_t> o;
+  msg::PhaseControl& p = o.sample;
   p.run_id = 42;
   p.phase_index = 3;
   p.kind = saic_msg_PHASE_DECENTRALIZED;
@@ -202,14 +203,20 @@ void PhaseControl() {
   ContextBytes c = Ctx();
   c.flags = 1;  // a phase was accepted before: phase 2
   c.lanes = 4095;
-  Save("phase_control", "decentralized", c, p);
+  Save("phase_control", "decentralized", c, o);
   p.phase_index = 4;  // the same phase handed out again after a restart, from a checkpoint
   p.first_tick = 60000;
-  Save("phase_control", "resumed", c, p);
-  msg::PhaseControl done{};
-  done.run_id = 42;
-  done.phase_index = 9;
-  done.kind = saic_msg_PHASE_DONE;
+  Save("phase_control", "resumed", c, o);
+  p.first_tick = 0;  // a combination with a width per sender, of a team of three
+  p.bits = 2;
+  o.elements = {2, 1, 2};
+  Borrow(p.widths, o.elements);
+  c.flags = 1 | (2u << 1);
+  Save("phase_control", "widths", c, o);
+  Owned<msg::PhaseControl, std::uint8_t> done;
+  done.sample.run_id = 42;
+  done.sample.phase_index = 9;
+  done.sample.kind = saic_msg_PHASE_DONE;
   Save("phase_control", "done", c, done);
 }
 

@@ -182,6 +182,7 @@ struct Owned {
 
 inline constexpr auto kElementFields = [](auto& io, auto& e) { Fields(io, e); };
 inline constexpr auto kU16Field = [](auto& io, std::uint16_t& v) { io.Raw(v); };
+inline constexpr auto kU8Field = [](auto& io, std::uint8_t& v) { io.Raw(v); };
 
 template <class IO>
 void Fields(IO& io, Owned<msg::ObservationBatch, msg::ObservationLane>& o) {
@@ -245,7 +246,8 @@ void Fields(IO& io, Owned<msg::Codebook, std::uint16_t>& o) {
   io.Seq(m.codes, o.elements, msg::kMaxCells, kU16Field);
 }
 template <class IO>
-void Fields(IO& io, msg::PhaseControl& c) {
+void Fields(IO& io, Owned<msg::PhaseControl, std::uint8_t>& o) {
+  msg::PhaseControl& c = o.sample;
   io.Raw(c.run_id);
   io.Raw(c.phase_index);
   io.Enum(c.kind);
@@ -258,6 +260,7 @@ void Fields(IO& io, msg::PhaseControl& c) {
   io.Chars(c.config);
   io.Raw(c.first_tick);
   io.Raw(c.checkpoint_every);
+  io.Seq(c.widths, o.elements, msg::kMaxAgents, kU8Field);
 }
 template <class IO>
 void Fields(IO& io, Owned<msg::ChannelSettings, std::uint16_t>& o) {
@@ -409,7 +412,8 @@ struct ContextBytes {
   std::uint8_t bits = 0;      // % 17: the phase's B (codebooks)
   std::uint16_t goal = 0;     // 1 + goal % cells
   std::uint8_t flags = 0;     // bit 0: PhaseControlContext.have_phase; bits 1-2: the team of
-                              // the channel's contexts (0: any, else 1 + value: 2..4 agents)
+                              // the channel's and the phase control's contexts (0: any, else
+                              // 1 + value: 2..4 agents)
 };
 
 // ChannelSettingsContext / ChannelStatsContext.agents from the flags.

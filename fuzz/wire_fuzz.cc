@@ -7,6 +7,7 @@
 // the run, phase, agent and tick of its context, at most the entries its phase allows, every
 // lane, cell, code, action and episode in range, finite rewards and probabilities, terminated
 // strings and known enums. A broken promise aborts with what broke.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -329,14 +330,16 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
 [[maybe_unused]] void FuzzPhaseControl(ByteReader& in) {
   ContextBytes cb;
   Fields(in, cb);
-  msg::PhaseControl c{};
-  Fields(in, c);
+  Owned<msg::PhaseControl, std::uint8_t> o;
+  Fields(in, o);
+  const msg::PhaseControl& c = o.sample;
   dds::PhaseControlContext ctx;
   ctx.run_id = cb.match & kMatchRun ? c.run_id : cb.run_id;
   ctx.have_phase = (cb.flags & 1u) != 0;
   ctx.last_phase = cb.match & kMatchPhase ? c.phase_index - 1u : cb.phase_index;
   ctx.max_bits = cb.max_bits % 17;
   ctx.max_lanes = 1 + cb.lanes % msg::kMaxLanes;
+  ctx.agents = TeamOf(cb);
   const Verdict v = dds::ValidatePhaseControl(c, ctx);
   Account(v, cb.first_tick);
   if (!v.ok()) return;
@@ -348,6 +351,14 @@ void CheckActions(const Verdict& v, std::span<const msg::ActionLane> lanes,
   if (Raw(c.kind) != saic_msg_PHASE_DONE) {
     PROMISE(c.episodes >= 1 && c.lanes >= 1 && static_cast<int>(c.lanes) <= ctx.max_lanes);
     PROMISE(static_cast<int>(c.bits) <= ctx.max_bits);
+    // widths: none, or one per agent of the team (any of 2..4) with bits their largest
+    const std::uint32_t n = c.widths._length;
+    PROMISE(n == 0 || (n >= 2 && n <= msg::kMaxAgents &&
+                       (ctx.agents == 0 || n == static_cast<std::uint32_t>(ctx.agents))));
+    if (n > 0) {
+      const auto w = dds::View(c.widths);
+      PROMISE(*std::max_element(w.begin(), w.end()) == c.bits);
+    }
   }
 }
 

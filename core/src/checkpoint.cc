@@ -1,5 +1,6 @@
 #include "saic/checkpoint.h"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
@@ -85,9 +86,19 @@ void InFile(const std::string& path, const std::function<void()>& f) {
 }
 
 void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
-  std::set<unsigned> widths;
+  std::set<std::vector<unsigned>> combinations;
   for (const auto& p : s.policies()) {
-    const std::string of = "the policy of B = " + std::to_string(p.bits());
+    std::string what = "B = " + std::to_string(p.bits());
+    for (int j = 0; j < p.widths_size(); ++j)
+      what += (j == 0 ? " (widths " : ",") + std::to_string(p.widths(j)) +
+              (j + 1 == p.widths_size() ? ")" : "");
+    const std::string of = "the policy of " + what;
+    if (p.widths_size() > 0 &&
+        (p.widths_size() != env.agents() ||
+         std::any_of(p.widths().begin(), p.widths().end(), [](unsigned w) { return w > 16; }) ||
+         std::find(p.widths().begin(), p.widths().end(), p.bits()) == p.widths().end()))
+      throw InputError(of + ": not one width in 0..16 per agent of " +
+                       std::to_string(env.agents()) + ", its own among them");
     Codebook cb;
     cb.bits = static_cast<int>(std::min(p.bits(), 1000u));
     for (unsigned c : p.code()) cb.code.push_back(static_cast<int>(std::min(c, 1u << 20)));
@@ -103,8 +114,11 @@ void CheckRunState(const pb::RunState& s, const Rendezvous& env) {
       if (p.action(k) >= static_cast<unsigned>(kNumActions))
         throw InputError(of + ": action " + std::to_string(p.action(k)) + " at " +
                          std::to_string(k) + " is outside 0.." + std::to_string(kNumActions - 1));
-    if (!widths.insert(p.bits()).second)
-      throw InputError("two policies of B = " + std::to_string(p.bits()));
+    const std::vector<unsigned> combination =
+        p.widths_size() > 0
+            ? std::vector<unsigned>(p.widths().begin(), p.widths().end())
+            : std::vector<unsigned>(static_cast<std::size_t>(env.agents()), p.bits());
+    if (!combinations.insert(combination).second) throw InputError("two policies of " + what);
   }
   if (s.settings_version() > 0) {
     ChannelParams probe;

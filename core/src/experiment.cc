@@ -14,6 +14,13 @@
 
 namespace saic {
 
+std::vector<int> CombinationWidths(const std::vector<int>& combination, int agents) {
+  SAIC_CHECK(combination.size() == 1 || static_cast<int>(combination.size()) == agents);
+  return combination.size() == 1
+             ? std::vector<int>(static_cast<std::size_t>(agents), combination[0])
+             : combination;
+}
+
 void Validate(const ExperimentParams& p) {
   Validate(p.environment);
   std::ostringstream err;
@@ -38,6 +45,17 @@ void Validate(const ExperimentParams& p) {
   else if (!p.widths.empty() && (*std::min_element(p.widths.begin(), p.widths.end()) < 0 ||
                                  *std::max_element(p.widths.begin(), p.widths.end()) != p.bits))
     err << "the widths per sender are outside 0.." << p.bits << " or miss bits " << p.bits;
+  else if (std::any_of(p.combinations.begin(), p.combinations.end(), [&](const auto& c) {
+             return c.size() != 1 && static_cast<int>(c.size()) != p.environment.agents;
+           }))
+    err << "a combination of widths gives neither one width nor one per agent ("
+        << p.environment.agents << ")";
+  else if (std::any_of(p.combinations.begin(), p.combinations.end(), [](const auto& c) {
+             return *std::min_element(c.begin(), c.end()) < 0 ||
+                    *std::max_element(c.begin(), c.end()) < 1 ||
+                    *std::max_element(c.begin(), c.end()) > 16;
+           }))
+    err << "a combination of widths has a width outside 0..16, or every sender silent";
   else if (!(p.empirical_tail_fraction > 0 && p.empirical_tail_fraction <= 1))
     err << "empirical_tail_fraction " << p.empirical_tail_fraction << " is outside (0,1]";
   else if (!(p.cic_tail_fraction > 0 && p.cic_tail_fraction <= 1))

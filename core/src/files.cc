@@ -68,9 +68,13 @@ class Locator {
     const gp::TextFormat::ParseInfoTree* t = tree_;
     gp::TextFormat::ParseLocation last;
     for (std::size_t i = 0; i < path.size(); ++i) {
-      const gp::FieldDescriptor* f = d->FindFieldByName(path[i]);
+      // "name[k]": the k-th of a repeated field (else its first)
+      const std::size_t open = path[i].find('[');
+      const gp::FieldDescriptor* f = d->FindFieldByName(path[i].substr(0, open));
       if (!f) return last;
-      const int index = f->is_repeated() ? 0 : -1;
+      const int index = !f->is_repeated()           ? -1
+                        : open == std::string::npos ? 0
+                                                    : std::stoi(path[i].substr(open + 1));
       const auto here = t->GetLocation(f, index);
       if (here.line < 0) return last;  // not written: report the enclosing message, if any
       last = here;
@@ -193,6 +197,17 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
   for (int r : m.rates())
     if (r < 1 || r > 16)
       at.Fail({"communication", "rates"}, "rate " + std::to_string(r) + " is outside 1..16");
+  for (int k = 0; k < m.combinations_size(); ++k) {
+    const auto& w = m.combinations(k).bits();
+    const std::vector<std::string> where = {"communication",
+                                            "combinations[" + std::to_string(k) + "]", "bits"};
+    if (w.size() != 1 && w.size() != agents)
+      at.Fail(where, std::to_string(w.size()) + " widths: give one for every sender or one per " +
+                         "agent (" + std::to_string(agents) + ")");
+    for (int b : w)
+      if (b < 0 || b > 16) at.Fail(where, "B = " + std::to_string(b) + " is outside 0..16");
+    if (*std::max_element(w.begin(), w.end()) < 1) at.Fail(where, "every sender silent");
+  }
   const auto& b = c.codebook();
   if (!(b.empirical_tail_fraction() > 0.0 && b.empirical_tail_fraction() <= 1.0))
     at.Fail({"codebook", "empirical_tail_fraction"},
@@ -238,6 +253,8 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
     p.widths = widths;  // (one value, or all alike: every sender at `bits`)
   p.budget = m.budget();
   if (m.rates_size() > 0) p.rates.assign(m.rates().begin(), m.rates().end());
+  for (const auto& w : m.combinations())
+    p.combinations.emplace_back(w.bits().begin(), w.bits().end());
   Validate(p);  // the core's own checks, as a backstop
   return p;
 }

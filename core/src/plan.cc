@@ -134,8 +134,10 @@ const PlannedPhase& Plan::Result() const {
   return phases.front();
 }
 
-Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>& rate_set,
-              bool greedy_execution) {
+namespace {
+// The phases before the decentralized ones (the centralized, the full-information phase), and
+// the plan's scheme, width and whether codebooks need a phase.
+Plan PhasesBefore(Scheme scheme, QSource q_source, int bits) {
   const SchemeInfo& info = InfoOf(scheme);
   Plan plan;
   plan.scheme = scheme;
@@ -154,36 +156,50 @@ Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>&
   }
   plan.codebooks_need_no_phase = info.result == ResultPhase::kDecentralized && !learned_q &&
                                  info.codebooks != CodebookSource::kFullInformation;
+  return plan;
+}
+}  // namespace
+
+Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths,
+              std::span<const std::vector<int>> rate_set, bool greedy_execution) {
+  SAIC_CHECK(!widths.empty());
+  const SchemeInfo& info = InfoOf(scheme);
+  const int top = *std::max_element(widths.begin(), widths.end());
+  Plan plan = PhasesBefore(scheme, q_source, top);
   if (info.result != ResultPhase::kDecentralized) return plan;
-  // The rate set's other widths first (ascending), the result's width last.
-  std::vector<int> widths;
+  PlannedPhase result = DecentralizedPhase(scheme, widths);
+  result.result = true;
+  if (info.uses_bits) plan.widths = result.widths;
+  // The rate set's other combinations first: those of one width for all ascending, then those
+  // with a width per sender in the order given; the result's last.
+  std::vector<PlannedPhase> others;
+  int greedy_top = top;
   if (info.uses_bits)
-    for (int b : rate_set)
-      if (b != bits) widths.push_back(b);
-  std::sort(widths.begin(), widths.end());
-  widths.erase(std::unique(widths.begin(), widths.end()), widths.end());
-  for (int b : widths) plan.phases.push_back(DecentralizedPhase(scheme, b));
-  plan.phases.push_back(DecentralizedPhase(scheme, bits));
-  plan.phases.back().result = true;
-  if (greedy_execution && !rate_set.empty()) {
-    int top = bits;
-    for (int b : rate_set) top = std::max(top, b);
-    plan.phases.push_back(GreedyExecutionPhase(scheme, top));
-  }
+    for (const std::vector<int>& c : rate_set) {
+      SAIC_CHECK(!c.empty());
+      greedy_top = std::max(greedy_top, *std::max_element(c.begin(), c.end()));
+      PlannedPhase p = DecentralizedPhase(scheme, c);
+      const auto same = [&](const PlannedPhase& o) { return o.name == p.name; };
+      if (p.name != result.name && std::none_of(others.begin(), others.end(), same))
+        others.push_back(std::move(p));
+    }
+  std::stable_sort(others.begin(), others.end(), [](const PlannedPhase& a, const PlannedPhase& b) {
+    return std::make_pair(!a.widths.empty(), a.widths.empty() ? a.bits : 0) <
+           std::make_pair(!b.widths.empty(), b.widths.empty() ? b.bits : 0);
+  });
+  for (PlannedPhase& p : others) plan.phases.push_back(std::move(p));
+  plan.phases.push_back(std::move(result));
+  if (greedy_execution && info.uses_bits && !rate_set.empty())
+    plan.phases.push_back(GreedyExecutionPhase(scheme, greedy_top));
   return plan;
 }
 
-Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths) {
-  SAIC_CHECK(!widths.empty());
-  const int top = *std::max_element(widths.begin(), widths.end());
-  Plan plan = MakePlan(scheme, q_source, InfoOf(scheme).uses_bits ? top : 0);
-  if (AllAlike(widths) || !InfoOf(scheme).uses_bits) return plan;
-  PlannedPhase& result = plan.phases.back();
-  SAIC_CHECK(result.result && result.kind == PhaseKind::kDecentralized);
-  result = DecentralizedPhase(scheme, widths);
-  result.result = true;
-  plan.widths.assign(widths.begin(), widths.end());
-  return plan;
+Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>& rate_set,
+              bool greedy_execution) {
+  std::vector<std::vector<int>> combinations;
+  for (int b : rate_set) combinations.push_back({b});
+  const int widths[] = {bits};
+  return MakePlan(scheme, q_source, widths, combinations, greedy_execution);
 }
 
 namespace {
@@ -206,8 +222,10 @@ Plan MakePlan(Scheme scheme, const ExperimentParams& params, int bits,
                           params);
 }
 
-Plan MakePlan(Scheme scheme, const ExperimentParams& params, std::span<const int> widths) {
-  return WithCodebookTask(MakePlan(scheme, params.q_source, widths), params);
+Plan MakePlan(Scheme scheme, const ExperimentParams& params, std::span<const int> widths,
+              std::span<const std::vector<int>> rate_set, bool greedy_execution) {
+  return WithCodebookTask(MakePlan(scheme, params.q_source, widths, rate_set, greedy_execution),
+                          params);
 }
 
 const LearnerParams& LearnerOf(const ExperimentParams& params, PhaseKind kind) {
@@ -252,7 +270,7 @@ double TrainingReturn(const PhaseRecord& record) {
 }
 
 Outcome OutcomeOf(const Plan& plan, const PlanRuns& runs) {
-  const auto it = runs.decentralized.find(plan.bits);
+  const auto it = runs.decentralized.find(plan.Result().name);
   return OutcomeOf(plan, runs.centralized ? &*runs.centralized : nullptr,
                    runs.full_information ? &*runs.full_information : nullptr,
                    it != runs.decentralized.end() ? &it->second : nullptr);
@@ -323,7 +341,7 @@ PlanRuns Execute(const Plan& plan, const Experiment& experiment, PlanExecutor& e
         runs.full_information = executor.RunFullInformation(p);
         break;
       case PhaseKind::kDecentralized:
-        runs.decentralized[p.bits] = executor.RunDecentralized(p, make(p));
+        runs.decentralized[p.name] = executor.RunDecentralized(p, make(p));
         break;
       case PhaseKind::kGreedyExecution:
         executor.RunGreedyExecution(p);

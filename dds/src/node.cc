@@ -10,6 +10,7 @@
 
 #include "saic/check.h"
 #include "saic/dds/pin.h"
+#include "saic/dds/sequence.h"
 #include "saic/files.h"
 
 namespace saic::dds {
@@ -25,8 +26,8 @@ ExperimentParams LoadRunConfig(const std::string& path, int agents) {
   return p;
 }
 
-int SenderWidth(const ExperimentParams& params, int agent, int bits) {
-  return params.widths.empty() ? bits : params.widths[static_cast<std::size_t>(agent)];
+int SenderWidth(const Phase& phase, int agent) {
+  return phase.widths.empty() ? phase.bits : phase.widths.at(static_cast<std::size_t>(agent));
 }
 
 void LogRemoved(const std::string& who, const std::vector<std::string>& removed) {
@@ -98,6 +99,7 @@ Phase FromWire(const msg::PhaseControl& c) {
   p.first_tick = c.first_tick;
   p.checkpoint_every = c.checkpoint_every;
   p.config.assign(c.config, strnlen(c.config, sizeof c.config));
+  p.widths.assign(c.widths._buffer, c.widths._buffer + c.widths._length);
   if (p.first_tick > 0 && (p.checkpoint_every == 0 || p.first_tick % p.checkpoint_every != 0))
     throw InputError("phase control " + std::to_string(p.index) + ": first tick " +
                      std::to_string(p.first_tick) + " is not a checkpoint");
@@ -108,7 +110,8 @@ Phase FromWire(const msg::PhaseControl& c) {
   return p;
 }
 
-msg::PhaseControl ToWire(const Phase& p, const std::string& config_name) {
+msg::PhaseControl ToWire(const Phase& p, const std::string& config_name,
+                         std::vector<std::uint8_t>& widths) {
   msg::PhaseControl c{};
   c.run_id = p.run_id;
   c.phase_index = p.index;
@@ -122,6 +125,8 @@ msg::PhaseControl ToWire(const Phase& p, const std::string& config_name) {
   c.first_tick = p.first_tick;
   c.checkpoint_every = p.checkpoint_every;
   std::strncpy(c.config, config_name.c_str(), sizeof c.config - 1);
+  widths.assign(p.widths.begin(), p.widths.end());
+  Borrow(c.widths, widths);
   return c;
 }
 

@@ -497,6 +497,17 @@ Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlConte
   if (c.first_tick > 0 && (c.checkpoint_every == 0 || c.first_tick % c.checkpoint_every != 0))
     return Fail(Reason::kBadValue, "first tick ", c.first_tick, " is not a checkpoint (every ",
                 c.checkpoint_every, " ticks)");
+  if (c.widths._length > 0) {
+    const int n = static_cast<int>(c.widths._length);
+    if (n < 2 || n > msg::kMaxAgents || (ctx.agents > 0 && n != ctx.agents))
+      return Fail(
+          Reason::kBadValue, n, " widths per sender for a team of ",
+          ctx.agents > 0 ? std::to_string(ctx.agents) : "2.." + std::to_string(msg::kMaxAgents));
+    const auto w = std::span(c.widths._buffer, c.widths._length);
+    if (*std::max_element(w.begin(), w.end()) != c.bits)
+      return Fail(Reason::kCodeOutOfRange, "the widths per sender's largest is not bits ",
+                  unsigned{c.bits});
+  }
   return {};
 }
 

@@ -154,6 +154,17 @@ INSTANTIATE_TEST_SUITE_P(
              "nocomm"},
         Case{"widths_over_budget", "communication { bits: [1, 3] budget: 2 }\n",
              "communication.bits", "B = 3 exceeds the channel budget C = 2"},
+        // The second combination is wrong: the error names its line, not the first's.
+        Case{"combination_not_one_per_agent",
+             "environment { agents: 3 }\ncommunication {\n  combinations { bits: [2, 1, 2] }\n"
+             "  combinations { bits: [1, 2] }\n}\n",
+             "cfg.pbtxt:4:18: communication.combinations[1].bits", "one per agent (3)"},
+        Case{"combination_too_wide", "communication { combinations { bits: [17, 1] } }\n",
+             "communication.combinations[0].bits", "B = 17 is outside 0..16"},
+        Case{"combination_silent", "communication { combinations { bits: [0, 0] } }\n",
+             "communication.combinations[0].bits", "every sender silent"},
+        Case{"combination_empty", "communication { combinations { } }\n",
+             "communication.combinations[0]", "0 widths"},
         Case{"from_agents_three", "codebook {\n  from_agents: 3\n}\n",
              "cfg.pbtxt:2:3: codebook.from_agents", "0 (the run's own task) or 2"},
         Case{"shaping_without_one_arrival_reward",
@@ -206,6 +217,24 @@ TEST(Config, AWidthPerSender) {
             RewardShaping::kArrivals);
   EXPECT_EQ(ParseConfig("", "x").decentralized.shaping, RewardShaping::kNone);
   EXPECT_TRUE(ParseConfig("", "x").widths.empty());
+}
+
+// communication { combinations } lists the width combinations trained for switching, each one
+// width for every sender or one per sender; none by default.
+TEST(Config, WidthCombinations) {
+  const ExperimentParams p = ParseConfig(
+      "environment { agents: 3 }\n"
+      "communication { combinations { bits: [2, 1, 2] } combinations { bits: 1 } }\n",
+      "x");
+  ASSERT_EQ(p.combinations.size(), 2u);
+  EXPECT_EQ(p.combinations[0], (std::vector<int>{2, 1, 2}));
+  EXPECT_EQ(CombinationWidths(p.combinations[1], 3), (std::vector<int>{1, 1, 1}));
+  EXPECT_EQ(CombinationWidths(p.combinations[0], 3), (std::vector<int>{2, 1, 2}));
+  EXPECT_TRUE(ParseConfig("", "x").combinations.empty());
+  // The core's own check (a team size given later, --agents): K widths or one.
+  ExperimentParams four = p;
+  four.environment.agents = 4;
+  EXPECT_THROW(Validate(four), InputError);
 }
 
 TEST(Config, MissingFileIsAnInputError) {

@@ -59,6 +59,36 @@ TEST(Plans, ARateSetTrainsTheOtherWidthsFirstThenGreedyExecution) {
   EXPECT_EQ(Phases(MakePlan(Scheme::kNoComm, QSource::kLearned, 2, {1, 2, 3})), "nocomm*");
 }
 
+// A rate set of width combinations: those of one width for all ascending, then those with a
+// width per sender as given (each once, the result's not again), the result last; greedy
+// execution starts at the widest width of any. One width for all, as a combination of K alike
+// or of one value, is that width's phase.
+TEST(Plans, ARateSetOfCombinationsTrainsEachOnceThenGreedyExecution) {
+  const std::vector<int> result = {2, 1, 2};
+  const std::vector<std::vector<int>> rate_set = {{1, 3, 1}, {2},       {1, 1, 1},
+                                                  {2, 1, 2}, {1, 3, 1}, {0, 1, 1}};
+  const Plan plan = MakePlan(Scheme::kPac, QSource::kLearned, result, rate_set, true);
+  EXPECT_EQ(Phases(plan),
+            "centralized pac/b1 pac/b2 pac/b1-3-1 pac/b0-1-1 pac/b2-1-2* greedy_execution");
+  EXPECT_EQ(plan.bits, 2);
+  EXPECT_EQ(plan.widths, result);
+  EXPECT_EQ(plan.phases.back().bits, 3);
+  EXPECT_EQ(plan.phases[3].widths, (std::vector<int>{1, 3, 1}));
+  EXPECT_EQ(plan.phases[3].channel.budget, 3);
+  EXPECT_TRUE(plan.phases[2].widths.empty());
+  // The same rate set of one width each is the plan of ARateSetTrains... bit for bit.
+  const std::vector<int> two = {2};
+  const std::vector<std::vector<int>> widths = {{3}, {1}, {2}, {3, 3, 3}};
+  const Plan even = MakePlan(Scheme::kSaic, QSource::kLearned, two, widths, true);
+  const Plan old = MakePlan(Scheme::kSaic, QSource::kLearned, 2, {3, 1, 2, 3}, true);
+  EXPECT_EQ(Phases(even), Phases(old));
+  for (std::size_t k = 0; k < even.phases.size(); ++k)
+    EXPECT_EQ(even.phases[k].purpose, old.phases[k].purpose);
+  // A scheme without B: one phase, no greedy execution.
+  EXPECT_EQ(Phases(MakePlan(Scheme::kNoComm, QSource::kLearned, result, rate_set, true)),
+            "nocomm*");
+}
+
 // Widths per sender: one decentralized phase named (and seeded) by them, over a channel of the
 // largest; all alike, or a scheme without B, is the plan of one width, bit for bit.
 TEST(Plans, AWidthPerSenderIsOnePhaseNamedByTheWidths) {
@@ -241,8 +271,8 @@ TEST(Execute, TheOutcomeIsTheResultPhasesWithEveryPhaseItNeededCounted) {
   // The plan executed is the phases run by hand, bit for bit.
   ASSERT_TRUE(runs.centralized.has_value());
   EXPECT_EQ(runs.centralized->q, central.q);
-  ASSERT_EQ(runs.decentralized.count(1), 1u);
-  EXPECT_EQ(runs.decentralized.at(1).q, pac.q);
+  ASSERT_EQ(runs.decentralized.count("pac/b1"), 1u);
+  EXPECT_EQ(runs.decentralized.at("pac/b1").q, pac.q);
   EXPECT_EQ(r.outcome.objective, pac.objective);
   EXPECT_EQ(r.outcome.lane_steps, central.record.lane_steps + pac.record.lane_steps);
   ASSERT_TRUE(r.outcome.training_return.has_value());
@@ -267,8 +297,8 @@ TEST(Execute, AWidthPerSenderGivesEachSenderItsCodebook) {
   Recorder r(ex, 7);
   const PlanRuns runs = Execute(MakePlan(Scheme::kSaic, QSource::kLearned, widths), ex, r);
   EXPECT_EQ(Join(r.calls), "begin, run centralized, codebooks saic/b0-2, run saic/b0-2, result");
-  ASSERT_EQ(runs.decentralized.count(2), 1u);
-  const DecentralizedRun& run = runs.decentralized.at(2);
+  ASSERT_EQ(runs.decentralized.count("saic/b0-2"), 1u);
+  const DecentralizedRun& run = runs.decentralized.at("saic/b0-2");
   EXPECT_EQ(run.codebooks[0].bits, 0);
   EXPECT_EQ(run.codebooks[0].NumUsed(), 1);
   EXPECT_EQ(run.codebooks[1].bits, 2);
@@ -310,7 +340,7 @@ TEST(Execute, TheShortcutMakesTheCodebooksInTheTwoAgentTask) {
     const CentralizedRun central = pair.RunCentralized(seed);
     const DecentralizedRun full = pair.RunFullInformation(seed);
     const std::vector<Codebook> want = pair.Codebooks(s, 1, &central, &full);
-    const DecentralizedRun& run = runs.decentralized.at(1);
+    const DecentralizedRun& run = runs.decentralized.at(SchemeName(s) + "/b1");
     ASSERT_EQ(run.codebooks.size(), 3u);
     for (const Codebook& cb : run.codebooks) EXPECT_EQ(cb.code, want[0].code) << SchemeName(s);
     EXPECT_EQ(run.record.visits.size(), 3u);

@@ -385,14 +385,20 @@ CFG
   kill -TERM "${pid[run]}" 2>/dev/null || true  # (run-local.sh stops its processes)
   wait "${pid[run]}" 2>/dev/null || true
   # A budget per sender with three agents: `channel set --agent 2 --bits 1` carries agent 2's
-  # codes under 1 bit and the others' under 2 (only agent 2's are truncated at the change);
-  # the trained combinations are every agent at one B, so the largest under every sender's
-  # budget is B = 1 for all three from the next tick; back to 2 bits, B = 2 again.
-  start run3 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact.pbtxt" \
-    --agents 3 --scheme pac --bits 2 --seed 3 --rate-set "1 2" --greedy-episodes 3000000 \
+  # codes under 1 bit and the others' under 2 (only agent 2's are truncated at the change). The
+  # run trains B = 1 and 2 for all and the combination (2, 1, 2) of its config, so the largest
+  # under every sender's budget is that one: agent 2 sends 1 bit from the next tick, the others
+  # 2, and nothing is cut any more; back to 2 bits for all, B = 2 again.
+  sed 's/^environment { grid: 4 goal: 6 }/environment { grid: 4 goal: 6 agents: 3 }/' \
+    "$workdir/exact.pbtxt" >"$workdir/exact3.pbtxt"
+  echo 'communication { combinations { bits: [2, 1, 2] } }' >>"$workdir/exact3.pbtxt"
+  start run3 120 bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/exact3.pbtxt" \
+    --scheme pac --bits 2 --seed 3 --rate-set "1 2" --greedy-episodes 3000000 \
     --domain "$domain" --out "$workdir/dds3" --timeout-s 10
-  await_log "$workdir/dds3/agent3.log" 'greedy execution, trained B: 1 2' 90 "${pid[run3]}" ||
+  await_log "$workdir/dds3/agent3.log" 'greedy execution, trained B: 1 2 2,1,2)' 90 "${pid[run3]}" ||
     fail "no greedy execution with three: $(tail -n 3 "$workdir"/dds3/*.log)"
+  grep -q 'pac B = 2,1,2: J = ' "$workdir/dds3/coordinator.log" ||
+    fail "the combination was not trained: $(grep 'J = ' "$workdir/dds3/coordinator.log")"
   sleep 1
   rc=0
   "$ctl" --domain "$domain" channel set --agent 4 --bits 1 >"$workdir/set4.txt" 2>&1 || rc=$?
@@ -409,17 +415,20 @@ CFG
   "$ctl" --domain "$domain" status >"$workdir/status3.txt" || fail "status"
   bits3=$(awk 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "bits") c = i }
                $1 ~ /^agent[123]$/ { printf "%s=%s ", $1, $c }' "$workdir/status3.txt")
-  [[ $bits3 == "agent1=1 agent2=1 agent3=1 " ]] || fail "status widths '$bits3': $(cat "$workdir/status3.txt")"
+  [[ $bits3 == "agent1=2 agent2=1 agent3=2 " ]] || fail "status widths '$bits3': $(cat "$workdir/status3.txt")"
   grep -q '^budgets per sender: 2,1,2 (budget 1 bits, settings version' "$workdir/status3.txt" ||
     fail "status shows no budgets per sender: $(cat "$workdir/status3.txt")"
+  sleep 1
+  late=$("$ctl" --domain "$domain" channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+')
+  ((late == mid)) || fail "codes still cut under the combination 2,1,2: $mid then $late truncations"
   "$ctl" --domain "$domain" channel set --agent 2 --bits 2 >"$workdir/set3_2.txt" || fail "set --agent 2 2"
   up=$(grep -oE 'applied from tick [0-9]+' "$workdir/set3_2.txt" | grep -oE '[0-9]+$')
   grep -q "budget 2 bits, erasure" "$workdir/set3_2.txt" || fail "back to one budget: $(cat "$workdir/set3_2.txt")"
   grep -q "settings version .* from tick $down: budget 1 bits (per sender 2,1,2)" "$workdir/dds3/channel.log" ||
     fail "the channel's log: $(grep settings "$workdir/dds3/channel.log")"
   for a in 1 2 3; do
-    grep -q "B = 1 from tick $((down + 1)) (budget 2,1,2)" "$workdir/dds3/agent$a.log" ||
-      fail "agent $a did not switch to B = 1 at tick $((down + 1)): $(grep 'B = ' "$workdir/dds3/agent$a.log")"
+    grep -q "B = 2,1,2 from tick $((down + 1)) (budget 2,1,2)" "$workdir/dds3/agent$a.log" ||
+      fail "agent $a did not switch to 2,1,2 at tick $((down + 1)): $(grep 'B = ' "$workdir/dds3/agent$a.log")"
     grep -q "B = 2 from tick $((up + 1)) (budget 2)" "$workdir/dds3/agent$a.log" ||
       fail "agent $a did not switch back at tick $((up + 1)): $(grep 'B = ' "$workdir/dds3/agent$a.log")"
   done
@@ -427,7 +436,7 @@ CFG
   # observations may add one per lane), where one budget of 1 for all would cut 3 x 2 x 4.
   n=$((mid - before))
   ((n >= 1 && n <= 16)) || fail "$n truncations with agent 2 at 1 bit (expected 1..16, only its codes)"
-  echo "switch, three agents: agent 2 at 1 bit from tick $down ($n truncations), all at B = 1 from $((down + 1)); back at $up, B = 2 from $((up + 1))"
+  echo "switch, three agents: agent 2 at 1 bit from tick $down ($n truncations), the combination 2,1,2 from $((down + 1)); back at $up, B = 2 from $((up + 1))"
   ;;
 progress)
   ctl="$build/tools/ctl/saic-ctl"

@@ -620,6 +620,25 @@ TEST(PhaseControlTest, AcceptsAndChecksEveryField) {
   reject([](P& x) { x.lanes = 0; }, Reason::kLaneOutOfRange);
   reject([](P& x) { x.lanes = 4097; }, Reason::kLaneOutOfRange, {"1..4096"});
   reject([](P& x) { x.bits = 17; }, Reason::kCodeOutOfRange);
+  // Widths per sender: one per agent of the team, `bits` their largest.
+  std::vector<std::uint8_t> widths = {1, 0, 1};
+  P uneven = c;
+  Borrow(uneven.widths, widths);
+  EXPECT_OK(ValidatePhaseControl(uneven, ctx));  // (a team of any size)
+  ctx.agents = 3;
+  EXPECT_OK(ValidatePhaseControl(uneven, ctx));
+  ctx.agents = 2;
+  ExpectReject(ValidatePhaseControl(uneven, ctx), Reason::kBadValue, {"3 widths", "team of 2"});
+  ctx.agents = 3;
+  widths = {1, 0, 2};  // the largest is not bits
+  ExpectReject(ValidatePhaseControl(uneven, ctx), Reason::kCodeOutOfRange, {"largest"});
+  widths = {1};
+  Borrow(uneven.widths, widths);
+  ExpectReject(ValidatePhaseControl(uneven, {}), Reason::kBadValue, {"1 widths"});
+  widths = {1, 1, 1, 1, 1};
+  Borrow(uneven.widths, widths);
+  ExpectReject(ValidatePhaseControl(uneven, {}), Reason::kBadValue, {"5 widths"});
+  ctx.agents = 0;
   msg::PhaseControl done{};  // PHASE_DONE needs no episodes or lanes
   done.run_id = 42;
   done.phase_index = 9;

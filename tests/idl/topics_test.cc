@@ -136,7 +136,7 @@ void Fields(msg::StepResultBatch& s, V& v) {
 template <class V>
 void Fields(msg::PhaseControl& s, V& v) {
   F(run_id), F(phase_index), F(kind), F(scheme), F(bits), F(episodes), F(lanes), F(seed),
-      F(purpose), F(config), F(first_tick), F(checkpoint_every);
+      F(purpose), F(config), F(first_tick), F(checkpoint_every), F(widths);
 }
 template <class V>
 void Fields(msg::Codebook& s, V& v) {

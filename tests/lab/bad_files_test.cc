@@ -856,6 +856,19 @@ TEST_F(CheckpointFiles, BadRunStatesAreRefusedNamingTheFile) {
   with([](pb::RunState& s) { s.mutable_policies(0)->mutable_action()->RemoveLast(); },
        "31 actions");
   with([](pb::RunState& s) { s.add_policies()->CopyFrom(s.policies(0)); }, "two policies of B = 1");
+  with([](pb::RunState& s) { s.mutable_policies(0)->add_widths(1); },
+       "one width in 0..16 per agent");
+  with(
+      [](pb::RunState& s) {
+        for (unsigned w : {2u, 2u}) s.mutable_policies(0)->add_widths(w);  // its own B = 1 missing
+      },
+      "its own among them");
+  with(
+      [](pb::RunState& s) {  // one width for all, given once per sender: the same policy twice
+        s.add_policies()->CopyFrom(s.policies(0));
+        for (unsigned w : {1u, 1u}) s.mutable_policies(1)->add_widths(w);
+      },
+      "two policies of B = 1 (widths 1,1)");
   with([](pb::RunState& s) { s.set_budget(31); }, "channel budget 31");
   with([](pb::RunState& s) { s.set_erasure(kNaN); }, "erasure");
   with([](pb::RunState& s) { s.set_flip(1.5); }, "flip probability 1.5");

@@ -75,8 +75,15 @@ struct ExperimentParams {
   // silent agent); empty: every sender at `bits`.
   std::vector<int> widths;
   int budget = 2;                      // C
-  std::vector<int> rates = {1, 2, 3};  // the rate set trained for runtime switching
+  std::vector<int> rates = {1, 2, 3};  // communication { rates } (no process trains it)
+  // The width combinations a DDS run trains besides its own, for switching at run time
+  // (communication { combinations }): each K widths B_i (0..16, one at least 1), or one value
+  // for every sender (CombinationWidths).
+  std::vector<std::vector<int>> combinations;
 };
+
+// A combination's width of every one of `agents` senders (one value: each sender's).
+std::vector<int> CombinationWidths(const std::vector<int>& combination, int agents);
 
 void Validate(const ExperimentParams& p);  // throws InputError
 

@@ -10,8 +10,8 @@
 //      from the learned centralized Q (SAIC, pac; not with q_source EXACT, which uses Q*);
 //   2. the full-information phase, when S reports it or makes its codebooks from its visits
 //      (CIC's Lloyd-Max);
-//   3. a decentralized phase per width of the run (the rate set's other widths ascending, the
-//      result's width last), each with the codebooks of S at that width;
+//   3. a decentralized phase per width combination of the run (the rate set's other widths,
+//      the result's last), each with the codebooks of S at its senders' widths;
 //   4. greedy execution, when a rate set is trained for switching at run time.
 // Codebooks are made as soon as what they are made from exists: before any phase when that is
 // nothing (q_source EXACT, nocomm), otherwise right before their decentralized phase.
@@ -86,15 +86,18 @@ struct Plan {
 // SAIC's and pac's codebooks need the centralized phase.
 Plan MakePlan(Scheme scheme, QSource q_source, int bits, const std::vector<int>& rate_set = {},
               bool greedy_execution = false);
+// The same with a width per sender (DecentralizedPhase above: the result's `widths`, one value
+// or K) and a rate set of width combinations (each one value for every sender or K): the
+// combinations of one width for all first (ascending), then the others in the order given, the
+// result's last. Greedy execution starts at the largest width of them all.
+Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths,
+              std::span<const std::vector<int>> rate_set = {}, bool greedy_execution = false);
 // With a run's parameters: q_source, and ESAIC's shortcut where they ask for it (the phases that
 // only make codebooks then run with two agents, PlannedPhase::agents).
 Plan MakePlan(Scheme scheme, const ExperimentParams& params, int bits,
               const std::vector<int>& rate_set = {}, bool greedy_execution = false);
-// The plan of one run whose senders have widths of their own (DecentralizedPhase above; no
-// rate set: switching at run time is for one width for all so far). Widths all alike, or a
-// scheme without B: the plan above at that width.
-Plan MakePlan(Scheme scheme, QSource q_source, std::span<const int> widths);
-Plan MakePlan(Scheme scheme, const ExperimentParams& params, std::span<const int> widths);
+Plan MakePlan(Scheme scheme, const ExperimentParams& params, std::span<const int> widths,
+              std::span<const std::vector<int>> rate_set = {}, bool greedy_execution = false);
 
 // The learner rules of a phase kind (the centralized, full-information or decentralized ones;
 // greedy execution learns nothing and gets the decentralized ones).
@@ -118,7 +121,7 @@ std::vector<int> GreedyPolicyOf(const std::vector<double>& q, int num_actions,
 struct PlanRuns {
   std::optional<CentralizedRun> centralized;
   std::optional<DecentralizedRun> full_information;
-  std::map<int, DecentralizedRun> decentralized;  // by width (0: a scheme without B)
+  std::map<std::string, DecentralizedRun> decentralized;  // by phase name ("pac/b1", "nocomm")
 };
 
 // The result of a run, from its plan and what its phases learned.

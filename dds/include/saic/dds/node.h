@@ -46,9 +46,6 @@ std::optional<PhaseKind> CoreKind(msg::PhaseKind kind);
 // is the config's too: every process reads each sender's width from there, as it reads the
 // grid, and each delivered code carries its width on the wire (DeliveredLane.bits).
 ExperimentParams LoadRunConfig(const std::string& path, int agents = 0);
-// Agent i's width (0-based) in a phase of width `bits`: the config's width per sender where it
-// gives them (then `bits` is their largest), else `bits`.
-int SenderWidth(const ExperimentParams& params, int agent, int bits);
 
 // Logs the stale temporary files a process removed at start (RemoveStaleTemporaries), one line
 // each: "<who>: removed <file>, a write cut short".
@@ -198,6 +195,7 @@ struct Phase {
   msg::PhaseKind kind = saic_msg_PHASE_NONE;
   Scheme scheme = Scheme::kCentralized;
   int bits = 0;
+  std::vector<int> widths;  // B_i per sender where they differ (PhaseControl.widths); else empty
   std::int64_t episodes = 0;
   int lanes = 1;
   std::uint64_t seed = 0;
@@ -212,6 +210,10 @@ struct Phase {
     return checkpoint_every > 0 && step > first_tick && step % checkpoint_every == 0;
   }
 };
+
+// Agent i's width (0-based) in a phase: its own where the phase gives a width per sender (then
+// `bits` is their largest), else `bits`.
+int SenderWidth(const Phase& phase, int agent);
 Phase FromWire(const msg::PhaseControl& c);
 // "none", "centralized", "full_information", "decentralized", "greedy_execution", "done" ("?").
 const char* PhaseKindName(int kind);
@@ -259,7 +261,9 @@ bool SkipsResumeAfterRestart(bool& first, const Phase& next, const std::string& 
 struct Superseded {
   std::uint32_t by = 0;
 };
-msg::PhaseControl ToWire(const Phase& p, const std::string& config_name);
+// (the sample's widths per sender borrow `widths`, which must outlive it)
+msg::PhaseControl ToWire(const Phase& p, const std::string& config_name,
+                         std::vector<std::uint8_t>& widths);
 
 // PhaseOptions of a phase (records kept; no progress callback; the visit tail of its kind).
 PhaseOptions Options(const Phase& p, const ExperimentParams& params);

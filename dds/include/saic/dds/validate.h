@@ -171,10 +171,11 @@ struct PhaseControlContext {
   std::uint32_t last_phase = 0;  //   phase indexes up to this one are stale
   int max_bits = 16;
   int max_lanes = msg::kMaxLanes;
+  int agents = 0;  // K, the team's agents (0: any team)
 };
 // Known kind and scheme, run_id != 0, a newer phase; unless PHASE_DONE: episodes >= 1, lanes
-// in 1..max_lanes, bits <= max_bits, first_tick 0 or a multiple of checkpoint_every; config
-// NUL-terminated.
+// in 1..max_lanes, bits <= max_bits, first_tick 0 or a multiple of checkpoint_every, widths
+// empty or one per agent (K) with bits their largest; config NUL-terminated.
 Verdict ValidatePhaseControl(const msg::PhaseControl& c, const PhaseControlContext& ctx);
 
 struct CodebookContext {
