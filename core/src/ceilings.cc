@@ -44,10 +44,10 @@ CeilingBound InformationBoundOfTeam(const Rendezvous& env, const ValueIterationR
         double& b = best[static_cast<std::size_t>(i * kNumActions + a / place[i] % kNumActions)];
         b = std::min(b, v - q[a]);
       }
+    PerAgent codes{};
+    for (int j = 0; j < k; ++j) codes[j] = codebooks[j].code[cells[j]];
     for (int i = 0; i < k; ++i) {
-      int r = 0;  // the received codes, increasing sender id, the first the most significant
-      for (int j = 0; j < k; ++j)
-        if (j != i) r = r * codebooks[j].num_codes() + codebooks[j].code[cells[j]];
+      const int r = ReceivedIndex(codebooks, i, codes);
       double* row =
           &by_info[i][(static_cast<std::size_t>(cells[i]) * combinations[i] + r) * kNumActions];
       for (int ai = 0; ai < kNumActions; ++ai)

@@ -46,10 +46,7 @@ void ChosenActions(const Rendezvous& env, std::span<const Codebook> codebooks,
   Cells code{};
   for (int j = 0; j < k; ++j) code[j] = codebooks[static_cast<std::size_t>(j)].Encode(cells[j]);
   for (int i = 0; i < k; ++i) {
-    int received = 0;
-    for (int j = 0; j < k; ++j)
-      if (j != i)
-        received = received * codebooks[static_cast<std::size_t>(j)].num_codes() + code[j];
+    const int received = ReceivedIndex(codebooks, i, code);
     chosen[i] = action[static_cast<std::size_t>(i)][static_cast<std::size_t>(cells[i]) *
                                                         static_cast<std::size_t>(combinations[i]) +
                                                     static_cast<std::size_t>(received)];

@@ -104,11 +104,11 @@ int Evaluate(const Common& common, const EvaluateOptions& opt) {
   }
   const Experiment ex(params);
   const Rendezvous& env = ex.env();
-  if (agents > kNumAgents)
-    if (!opt.codebook[0].empty() || !opt.qtable[0].empty() || !opt.codebook[1].empty() ||
-        !opt.qtable[1].empty())
-      throw InputError("evaluate: " + std::to_string(agents) +
-                       " agents' files come from --codebooks DIR, not --codebook-1/--qtable-1");
+  const bool pair_files = !opt.codebook[0].empty() || !opt.qtable[0].empty() ||
+                          !opt.codebook[1].empty() || !opt.qtable[1].empty();
+  if (agents > kNumAgents && pair_files)
+    throw InputError("evaluate: " + std::to_string(agents) +
+                     " agents' files come from --codebooks DIR, not --codebook-1/--qtable-1");
   if (result && !(std::abs(result->optimum() - ex.optimum()) <= 1e-12 * ex.optimum()))
     throw InputError(result_path + ": J* " + std::to_string(result->optimum()) +
                      ", the config's task has J* " + std::to_string(ex.optimum()) +

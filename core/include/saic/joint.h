@@ -27,6 +27,14 @@ namespace saic {
 
 // R_i: the number of code combinations agent i can receive from the others.
 int ReceivedCombinations(std::span<const Codebook> codebooks, int agent);
+// Which of them agent `agent` receives when sender j sends codes[j]: their mixed-radix number
+// in sender order, the first the most significant, sender j's one of its num_codes().
+inline int ReceivedIndex(std::span<const Codebook> codebooks, int agent, const PerAgent& codes) {
+  int r = 0;
+  for (std::size_t j = 0; j < codebooks.size(); ++j)
+    if (static_cast<int>(j) != agent) r = r * codebooks[j].num_codes() + codes[j];
+  return r;
+}
 
 // J^pi of the decentralized policy (codebooks[i], action[i]) of the env.agents() agents over an
 // ideal channel; `values` (optional) gets V^pi per joint state (0 where an agent is on the
