@@ -408,6 +408,9 @@ CFG
   "$ctl" --domain "$domain" channel set --agent 2 --bits 1 >"$workdir/set3_1.txt" || fail "set --agent 2 1"
   grep -q 'budget 1 bits (per sender 2,1,2)' "$workdir/set3_1.txt" || fail "set --agent 2: $(cat "$workdir/set3_1.txt")"
   down=$(grep -oE 'applied from tick [0-9]+' "$workdir/set3_1.txt" | grep -oE '[0-9]+$')
+  # What the team earns under (2, 1, 2): the progress samples' returns (a window's episodes
+  # that began after the switch) against the exact J of that combination's policies.
+  start progress3 20 "$ctl" --domain "$domain" echo saic_progress --count 0 --seconds 4
   sleep 1
   "$ctl" --domain "$domain" channel show >"$workdir/show3.txt" || fail "channel show"
   grep -q 'budget 1 bits (per sender 2,1,2)' "$workdir/show3.txt" || fail "channel show: $(cat "$workdir/show3.txt")"
@@ -421,6 +424,22 @@ CFG
   sleep 1
   late=$("$ctl" --domain "$domain" channel show | grep -oE 'truncated [0-9]+' | head -1 | grep -oE '[0-9]+')
   ((late == mid)) || fail "codes still cut under the combination 2,1,2: $mid then $late truncations"
+  finish progress3 >/dev/null || fail "no progress samples: $(cat "$workdir/progress3.log")"
+  j212=$(grep -oE 'pac B = 2,1,2: J = [0-9.]+' "$workdir/dds3/coordinator.log" | awk '{ print $NF }')
+  # (episodes last at most step_cap = 100 steps: a window after tick down + 102 is all (2, 1, 2);
+  # the spread of the window means gives the returns' standard deviation)
+  awk -v from=$((down + 102)) -v want="$j212" '/^progress run 1 phase .* kind greedy_execution / {
+         for (i = 1; i < NF; ++i) v[$i] = $(i + 1)
+         if (prev > from && v["ended"] > 0) { n[++w] = v["ended"]; m[w] = v["mean_return"]; total += n[w]; sum += n[w] * m[w] }
+         prev = v["tick"] + 0 }
+       END { if (w < 6 || total < 500) { print "too few windows after the switch: " w ", " total " episodes"; exit 1 }
+             mean = sum / total
+             for (k = 1; k <= w; ++k) ss += n[k] * (m[k] - mean) ^ 2
+             se = sqrt(ss / (w - 1) / total) + 1e-4 * want  # (+ the 4 places the means are printed to)
+             printf "greedy execution under 2,1,2: mean return %.4f over %d episodes (%d windows), exact J %.4f, se %.4f\n", mean, total, w, want, se
+             exit !(mean - want < 5 * se && want - mean < 5 * se) }' "$workdir/progress3.log" >"$workdir/mc3.txt" ||
+    fail "$(cat "$workdir/mc3.txt")"
+  cat "$workdir/mc3.txt"
   "$ctl" --domain "$domain" channel set --agent 2 --bits 2 >"$workdir/set3_2.txt" || fail "set --agent 2 2"
   up=$(grep -oE 'applied from tick [0-9]+' "$workdir/set3_2.txt" | grep -oE '[0-9]+$')
   grep -q "budget 2 bits, erasure" "$workdir/set3_2.txt" || fail "back to one budget: $(cat "$workdir/set3_2.txt")"
