@@ -8,8 +8,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "saic/dds/dds.h"
@@ -140,6 +145,58 @@ TEST(PinnedWriters, KnowsTheParticipantOfEachMatchedWriter) {
   ASSERT_TRUE(p.has_value());
   EXPECT_EQ(*p, sd::ParticipantGuid(peer));
   EXPECT_FALSE(pins.ParticipantOf(12345).has_value());
+}
+
+// A node's PinnedWriters goes before its participant and so before the guarded readers, while
+// samples keep arriving (Cyclone calls the filter on its receive thread as long as a reader of
+// the topic lives): from then on every sample is dropped, without touching what is gone, and a
+// writer matched or lost later calls no listener of it. Under ASan (tools/sanitize.sh) a filter
+// or listener reaching the freed object is a heap-use-after-free.
+TEST(PinnedWriters, GoesWhileItsReaderLivesAndAForeignerFloods) {
+  sd::Participant me(SAIC_DOMAIN_LAYER_PIN);
+  sd::Participant foreign(SAIC_DOMAIN_LAYER_PIN);
+  auto topic = sd::MakeTopic<msg::PhaseSummary>(me);
+  auto foreign_topic = sd::MakeTopic<msg::PhaseSummary>(foreign);
+  sd::Writer<msg::PhaseSummary> flood(foreign, foreign_topic, sd::Qos::LateJoiner(1).KeepLast(1));
+  std::optional<sd::Reader<msg::PhaseSummary>> reader;  // outlives the pins, as in a node
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> written{0};
+  std::thread flooder;
+  {
+    sd::DropLog drops("test");
+    auto pins = std::make_unique<sd::PinnedWriters>(me, drops);
+    pins->Guard(topic, "phase summary");
+    reader.emplace(me, topic, sd::Qos::LateJoiner(1).KeepLast(2));
+    ASSERT_TRUE(reader->WaitForWriters(1, DDS_SECS(10)));
+    ASSERT_TRUE(flood.WaitForReaders(1, DDS_SECS(10)));
+    flooder = std::thread([&] {
+      for (std::uint32_t i = 0; !stop.load(); ++i) {
+        flood.Write(Summary(i, 1.0));
+        written.fetch_add(1);
+      }
+    });
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (pins->dropped() < 200 && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    EXPECT_GE(pins->dropped(), 200u);  // the filter is at work when it goes
+    pins.reset();
+  }
+  const std::uint64_t at_reset = written.load();
+  // More of the flood, a writer matched and one lost after the pins went.
+  {
+    sd::Writer<msg::PhaseSummary> late(foreign, foreign_topic, sd::Qos::LateJoiner(1));
+    ASSERT_TRUE(late.WaitForReaders(1, DDS_SECS(10)));
+    late.Write(Summary(1, 2.0));
+    ASSERT_TRUE(late.WaitForAcks(DDS_SECS(10)));
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (written.load() < at_reset + 2000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  stop = true;
+  flooder.join();
+  EXPECT_GE(written.load(), at_reset + 2000);
+  ASSERT_TRUE(flood.WaitForAcks(DDS_SECS(10)));
+  EXPECT_TRUE(TakeValues(*reader).empty());  // a closed gate believes no one
 }
 
 }  // namespace
