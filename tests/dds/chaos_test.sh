@@ -19,9 +19,11 @@ centralized { alpha: 1.0 }
 decentralized { alpha: 0.2 update: HYSTERETIC exploration: EPSILON_GREEDY }
 CFG
 # SAIC with the rate set {1, 2}: phase 1 (centralized), phase 2 for B = 1 and B = 2
-# (decentralized), greedy execution; the files compared are the B = 2 run's.
+# (decentralized), greedy execution; the files compared are the B = 2 run's. Greedy execution
+# (300k episodes, about 15 s) is long enough for the last kills to come before the run's end
+# (with 20000 episodes a fresh-clone CI run once ended after 19 kills).
 run=(bash "$root/launch/run-local.sh" --build "$build" --config "$workdir/chaos.pbtxt"
-     --scheme saic --bits 2 --rate-set "1 2" --greedy-episodes 20000 --seed 3 --domain "$domain"
+     --scheme saic --bits 2 --rate-set "1 2" --greedy-episodes 300000 --seed 3 --domain "$domain"
      --timeout-s 20 --checkpoint-every 500)
 
 # The uninterrupted run (checkpoints on, nobody killed): its time is the reference.
@@ -47,7 +49,11 @@ pattern() {  # the process's command line
 log=$workdir/chaos/coordinator.log
 # Controls started so far (the coordinator's log is appended to across its restarts), and the
 # kind of the last one.
-starts() { grep -c 'started (' "$log" 2>/dev/null || true; }
+starts() {  # (0 before the log exists)
+  local n
+  n=$(grep -c 'started (' "$log" 2>/dev/null) || true
+  echo "${n:-0}"
+}
 kind_now() { grep -o 'started ([a-z_]*' "$log" 2>/dev/null | tail -1 | sed 's/.*(//'; }
 alive() { kill -0 "${pid[chaos]}" 2>/dev/null; }
 RANDOM=$seed
