@@ -29,6 +29,8 @@
 # processes' logs in DIR/run. --analyze makes the table and figure again from DIR's soak.csv
 # (the same --seconds, --interval-s, --warmup-s and bounds as its run), without a run.
 set -euo pipefail
+# C numbers: EPOCHREALTIME, printf and awk take "." as the decimal point whatever the caller's locale.
+export LC_ALL=C
 root=$(cd "$(dirname "$0")/.." && pwd)
 duration_s=1800 interval_s=60 warmup_s=120 bound=5 rss_bound=5 rss_only=0 use_perf=1 lanes=64
 domain=157 analyze=0

@@ -295,15 +295,27 @@ class Phase1Runs {
     for (std::size_t s = 0; s < runs_.size(); ++s)
       for (int slot = 0; slot < kSlots; ++slot)
         if (need_[slot]) tasks.push_back({s, slot});
-    ParallelFor(tasks.size(), threads, "phase 1", quiet, [&](std::size_t i) {
+    // One run alone (saic-lab map, ceilings at one seed) shows its episodes, as train does; several
+    // show how many are done.
+    const bool one = tasks.size() == 1 && !quiet;
+    const auto run = [&](std::size_t i) {
       const auto [s, slot] = tasks[i];
       const std::uint64_t seed = first_seed_ + s;
       const Experiment& task = slot % 2 == 1 ? ex_.codebook_task() : ex_;
+      const std::string what = slot < 2 ? "centralized" : "full information";
+      const saic::Progress progress =
+          one ? EpisodeProgress(what, task.params().episodes) : saic::Progress{};
       if (slot < 2)
-        runs_[s].central[slot] = std::make_unique<CentralizedRun>(task.RunCentralized(seed));
+        runs_[s].central[slot] =
+            std::make_unique<CentralizedRun>(task.RunCentralized(seed, progress));
       else
-        runs_[s].full[slot - 2] = std::make_unique<DecentralizedRun>(task.RunFullInformation(seed));
-    });
+        runs_[s].full[slot - 2] =
+            std::make_unique<DecentralizedRun>(task.RunFullInformation(seed, progress));
+    };
+    if (one)
+      run(0);
+    else
+      ParallelFor(tasks.size(), threads, "phase 1", quiet, run);
   }
 
   // The runs of `plan`'s phases at seed index s (null where the plan has no such phase): what
