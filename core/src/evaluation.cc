@@ -408,27 +408,85 @@ double Evaluate(const Rendezvous& env, const JointPolicy& policy) {
                           : EvaluateTrajectory(env, policy);
 }
 
+namespace {
+
+// One agent's next cell for each of the five actions.
+using NextCells = std::array<std::array<int, kNumActions>, kMaxAgents>;
+
+// The backup of every joint action carried out, qd[a] = r(s, a) + gamma [s' not terminal]
+// V(s'), joint actions agent 0 major (for two agents a = JointAction(a0, a1)). K agents, known
+// at compile time (environment.h): the digits' loops unroll.
+template <int K>
+void Backups(const Rendezvous& env, const NextCells& next, const std::vector<double>& v,
+             double* qd) {
+  constexpr int actions = JointActions(K);
+  std::array<int, kMaxAgents> digit{}, cells{};
+  for (int a = 0; a < actions; ++a) {
+    for (int i = 0; i < K; ++i) cells[i] = next[i][digit[i]];
+    qd[a] = env.AnyOnGoal<K>(cells)
+                ? env.ArrivalReward<K>(cells)
+                : env.gamma() * v[static_cast<std::size_t>(env.JointIndexOf<K>(cells))];
+    for (int i = K - 1; i >= 0 && ++digit[i] == kNumActions; --i) digit[i] = 0;  // next a
+  }
+}
+
+// Moves that slip: q(s, a) = sum_{a'} P(a' | a) qd(s, a'), P(a' | a) = prod_i P(a_i' | a_i)
+// (environment.h), mixed one agent at a time from the last to the first, between the buffers
+// `in` (the backups of the actions carried out) and `out`; returns the one that holds q.
+template <int K>
+double* MixSlips(const Rendezvous& env, double* in, double* out) {
+  constexpr int actions = JointActions(K);
+  double mix[kNumActions][kNumActions];  // mix[chosen][actual]
+  for (int c = 0; c < kNumActions; ++c)
+    for (int a = 0; a < kNumActions; ++a) mix[c][a] = env.SlipProbability(c, a);
+  int stride = 1;  // of agent i's digit
+  for (int i = K - 1; i >= 0; --i, stride *= kNumActions) {
+    for (int a = 0; a < actions; ++a) {
+      const int own = a / stride % kNumActions, base = a - own * stride;
+      double acc = 0.0;
+      for (int b = 0; b < kNumActions; ++b) acc += mix[own][b] * in[base + b * stride];
+      out[a] = acc;
+    }
+    std::swap(in, out);
+  }
+  return in;
+}
+
+// Q^pi of K agents from V^pi: each joint action's backup, with the slips mixed in where moves
+// slip; 0 in the goal's states.
+template <int K>
+std::vector<double> PolicyQOf(const Rendezvous& env, const std::vector<double>& v) {
+  constexpr int actions = JointActions(K);
+  const int states = env.num_joint_states();
+  const bool slip = env.slip() > 0.0;
+  std::vector<double> q(static_cast<std::size_t>(states) * static_cast<std::size_t>(actions), 0.0);
+  std::vector<double> qd(static_cast<std::size_t>(actions)), mixed(qd.size());
+  std::array<int, kMaxAgents> cells{};
+  NextCells next{};
+  for (int s = 0; s < states; ++s) {
+    env.CellsOf<K>(s, cells);
+    if (env.AnyOnGoal<K>(cells)) continue;
+    for (int i = 0; i < K; ++i)
+      for (int b = 0; b < kNumActions; ++b) next[i][b] = env.NextCell(cells[i], b);
+    double* row = &q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+    if (slip) {
+      Backups<K>(env, next, v, qd.data());
+      const double* mix = MixSlips<K>(env, qd.data(), mixed.data());
+      std::copy(mix, mix + actions, row);
+    } else {
+      Backups<K>(env, next, v, row);
+    }
+  }
+  return q;
+}
+
+}  // namespace
+
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy) {
-  if (env.agents() != kNumAgents) {  // K agents (whose moves do not slip): one successor each
-    SAIC_CHECK(env.slip() == 0.0);
+  if (env.agents() != kNumAgents) {  // K agents: V^pi, then each joint action's backup
     std::vector<double> v;
     EvaluateJoint(env, policy.joint_action, &v);
-    const int k = env.agents(), actions = env.num_joint_actions();
-    std::vector<double> q(
-        static_cast<std::size_t>(env.num_joint_states()) * static_cast<std::size_t>(actions), 0.0);
-    PerAgent cells{}, next{};
-    for (int s = 0; s < env.num_joint_states(); ++s) {
-      env.CellsOf(s, cells);
-      if (env.AnyOnGoal(cells)) continue;
-      for (int a = 0; a < actions; ++a) {
-        for (int i = k - 1, rest = a; i >= 0; --i, rest /= kNumActions)  // agent 0 most significant
-          next[i] = env.NextCell(cells[i], rest % kNumActions);
-        q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions) +
-          static_cast<std::size_t>(a)] =
-            env.AnyOnGoal(next) ? env.ArrivalReward(next) : env.gamma() * v[env.JointIndexOf(next)];
-      }
-    }
-    return q;
+    return WithAgents(env.agents(), [&](auto k) { return PolicyQOf<decltype(k)::value>(env, v); });
   }
   const int n = env.num_cells();
   const int states = n * n;
@@ -483,11 +541,56 @@ std::vector<double> Discounted(std::vector<double> now, double gamma, Spread spr
   return d;
 }
 
+// K agents whose moves slip: each agent's move spreads over up to five cells (SlipNext), the
+// agents independently, so a state passes its mass to up to 5^K successors.
+std::vector<double> OccupancyOfSlippingTeam(const Rendezvous& env, const JointPolicy& policy) {
+  const int states = env.num_joint_states(), k = env.agents();
+  SAIC_CHECK_EQ(policy.joint_action.size(), static_cast<std::size_t>(states));
+  std::vector<double> start(static_cast<std::size_t>(states), 0.0);
+  PerAgent cells{}, chosen{}, to{}, pick{};
+  for (int s = 0; s < states; ++s) {
+    env.CellsOf(s, cells);
+    if (env.AnyOnGoal(cells)) continue;
+    double p = 1.0;
+    for (int i = 0; i < k; ++i) p *= env.StartProbability(cells[i]);
+    start[s] = p;
+  }
+  std::array<std::vector<std::pair<int, double>>, kMaxAgents> moves;
+  return Discounted(std::move(start), env.gamma(),
+                    [&](int s, double m, std::vector<double>& next, double& mass) {
+                      env.CellsOf(s, cells);
+                      for (int i = k - 1, rest = policy.joint_action[s]; i >= 0;
+                           --i, rest /= kNumActions)  // agent 0 most significant
+                        chosen[i] = rest % kNumActions;
+                      for (int i = 0; i < k; ++i) {
+                        moves[i].clear();
+                        SlipNext(env, cells[i], chosen[i], 1.0, moves[i]);
+                      }
+                      pick.fill(0);
+                      while (true) {
+                        double p = m;
+                        for (int i = 0; i < k; ++i) {
+                          const auto& [c, q] = moves[i][static_cast<std::size_t>(pick[i])];
+                          to[i] = c;
+                          p *= q;
+                        }
+                        if (!env.AnyOnGoal(to)) {
+                          next[static_cast<std::size_t>(env.JointIndexOf(to))] += p;
+                          mass += p;
+                        }
+                        int i = k - 1;
+                        while (i >= 0 && ++pick[i] == static_cast<int>(moves[i].size()))
+                          pick[i--] = 0;
+                        if (i < 0) break;
+                      }
+                    });
+}
+
 }  // namespace
 
 std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy) {
-  if (env.agents() != kNumAgents) {  // K agents (whose moves do not slip): one successor each
-    SAIC_CHECK(env.slip() == 0.0);
+  if (env.agents() != kNumAgents && env.slip() > 0.0) return OccupancyOfSlippingTeam(env, policy);
+  if (env.agents() != kNumAgents) {  // K agents whose moves do not slip: one successor each
     const int states = env.num_joint_states(), k = env.agents();
     SAIC_CHECK_EQ(policy.joint_action.size(), static_cast<std::size_t>(states));
     std::vector<int> successor(static_cast<std::size_t>(states), -1);  // -1: the episode ends
@@ -533,48 +636,6 @@ std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy) 
 }
 
 namespace {
-
-// One agent's next cell for each of the five actions.
-using NextCells = std::array<std::array<int, kNumActions>, kMaxAgents>;
-
-// The backup of every joint action carried out, qd[a] = r(s, a) + gamma [s' not terminal]
-// V(s'), joint actions agent 0 major (for two agents a = JointAction(a0, a1)). K agents, known
-// at compile time (environment.h): the digits' loops unroll.
-template <int K>
-void Backups(const Rendezvous& env, const NextCells& next, const std::vector<double>& v,
-             double* qd) {
-  constexpr int actions = JointActions(K);
-  std::array<int, kMaxAgents> digit{}, cells{};
-  for (int a = 0; a < actions; ++a) {
-    for (int i = 0; i < K; ++i) cells[i] = next[i][digit[i]];
-    qd[a] = env.AnyOnGoal<K>(cells)
-                ? env.ArrivalReward<K>(cells)
-                : env.gamma() * v[static_cast<std::size_t>(env.JointIndexOf<K>(cells))];
-    for (int i = K - 1; i >= 0 && ++digit[i] == kNumActions; --i) digit[i] = 0;  // next a
-  }
-}
-
-// Moves that slip: q(s, a) = sum_{a'} P(a' | a) qd(s, a'), P(a' | a) = prod_i P(a_i' | a_i)
-// (environment.h), mixed one agent at a time from the last to the first, between the buffers
-// `in` (the backups of the actions carried out) and `out`; returns the one that holds q.
-template <int K>
-double* MixSlips(const Rendezvous& env, double* in, double* out) {
-  constexpr int actions = JointActions(K);
-  double mix[kNumActions][kNumActions];  // mix[chosen][actual]
-  for (int c = 0; c < kNumActions; ++c)
-    for (int a = 0; a < kNumActions; ++a) mix[c][a] = env.SlipProbability(c, a);
-  int stride = 1;  // of agent i's digit
-  for (int i = K - 1; i >= 0; --i, stride *= kNumActions) {
-    for (int a = 0; a < actions; ++a) {
-      const int own = a / stride % kNumActions, base = a - own * stride;
-      double acc = 0.0;
-      for (int b = 0; b < kNumActions; ++b) acc += mix[own][b] * in[base + b * stride];
-      out[a] = acc;
-    }
-    std::swap(in, out);
-  }
-  return in;
-}
 
 template <int K>
 ValueIterationResult ValueIterationOf(const Rendezvous& env, double tolerance) {

@@ -38,10 +38,7 @@ std::string WidthsText(std::span<const int> widths, char separator) {
 void Validate(const ExperimentParams& p) {
   Validate(p.environment);
   std::ostringstream err;
-  if (p.environment.agents != kNumAgents && p.environment.slip > 0.0)
-    err << "agents " << p.environment.agents << " with moves that slip: training runs "
-        << kNumAgents << " agents then, so far";
-  else if (p.codebook_from_agents != 0 && p.codebook_from_agents != kNumAgents)
+  if (p.codebook_from_agents != 0 && p.codebook_from_agents != kNumAgents)
     err << "codebook from_agents " << p.codebook_from_agents
         << ": the codebooks come from the run's own task (0) or from the 2-agent task (2)";
   else if (p.episodes < 1)

@@ -150,10 +150,6 @@ ExperimentParams Convert(const pb::ExperimentConfig& c, const Locator& at) {
                                            std::to_string(e.grid()) + "x" +
                                            std::to_string(e.grid()) + " grid have " + Num(joint) +
                                            " joint states, more than 2^31 - 1");
-  if (e.agents() != kNumAgents && e.slip() > 0.0)
-    at.Fail({"environment", "slip"}, "moves that slip with " + std::to_string(e.agents()) +
-                                         " agents: training runs " + std::to_string(kNumAgents) +
-                                         " agents then, so far");
   if (e.start_weights_size() > 0) {
     EnvironmentParams probe;
     probe.grid = e.grid();

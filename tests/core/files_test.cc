@@ -170,8 +170,6 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"shaping_without_one_arrival_reward",
              "environment { reward_one: 0 }\ndecentralized { reward_shaping: ARRIVALS }\n",
              "cfg.pbtxt:2:17: decentralized.reward_shaping", "both must be > 0"},
-        Case{"slip_with_three_agents", "environment {\n agents: 3\n slip: 0.1\n}\n",
-             "cfg.pbtxt:3:2: environment.slip", "2 agents then"},
         Case{"joint_states_over_int", "environment { agents: 3\n grid: 40 }\n",
              "cfg.pbtxt:1:15: environment.agents", "more than 2^31 - 1"},
         Case{"occupancy_of_the_exact_q", "codebook { q_source: EXACT\npac_weights: OCCUPANCY }\n",

@@ -20,6 +20,7 @@
 #include "saic/evaluation.h"
 #include "saic/experiment.h"
 #include "saic/files.h"
+#include "saic/joint.h"
 #include "saic/plan.h"
 #include "saic/rng.h"
 #include "saic/streams.h"
@@ -388,6 +389,171 @@ TEST(SlipCeilings, BoundAbovePlannerAboveLearned) {
   EXPECT_NEAR(plan.objective, Evaluate(ex.env(), ToJointPolicy(ex.env(), plan.policy)), 1e-12);
   EXPECT_LE(plan.objective, bound + 1e-12);
   EXPECT_LE(bound, ex.optimum() + 1e-12);
+}
+
+// Three agents whose moves slip (4 x 4, goal 6, p = 0.1: 4096 joint states x 125 joint actions).
+// The team's law written out here: each of the three moves independently, each a chosen action
+// carried out with (1 - p)[a = chosen] + p / 5.
+EnvironmentParams TeamParams(double slip) {
+  EnvironmentParams p = SlipParams(4, 6, slip);
+  p.agents = 3;
+  return p;
+}
+double TeamSlip(double slip, int chosen, int actual) {
+  return (chosen == actual ? 1.0 - slip : 0.0) + slip / 5.0;
+}
+JointPolicy TeamGreedyOf(const Rendezvous& env, const ValueIterationResult& vi) {
+  JointPolicy jp;
+  const int actions = env.num_joint_actions();
+  for (int s = 0; s < env.num_joint_states(); ++s) {
+    const double* q = &vi.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+    jp.joint_action.push_back(static_cast<int>(std::max_element(q, q + actions) - q));
+  }
+  return jp;
+}
+JointPolicy TeamRandom(const Rendezvous& env, Rng& rng) {
+  JointPolicy jp;
+  for (int s = 0; s < env.num_joint_states(); ++s)
+    jp.joint_action.push_back(
+        static_cast<int>(rng.Below(static_cast<std::uint32_t>(env.num_joint_actions()))));
+  return jp;
+}
+
+// Q^pi of Q*'s greedy policy is Q* (both with the slips), and a random policy's Q^pi at its own
+// action is its V^pi; the slips matter (Q^pi without them differs).
+TEST(SlipTeam, PolicyQOfThreeAgents) {
+  const Rendezvous env(TeamParams(0.1));
+  const int actions = env.num_joint_actions();
+  const ValueIterationResult vi = ValueIteration(env);
+  const std::vector<double> q = PolicyQ(env, TeamGreedyOf(env, vi));
+  ASSERT_EQ(q.size(), vi.q.size());
+  for (std::size_t k = 0; k < q.size(); ++k) ASSERT_NEAR(q[k], vi.q[k], 1e-9) << k;
+  Rng rng(5);
+  const JointPolicy random = TeamRandom(env, rng);
+  std::vector<double> v;
+  EvaluateJoint(env, random.joint_action, &v);
+  const std::vector<double> qr = PolicyQ(env, random);
+  const std::vector<double> still = PolicyQ(Rendezvous(TeamParams(0.0)), random);
+  PerAgent cells{};
+  int checked = 0;
+  double moved = 0.0;
+  for (int s = 0; s < env.num_joint_states(); ++s) {
+    env.CellsOf(s, cells);
+    if (env.AnyOnGoal(cells)) continue;
+    const std::size_t at = static_cast<std::size_t>(s) * static_cast<std::size_t>(actions) +
+                           static_cast<std::size_t>(random.joint_action[s]);
+    ASSERT_NEAR(qr[at], v[s], 1e-9) << "state " << s;
+    moved = std::max(moved, std::abs(qr[at] - still[at]));
+    ++checked;
+  }
+  EXPECT_GT(checked, 3000);
+  EXPECT_GT(moved, 0.01);
+}
+
+// J^pi = sum_s d(s) E[r | s, pi(s)] with the occupancy over the slips and the rewards from the
+// law written out here, for Q*'s greedy policy and a random one.
+TEST(SlipTeam, OccupancyOfThreeAgentsWeighsTheRewardsToJ) {
+  const double slip = 0.1;
+  const EnvironmentParams p = TeamParams(slip);
+  const Rendezvous env(p);
+  const int cells = p.grid * p.grid, goal = p.goal - 1;
+  Rng rng(5);
+  for (const JointPolicy& jp : {TeamGreedyOf(env, ValueIteration(env)), TeamRandom(env, rng)}) {
+    const std::vector<double> d = Occupancy(env, jp);
+    ASSERT_EQ(d.size(), static_cast<std::size_t>(env.num_joint_states()));
+    double j = 0.0;
+    for (int s = 0; s < env.num_joint_states(); ++s) {
+      const int c[3] = {s / (cells * cells), s / cells % cells, s % cells};
+      if (c[0] == goal || c[1] == goal || c[2] == goal) {
+        EXPECT_EQ(d[s], 0.0);
+        continue;
+      }
+      const int a[3] = {jp.joint_action[s] / 25, jp.joint_action[s] / 5 % 5,
+                        jp.joint_action[s] % 5};
+      for (int x = 0; x < 5; ++x)
+        for (int y = 0; y < 5; ++y)
+          for (int z = 0; z < 5; ++z) {
+            const double w =
+                TeamSlip(slip, a[0], x) * TeamSlip(slip, a[1], y) * TeamSlip(slip, a[2], z);
+            const int arrived = (Move(p.grid, c[0], x) == goal) + (Move(p.grid, c[1], y) == goal) +
+                                (Move(p.grid, c[2], z) == goal);
+            j += d[s] * w * (arrived == 3 ? p.reward_both : arrived > 0 ? p.reward_one : 0.0);
+          }
+    }
+    EXPECT_NEAR(j, EvaluateJoint(env, jp.joint_action), 1e-9);
+  }
+}
+
+// Exact evaluation of three slipping agents against Monte Carlo episodes (Rendezvous::Slip and
+// Step), for Q*'s greedy policy and a random one; and the slips matter here.
+TEST(SlipTeam, ThreeAgentsMatchMonteCarlo) {
+  const Rendezvous env(TeamParams(0.1));
+  Rng rng(11);
+  const std::vector<JointPolicy> policies = {TeamGreedyOf(env, ValueIteration(env)),
+                                             TeamRandom(env, rng)};
+  for (std::size_t k = 0; k < policies.size(); ++k) {
+    const double exact = EvaluateJoint(env, policies[k].joint_action);
+    Rng start(30 + k), slips(40 + k);
+    double sum = 0.0, sum2 = 0.0;
+    const int episodes = 40000;
+    for (int e = 0; e < episodes; ++e) {
+      JointState s = env.Reset(start);
+      double ret = 0.0, discount = 1.0;
+      for (int t = 0; t < 400; ++t) {
+        int a = policies[k].joint_action[static_cast<std::size_t>(env.JointIndexOf(s.cell))];
+        PerAgent carried{};
+        for (int i = 2; i >= 0; --i, a /= 5) carried[i] = a % 5;  // agent 0 most significant
+        for (int i = 0; i < 3; ++i) carried[i] = env.Slip(carried[i], slips);
+        const StepResult r = env.Step(s, carried);
+        ret += discount * r.reward;
+        discount *= env.gamma();
+        if (r.terminated) break;
+      }
+      sum += ret;
+      sum2 += ret * ret;
+    }
+    const double mean = sum / episodes;
+    const double se = std::sqrt(std::max(0.0, sum2 / episodes - mean * mean) / episodes);
+    EXPECT_NEAR(mean, exact, 4 * se) << "policy " << k << ": exact " << exact << ", MC " << mean;
+    EXPECT_LT(se, 0.03);
+  }
+  EXPECT_GT(EvaluateJoint(Rendezvous(TeamParams(0.0)), policies[0].joint_action),
+            EvaluateJoint(env, policies[0].joint_action) + 0.1);
+}
+
+// The whole pipeline for three slipping agents in-process (4 x 4, goal 6, p = 0.1): the
+// centralized phase, pac's codebooks from its Q^pi weighed by its occupancy, the decentralized
+// phase; the learned J is its policy's exact value, below the planner's with the same codebooks,
+// below the proven bound, below J*(p); one seed gives one run.
+TEST(SlipTeam, PacOfThreeAgentsTrainsAndIsEvaluatedExactly) {
+  ExperimentParams p = SmallSlipTask(0.1);
+  p.environment.agents = 3;
+  p.episodes = 20000;
+  p.centralized = LearnerParams{};  // UCB: 0.40 of J* after 20000 episodes (seed 2)
+  p.q_source = QSource::kPolicy;
+  p.pac_weights = PacWeights::kOccupancy;
+  const Experiment ex(p);
+  const CentralizedRun central = ex.RunCentralized(2);
+  EXPECT_LE(central.objective, ex.optimum() + 1e-12);
+  EXPECT_NEAR(central.objective, EvaluateJoint(ex.env(), central.policy.joint_action), 1e-12);
+  const auto cb = ex.Codebooks(Scheme::kPac, 1, &central, nullptr);
+  ASSERT_EQ(cb.size(), 3u);
+  const DecentralizedRun run = ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, 1), cb, 2);
+  const DecentralizedRun again = ex.RunDecentralized(DecentralizedPhase(Scheme::kPac, 1), cb, 2);
+  EXPECT_EQ(run.q, again.q) << "one seed, one run";
+  EXPECT_NEAR(run.objective,
+              EvaluateDecentralized(ex.env(), run.policy.codebook, run.policy.action), 1e-12);
+  const double bound = InformationBound(ex.env(), ex.exact(), cb).bound;
+  PlannerOptions po;
+  po.restarts = 0;
+  po.max_evaluations = 5;  // (each a Gauss-Seidel solve over 4096 states, about 0.15 s)
+  const PlannerResult plan = PlanDecentralized(ex.env(), cb, {run.policy}, po);
+  EXPECT_GE(plan.objective, run.objective - 1e-12);
+  EXPECT_LE(plan.objective, bound + 1e-12);
+  EXPECT_LE(bound, ex.optimum() + 1e-12);
+  ExperimentParams still = p;
+  still.environment.slip = 0.0;
+  EXPECT_LT(ex.optimum(), Experiment(still).optimum());
 }
 
 // launch/configs/slip.pbtxt's learners on a small slipping task (5 x 5, goal 7, p = 0.1): pac's

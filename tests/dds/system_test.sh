@@ -8,7 +8,7 @@
 #   agents:      teams of K > 2, one agent process each (run-local.sh --agents K): pac, saic and
 #                cic with 3 agents, pac with 4 (ESAIC's 2-agent shortcut, shaped arrivals), and
 #                a width per sender (pac
-#                at [0, 2], saic at [1, 2, 0]); Q-tables, codebooks, objective (and widths)
+#                at [0, 2], saic at [1, 2, 0]), pac with 3 agents whose moves slip; Q-tables, codebooks, objective (and widths)
 #                identical to `saic-lab train --agents K`; and a resumable run of three in
 #                which agent 2 is killed (-9) and restarted ends with the same files;
 #   pipeline:    launch/pipeline.sh (the main job) on a small config: DDS == in-process;
@@ -77,7 +77,11 @@ agents)
       "$workdir/small.pbtxt"
     echo 'communication { bits: [1, 2, 0] budget: 2 }'; } >"$workdir/w120.pbtxt"
   grep -q 'agents: 3' "$workdir/w120.pbtxt" || fail "w120.pbtxt: $(cat "$workdir/w120.pbtxt")"
-  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shortcut pac:2:2:w02 saic:3:2:w120; do
+  # three agents whose moves slip: the environment draws each agent's slips from its own stream
+  sed 's/^name: "small"/name: "small_slip3"/; s/^environment { grid: 4 goal: 6 }/environment { grid: 4 goal: 6 agents: 3 slip: 0.1 }/' \
+    "$workdir/small.pbtxt" >"$workdir/slip3.pbtxt"
+  grep -q 'agents: 3 slip: 0.1' "$workdir/slip3.pbtxt" || fail "slip3.pbtxt: $(cat "$workdir/slip3.pbtxt")"
+  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shortcut pac:2:2:w02 saic:3:2:w120 pac:3:1:slip3; do
     IFS=: read -r scheme k bits variant <<<"$case"
     config=$workdir/small.pbtxt name=${scheme}_$k
     [[ -n $variant ]] && config=$workdir/$variant.pbtxt name=${name}_$variant

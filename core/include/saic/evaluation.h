@@ -87,12 +87,13 @@ double AverageOverStart(const Rendezvous& env, const std::vector<double>& values
 
 // Q^pi[joint_state * 5^K + joint_action] of a deterministic joint policy of the env.agents()
 // agents: the expected reward of the joint action plus gamma V^pi of where it leads (moves that
-// slip included, for two agents), V^pi by exact evaluation; 0 at states on the goal, as Q* is.
+// slip included), V^pi by exact evaluation; 0 at states on the goal, as Q* is.
 std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy);
 
 // The discounted occupancy of a joint policy, d(s) = sum_t gamma^t P(s_t = s), from the start
 // distribution, over the non-terminal joint states of the env.agents() agents (0 at the others),
-// with the slips where moves slip (two agents): d = p0 + gamma P^T d, summed term by term until
+// with the slips where moves slip (up to 5^K successors a state): d = p0 + gamma P^T d, summed
+// term by term until
 // gamma^t times the probability that the episode is still on is below 1e-12 (d sums to at most 1 /
 // (1 - gamma)).
 std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy);
