@@ -93,9 +93,8 @@ std::vector<double> PolicyQ(const Rendezvous& env, const JointPolicy& policy);
 // The discounted occupancy of a joint policy, d(s) = sum_t gamma^t P(s_t = s), from the start
 // distribution, over the non-terminal joint states of the env.agents() agents (0 at the others),
 // with the slips where moves slip (up to 5^K successors a state): d = p0 + gamma P^T d, summed
-// term by term until
-// gamma^t times the probability that the episode is still on is below 1e-12 (d sums to at most 1 /
-// (1 - gamma)).
+// term by term until gamma^t times the probability that the episode is still on is below 1e-12
+// (d sums to at most 1 / (1 - gamma)).
 std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy);
 
 // Value iteration (Gauss-Seidel sweeps) over the joint states of env.agents() agents; with
