@@ -541,22 +541,29 @@ std::vector<double> Discounted(std::vector<double> now, double gamma, Spread spr
   return d;
 }
 
-// K agents whose moves slip: each agent's move spreads over up to five cells (SlipNext), the
-// agents independently, so a state passes its mass to up to 5^K successors.
-std::vector<double> OccupancyOfSlippingTeam(const Rendezvous& env, const JointPolicy& policy) {
-  const int states = env.num_joint_states(), k = env.agents();
-  SAIC_CHECK_EQ(policy.joint_action.size(), static_cast<std::size_t>(states));
-  std::vector<double> start(static_cast<std::size_t>(states), 0.0);
-  PerAgent cells{}, chosen{}, to{}, pick{};
-  for (int s = 0; s < states; ++s) {
+// The start distribution over the joint states of K agents: each agent independently at its
+// StartProbability; 0 where an agent is on the goal.
+std::vector<double> TeamStart(const Rendezvous& env) {
+  std::vector<double> start(static_cast<std::size_t>(env.num_joint_states()), 0.0);
+  PerAgent cells{};
+  for (int s = 0; s < env.num_joint_states(); ++s) {
     env.CellsOf(s, cells);
     if (env.AnyOnGoal(cells)) continue;
     double p = 1.0;
-    for (int i = 0; i < k; ++i) p *= env.StartProbability(cells[i]);
-    start[s] = p;
+    for (int i = 0; i < env.agents(); ++i) p *= env.StartProbability(cells[i]);
+    start[static_cast<std::size_t>(s)] = p;
   }
+  return start;
+}
+
+// K agents whose moves slip: each agent's move spreads over up to five cells (SlipNext), the
+// agents independently, so a state passes its mass to up to 5^K successors.
+std::vector<double> OccupancyOfSlippingTeam(const Rendezvous& env, const JointPolicy& policy) {
+  const int k = env.agents();
+  SAIC_CHECK_EQ(policy.joint_action.size(), static_cast<std::size_t>(env.num_joint_states()));
+  PerAgent cells{}, chosen{}, to{}, pick{};
   std::array<std::vector<std::pair<int, double>>, kMaxAgents> moves;
-  return Discounted(std::move(start), env.gamma(),
+  return Discounted(TeamStart(env), env.gamma(),
                     [&](int s, double m, std::vector<double>& next, double& mass) {
                       env.CellsOf(s, cells);
                       for (int i = k - 1, rest = policy.joint_action[s]; i >= 0;
@@ -594,19 +601,15 @@ std::vector<double> Occupancy(const Rendezvous& env, const JointPolicy& policy) 
     const int states = env.num_joint_states(), k = env.agents();
     SAIC_CHECK_EQ(policy.joint_action.size(), static_cast<std::size_t>(states));
     std::vector<int> successor(static_cast<std::size_t>(states), -1);  // -1: the episode ends
-    std::vector<double> start(static_cast<std::size_t>(states), 0.0);
     PerAgent cells{}, to{};
     for (int s = 0; s < states; ++s) {
       env.CellsOf(s, cells);
       if (env.AnyOnGoal(cells)) continue;
-      double p = 1.0;
-      for (int i = 0; i < k; ++i) p *= env.StartProbability(cells[i]);
-      start[s] = p;
       for (int i = k - 1, rest = policy.joint_action[s]; i >= 0; --i, rest /= kNumActions)
         to[i] = env.NextCell(cells[i], rest % kNumActions);  // agent 0 most significant
       if (!env.AnyOnGoal(to)) successor[s] = env.JointIndexOf(to);
     }
-    return Discounted(std::move(start), env.gamma(),
+    return Discounted(TeamStart(env), env.gamma(),
                       [&](int s, double m, std::vector<double>& next, double& mass) {
                         if (successor[s] >= 0) next[successor[s]] += m, mass += m;
                       });

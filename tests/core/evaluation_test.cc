@@ -242,39 +242,54 @@ TEST(EvaluationTest, PolicyQOfThreeAgents) {
   EXPECT_GT(checked, 3000);
 }
 
-// K agents: the discounted occupancy weighs each state's reward to J, J^pi = sum_s d(s)
-// r(s, pi(s)), the reward from the spec's law (all on the goal R2, some R1), against exact
-// evaluation, for the optimal and a random policy of three agents; 0 on the goal's states.
+// K agents: the discounted occupancy weighs each state's expected reward to J, J^pi = sum_s d(s)
+// E[r | s, pi(s)], the reward from the spec's law (all on the goal R2, some R1) and, where moves
+// slip, each agent's move carried out as chosen with 1 - p + p / 5 and as any other with p / 5,
+// written out here; against exact evaluation, for the optimal and a random policy of three
+// agents, without slip and with p = 0.1; 0 on the goal's states.
 TEST(EvaluationTest, OccupancyOfThreeAgentsWeighsTheRewardsToJ) {
-  EnvironmentParams p = Params(4, 6);
-  p.agents = 3;
-  const Rendezvous env(p);
-  const int actions = env.num_joint_actions(), cells = env.num_cells(), goal = p.goal - 1;
-  const ValueIterationResult vi = ValueIteration(env);
-  JointPolicy greedy, random;
-  Rng rng(5);
-  for (int s = 0; s < env.num_joint_states(); ++s) {
-    const double* q = &vi.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
-    greedy.joint_action.push_back(static_cast<int>(std::max_element(q, q + actions) - q));
-    random.joint_action.push_back(static_cast<int>(rng.Below(static_cast<std::uint32_t>(actions))));
-  }
-  for (const JointPolicy* jp : {&greedy, &random}) {
-    const std::vector<double> d = Occupancy(env, *jp);
-    ASSERT_EQ(d.size(), static_cast<std::size_t>(env.num_joint_states()));
-    double j = 0.0;
+  for (double slip : {0.0, 0.1}) {
+    EnvironmentParams p = Params(4, 6);
+    p.agents = 3;
+    p.slip = slip;
+    const Rendezvous env(p);
+    const int actions = env.num_joint_actions(), cells = env.num_cells(), goal = p.goal - 1;
+    const ValueIterationResult vi = ValueIteration(env);
+    JointPolicy greedy, random;
+    Rng rng(5);
     for (int s = 0; s < env.num_joint_states(); ++s) {
-      const int c[3] = {s / (cells * cells), s / cells % cells, s % cells};
-      if (c[0] == goal || c[1] == goal || c[2] == goal) {
-        EXPECT_EQ(d[s], 0.0);
-        continue;
-      }
-      const int a[3] = {jp->joint_action[s] / 25, jp->joint_action[s] / 5 % 5,
-                        jp->joint_action[s] % 5};
-      int arrived = 0;
-      for (int i = 0; i < 3; ++i) arrived += Move(p.grid, c[i], a[i]) == goal;
-      j += d[s] * (arrived == 3 ? p.reward_both : arrived > 0 ? p.reward_one : 0.0);
+      const double* q = &vi.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+      greedy.joint_action.push_back(static_cast<int>(std::max_element(q, q + actions) - q));
+      random.joint_action.push_back(
+          static_cast<int>(rng.Below(static_cast<std::uint32_t>(actions))));
     }
-    EXPECT_NEAR(j, EvaluateJoint(env, jp->joint_action), 1e-9);
+    const auto carried = [&](int chosen, int actual) {
+      return (actual == chosen ? 1.0 - slip : 0.0) + slip / 5.0;
+    };
+    for (const JointPolicy* jp : {&greedy, &random}) {
+      const std::vector<double> d = Occupancy(env, *jp);
+      ASSERT_EQ(d.size(), static_cast<std::size_t>(env.num_joint_states()));
+      double j = 0.0;
+      for (int s = 0; s < env.num_joint_states(); ++s) {
+        const int c[3] = {s / (cells * cells), s / cells % cells, s % cells};
+        if (c[0] == goal || c[1] == goal || c[2] == goal) {
+          EXPECT_EQ(d[s], 0.0);
+          continue;
+        }
+        const int a[3] = {jp->joint_action[s] / 25, jp->joint_action[s] / 5 % 5,
+                          jp->joint_action[s] % 5};
+        for (int x = 0; x < 5; ++x)
+          for (int y = 0; y < 5; ++y)
+            for (int z = 0; z < 5; ++z) {
+              const double w = carried(a[0], x) * carried(a[1], y) * carried(a[2], z);
+              if (w == 0.0) continue;
+              const int arrived = (Move(p.grid, c[0], x) == goal) +
+                                  (Move(p.grid, c[1], y) == goal) + (Move(p.grid, c[2], z) == goal);
+              j += d[s] * w * (arrived == 3 ? p.reward_both : arrived > 0 ? p.reward_one : 0.0);
+            }
+      }
+      EXPECT_NEAR(j, EvaluateJoint(env, jp->joint_action), 1e-9) << "slip " << slip;
+    }
   }
 }
 

@@ -102,19 +102,18 @@ struct Estimate {
   double mean = 0.0, se = 0.0;
 };
 
-// Monte Carlo episodes of a joint policy, the slips drawn with Rendezvous::Slip.
-Estimate MonteCarlo(const Rendezvous& env, const JointPolicy& jp, int episodes,
-                    std::uint64_t seed) {
+// Monte Carlo episodes of at most 400 steps: carry(s, slips) gives the actions carried out in
+// state s, its slips drawn from `slips` (Rendezvous::Slip); the starts from Rng(seed), the slips
+// from Rng(seed + 1).
+template <class Carry>
+Estimate Episodes(const Rendezvous& env, int episodes, std::uint64_t seed, Carry carry) {
   Rng start(seed), slips(seed + 1);
   double sum = 0.0, sum2 = 0.0;
   for (int e = 0; e < episodes; ++e) {
     JointState s = env.Reset(start);
     double ret = 0.0, discount = 1.0;
     for (int t = 0; t < 400; ++t) {
-      const int a = jp.joint_action[env.JointIndex(s.cell[0], s.cell[1])];
-      const PerAgent carried = {env.Slip(JointActionOf(a, 0), slips),
-                                env.Slip(JointActionOf(a, 1), slips)};
-      const StepResult r = env.Step(s, carried);
+      const StepResult r = env.Step(s, carry(s, slips));
       ret += discount * r.reward;
       discount *= env.gamma();
       if (r.terminated) break;
@@ -126,6 +125,15 @@ Estimate MonteCarlo(const Rendezvous& env, const JointPolicy& jp, int episodes,
   est.mean = sum / episodes;
   est.se = std::sqrt(std::max(0.0, sum2 / episodes - est.mean * est.mean) / episodes);
   return est;
+}
+
+// Monte Carlo episodes of a two-agent joint policy.
+Estimate MonteCarlo(const Rendezvous& env, const JointPolicy& jp, int episodes,
+                    std::uint64_t seed) {
+  return Episodes(env, episodes, seed, [&](const JointState& s, Rng& slips) {
+    const int a = jp.joint_action[env.JointIndex(s.cell[0], s.cell[1])];
+    return PerAgent{env.Slip(JointActionOf(a, 0), slips), env.Slip(JointActionOf(a, 1), slips)};
+  });
 }
 
 TEST(Slip, ProbabilitiesAreALawWithTheChosenActionFavoured) {
@@ -313,32 +321,18 @@ TEST(SlipImpaired, ExactOverTheChannelMatchesMonteCarlo) {
   clean.budget = 2;
   EXPECT_NEAR(EvaluateImpaired(env, dp, clean), Evaluate(env, ToJointPolicy(env, dp)), 1e-9);
 
-  Rng start(41), slips(42);
   std::array<Rng, kNumAgents> wire = {Rng(43), Rng(44)};
-  const int episodes = 60000;
-  double sum = 0.0, sum2 = 0.0;
-  for (int e = 0; e < episodes; ++e) {
-    JointState s = env.Reset(start);
-    double ret = 0.0, discount = 1.0;
-    for (int t = 0; t < 400; ++t) {
-      PerAgent carried{};
-      for (int i = 0; i < kNumAgents; ++i) {
-        const int j = 1 - i;
-        const Delivery d = model.Carry(dp.codebook[j].Encode(s.cell[j]), 2, wire[j]);
-        carried[i] =
-            env.Slip(dp.action[i][static_cast<std::size_t>(s.cell[i]) * 4 + d.code], slips);
-      }
-      const StepResult r = env.Step(s, carried);
-      ret += discount * r.reward;
-      discount *= env.gamma();
-      if (r.terminated) break;
+  const Estimate mc = Episodes(env, 60000, 41, [&](const JointState& s, Rng& slips) {
+    PerAgent carried{};
+    for (int i = 0; i < kNumAgents; ++i) {
+      const int j = 1 - i;
+      const Delivery d = model.Carry(dp.codebook[j].Encode(s.cell[j]), 2, wire[j]);
+      carried[i] = env.Slip(dp.action[i][static_cast<std::size_t>(s.cell[i]) * 4 + d.code], slips);
     }
-    sum += ret;
-    sum2 += ret * ret;
-  }
-  const double mean = sum / episodes;
-  const double se = std::sqrt(std::max(0.0, sum2 / episodes - mean * mean) / episodes);
-  EXPECT_NEAR(mean, exact, 4 * se) << "exact " << exact << ", MC " << mean << " +- " << se;
+    return carried;
+  });
+  EXPECT_NEAR(mc.mean, exact, 4 * mc.se)
+      << "exact " << exact << ", MC " << mc.mean << " +- " << mc.se;
   // Both the slip and the channel matter here (for a random policy either may help).
   EXPECT_GT(std::abs(EvaluateImpaired(Rendezvous(SlipParams(4, 6, 0.0)), dp, ch) - exact), 0.05);
   EXPECT_GT(std::abs(EvaluateImpaired(env, dp, clean) - exact), 0.05);
@@ -391,16 +385,12 @@ TEST(SlipCeilings, BoundAbovePlannerAboveLearned) {
   EXPECT_LE(bound, ex.optimum() + 1e-12);
 }
 
-// Three agents whose moves slip (4 x 4, goal 6, p = 0.1: 4096 joint states x 125 joint actions).
-// The team's law written out here: each of the three moves independently, each a chosen action
-// carried out with (1 - p)[a = chosen] + p / 5.
+// Three agents whose moves slip (4 x 4, goal 6, p = 0.1: 4096 joint states x 125 joint actions;
+// their occupancy is tested in evaluation_test.cc).
 EnvironmentParams TeamParams(double slip) {
   EnvironmentParams p = SlipParams(4, 6, slip);
   p.agents = 3;
   return p;
-}
-double TeamSlip(double slip, int chosen, int actual) {
-  return (chosen == actual ? 1.0 - slip : 0.0) + slip / 5.0;
 }
 JointPolicy TeamGreedyOf(const Rendezvous& env, const ValueIterationResult& vi) {
   JointPolicy jp;
@@ -450,40 +440,6 @@ TEST(SlipTeam, PolicyQOfThreeAgents) {
   EXPECT_GT(moved, 0.01);
 }
 
-// J^pi = sum_s d(s) E[r | s, pi(s)] with the occupancy over the slips and the rewards from the
-// law written out here, for Q*'s greedy policy and a random one.
-TEST(SlipTeam, OccupancyOfThreeAgentsWeighsTheRewardsToJ) {
-  const double slip = 0.1;
-  const EnvironmentParams p = TeamParams(slip);
-  const Rendezvous env(p);
-  const int cells = p.grid * p.grid, goal = p.goal - 1;
-  Rng rng(5);
-  for (const JointPolicy& jp : {TeamGreedyOf(env, ValueIteration(env)), TeamRandom(env, rng)}) {
-    const std::vector<double> d = Occupancy(env, jp);
-    ASSERT_EQ(d.size(), static_cast<std::size_t>(env.num_joint_states()));
-    double j = 0.0;
-    for (int s = 0; s < env.num_joint_states(); ++s) {
-      const int c[3] = {s / (cells * cells), s / cells % cells, s % cells};
-      if (c[0] == goal || c[1] == goal || c[2] == goal) {
-        EXPECT_EQ(d[s], 0.0);
-        continue;
-      }
-      const int a[3] = {jp.joint_action[s] / 25, jp.joint_action[s] / 5 % 5,
-                        jp.joint_action[s] % 5};
-      for (int x = 0; x < 5; ++x)
-        for (int y = 0; y < 5; ++y)
-          for (int z = 0; z < 5; ++z) {
-            const double w =
-                TeamSlip(slip, a[0], x) * TeamSlip(slip, a[1], y) * TeamSlip(slip, a[2], z);
-            const int arrived = (Move(p.grid, c[0], x) == goal) + (Move(p.grid, c[1], y) == goal) +
-                                (Move(p.grid, c[2], z) == goal);
-            j += d[s] * w * (arrived == 3 ? p.reward_both : arrived > 0 ? p.reward_one : 0.0);
-          }
-    }
-    EXPECT_NEAR(j, EvaluateJoint(env, jp.joint_action), 1e-9);
-  }
-}
-
 // Exact evaluation of three slipping agents against Monte Carlo episodes (Rendezvous::Slip and
 // Step), for Q*'s greedy policy and a random one; and the slips matter here.
 TEST(SlipTeam, ThreeAgentsMatchMonteCarlo) {
@@ -493,29 +449,16 @@ TEST(SlipTeam, ThreeAgentsMatchMonteCarlo) {
                                              TeamRandom(env, rng)};
   for (std::size_t k = 0; k < policies.size(); ++k) {
     const double exact = EvaluateJoint(env, policies[k].joint_action);
-    Rng start(30 + k), slips(40 + k);
-    double sum = 0.0, sum2 = 0.0;
-    const int episodes = 40000;
-    for (int e = 0; e < episodes; ++e) {
-      JointState s = env.Reset(start);
-      double ret = 0.0, discount = 1.0;
-      for (int t = 0; t < 400; ++t) {
-        int a = policies[k].joint_action[static_cast<std::size_t>(env.JointIndexOf(s.cell))];
-        PerAgent carried{};
-        for (int i = 2; i >= 0; --i, a /= 5) carried[i] = a % 5;  // agent 0 most significant
-        for (int i = 0; i < 3; ++i) carried[i] = env.Slip(carried[i], slips);
-        const StepResult r = env.Step(s, carried);
-        ret += discount * r.reward;
-        discount *= env.gamma();
-        if (r.terminated) break;
-      }
-      sum += ret;
-      sum2 += ret * ret;
-    }
-    const double mean = sum / episodes;
-    const double se = std::sqrt(std::max(0.0, sum2 / episodes - mean * mean) / episodes);
-    EXPECT_NEAR(mean, exact, 4 * se) << "policy " << k << ": exact " << exact << ", MC " << mean;
-    EXPECT_LT(se, 0.03);
+    const Estimate mc = Episodes(env, 40000, 30 + 2 * k, [&](const JointState& s, Rng& slips) {
+      int a = policies[k].joint_action[static_cast<std::size_t>(env.JointIndexOf(s.cell))];
+      PerAgent carried{};
+      for (int i = 2; i >= 0; --i, a /= 5)
+        carried[i] = env.Slip(a % 5, slips);  // 0 most significant
+      return carried;
+    });
+    EXPECT_NEAR(mc.mean, exact, 4 * mc.se)
+        << "policy " << k << ": exact " << exact << ", MC " << mc.mean;
+    EXPECT_LT(mc.se, 0.03);
   }
   EXPECT_GT(EvaluateJoint(Rendezvous(TeamParams(0.0)), policies[0].joint_action),
             EvaluateJoint(env, policies[0].joint_action) + 0.1);
