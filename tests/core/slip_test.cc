@@ -81,19 +81,22 @@ std::vector<double> SlipBellman(const EnvironmentParams& p, const std::vector<in
   return v;
 }
 
+// (Both for any number of agents: env.num_joint_actions() joint actions.)
 JointPolicy RandomJointPolicy(const Rendezvous& env, Rng& rng) {
   JointPolicy jp;
   jp.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
-  for (int& a : jp.joint_action) a = static_cast<int>(rng.Below(kNumJointActions));
+  const auto actions = static_cast<std::uint32_t>(env.num_joint_actions());
+  for (int& a : jp.joint_action) a = static_cast<int>(rng.Below(actions));
   return jp;
 }
 
 JointPolicy GreedyOf(const Rendezvous& env, const ValueIterationResult& vi) {
   JointPolicy jp;
   jp.joint_action.resize(static_cast<std::size_t>(env.num_joint_states()));
+  const int actions = env.num_joint_actions();
   for (int s = 0; s < env.num_joint_states(); ++s) {
-    const double* q = &vi.q[static_cast<std::size_t>(s) * kNumJointActions];
-    jp.joint_action[s] = static_cast<int>(std::max_element(q, q + kNumJointActions) - q);
+    const double* q = &vi.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
+    jp.joint_action[s] = static_cast<int>(std::max_element(q, q + actions) - q);
   }
   return jp;
 }
@@ -392,22 +395,6 @@ EnvironmentParams TeamParams(double slip) {
   p.agents = 3;
   return p;
 }
-JointPolicy TeamGreedyOf(const Rendezvous& env, const ValueIterationResult& vi) {
-  JointPolicy jp;
-  const int actions = env.num_joint_actions();
-  for (int s = 0; s < env.num_joint_states(); ++s) {
-    const double* q = &vi.q[static_cast<std::size_t>(s) * static_cast<std::size_t>(actions)];
-    jp.joint_action.push_back(static_cast<int>(std::max_element(q, q + actions) - q));
-  }
-  return jp;
-}
-JointPolicy TeamRandom(const Rendezvous& env, Rng& rng) {
-  JointPolicy jp;
-  for (int s = 0; s < env.num_joint_states(); ++s)
-    jp.joint_action.push_back(
-        static_cast<int>(rng.Below(static_cast<std::uint32_t>(env.num_joint_actions()))));
-  return jp;
-}
 
 // Q^pi of Q*'s greedy policy is Q* (both with the slips), and a random policy's Q^pi at its own
 // action is its V^pi; the slips matter (Q^pi without them differs).
@@ -415,11 +402,11 @@ TEST(SlipTeam, PolicyQOfThreeAgents) {
   const Rendezvous env(TeamParams(0.1));
   const int actions = env.num_joint_actions();
   const ValueIterationResult vi = ValueIteration(env);
-  const std::vector<double> q = PolicyQ(env, TeamGreedyOf(env, vi));
+  const std::vector<double> q = PolicyQ(env, GreedyOf(env, vi));
   ASSERT_EQ(q.size(), vi.q.size());
   for (std::size_t k = 0; k < q.size(); ++k) ASSERT_NEAR(q[k], vi.q[k], 1e-9) << k;
   Rng rng(5);
-  const JointPolicy random = TeamRandom(env, rng);
+  const JointPolicy random = RandomJointPolicy(env, rng);
   std::vector<double> v;
   EvaluateJoint(env, random.joint_action, &v);
   const std::vector<double> qr = PolicyQ(env, random);
@@ -445,8 +432,8 @@ TEST(SlipTeam, PolicyQOfThreeAgents) {
 TEST(SlipTeam, ThreeAgentsMatchMonteCarlo) {
   const Rendezvous env(TeamParams(0.1));
   Rng rng(11);
-  const std::vector<JointPolicy> policies = {TeamGreedyOf(env, ValueIteration(env)),
-                                             TeamRandom(env, rng)};
+  const std::vector<JointPolicy> policies = {GreedyOf(env, ValueIteration(env)),
+                                             RandomJointPolicy(env, rng)};
   for (std::size_t k = 0; k < policies.size(); ++k) {
     const double exact = EvaluateJoint(env, policies[k].joint_action);
     const Estimate mc = Episodes(env, 40000, 30 + 2 * k, [&](const JointState& s, Rng& slips) {
