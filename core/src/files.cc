@@ -111,6 +111,10 @@ void CheckLearner(const Locator& at, const std::string& phase, const pb::Learner
   if (!in01(c.epsilon_end())) fail("epsilon_end", Num(c.epsilon_end()) + " is outside [0,1]");
   if (!in01(c.epsilon_decay_fraction()))
     fail("epsilon_decay_fraction", Num(c.epsilon_decay_fraction()) + " is outside [0,1]");
+  if (!(c.epsilon_visits() >= 0.0 && std::isfinite(c.epsilon_visits())))
+    fail("epsilon_visits", Num(c.epsilon_visits()) + " must be finite and >= 0");
+  if (c.epsilon_visits() > 0.0 && c.exploration() != pb::EPSILON_GREEDY)
+    fail("epsilon_visits", "applies to exploration EPSILON_GREEDY only");
   if (!in01(c.greedy_tail_fraction()))
     fail("greedy_tail_fraction", Num(c.greedy_tail_fraction()) + " is outside [0,1]");
   if (!in01(c.hysteretic_beta()))
@@ -285,6 +289,7 @@ LearnerParams ToLearnerParams(const pb::LearnerConfig& c) {
   p.epsilon_start = c.epsilon_start();
   p.epsilon_end = c.epsilon_end();
   p.epsilon_decay_fraction = c.epsilon_decay_fraction();
+  p.epsilon_visits = c.epsilon_visits();
   p.greedy_tail_fraction = c.greedy_tail_fraction();
   p.update = c.update() == pb::HYSTERETIC ? UpdateRule::kHysteretic
              : c.update() == pb::LENIENT  ? UpdateRule::kLenient

@@ -64,6 +64,8 @@ void Validate(const LearnerParams& p) {
     err << "epsilon_end " << p.epsilon_end << " is outside [0,1]";
   else if (!in01(p.epsilon_decay_fraction))
     err << "epsilon_decay_fraction " << p.epsilon_decay_fraction << " is outside [0,1]";
+  else if (!(p.epsilon_visits >= 0.0 && std::isfinite(p.epsilon_visits)))
+    err << "epsilon_visits " << p.epsilon_visits << " must be finite and >= 0";
   else if (!in01(p.greedy_tail_fraction))
     err << "greedy_tail_fraction " << p.greedy_tail_fraction << " is outside [0,1]";
   else if (!(p.hysteretic_beta >= 0.0 && p.hysteretic_beta <= 1.0))
@@ -113,6 +115,8 @@ TabularQ::TabularQ(int num_states, int num_actions, const LearnerParams& params,
                   params_.count_init > 0.0 ? 1.0 / std::sqrt(params_.count_init)
                                            : std::numeric_limits<double>::infinity());
     if (params_.update == UpdateRule::kLenient) AllocateLeniency(size);
+    if (params_.exploration == Exploration::kEpsilonGreedy && params_.epsilon_visits > 0.0)
+      state_n_.assign(static_cast<std::size_t>(num_states), 0.0);
   } catch (const std::bad_alloc&) {
     throw too_large("more than this process could allocate");
   }
@@ -190,6 +194,13 @@ void TabularQ::Restore(const Snapshot& s) {
   q_ = s.q;
   n_ = s.n;
   for (std::size_t i = 0; i < inv_sqrt_n_.size(); ++i) inv_sqrt_n_[i] = 1.0 / std::sqrt(n_[i]);
+  // The updates from each state: its row's counts less their start (integers in doubles, so
+  // exact in any order).
+  for (std::size_t x = 0; x < state_n_.size(); ++x) {
+    double sum = 0.0;
+    for (int a = 0; a < num_actions_; ++a) sum += n_[Index(static_cast<int>(x), a)];
+    state_n_[x] = sum - params_.count_init * num_actions_;
+  }
   temperature_ = s.temperature;
   lenient_updates_ = s.lenient_updates;
   eps_episode_ = -1;  // the caches: recomputed from the state, the same values bit for bit

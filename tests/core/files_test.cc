@@ -88,6 +88,10 @@ TEST(Config, ReadsValues) {
   EXPECT_EQ(p.decentralized.update, UpdateRule::kHysteretic);
   EXPECT_EQ(p.decentralized.exploration, Exploration::kEpsilonGreedy);
   EXPECT_DOUBLE_EQ(p.decentralized.alpha, 0.2);
+  EXPECT_EQ(p.decentralized.epsilon_visits, 0.0);
+  EXPECT_EQ(ParseConfig("centralized { exploration: EPSILON_GREEDY epsilon_visits: 500 }\n", "v")
+                .centralized.epsilon_visits,
+            500.0);
   EXPECT_EQ(p.bits, 1);
   EXPECT_EQ(p.budget, 3);
   EXPECT_EQ(p.rates, (std::vector<int>{1, 2}));
@@ -193,6 +197,11 @@ INSTANTIATE_TEST_SUITE_P(
              "not supported"},
         Case{"epsilon_end_over_one", "decentralized { epsilon_end: 2 }\n",
              "decentralized.epsilon_end", "[0,1]"},
+        Case{"epsilon_visits_negative",
+             "centralized { exploration: EPSILON_GREEDY epsilon_visits: -5 }\n",
+             "cfg.pbtxt:1:43: centralized.epsilon_visits", ">= 0"},
+        Case{"epsilon_visits_with_ucb", "centralized { epsilon_visits: 500 }\n",
+             "cfg.pbtxt:1:15: centralized.epsilon_visits", "EPSILON_GREEDY only"},
         Case{"grid_not_an_integer", "environment { grid: \"big\" }\n",
              "cfg.pbtxt:1:21:", "Expected integer"},
         Case{"update_unknown", "decentralized { update: SOMETIMES }\n",

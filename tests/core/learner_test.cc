@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -313,6 +314,77 @@ TEST(LearnerTest, EpsilonStaysAtItsEndValue) {
   EXPECT_NEAR(NonGreedyRate(flat, 0, rng, n), expected, 5 * se);
 }
 
+// epsilon_visits V: a state left n times so far explores with epsilon >= min(1, V / n), on top
+// of the episode's schedule (here 0, so only the floor explores), and each state has its own n.
+TEST(LearnerTest, EpsilonVisitsExploresARarelyLeftState) {
+  LearnerParams p = Epsilon(0.0, 0.0, 0.0);
+  p.epsilon_visits = 100.0;
+  TabularQ q(2, 5, p, 10);
+  q.set_q_values({1, 0, 0, 0, 0, 1, 0, 0, 0, 0});
+  Rng rng(11);
+  // Acting alone counts nothing: n stays 0, so state 0 explores at every step.
+  const int n = 20000;
+  const double all = 0.8, se_all = std::sqrt(all * (1 - all) / n);
+  EXPECT_NEAR(NonGreedyRate(q, 0, rng, n), all, 5 * se_all);
+  // Left 400 times (updates from state 0): epsilon 100 / 400 there; state 1 still explores.
+  for (int k = 0; k < 400; ++k) q.Update(0, 0, 1.0, 0, true, rng);
+  EXPECT_EQ(q.state_visits(0), 400.0);
+  EXPECT_EQ(q.state_visits(1), 0.0);
+  const double quarter = 0.8 * 0.25, se = std::sqrt(quarter * (1 - quarter) / n);
+  EXPECT_NEAR(NonGreedyRate(q, 0, rng, n), quarter, 5 * se);
+  int non_greedy = 0;
+  for (int k = 0; k < n; ++k) non_greedy += q.Act(1, 0, rng) != 0;
+  EXPECT_NEAR(static_cast<double>(non_greedy) / n, all, 5 * se_all);
+  // The schedule's epsilon wins where it is larger than the floor.
+  LearnerParams high = Epsilon(0.5, 0.5, 0.0);
+  high.epsilon_visits = 100.0;
+  TabularQ h(1, 5, high, 10);
+  h.set_q_values({1, 0, 0, 0, 0});
+  for (int k = 0; k < 400; ++k) h.Update(0, 0, 1.0, 0, true, rng);
+  EXPECT_NEAR(NonGreedyRate(h, 0, rng, n), 0.8 * 0.5, 5 * std::sqrt(0.4 * 0.6 / n));
+  // Off by default: no counts kept, and the same actions as before bit for bit.
+  TabularQ off(1, 5, Epsilon(0.0, 0.0, 0.0), 10);
+  off.set_q_values({1, 0, 0, 0, 0});
+  off.Update(0, 0, 1.0, 0, true, rng);
+  EXPECT_EQ(off.state_visits(0), 0.0);
+  EXPECT_EQ(NonGreedyRate(off, 0, rng, 2000), 0.0);
+}
+
+// A restored table rebuilds each state's visits from its counts and goes on as the original.
+TEST(LearnerTest, EpsilonVisitsSurviveARestore) {
+  LearnerParams p = Epsilon(1.0, 0.0, 0.5);
+  p.epsilon_visits = 20.0;
+  p.alpha = 0.5;
+  TabularQ a(3, 5, p, 100);
+  Rng rng(12);
+  int x = 0;
+  const auto step = [&](TabularQ& q, Rng& r, std::int64_t episode) {
+    const int act = q.Act(x, episode, r);
+    const int next = (x + act) % 3;
+    q.Update(x, act, act == 2 ? 1.0 : 0.0, next, act == 4, r);
+    x = next;
+  };
+  for (int k = 0; k < 300; ++k) step(a, rng, k / 5);
+  TabularQ b(3, 5, p, 100);
+  b.Restore(a.snapshot());
+  for (int s = 0; s < 3; ++s) EXPECT_EQ(b.state_visits(s), a.state_visits(s)) << s;
+  EXPECT_GT(a.state_visits(0) + a.state_visits(1) + a.state_visits(2), 299.0);
+  Rng ra(13), rb(13);
+  const int x0 = x;
+  std::vector<int> path_a, path_b;
+  for (int k = 0; k < 500; ++k) {
+    step(a, ra, 60 + k / 5);
+    path_a.push_back(x);
+  }
+  x = x0;
+  for (int k = 0; k < 500; ++k) {
+    step(b, rb, 60 + k / 5);
+    path_b.push_back(x);
+  }
+  EXPECT_EQ(path_a, path_b);
+  EXPECT_EQ(a.q_values(), b.q_values());
+}
+
 TEST(LearnerTest, GreedyTailActsGreedily) {
   LearnerParams p = Epsilon(1.0, 1.0, 1.0);  // always random before the tail
   p.greedy_tail_fraction = 0.1;
@@ -423,6 +495,8 @@ TEST(LearnerTest, ValidateRejectsBadParameters) {
       with([](LearnerParams& p) { p.epsilon_start = 1.1; }),
       with([](LearnerParams& p) { p.epsilon_end = -0.1; }),
       with([](LearnerParams& p) { p.epsilon_decay_fraction = 2.0; }),
+      with([](LearnerParams& p) { p.epsilon_visits = -1.0; }),
+      with([](LearnerParams& p) { p.epsilon_visits = std::numeric_limits<double>::infinity(); }),
       with([](LearnerParams& p) { p.greedy_tail_fraction = -0.5; }),
       with([](LearnerParams& p) { p.hysteretic_beta = 1.5; }),
       with([](LearnerParams& p) { p.lenient_k = -1.0; }),

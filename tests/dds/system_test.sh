@@ -81,7 +81,12 @@ agents)
   sed 's/^name: "small"/name: "small_slip3"/; s/^environment { grid: 4 goal: 6 }/environment { grid: 4 goal: 6 agents: 3 slip: 0.1 }/' \
     "$workdir/small.pbtxt" >"$workdir/slip3.pbtxt"
   grep -q 'agents: 3 slip: 0.1' "$workdir/slip3.pbtxt" || fail "slip3.pbtxt: $(cat "$workdir/slip3.pbtxt")"
-  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shortcut pac:2:2:w02 saic:3:2:w120 pac:3:1:slip3; do
+  # three agents whose centralized phase explores rarely left joint states (epsilon_visits)
+  sed 's/^name: "small"/name: "small_visits3"/; s/^centralized { alpha: 1.0 }/centralized { alpha: 1.0 exploration: EPSILON_GREEDY epsilon_visits: 20 }/' \
+    "$workdir/small.pbtxt" >"$workdir/visits3.pbtxt"
+  grep -q 'epsilon_visits: 20' "$workdir/visits3.pbtxt" || fail "visits3.pbtxt: $(cat "$workdir/visits3.pbtxt")"
+  for case in pac:3:1 saic:3:1 cic:3:1 pac:4:1:shortcut pac:2:2:w02 saic:3:2:w120 pac:3:1:slip3 \
+    pac:3:1:visits3; do
     IFS=: read -r scheme k bits variant <<<"$case"
     config=$workdir/small.pbtxt name=${scheme}_$k
     [[ -n $variant ]] && config=$workdir/$variant.pbtxt name=${name}_$variant

@@ -6,7 +6,10 @@
 //    t = this learner's step count, an untried action wins; optionally the authors' variant
 //    with ln(t + 1) and visit counts starting at count_init;
 //  - exploration epsilon-greedy, epsilon decaying linearly from epsilon_start to epsilon_end
-//    over the first epsilon_decay_fraction of the phase's episodes;
+//    over the first epsilon_decay_fraction of the phase's episodes; with epsilon_visits V > 0,
+//    at least min(1, V / n) in a state left n times so far, so a state the greedy policy
+//    rarely reaches is explored there whenever it is reached (a count-based floor in the spirit
+//    of GLIE schedules, Singh et al. 2000: each state's epsilon still goes to 0 as it is visited);
 //  - a greedy tail: the last greedy_tail_fraction of the episodes act greedily (still learning);
 //  - update hysteretic (Matignon, Laurent & Le Fort-Piat 2007): rate alpha on positive TD
 //    errors, beta on negative ones;
@@ -21,6 +24,7 @@
 // agents call the same code, and the hot loop compiles to plain table arithmetic.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -52,6 +56,7 @@ struct LearnerParams {
   double epsilon_start = 1.0;
   double epsilon_end = 0.01;
   double epsilon_decay_fraction = 0.9;
+  double epsilon_visits = 0.0;        // V: epsilon >= min(1, V / visits of the state); 0 = off
   double greedy_tail_fraction = 0.0;  // authors' centralized phase: 0.1
   UpdateRule update = UpdateRule::kQLearning;
   double hysteretic_beta = 0.005;
@@ -123,6 +128,10 @@ class TabularQ {
 
   double q(int x, int a) const { return q_[Index(x, a)]; }
   double visits(int x, int a) const { return n_[Index(x, a)]; }
+  // The updates made from state x so far (kept only with epsilon_visits > 0; else 0).
+  double state_visits(int x) const {
+    return state_n_.empty() ? 0.0 : state_n_[static_cast<std::size_t>(x)];
+  }
   const std::vector<double>& q_values() const { return q_; }
   const std::vector<double>& visit_counts() const { return n_; }
   void set_q_values(const std::vector<double>& q);
@@ -130,8 +139,8 @@ class TabularQ {
   // Extracts the deterministic greedy policy once, ties broken by rng (row-major order).
   std::vector<int> GreedyPolicy(Rng& rng) const;
 
-  // Everything that changes while the table learns (a checkpoint); the caches (and UCB's
-  // 1/sqrt(N), a function of N) are rebuilt.
+  // Everything that changes while the table learns (a checkpoint); the caches (UCB's
+  // 1/sqrt(N) and the state visits, functions of N) are rebuilt.
   struct Snapshot {
     std::int64_t t = 0;
     std::vector<double> q, n, temperature;
@@ -180,6 +189,7 @@ class TabularQ {
   std::vector<double> q_;
   std::vector<double> n_;
   std::vector<double> inv_sqrt_n_;      // 1/sqrt(N), UCB only: +inf while N = 0 (count_init 0)
+  std::vector<double> state_n_;         // updates from each state, epsilon_visits > 0 only
   std::vector<double> temperature_;     // lenient, when the table would be too long
   std::vector<double> leniency_table_;  // lenient: leniency by the number of updates so far
   std::vector<std::uint32_t> lenient_updates_;
@@ -283,10 +293,16 @@ inline int TabularQ::Act(int x, std::int64_t episode, Rng& rng) {
   switch (params_.exploration) {
     case Exploration::kGreedy:
       return Greedy(x, rng);
-    case Exploration::kEpsilonGreedy:
-      if (rng.Uniform() < EpsilonCached(episode))
+    case Exploration::kEpsilonGreedy: {
+      double eps = EpsilonCached(episode);
+      if (!state_n_.empty()) {
+        const double n = state_n_[static_cast<std::size_t>(x)], v = params_.epsilon_visits;
+        eps = std::max(eps, n <= v ? 1.0 : v / n);
+      }
+      if (rng.Uniform() < eps)
         return static_cast<int>(rng.Below(static_cast<std::uint32_t>(num_actions_)));
       return Greedy(x, rng);
+    }
     case Exploration::kUcb:
       break;
   }
@@ -325,6 +341,7 @@ inline void TabularQ::Update(int x, int a, double r, int x_next, bool terminal, 
   const std::size_t i = Index(x, a);
   n_[i] += 1.0;
   if (ucb_) inv_sqrt_n_[i] = 1.0 / std::sqrt(n_[i]);
+  if (!state_n_.empty()) state_n_[static_cast<std::size_t>(x)] += 1.0;
   const double target = terminal ? r : r + params_.gamma * MaxQ(x_next);
   const double delta = target - q_[i];
   switch (params_.update) {
