@@ -223,7 +223,8 @@ BENCHMARK(BM_Centralized)->Unit(benchmark::kMillisecond);
 // joint actions over 64^K joint states; K = 3's table, values and counts, is 0.5 GB), the team's
 // construction (zeroing that table) left out of the time. epsilon 0: the default learner (UCB
 // c = 12.5, alpha 0.07); epsilon 1: launch/configs/centralized3.pbtxt's (epsilon-greedy 1 ->
-// 0.01 over 90 % of the episodes, alpha 1), over 200k episodes so the table fills as it does;
+// 0.01 over 90 % of the episodes, alpha 1; without its epsilon_visits floor, which makes the
+// episodes longer, not a step dearer), over 200k episodes so the table fills as it does;
 // lanes 1 or 8 (with 8, the rows of eight successors are fetched at once).
 void BM_CentralizedAgents(benchmark::State& state) {
   saic::EnvironmentParams ep;
