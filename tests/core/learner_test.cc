@@ -342,7 +342,7 @@ TEST(LearnerTest, EpsilonVisitsExploresARarelyLeftState) {
   h.set_q_values({1, 0, 0, 0, 0});
   for (int k = 0; k < 400; ++k) h.Update(0, 0, 1.0, 0, true, rng);
   EXPECT_NEAR(NonGreedyRate(h, 0, rng, n), 0.8 * 0.5, 5 * std::sqrt(0.4 * 0.6 / n));
-  // Off by default: no counts kept, and the same actions as before bit for bit.
+  // Off by default: no counts kept, and a state left once acts greedily under epsilon 0.
   TabularQ off(1, 5, Epsilon(0.0, 0.0, 0.0), 10);
   off.set_q_values({1, 0, 0, 0, 0});
   off.Update(0, 0, 1.0, 0, true, rng);
