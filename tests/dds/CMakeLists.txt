@@ -90,7 +90,8 @@ endforeach()
 add_test(NAME dds_system_chaos
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_test.sh ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_CHAOS} 20 1)
-set_tests_properties(dds_system_chaos PROPERTIES TIMEOUT 600 LABELS dds)
+set_tests_properties(dds_system_chaos PROPERTIES TIMEOUT 600 LABELS dds
+                                                  RESOURCE_LOCK saic_heavy_dds)
 
 # Durable files: a short resumable run under strace; every checkpoint, run state and result file
 # is fsynced before its rename and its folder after; with SAIC_BENCH_NO_FSYNC=1 the check fails.

@@ -9,3 +9,7 @@ foreach(case IN LISTS security_cases)
                    ${PROJECT_BINARY_DIR} ${SAIC_DOMAIN_SECURITY_${key}} ${case})
   set_tests_properties(dds_security_${case} PROPERTIES TIMEOUT 480 LABELS dds SKIP_RETURN_CODE 77)
 endforeach()
+# The secure run with three intruders and the chaos test (tests/dds) never run together: under
+# ASan, side by side on 2 cores, the secure run's readers were still unmatched 255 s after the
+# handshake (fresh-ci, sanitize stage). Each may still run beside the light tests.
+set_tests_properties(dds_security_intruder PROPERTIES RESOURCE_LOCK saic_heavy_dds)
